@@ -1,0 +1,162 @@
+# yaml-language-server: $schema=../thymio_fsm/schema/machine.schema.json
+#
+# The report's square-track follower (../shared/seed, "Robotics Final Project", §II-§V):
+# a Thymio II laps a square of blue lanes with red corner squares, counter-clockwise,
+# with nothing but its two ground sensors and odometry.
+#
+# Where this machine departs from the report's literal rule, the comment says so and why.
+name: square_track
+description: Report behaviour - forward on blue, 0.2 m into red, 90 deg turn, slow exit with alignment, floor safety net.
+
+sensors: [left, right]          # report §II: index 0 = left, 1 = right
+colours:                        # report §II: raw readings in CoppeliaSim
+  blue: 862
+  red: 730
+  green: 672
+  floor: 1023
+colour_tolerance: 50            # a reading within 50 of a colour is that colour (nearest wins)
+
+params:
+  cruise_speed: 0.1 m/s         # speed on blue; the report gives none ("other speeds ... no problems", §VI)
+  advance: 0.2 m                # report §III step 2: go 0.2 m past the last all-blue snapshot
+  turn_rate: 0.5 rad/s          # report gives none; 0.5 rad/s turns 90 deg in ~3 s
+  turn_angle: 90 deg            # report §III; stress_turn_100.yaml makes it 100 deg (§VI test 2)
+  turn_tolerance: 0.05 deg      # lets the landed turn's last tick count despite float rounding
+  period: 0.1 s                 # the control period this machine is tuned for (Thymio sensors: 10 Hz)
+  min_turn_rate: 0.02 rad/s     # landing never stalls: the last tick turns at least this fast
+  exit_speed: 0.01 m/s          # report §IV: leave the red square "extremely slowly"
+  align_rate: 0.2 rad/s         # rotation while the sensors disagree at the exit; slow, so noise cannot end it early
+  align_timeout: 4 s            # correcting longer than this means it cannot work: fall back (report §IV)
+  fallback_turn: 20 deg         # report §IV: the assurance turn
+  floor_turn: 0.3 rad           # report §V: each safety-net turn
+  floor_turn_rate: 0.5 rad/s
+
+snapshots: [lane_end, turn_start, fallback_start, floor_start]
+
+limits: {v: 0.166 m/s, w: 3.5 rad/s}   # the Thymio's wheel speed limit, 16.6 cm/s
+
+initial: seek
+
+always:
+  # report §V safety net: both sensors on the floor -> snapshot, then turn 0.3 rad counter-clockwise.
+  # Not armed in 'seek': armed before the track was ever seen it spins a robot that starts off
+  # the track in place for ever (a departure from the report, which arms it from the start).
+  - to: out_of_bounds
+    when: left == floor and right == floor
+    do: [snapshot floor_start]
+    except: [seek, out_of_bounds]
+
+states:
+  seek:
+    description: Start-up - drive straight until a sensor first sees the track.
+    drive: {v: cruise_speed, w: 0}
+    transitions:
+      - to: advance
+        when: left == red or right == red
+        do: [snapshot lane_end]
+      - to: forward
+        when: left == blue or right == blue
+
+  forward:
+    description: Report §II - both sensors on blue, drive straight; §III step 1 - keep the lane-end snapshot fresh.
+    drive: {v: cruise_speed, w: 0}
+    every_tick: [snapshot lane_end]
+    transitions:
+      - to: advance
+        when: left == red or right == red
+
+  advance:
+    description: Report §III step 1 - on red, keep going; the last blue snapshot stays behind.
+    drive: {v: cruise_speed, w: 0}
+    transitions:
+      # report §III step 2: "the distance ... with respect to x or y is above 0.2 m" (the track is axis-aligned)
+      - to: turn
+        when: max(abs(x - lane_end.x), abs(y - lane_end.y)) >= advance
+        do: [snapshot turn_start]
+
+  turn:
+    description: Report §III step 2 - turn counter-clockwise until cos(yaw - snapshot yaw) reaches cos(turn angle).
+    # Departure: the report turns at full rate and stops at the first tick past the angle, which at
+    # 10 Hz overshoots by up to turn_rate x period (1.4 deg on average, always the same way). Here
+    # the last tick turns only what is left, so the turn lands on the angle.
+    drive:
+      v: 0
+      w: clamp((turn_angle - turned(turn_start)) / period, min_turn_rate, turn_rate)
+    transitions:
+      - to: exit
+        when: cos(yaw - turn_start.yaw) <= cos(turn_angle - turn_tolerance)
+
+  exit:
+    description: Report §IV - creep out of the red square so the two sensors' edge crossings can be told apart.
+    drive: {v: exit_speed, w: 0}
+    transitions:
+      # departure: 'for: 2 ticks' asks for a confident both-blue; one noisy reading at the edge is not enough
+      - to: forward
+        when: left == blue and right == blue
+        for: 2 ticks
+      # report §IV: the left sensor reached blue first -> the robot faces clockwise of the lane -> rotate ccw
+      - to: correct_ccw
+        when: left == blue and right != blue
+      - to: correct_cw
+        when: right == blue and left != blue
+      # report §IV fallback: a sensor on the floor means alignment cannot work; turn 20 deg away from it
+      - to: fallback_cw
+        when: left == floor
+        do: [snapshot fallback_start]
+      - to: fallback_ccw
+        when: right == floor
+        do: [snapshot fallback_start]
+
+  correct_ccw:
+    description: Report §IV - rotate counter-clockwise towards alignment while creeping out.
+    drive: {v: exit_speed, w: align_rate}
+    transitions:
+      - to: forward
+        when: left == blue and right == blue
+        for: 2 ticks
+      - to: correct_cw
+        when: right == blue and left != blue
+      - to: exit
+        when: left != blue and right != blue
+      - to: fallback_ccw
+        when: time_in_state > align_timeout or right == floor
+        do: [snapshot fallback_start]
+
+  correct_cw:
+    description: Report §IV - rotate clockwise towards alignment while creeping out.
+    drive: {v: exit_speed, w: -align_rate}
+    transitions:
+      - to: forward
+        when: left == blue and right == blue
+        for: 2 ticks
+      - to: correct_ccw
+        when: left == blue and right != blue
+      - to: exit
+        when: left != blue and right != blue
+      - to: fallback_cw
+        when: time_in_state > align_timeout or left == floor
+        do: [snapshot fallback_start]
+
+  fallback_ccw:
+    description: Report §IV - the 20 degree assurance turn, counter-clockwise, then try the exit again.
+    drive: {v: 0, w: turn_rate}
+    transitions:
+      - to: exit
+        when: turned(fallback_start) >= fallback_turn
+
+  fallback_cw:
+    description: Report §IV - the 20 degree assurance turn, clockwise, then try the exit again.
+    drive: {v: 0, w: -turn_rate}
+    transitions:
+      - to: exit
+        when: turned(fallback_start) <= -fallback_turn
+
+  out_of_bounds:
+    description: Report §V - both sensors read the floor; turn 0.3 rad counter-clockwise, again while still off.
+    drive: {v: 0, w: floor_turn_rate}
+    transitions:
+      - to: out_of_bounds
+        when: turned(floor_start) >= floor_turn and left == floor and right == floor
+        do: [snapshot floor_start]
+      - to: forward
+        when: turned(floor_start) >= floor_turn

@@ -1,0 +1,179 @@
+"""Checked expression trees -> Python callables, built as Python AST objects.
+
+The user's text never reaches ``compile``: the tree from expr.py is translated node by
+node into ``ast`` objects whose only names are this module's own (the controller ``c``
+and the helper functions below) and whose only constants are floats and ints. User
+names (params, colours, sensors, snapshots) are resolved to numbers and indices first.
+"""
+from __future__ import annotations
+
+import ast
+import math
+
+from . import expr as E
+
+# Total versions of the maths functions: an impossible value gives NaN (as IEEE and numpy
+# do), never an exception in the middle of a control tick. NaN then fails every comparison,
+# and a NaN drive command is caught by the controller as a fault.
+_NAN = float("nan")
+
+
+def _div(a, b):
+    try:
+        return a / b
+    except ZeroDivisionError:
+        if a != a or a == 0:
+            return _NAN
+        return math.copysign(math.inf, a) * math.copysign(1.0, b)
+
+
+def _mod(a, b):
+    try:
+        return math.fmod(a, b)
+    except (ZeroDivisionError, ValueError):
+        return _NAN
+
+
+def _cos(a):
+    try:
+        return math.cos(a)
+    except ValueError:
+        return _NAN
+
+
+def _sin(a):
+    try:
+        return math.sin(a)
+    except ValueError:
+        return _NAN
+
+
+def _sqrt(a):
+    return math.sqrt(a) if a >= 0 else (_NAN if a == a and a < 0 else a)
+
+
+def _wrap(a):
+    """Angle in (-pi, pi]."""
+    if a != a or a in (math.inf, -math.inf):
+        return _NAN
+    r = math.fmod(a + math.pi, 2.0 * math.pi)
+    if r <= 0.0:
+        r += 2.0 * math.pi
+    return r - math.pi
+
+
+def _min(a, b):
+    return a if (a <= b or a != a) else b
+
+
+def _max(a, b):
+    return a if (a >= b or a != a) else b
+
+
+def _clamp(v, lo, hi):
+    return _min(_max(v, lo), hi)
+
+
+_DEG = math.pi / 180.0
+
+HELPERS = {
+    "_div": _div, "_mod": _mod, "_cos": _cos, "_sin": _sin, "_sqrt": _sqrt, "_wrap": _wrap,
+    "_min": _min, "_max": _max, "_clamp": _clamp, "_atan2": math.atan2, "_hypot": math.hypot,
+    "_abs": abs,
+}
+_FUNC = {"cos": "_cos", "sin": "_sin", "sqrt": "_sqrt", "wrap_angle": "_wrap", "min": "_min",
+         "max": "_max", "clamp": "_clamp", "atan2": "_atan2", "hypot": "_hypot", "abs": "_abs"}
+_CMP = {"==": ast.Eq, "!=": ast.NotEq, "<": ast.Lt, "<=": ast.LtE, ">": ast.Gt, ">=": ast.GtE}
+_ARITH = {"+": ast.Add, "-": ast.Sub, "*": ast.Mult}
+# controller attribute for each variable (see Controller: these are plain attributes)
+VAR_ATTR = {"x": "x", "y": "y", "yaw": "yaw", "t": "t", "dt": "dt",
+            "time_in_state": "time_in_state", "ticks_in_state": "ticks_in_state"}
+_FIELD_INDEX = {"x": 0, "y": 1, "yaw": 2, "t": 3}
+
+
+def _name(n):
+    return ast.Name(id=n, ctx=ast.Load())
+
+
+def _attr(obj, attr):
+    return ast.Attribute(value=obj, attr=attr, ctx=ast.Load())
+
+
+def _sub(obj, index: int):
+    return ast.Subscript(value=obj, slice=ast.Constant(index), ctx=ast.Load())
+
+
+def _call(fn, *args):
+    return ast.Call(func=_name(fn), args=list(args), keywords=[])
+
+
+def _const(v):
+    if isinstance(v, float) and not math.isfinite(v):  # pragma: no cover - params are finite
+        raise ValueError("non-finite constant")
+    return ast.Constant(v) if v >= 0 else ast.UnaryOp(op=ast.USub(), operand=ast.Constant(-v))
+
+
+def to_py(node) -> ast.expr:
+    """Translate one checked tree into a Python expression over the controller ``c``."""
+    c = _name("c")
+    if isinstance(node, E.Num):
+        return _const(node.value)
+    if isinstance(node, E.Bool):
+        return ast.Constant(bool(node.value))
+    if isinstance(node, E.Param):
+        return _const(node.value)
+    if isinstance(node, E.Var):
+        return _attr(c, VAR_ATTR[node.name])
+    if isinstance(node, E.SensorColour):
+        return _sub(_attr(c, "colour"), node.index)
+    if isinstance(node, E.ColourConst):
+        return ast.Constant(node.index)
+    if isinstance(node, E.SensorRaw):
+        return _sub(_attr(c, "raw"), node.index)
+    if isinstance(node, E.Field):
+        return _sub(_sub(_attr(c, "snap"), node.index), _FIELD_INDEX[node.field])
+    if isinstance(node, E.SnapshotFn):
+        snap = _sub(_attr(c, "snap"), node.index)
+        if node.func == "dist":
+            return _call("_hypot", ast.BinOp(_attr(c, "x"), ast.Sub(), _sub(snap, 0)),
+                         ast.BinOp(_attr(c, "y"), ast.Sub(), _sub(snap, 1)))
+        return _call("_wrap", ast.BinOp(_attr(c, "yaw"), ast.Sub(), _sub(snap, 2)))
+    if isinstance(node, E.Call):
+        args = [to_py(a) for a in node.args]
+        if node.func == "deg":
+            return ast.BinOp(args[0], ast.Mult(), ast.Constant(_DEG))
+        return _call(_FUNC[node.func], *args)
+    if isinstance(node, E.Neg):
+        return ast.UnaryOp(op=ast.USub(), operand=to_py(node.operand))
+    if isinstance(node, E.Arith):
+        left, right = to_py(node.left), to_py(node.right)
+        if node.op == "/":
+            return _call("_div", left, right)
+        if node.op == "%":
+            return _call("_mod", left, right)
+        return ast.BinOp(left, _ARITH[node.op](), right)
+    if isinstance(node, E.Compare):
+        return ast.Compare(left=to_py(node.operands[0]), ops=[_CMP[o]() for o in node.ops],
+                           comparators=[to_py(o) for o in node.operands[1:]])
+    if isinstance(node, E.Not):
+        return ast.UnaryOp(op=ast.Not(), operand=to_py(node.operand))
+    if isinstance(node, E.BoolOp):
+        return ast.BoolOp(op=ast.And() if node.op == "and" else ast.Or(),
+                          values=[to_py(o) for o in node.operands])
+    raise TypeError(f"no translation for {type(node).__name__}")  # pragma: no cover
+
+
+def source(node) -> str:
+    """The Python text of a tree, for ``thymio-fsm show --source`` and for reading."""
+    return ast.unparse(ast.fix_missing_locations(to_py(node)))
+
+
+def function(node, name: str = "expr"):
+    """A callable ``f(c) -> value`` for one checked tree."""
+    body = ast.Expression(body=ast.Lambda(
+        args=ast.arguments(posonlyargs=[], args=[ast.arg(arg="c")], kwonlyargs=[], kw_defaults=[],
+                           defaults=[]),
+        body=to_py(node)))
+    code = compile(ast.fix_missing_locations(body), f"<thymio_fsm {name}>", "eval")
+    namespace = {"__builtins__": {}, **HELPERS}
+    return eval(code, namespace)  # noqa: S307 - a tree we built ourselves, with an empty builtins

@@ -1,0 +1,199 @@
+"""The public runtime: ``Controller.step(observation) -> Command``. No I/O, no simulator."""
+from __future__ import annotations
+
+import math
+from collections import Counter
+
+from .compile import CompiledSpec, build_machine
+from .errors import ObservationError
+from .runtime import Command, Observation, TraceEntry
+from .spec import MachineSpec
+
+UNKNOWN = -1  # classified colour of a reading that is within tolerance of no declared colour
+
+
+def colour_table(spec: MachineSpec) -> list[int]:
+    """Colour index for every integer reading 0..1023: the nearest colour within tolerance."""
+    values = list(spec.colours.values())
+    table = []
+    for raw in range(1024):
+        best, best_d = UNKNOWN, None
+        for i, v in enumerate(values):
+            d = abs(raw - v)
+            if d <= spec.colour_tolerance and (best_d is None or d < best_d):
+                best, best_d = i, d
+        table.append(best)
+    return table
+
+
+class Controller:
+    """One robot's behaviour, ticked once per control step.
+
+    ``ctrl.machine`` is the underlying ``transitions.Machine`` (this object is its model), so
+    transitions' own callbacks and extensions can be attached to it.
+    """
+
+    def __init__(self, spec: MachineSpec, *, trace: bool = False, compiled: CompiledSpec | None = None):
+        self.spec = spec
+        self._compiled = compiled or CompiledSpec(spec)
+        self._sensors = spec.sensors
+        self._n_sensors = len(spec.sensors)
+        self._table = colour_table(spec)
+        self._colour_names = list(spec.colours)
+        self._lim_v = spec.limits["v"]
+        self._lim_w = spec.limits["w"]
+        self._drive = self._compiled.drive
+        self._has_transitions = {n: bool(spec.transitions_from(n)) for n in spec.states}
+        self.held: list = []
+        self.coverage: Counter = Counter()
+        self.faults: list[str] = []
+        self.trace: list[TraceEntry] | None = [] if trace else None
+        self.machine = build_machine(self, self._compiled)
+        self.reset()
+
+    # ---------------------------------------------------------------- lifecycle
+    def reset(self) -> None:
+        """Back to the initial state, as if never ticked; coverage counts are kept."""
+        self.machine.set_state(self.spec.initial, model=self)
+        self.t = self.x = self.y = self.yaw = 0.0
+        self.dt = 0.0
+        self.raw = [0.0] * self._n_sensors
+        self.colour = [UNKNOWN] * self._n_sensors
+        self.snap = [[0.0, 0.0, 0.0, 0.0] for _ in self.spec.snapshots]
+        self.time_in_state = 0.0
+        self.ticks_in_state = 0
+        self.fired = None
+        self.ticks = 0
+        self._entered_t = 0.0
+        self._entered_tick = 0
+        self._started = False
+        for i in range(len(self.held)):
+            self.held[i] = None
+        if self.trace is not None:
+            self.trace.clear()
+
+    # called by the machine on entering any state (see compile.py)
+    def _entered(self) -> None:
+        self._entered_t = self.t
+        self._entered_tick = self.ticks
+        self.time_in_state = 0.0
+        self.ticks_in_state = 0
+        slots = self._debounce_slots.get(self.state)
+        if slots:
+            for i in slots:
+                self.held[i] = None
+
+    def _fire(self, label: str) -> None:
+        self.fired = label
+        self.coverage[label] += 1
+
+    # ---------------------------------------------------------------- the tick
+    def _read(self, obs: Observation) -> None:
+        """Copy an observation in, checking every field; raise ObservationError naming the bad one."""
+        try:
+            t = float(obs.t)
+        except (TypeError, ValueError, AttributeError):
+            raise ObservationError("t", f"expected a time in seconds, got {getattr(obs, 't', obs)!r}") from None
+        if not math.isfinite(t):
+            raise ObservationError("t", f"must be finite, got {t}")
+        if self._started and t < self.t:
+            raise ObservationError("t", f"went backwards from {self.t} to {t}")
+        ground = obs.ground
+        raw = []
+        by_name = hasattr(ground, "keys")
+        if not by_name and len(ground) != self._n_sensors:
+            raise ObservationError("ground", f"expected {self._n_sensors} readings "
+                                             f"({', '.join(self._sensors)}), got {len(ground)}")
+        for i, name in enumerate(self._sensors):
+            field = f"ground.{name}"
+            try:
+                value = ground[name] if by_name else ground[i]
+            except (KeyError, IndexError, TypeError):
+                raise ObservationError(field, f"missing; the machine reads sensors "
+                                              f"{', '.join(self._sensors)}") from None
+            if isinstance(value, bool) or not isinstance(value, (int, float)) and not hasattr(value, "__float__"):
+                raise ObservationError(field, f"expected a reading 0..1023, got {value!r}")
+            value = float(value)
+            if not 0.0 <= value <= 1023.0:  # NaN fails this too
+                raise ObservationError(field, f"expected a reading 0..1023, got {value}")
+            raw.append(value)
+        try:
+            x, y, yaw = (float(v) for v in obs.pose)
+        except (TypeError, ValueError):
+            raise ObservationError("pose", f"expected (x, y, yaw), got {obs.pose!r}") from None
+        for name, v in (("pose.x", x), ("pose.y", y), ("pose.yaw", yaw)):
+            if not math.isfinite(v):
+                raise ObservationError(name, f"must be finite, got {v}")
+        self.dt = t - self.t if self._started else 0.0
+        self.t, self.x, self.y, self.yaw = t, x, y, yaw
+        self.raw = raw
+        table = self._table
+        self.colour = [table[int(r + 0.5)] for r in raw]
+
+    def step(self, obs: Observation) -> Command:
+        """Advance one control tick and return what the motors should do until the next one."""
+        try:
+            self._read(obs)
+        except ObservationError as exc:
+            if self.spec.on_bad_input == "stop":
+                return self._stop(str(exc))
+            raise
+        if not self._started:
+            self._start()
+        self.ticks += 1
+        self.time_in_state = self.t - self._entered_t
+        self.ticks_in_state = self.ticks - self._entered_tick
+        self.fired = None
+        if self._has_transitions[self.state]:
+            self.tick()  # the transitions trigger: first transition whose guard holds fires
+        state = self.state
+        every = self._compiled.every_tick.get(state)
+        if every:
+            every(self)
+        fv, fw = self._drive[state]
+        v, w = fv(self), fw(self)
+        if not (math.isfinite(v) and math.isfinite(w)):
+            msg = f"state {state!r} computed a non-finite command v={v}, w={w}"
+            if self.spec.on_bad_input == "stop":
+                return self._stop(msg)
+            from .errors import ThymioFSMError
+            raise ThymioFSMError(msg + " (set 'on_bad_input: stop' to stop the robot instead)")
+        lim_v, lim_w = self._lim_v, self._lim_w
+        if v > lim_v:
+            v = lim_v
+        elif v < -lim_v:
+            v = -lim_v
+        if w > lim_w:
+            w = lim_w
+        elif w < -lim_w:
+            w = -lim_w
+        if self.trace is not None:
+            self.trace.append(TraceEntry(self.t, state, self.fired, v, w))
+        return Command(v, w, state, self.fired)
+
+    def _start(self) -> None:
+        """First tick: snapshots start at the first pose, and the initial state is entered."""
+        self._started = True
+        pose = [self.x, self.y, self.yaw, self.t]
+        for s in self.snap:
+            s[:] = pose
+        self._entered()
+        enter = self._compiled.on_enter_initial
+        if enter:
+            enter(self)
+
+    def _stop(self, message: str) -> Command:
+        self.faults.append(message)
+        cmd = Command(0.0, 0.0, self.state, None, message)
+        if self.trace is not None:
+            self.trace.append(TraceEntry(self.t, self.state, None, 0.0, 0.0))
+        return cmd
+
+    # ---------------------------------------------------------------- conveniences
+    def colour_of(self, sensor: str) -> str:
+        """Name of the colour a sensor read on the last tick ('unknown' when none is within tolerance)."""
+        i = self.colour[self._sensors.index(sensor)]
+        return "unknown" if i == UNKNOWN else self._colour_names[i]
+
+    def __repr__(self) -> str:
+        return f"<Controller {self.spec.name!r} state={self.state!r} t={self.t:g}>"

@@ -1,0 +1,41 @@
+"""The values a controller exchanges with a robot: observations in, commands out."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping, NamedTuple, Sequence
+
+
+@dataclass(frozen=True)
+class Observation:
+    """What the robot knows at one control tick.
+
+    ``ground`` maps sensor names to raw readings (0..1023), or lists them in the
+    machine's sensor order; ``pose`` is the odometry estimate (x m, y m, yaw rad).
+    """
+
+    t: float
+    ground: Mapping[str, float] | Sequence[float]
+    pose: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+class Command(NamedTuple):
+    """What to do until the next tick: forward speed v (m/s), turn rate w (rad/s, counter-clockwise)."""
+
+    v: float
+    w: float
+    state: str
+    fired: str | None = None  # label of the transition taken this tick, if any
+    fault: str | None = None  # set when the machine stopped the robot instead of driving it
+
+    def wheel_speeds(self, wheel_base: float) -> tuple[float, float]:
+        """(left, right) wheel speeds in m/s for a differential drive with this axle track."""
+        half = 0.5 * wheel_base * self.w
+        return self.v - half, self.v + half
+
+
+class TraceEntry(NamedTuple):
+    t: float
+    state: str
+    fired: str | None
+    v: float
+    w: float

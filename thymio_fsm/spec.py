@@ -1,0 +1,97 @@
+"""Frozen dataclasses of a behaviour definition: no I/O, no YAML, no transitions."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from .errors import Location, Problem
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    name: str
+    value: float  # SI units of its dimension
+    dimension: str | None
+    text: str  # as written (or as overridden), for show and dump
+    loc: Location
+
+
+@dataclass(frozen=True)
+class Action:
+    """``snapshot NAME``: copy the odometry pose (x, y, yaw, t) into a named snapshot (report §III)."""
+
+    kind: str
+    target: str
+    index: int
+    loc: Location
+
+    def __str__(self) -> str:
+        return f"{self.kind} {self.target}"
+
+
+@dataclass(frozen=True)
+class Debounce:
+    """A guard must hold on this many consecutive ticks, or for this long, before it fires."""
+
+    amount: float
+    unit: str  # "s" or "ticks"
+
+    def __str__(self) -> str:
+        return f"{self.amount:g} {self.unit}"
+
+
+@dataclass(frozen=True)
+class TransitionSpec:
+    source: str | None  # None for a machine-wide ('always') transition
+    dest: str
+    guard: object  # a checked tree from expr.py, of type condition
+    debounce: Debounce | None
+    actions: tuple[Action, ...]
+    loc: Location
+    label: str  # 'forward->advance' or 'always[0]->out_of_bounds'; unique within a machine
+    excepted: tuple[str, ...] = ()  # for 'always' transitions: the states they do not apply in
+    description: str = ""
+
+
+@dataclass(frozen=True)
+class StateSpec:
+    name: str
+    v: object  # checked number trees
+    w: object
+    on_enter: tuple[Action, ...]
+    on_exit: tuple[Action, ...]
+    every_tick: tuple[Action, ...]
+    transitions: tuple[TransitionSpec, ...]
+    terminal: bool
+    loc: Location
+    description: str = ""
+
+
+@dataclass(frozen=True)
+class MachineSpec:
+    name: str
+    path: str
+    sensors: tuple[str, ...]
+    colours: dict  # name -> raw value, in declaration order
+    colour_tolerance: float
+    params: dict  # name -> ParamSpec
+    snapshots: tuple[str, ...]
+    initial: str
+    states: dict  # name -> StateSpec, in declaration order
+    always: tuple[TransitionSpec, ...]
+    on_bad_input: str  # "raise" or "stop"
+    limits: dict  # {"v": max |v| in m/s, "w": max |w| in rad/s}
+    reload_state: str | None = None
+    description: str = ""
+    warnings: tuple[Problem, ...] = field(default=(), compare=False)
+
+    def transitions_from(self, state: str) -> list[TransitionSpec]:
+        """The transitions checked in ``state``, in firing order: machine-wide ones first."""
+        out = [tr for tr in self.always if state not in tr.excepted]
+        out.extend(self.states[state].transitions)
+        return out
+
+    def all_transitions(self) -> list[TransitionSpec]:
+        out = list(self.always)
+        for st in self.states.values():
+            out.extend(st.transitions)
+        return out
