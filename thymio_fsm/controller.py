@@ -138,9 +138,9 @@ class Controller:
             if self.spec.on_bad_input == "stop":
                 return self._stop(str(exc))
             raise
+        self.ticks += 1
         if not self._started:
             self._start()
-        self.ticks += 1
         self.time_in_state = self.t - self._entered_t
         self.ticks_in_state = self.ticks - self._entered_tick
         self.fired = None

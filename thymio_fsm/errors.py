@@ -1,6 +1,7 @@
 """The exception tree: every problem a user can cause says where, what, and the way out."""
 from __future__ import annotations
 
+import difflib
 from dataclasses import dataclass
 
 
@@ -61,8 +62,6 @@ class ObservationError(ThymioFSMError, ValueError):
 
 def did_you_mean(word: str, choices, kind: str) -> str:
     """The way-out part of a message: the closest known names, and the full list when it is short."""
-    import difflib
-
     choices = sorted(set(choices))
     close = difflib.get_close_matches(word, choices, n=1, cutoff=0.6)
     hint = f"did you mean {close[0]!r}? " if close else ""

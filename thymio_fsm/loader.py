@@ -8,11 +8,13 @@ from __future__ import annotations
 import math
 import os
 import re
+from dataclasses import replace
 
 from . import expr as E
 from .errors import DefinitionError, Location, Problem, did_you_mean
 from .spec import Action, Debounce, MachineSpec, ParamSpec, StateSpec, TransitionSpec
 from .units import UnitError, parse_quantity
+from .validate import validate
 from .yamlio import YMap, YScalar, YSeq, describe, read_yaml
 
 MAX_EXTENDS_DEPTH = 8
@@ -525,8 +527,6 @@ def build_spec(root, path: str, overrides: dict | None, problems: list[Problem])
 
 
 def _finish(root, path, overrides, problems) -> MachineSpec:
-    from .validate import validate
-
     spec = build_spec(root, path, overrides, problems)
     if spec is not None:
         problems.extend(validate(spec))
@@ -540,8 +540,6 @@ def _finish(root, path, overrides, problems) -> MachineSpec:
 
 
 def _with_warnings(spec: MachineSpec, warnings) -> MachineSpec:
-    from dataclasses import replace
-
     return replace(spec, warnings=tuple(sorted(warnings, key=lambda p: (p.loc.line, p.loc.col))))
 
 

@@ -100,20 +100,54 @@ def _loc(path: str, mark) -> Location:
 
 
 class _Converter:
+    """Converts a composed node graph, counting every node an alias expands to.
+
+    An alias is the same node object reached twice: it is converted once and shared, but
+    its size counts each time, so a billion-laughs document is stopped at the list that
+    would expand past MAX_NODES, without ever being expanded.
+    """
+
     def __init__(self, path: str, loader, problems: list[Problem]):
         self.path = path
         self.loader = loader
         self.problems = problems
         self.count = 0
+        self.done: dict[int, tuple[YNode, int]] = {}
+        self.active: set[int] = set()
+
+    def child(self, node, parent_loc: Location, depth: int) -> YNode:
+        cached = self.done.get(id(node))
+        if cached is not None:
+            converted, size = cached
+            self.count += size
+            if self.count > MAX_NODES:
+                raise _Abort(Problem(parent_loc, f"document too large: this expands to more than {MAX_NODES} "
+                                                 "nodes through aliases (an alias bomb?); a behaviour needs "
+                                                 "far fewer"))
+            return converted
+        if id(node) in self.active:
+            raise _Abort(Problem(parent_loc, "recursive alias: a node contains itself; nesting deeper than "
+                                             "any behaviour needs"))
+        return self.convert(node, depth)
 
     def convert(self, node, depth: int = 0) -> YNode:
         loc = _loc(self.path, node.start_mark)
+        before = self.count
         self.count += 1
         if self.count > MAX_NODES:
-            raise _Abort(Problem(loc, f"document too large: more than {MAX_NODES} nodes after expanding "
-                                      "aliases; a behaviour needs far fewer (is this an alias bomb?)"))
+            raise _Abort(Problem(loc, f"document too large: more than {MAX_NODES} nodes; "
+                                      "a behaviour needs far fewer"))
         if depth > MAX_DEPTH:
-            raise _Abort(Problem(loc, f"nesting deeper than {MAX_DEPTH} levels (or a recursive alias)"))
+            raise _Abort(Problem(loc, f"nesting deeper than {MAX_DEPTH} levels"))
+        self.active.add(id(node))
+        try:
+            out = self._convert(node, loc, depth)
+        finally:
+            self.active.discard(id(node))
+        self.done[id(node)] = (out, self.count - before)
+        return out
+
+    def _convert(self, node, loc: Location, depth: int) -> YNode:
         if isinstance(node, yaml.ScalarNode):
             if node.tag not in _SCALAR_TAGS:
                 raise _Abort(Problem(loc, f"tag {node.tag!r} is not allowed; use plain strings, numbers, "
@@ -126,7 +160,7 @@ class _Converter:
         if isinstance(node, yaml.SequenceNode):
             if node.tag != "tag:yaml.org,2002:seq":
                 raise _Abort(Problem(loc, f"tag {node.tag!r} is not allowed on a list"))
-            return YSeq([self.convert(n, depth + 1) for n in node.value], loc)
+            return YSeq([self.child(n, loc, depth + 1) for n in node.value], loc)
         if isinstance(node, yaml.MappingNode):
             if node.tag != "tag:yaml.org,2002:map":
                 raise _Abort(Problem(loc, f"tag {node.tag!r} is not allowed on a mapping"))
@@ -136,9 +170,7 @@ class _Converter:
                 if key_node.tag == "tag:yaml.org,2002:merge":
                     raise _Abort(Problem(key_loc, "YAML merge keys ('<<') are not supported; "
                                                   "use 'extends:' to build on another machine"))
-                if not isinstance(key_node, yaml.ScalarNode) or key_node.tag not in (
-                        "tag:yaml.org,2002:str", "tag:yaml.org,2002:int", "tag:yaml.org,2002:float",
-                        "tag:yaml.org,2002:bool", "tag:yaml.org,2002:null"):
+                if not isinstance(key_node, yaml.ScalarNode) or key_node.tag not in _SCALAR_TAGS:
                     self.problems.append(Problem(key_loc, "a key must be a plain name"))
                     continue
                 key = key_node.value  # the text as written: keys are names, never numbers or booleans
@@ -149,7 +181,7 @@ class _Converter:
                         key_loc, f"duplicate key {key!r} (first defined at line {first.line}); "
                                  "remove one of them"))
                     continue
-                out.items[key] = (key_loc, self.convert(value_node, depth + 1))
+                out.items[key] = (key_loc, self.child(value_node, key_loc, depth + 1))
             return out
         raise _Abort(Problem(loc, "unsupported YAML node"))  # pragma: no cover
 

@@ -1,0 +1,29 @@
+"""Shared fixtures and the named hypothesis profiles (ci, dev, soak)."""
+from __future__ import annotations
+
+import os
+import pathlib
+
+import pytest
+from hypothesis import HealthCheck, settings
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+MACHINES = ROOT / "machines"
+
+settings.register_profile("ci", max_examples=60, deadline=None, derandomize=True,
+                          suppress_health_check=[HealthCheck.too_slow])
+settings.register_profile("dev", max_examples=200, deadline=None,
+                          suppress_health_check=[HealthCheck.too_slow])
+settings.register_profile("soak", max_examples=2500, deadline=None,
+                          suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+
+@pytest.fixture
+def machine_file(tmp_path):
+    """Write YAML text to a file and return its path."""
+    def write(text: str, name: str = "m.yaml") -> pathlib.Path:
+        path = tmp_path / name
+        path.write_text(text)
+        return path
+    return write

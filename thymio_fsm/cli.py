@@ -1,0 +1,152 @@
+"""The ``thymio-fsm`` command; the only part of the library that prints.
+
+Subcommands from other packages (the simulator's ``run`` and ``stress``) plug in through
+the ``thymio_fsm.commands`` entry-point group, so this package never imports them.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+from . import expr as E
+from .errors import DefinitionError, ThymioFSMError
+
+
+def parse_sets(items) -> dict:
+    """``['exit_speed=0.1', 'turn_angle=100 deg']`` -> dict; exits with a message on a malformed item."""
+    out = {}
+    for item in items or ():
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip() or not value.strip():
+            raise SystemExit(f"thymio-fsm: error: --set takes NAME=VALUE (like exit_speed=0.1), got {item!r}")
+        out[name.strip()] = value.strip()
+    return out
+
+
+def _load_spec(path, sets):
+    from .loader import load_spec
+    return load_spec(path, parse_sets(sets))
+
+
+def cmd_validate(args) -> int:
+    status = 0
+    for path in args.files:
+        try:
+            spec = _load_spec(path, None)
+        except DefinitionError as exc:
+            print(str(exc), file=sys.stderr)
+            status = 1
+            continue
+        for w in spec.warnings:
+            print(str(w), file=sys.stderr)
+        if not args.quiet:
+            print(f"{path}: ok ({len(spec.states)} states, {len(spec.all_transitions())} transitions"
+                  + (f", {len(spec.warnings)} warnings" if spec.warnings else "") + ")")
+    return status
+
+
+def cmd_show(args) -> int:
+    from . import codegen
+
+    spec = _load_spec(args.file, args.set)
+    print(f"machine {spec.name}  ({spec.path})")
+    if spec.description:
+        print(f"  {spec.description}")
+    print(f"sensors: {', '.join(spec.sensors)}")
+    print("colours: " + ", ".join(f"{k}={v}" for k, v in spec.colours.items())
+          + f"  (tolerance {spec.colour_tolerance:g})")
+    print("params:")
+    for p in spec.params.values():
+        print(f"  {p.name:<18} = {p.value:<12.6g} {p.dimension or ''}   ({p.text})")
+    print(f"snapshots: {', '.join(spec.snapshots) or '-'}")
+    print(f"initial: {spec.initial}    on_bad_input: {spec.on_bad_input}")
+    print("states:")
+    for name, st in spec.states.items():
+        print(f"  {name}{'  [terminal]' if st.terminal else ''}: drive v={E.to_text(st.v)}, w={E.to_text(st.w)}")
+        for label, acts in (("on_enter", st.on_enter), ("on_exit", st.on_exit), ("every_tick", st.every_tick)):
+            if acts:
+                print(f"      {label}: {', '.join(map(str, acts))}")
+        for tr in spec.transitions_from(name):
+            extra = f" for {tr.debounce}" if tr.debounce else ""
+            do = f"  do: {', '.join(map(str, tr.actions))}" if tr.actions else ""
+            print(f"      -> {tr.dest:<14} when {E.to_text(tr.guard)}{extra}{do}   [{tr.label}]")
+            if args.source:
+                print(f"           python: {codegen.source(tr.guard)}")
+    for w in spec.warnings:
+        print(str(w), file=sys.stderr)
+    return 0
+
+
+def cmd_diagram(args) -> int:
+    from . import diagram
+
+    spec = _load_spec(args.file, args.set)
+    print(diagram.mermaid(spec) if args.format == "mermaid" else diagram.dot(spec), end="")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="thymio-fsm", description="YAML state machines for ground-sensor robots.")
+    from . import __version__
+    parser.add_argument("--version", action="version", version=f"thymio-fsm {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+
+    p = sub.add_parser("validate", help="check machine files; problems as path:line:col", description=
+                       "Check machine files. Prints every problem as path:line:col: message; exit 1 on any error.")
+    p.add_argument("files", nargs="+", metavar="FILE")
+    p.add_argument("-q", "--quiet", action="store_true", help="print only problems")
+    p.set_defaults(func=cmd_validate)
+
+    p = sub.add_parser("show", help="states, transitions and resolved params", description=
+                       "Print a machine's resolved params, states and transitions in firing order.")
+    p.add_argument("file", metavar="FILE")
+    p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a param (repeatable)")
+    p.add_argument("--source", action="store_true", help="also print the Python each guard compiles to")
+    p.set_defaults(func=cmd_show)
+
+    p = sub.add_parser("diagram", help="Mermaid or dot diagram of a machine", description=
+                       "Print a state diagram: Mermaid (renders on GitHub) or Graphviz dot.")
+    p.add_argument("file", metavar="FILE")
+    p.add_argument("--format", choices=("mermaid", "dot"), default="mermaid")
+    p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a param (repeatable)")
+    p.set_defaults(func=cmd_diagram)
+
+    _plugins(sub)
+    return parser
+
+
+def _plugins(sub) -> None:
+    from importlib.metadata import entry_points
+
+    for ep in sorted(entry_points(group="thymio_fsm.commands"), key=lambda e: e.name):
+        try:
+            register = ep.load()
+        except Exception as exc:  # a broken plugin must not take the core commands down
+            sub.add_parser(ep.name, help=f"(unavailable: {exc})")
+            continue
+        register(sub)
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except DefinitionError as exc:
+        print(str(exc), file=sys.stderr)
+        return 1
+    except (ThymioFSMError, OSError) as exc:
+        print(f"thymio-fsm: error: {exc}", file=sys.stderr)
+        return 1
+    except BrokenPipeError:  # output piped into head or less and closed early
+        import os
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
+    except KeyboardInterrupt:
+        print("thymio-fsm: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
