@@ -1,0 +1,104 @@
+"""The runtime contract: bad observations never become a silent motor command."""
+from __future__ import annotations
+
+import math
+
+import pytest
+
+import thymio_fsm
+from thymio_fsm import Command, Observation, ObservationError
+from tests.conftest import MACHINES
+
+GOOD = {"left": 862, "right": 862}
+
+
+@pytest.fixture
+def ctrl():
+    return thymio_fsm.load(MACHINES / "square_track.yaml")
+
+
+@pytest.mark.parametrize("observation, field", [
+    (Observation(0, {"left": 862}), "ground.right"),
+    (Observation(0, {"left": math.nan, "right": 862}), "ground.left"),
+    (Observation(0, {"left": 862, "right": 1024}), "ground.right"),
+    (Observation(0, {"left": -1, "right": 862}), "ground.left"),
+    (Observation(0, {"left": "blue", "right": 862}), "ground.left"),
+    (Observation(0, {"left": True, "right": 862}), "ground.left"),
+    (Observation(0, [862]), "ground"),
+    (Observation(math.nan, GOOD), "t"),
+    (Observation(0, GOOD, (0.0, math.inf, 0.0)), "pose.y"),
+    (Observation(0, GOOD, (0.0, 0.0)), "pose"),
+])
+def test_bad_observation_raises_naming_the_field(ctrl, observation, field):
+    with pytest.raises(ObservationError) as info:
+        ctrl.step(observation)
+    assert info.value.field == field
+    assert field in str(info.value)
+
+
+def test_time_going_backwards_is_an_error(ctrl):
+    ctrl.step(Observation(1.0, GOOD))
+    with pytest.raises(ObservationError, match="backwards"):
+        ctrl.step(Observation(0.5, GOOD))
+
+
+def test_on_bad_input_stop_gives_a_stop_command_and_records_the_fault(tmp_path):
+    path = tmp_path / "m.yaml"
+    path.write_text(f"extends: {MACHINES / 'square_track.yaml'}\non_bad_input: stop\n")
+    ctrl = thymio_fsm.load(path)
+    ctrl.step(Observation(0, GOOD))
+    cmd = ctrl.step(Observation(0.1, {"left": math.nan, "right": 862}))
+    assert (cmd.v, cmd.w) == (0.0, 0.0) and "ground.left" in cmd.fault
+    assert ctrl.faults == [cmd.fault]
+    assert ctrl.step(Observation(0.2, GOOD)).fault is None, "the machine goes on once input is good again"
+
+
+def test_non_finite_drive_is_a_fault_not_a_command():
+    ctrl = thymio_fsm.loads("states:\n  s:\n    drive: {v: 1 / (raw(left) - 862)}\n    terminal: true\n")
+    assert ctrl.step(Observation(0, {"left": 900, "right": 900})).v == pytest.approx(1 / 38)
+    with pytest.raises(thymio_fsm.ThymioFSMError, match="non-finite"):
+        ctrl.step(Observation(0.1, {"left": 862, "right": 900}))
+
+
+def test_commands_are_clipped_to_the_declared_limits():
+    ctrl = thymio_fsm.loads("limits: {v: 0.1 m/s, w: 1 rad/s}\nstates:\n  s:\n    drive: {v: 5, w: -5}\n"
+                            "    terminal: true\n")
+    cmd = ctrl.step(Observation(0, GOOD))
+    assert (cmd.v, cmd.w) == (0.1, -1.0)
+
+
+def test_ground_may_be_a_sequence_in_sensor_order(ctrl):
+    assert ctrl.step(Observation(0, [862, 1023])).state == "forward"
+    assert ctrl.colour_of("right") == "floor"
+
+
+def test_wheel_speeds_of_a_command():
+    left, right = Command(0.1, 1.0, "s").wheel_speeds(0.094)
+    assert (left, right) == pytest.approx((0.1 - 0.047, 0.1 + 0.047))
+
+
+def test_reset_returns_to_the_initial_state_and_the_trace_records_ticks():
+    ctrl = thymio_fsm.load(MACHINES / "square_track.yaml", trace=True)
+    ctrl.step(Observation(0, GOOD))
+    ctrl.step(Observation(0.1, {"left": 730, "right": 730}))
+    assert [e.state for e in ctrl.trace] == ["forward", "advance"]
+    assert ctrl.trace[1].fired == "forward->advance"
+    ctrl.reset()
+    assert ctrl.state == "seek" and ctrl.trace == []
+    assert ctrl.step(Observation(0, GOOD)).state == "forward", "time may restart after a reset"
+
+
+def test_machine_is_a_real_transitions_machine_users_can_extend(ctrl):
+    from transitions import Machine
+
+    assert isinstance(ctrl.machine, Machine)
+    entered = []
+    ctrl.machine.get_state("advance").add_callback("enter", lambda: entered.append("advance"))
+    ctrl.step(Observation(0, GOOD))
+    ctrl.step(Observation(0.1, {"left": 730, "right": 862}))
+    assert entered == ["advance"]
+
+
+def test_unknown_backend_is_an_error():
+    with pytest.raises(ValueError, match="backends are"):
+        thymio_fsm.load(MACHINES / "square_track.yaml", backend="quantum")

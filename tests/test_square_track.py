@@ -1,0 +1,187 @@
+"""square_track driven by hand-written sensor sequences through every declared transition.
+
+The pose is integrated from the controller's own commands (exact unicycle kinematics at
+10 Hz), so the odometry guards (0.2 m advance, 90 deg turn, 20 deg and 0.3 rad turns)
+are met the way a robot would meet them. Each command is checked against the report.
+"""
+from __future__ import annotations
+
+import math
+
+import pytest
+
+import thymio_fsm
+from thymio_fsm import Observation
+from tests.conftest import MACHINES
+
+BLUE, RED, FLOOR = 862, 730, 1023
+DT = 0.1
+
+
+class ScriptedRobot:
+    """Feeds scripted readings; moves by the last command, like a robot between two ticks."""
+
+    def __init__(self, machine="square_track.yaml", **overrides):
+        self.ctrl = thymio_fsm.load(MACHINES / machine, overrides=overrides)
+        self.t = 0.0
+        self.x = self.y = self.yaw = 0.0
+        self.cmd = None
+        self.history = []
+
+    def tick(self, left, right):
+        if self.cmd is not None:
+            v, w = self.cmd.v, self.cmd.w
+            if abs(w) < 1e-12:
+                self.x += v * DT * math.cos(self.yaw)
+                self.y += v * DT * math.sin(self.yaw)
+            else:
+                self.x += v / w * (math.sin(self.yaw + w * DT) - math.sin(self.yaw))
+                self.y -= v / w * (math.cos(self.yaw + w * DT) - math.cos(self.yaw))
+                self.yaw += w * DT
+            self.t += DT
+        self.cmd = self.ctrl.step(Observation(self.t, {"left": left, "right": right}, (self.x, self.y, self.yaw)))
+        self.history.append(self.cmd)
+        return self.cmd
+
+    def until(self, state, left, right, max_ticks=400):
+        for _ in range(max_ticks):
+            if self.tick(left, right).state == state:
+                return self.cmd
+        raise AssertionError(f"never reached {state!r}; stuck in {self.cmd.state!r}")
+
+    def hold(self, left, right, ticks):
+        for _ in range(ticks):
+            self.tick(left, right)
+        return self.cmd
+
+
+P = thymio_fsm.load_spec(MACHINES / "square_track.yaml").params
+
+
+def param(name):
+    return P[name].value
+
+
+def test_lap_corner_and_exit_follow_the_report():
+    r = ScriptedRobot()
+    assert r.tick(FLOOR, FLOOR).state == "seek"  # safety net not armed before the track is seen
+    assert r.tick(BLUE, BLUE).fired == "seek->forward"
+    cmd = r.hold(BLUE, BLUE, 5)
+    assert (cmd.v, cmd.w) == (param("cruise_speed"), 0.0), "report §II: straight ahead on blue"
+    last_blue_x = r.x
+    assert r.tick(RED, BLUE).fired == "forward->advance"
+    cmd = r.until("turn", RED, RED)
+    assert cmd.fired == "advance->turn"
+    # report §III: the turn starts once 0.2 m past the last all-blue snapshot
+    assert r.x - last_blue_x >= param("advance")
+    assert r.x - last_blue_x < param("advance") + param("cruise_speed") * DT + 1e-9
+    assert (cmd.v, cmd.w) == (0.0, param("turn_rate")), "turns counter-clockwise in place"
+    cmd = r.until("exit", RED, RED)
+    assert cmd.fired == "turn->exit"
+    # report §III: cos(yaw - yaw at snapshot) <= 0 -> 90 deg; the landed turn lands on it
+    assert math.degrees(r.yaw) == pytest.approx(90.0, abs=0.06)
+    assert (cmd.v, cmd.w) == (param("exit_speed"), 0.0), "report §IV: leave the red square at 0.01 m/s"
+    # report §IV: left reaches blue first -> rotate counter-clockwise, and back the other way
+    assert r.tick(BLUE, RED).fired == "exit->correct_ccw" and r.cmd.w == param("align_rate")
+    assert r.tick(RED, BLUE).fired == "correct_ccw->correct_cw" and r.cmd.w == -param("align_rate")
+    assert r.tick(BLUE, RED).fired == "correct_cw->correct_ccw"
+    assert r.tick(BLUE, BLUE).state == "correct_ccw", "one both-blue reading is not yet confident"
+    assert r.tick(BLUE, BLUE).fired == "correct_ccw->forward"
+    assert (r.cmd.v, r.cmd.w) == (param("cruise_speed"), 0.0)
+
+
+def _to_exit(r):
+    r.tick(BLUE, BLUE)
+    r.tick(RED, RED)
+    r.until("exit", RED, RED)
+
+
+def test_alignment_falls_back_to_the_20_degree_turn():
+    r = ScriptedRobot()
+    _to_exit(r)
+    r.tick(BLUE, RED)
+    assert r.cmd.state == "correct_ccw"
+    # report §IV: when the correction cannot work, fall back to a 20 degree turn
+    cmd = r.until("fallback_ccw", BLUE, RED)
+    assert cmd.fired == "correct_ccw->fallback_ccw"
+    yaw0 = r.yaw
+    cmd = r.until("exit", BLUE, RED)
+    assert cmd.fired == "fallback_ccw->exit"
+    assert math.degrees(r.yaw - yaw0) == pytest.approx(20.0, abs=math.degrees(param("turn_rate") * DT) + 1e-6)
+
+    assert r.tick(RED, BLUE).fired == "exit->correct_cw"
+    assert r.tick(FLOOR, BLUE).fired == "correct_cw->fallback_cw"
+    yaw0 = r.yaw
+    cmd = r.until("exit", BLUE, BLUE)
+    assert cmd.fired == "fallback_cw->exit" and r.yaw < yaw0 - math.radians(20) + 1e-9
+
+
+def test_exit_with_a_sensor_on_the_floor_turns_away_from_it():
+    r = ScriptedRobot()
+    _to_exit(r)
+    assert r.tick(FLOOR, RED).fired == "exit->fallback_cw"
+    r.until("exit", RED, RED)
+    assert r.tick(RED, FLOOR).fired == "exit->fallback_ccw"
+    r.until("exit", RED, RED)
+    assert r.hold(BLUE, BLUE, 2).fired == "exit->forward"
+
+
+def test_corrections_return_to_the_exit_when_both_sensors_are_back_on_red():
+    r = ScriptedRobot()
+    _to_exit(r)
+    r.tick(BLUE, RED)
+    assert r.tick(RED, RED).fired == "correct_ccw->exit"
+    r.tick(RED, BLUE)
+    assert r.tick(RED, RED).fired == "correct_cw->exit"
+    r.tick(RED, BLUE)
+    r.tick(BLUE, BLUE)
+    assert r.tick(BLUE, BLUE).fired == "correct_cw->forward"
+
+
+def test_safety_net_turns_0_3_rad_ccw_again_and_again():
+    r = ScriptedRobot()
+    r.hold(BLUE, BLUE, 3)
+    cmd = r.tick(FLOOR, FLOOR)
+    assert cmd.fired == "always->out_of_bounds" and (cmd.v, cmd.w) == (0.0, param("floor_turn_rate"))
+    yaw0 = r.yaw
+    cmd = r.until("out_of_bounds", FLOOR, FLOOR)  # already there: wait for the re-entry
+    while cmd.fired != "out_of_bounds->out_of_bounds":
+        cmd = r.tick(FLOOR, FLOOR)
+    first_turn = r.yaw - yaw0
+    assert param("floor_turn") <= first_turn < param("floor_turn") + param("floor_turn_rate") * DT + 1e-9
+    while cmd.fired != "out_of_bounds->forward":
+        cmd = r.tick(BLUE, FLOOR)
+    assert cmd.state == "forward"
+
+
+def test_start_in_a_red_square_advances_from_the_start_pose():
+    r = ScriptedRobot()
+    assert r.tick(RED, RED).fired == "seek->advance"
+
+
+def test_every_declared_transition_was_exercised():
+    """Runs every scenario above on one shared coverage count: each declared transition fires."""
+    coverage = {}
+    for scenario in (test_lap_corner_and_exit_follow_the_report, test_alignment_falls_back_to_the_20_degree_turn,
+                     test_exit_with_a_sensor_on_the_floor_turns_away_from_it,
+                     test_corrections_return_to_the_exit_when_both_sensors_are_back_on_red,
+                     test_safety_net_turns_0_3_rad_ccw_again_and_again,
+                     test_start_in_a_red_square_advances_from_the_start_pose):
+        robots = []
+        original = ScriptedRobot.__init__
+
+        def spy(self, *a, **k):
+            original(self, *a, **k)
+            robots.append(self)
+        ScriptedRobot.__init__ = spy
+        try:
+            scenario()
+        finally:
+            ScriptedRobot.__init__ = original
+        for r in robots:
+            for label, n in r.ctrl.coverage.items():
+                coverage[label] = coverage.get(label, 0) + n
+    declared = {tr.label for tr in thymio_fsm.load_spec(MACHINES / "square_track.yaml").all_transitions()}
+    missing = declared - set(coverage)
+    assert not missing, f"never fired: {sorted(missing)}"
+    assert len(declared) == 23
