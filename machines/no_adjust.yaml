@@ -1,12 +1,14 @@
 # yaml-language-server: $schema=../thymio_fsm/schema/machine.schema.json
-# Report §IV, "without our adjustment ideas": the exit corrections and the 20 degree fallback
-# are removed; the robot just creeps out until both sensors read blue. The report saw no more
-# than 6-7 good laps before the turn errors piled up. The §V floor safety net stays.
+# Report §IV, "without our adjustment ideas": the exit alignment and the 20 degree fallback
+# are removed; the robot just creeps out of the red square until both sensors read blue.
+# The report saw no more than 6-7 good laps before the turn errors piled up. The §V floor
+# safety net stays.
 extends: square_track.yaml
 name: no_adjust
 params:
+  align_gain: null
   align_rate: null
-  align_timeout: null
+  align_time: null
   fallback_turn: null
 snapshots: [lane_end, turn_start, floor_start]
 states:
@@ -15,7 +17,8 @@ states:
       - to: forward
         when: left == blue and right == blue
         for: 2 ticks
-  correct_ccw: null
-  correct_cw: null
+  back_up: null
+  align: null
+  leave: null
   fallback_ccw: null
   fallback_cw: null

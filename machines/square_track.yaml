@@ -25,8 +25,10 @@ params:
   period: 0.1 s                 # the control period this machine is tuned for (Thymio sensors: 10 Hz)
   min_turn_rate: 0.02 rad/s     # landing never stalls: the last tick turns at least this fast
   exit_speed: 0.01 m/s          # report §IV: leave the red square "extremely slowly"
-  align_rate: 0.2 rad/s         # rotation while the sensors disagree at the exit; slow, so noise cannot end it early
-  align_timeout: 4 s            # correcting longer than this means it cannot work: fall back (report §IV)
+  align_gain: 0.005 rad/s       # per count of raw(left) - raw(right): the exit alignment's servo gain
+  align_rate: 0.3 rad/s         # fastest alignment rotation
+  align_time: 3 s               # how long the robot stands on the edge aligning
+  align_creep: 1 mm/s           # creep while aligning: with point sensors the edge keeps re-triggering the rotation
   fallback_turn: 20 deg         # report §IV: the assurance turn
   floor_turn: 0.3 rad           # report §V: each safety-net turn
   floor_turn_rate: 0.5 rad/s
@@ -87,18 +89,16 @@ states:
         when: cos(yaw - turn_start.yaw) <= cos(turn_angle - turn_tolerance)
 
   exit:
-    description: Report §IV - creep out of the red square so the two sensors' edge crossings can be told apart.
+    description: Report §IV - creep out of the red square towards the blue lane.
     drive: {v: exit_speed, w: 0}
     transitions:
-      # departure: 'for: 2 ticks' asks for a confident both-blue; one noisy reading at the edge is not enough
-      - to: forward
-        when: left == blue and right == blue
-        for: 2 ticks
-      # report §IV: the left sensor reached blue first -> the robot faces clockwise of the lane -> rotate ccw
-      - to: correct_ccw
-        when: left == blue and right != blue
-      - to: correct_cw
-        when: right == blue and left != blue
+      # the alignment needs the sensors to meet the red-to-blue edge; if the turn ended with a
+      # sensor already on blue (the robot entered the corner off-centre), back up first
+      - to: back_up
+        when: ticks_in_state <= 1 and (left == blue or right == blue)
+      # report §IV: the first sensor to reach blue tells the heading error; stop there and align
+      - to: align
+        when: left == blue or right == blue
       # report §IV fallback: a sensor on the floor means alignment cannot work; turn 20 deg away from it
       - to: fallback_cw
         when: left == floor
@@ -107,34 +107,52 @@ states:
         when: right == floor
         do: [snapshot fallback_start]
 
-  correct_ccw:
-    description: Report §IV - rotate counter-clockwise towards alignment while creeping out.
-    drive: {v: exit_speed, w: align_rate}
+  back_up:
+    description: Departure from the report - reverse slowly until both sensors are back on red.
+    drive: {v: -exit_speed, w: 0}
     transitions:
-      - to: forward
-        when: left == blue and right == blue
-        for: 2 ticks
-      - to: correct_cw
-        when: right == blue and left != blue
+      # 1 s more once both read red: 1 cm of room, so the next tick's creep cannot reach blue at once
       - to: exit
-        when: left != blue and right != blue
+        when: left == red and right == red
+        for: 1 s
+
+  align:
+    description: Report §IV - rotate clockwise or counter-clockwise, according to which sensor reads bluer.
+    # Departure: the report rotates at a fixed rate until both sensors read blue. With reading
+    # noise sigma 10, a 2 deg heading error moves the two readings apart by about as much as the
+    # noise, and a fixed-rate rotation started by one noisy reading goes the wrong way. Here the
+    # robot stops on the edge and rotates in proportion to raw(left) - raw(right): the two
+    # footprints straddle the edge, so the difference is zero exactly when the robot is square
+    # to it, and the slow rotation averages the noise over align_time.
+    drive:
+      v: align_creep
+      w: clamp(align_gain * (raw(left) - raw(right)), -align_rate, align_rate)
+    transitions:
+      - to: leave
+        when: time_in_state >= align_time
+      - to: fallback_cw
+        when: left == floor
+        do: [snapshot fallback_start]
       - to: fallback_ccw
-        when: time_in_state > align_timeout or right == floor
+        when: right == floor
         do: [snapshot fallback_start]
 
-  correct_cw:
-    description: Report §IV - rotate clockwise towards alignment while creeping out.
-    drive: {v: exit_speed, w: -align_rate}
+  leave:
+    description: Report §IV - once aligned, creep on; both sensors on blue -> forward as usual.
+    drive: {v: exit_speed, w: 0}
     transitions:
+      # departure: 'for: 2 ticks' asks for a confident both-blue; one noisy reading at the edge is not enough
       - to: forward
         when: left == blue and right == blue
         for: 2 ticks
-      - to: correct_ccw
-        when: left == blue and right != blue
-      - to: exit
-        when: left != blue and right != blue
+      - to: align
+        when: (left == blue and right == red) or (left == red and right == blue)
+        for: 2 ticks
       - to: fallback_cw
-        when: time_in_state > align_timeout or left == floor
+        when: left == floor
+        do: [snapshot fallback_start]
+      - to: fallback_ccw
+        when: right == floor
         do: [snapshot fallback_start]
 
   fallback_ccw:

@@ -86,17 +86,21 @@ def _resolve_extends(root, path, problems, chain):
         return None
     items = dict(root.items)
     del items["extends"]
-    return merge(base, YMap(items, root.loc))
+    return merge(base, YMap(items, root.loc), problems)
 
 
-def merge(base: YMap, child: YMap) -> YMap:
+def merge(base: YMap, child: YMap, problems: list[Problem]) -> YMap:
     """Child keys win; mappings merge key by key; ``null`` removes an inherited key; lists are replaced."""
     out = dict(base.items)
     for key, (kloc, value) in child.items.items():
-        if isinstance(value, YScalar) and value.value is None and key in out:
-            del out[key]
+        if isinstance(value, YScalar) and value.value is None:
+            if key in out:
+                del out[key]
+            else:
+                problems.append(Problem(kloc, f"'{key}: null' removes an inherited key, but the base has no "
+                                              f"{key!r}; " + did_you_mean(key, out, "inherited keys here")))
         elif isinstance(value, YMap) and key in out and isinstance(out[key][1], YMap):
-            out[key] = (kloc, merge(out[key][1], value))
+            out[key] = (kloc, merge(out[key][1], value, problems))
         else:
             out[key] = (kloc, value)
     return YMap(out, child.loc if child.loc else base.loc)

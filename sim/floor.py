@@ -1,0 +1,84 @@
+"""How a ground sensor reads the floor: a footprint over the painted raster, plus noise."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .robot import RobotProfile
+from .track import Track
+
+
+def gaussian_kernel(sigma: float, window: float, resolution: float) -> np.ndarray:
+    """1-D normalised Gaussian weights at raster resolution, truncated to the window (Enki: 2 cm, 0.4 cm)."""
+    half = int(round(window / 2 / resolution))
+    offsets = np.arange(-half, half + 1) * resolution
+    k = np.exp(-0.5 * (offsets / sigma) ** 2)
+    return k / k.sum()
+
+
+def blurred(track: Track, sigma: float, window: float) -> np.ndarray:
+    """The raster as a footprint sensor sees it: a separable Gaussian average over a square window.
+
+    Averaging a linear sensor over its footprint is a convolution, so it is done once per track
+    here rather than 81 samples per reading (Enki samples 9 x 9 points; this is the same weight
+    function sampled at the raster's resolution). Outside the raster is floor.
+    """
+    key = ("blur", sigma, window)
+    if key not in track._cache:
+        k = gaussian_kernel(sigma, window, track.resolution)
+        h = len(k) // 2
+        padded = np.pad(track.raster.astype(np.float64), h, constant_values=track.floor_value)
+        rows = np.zeros((padded.shape[0], track.raster.shape[1]))
+        for i, wgt in enumerate(k):  # along x
+            rows += wgt * padded[:, i:i + track.raster.shape[1]]
+        out = np.zeros(track.raster.shape)
+        for i, wgt in enumerate(k):  # along y
+            out += wgt * rows[i:i + track.raster.shape[0], :]
+        track._cache[key] = out.astype(np.float32)
+    return track._cache[key]
+
+
+class GroundSensors:
+    """Reads every ground sensor of a robot at a pose: footprint, Gaussian noise, rounding, clipping."""
+
+    def __init__(self, track: Track, robot: RobotProfile, noise_scale: float = 1.0):
+        self.track = track
+        self.robot = robot
+        image = (blurred(track, robot.footprint_sigma, robot.footprint_window)
+                 if robot.footprint == "gaussian" else track.raster)
+        self.image = image
+        self._rows, self._cols = image.shape
+        self._flat = memoryview(np.ascontiguousarray(image).reshape(-1))  # fast scalar reads
+        self._x0, self._y0 = track.origin
+        self._inv_res = 1.0 / track.resolution
+        self._floor = track.floor_value
+        self.noise = robot.sensor_noise * noise_scale
+        self.offsets = [(s.x, s.y) for s in robot.sensors]
+
+    def clean(self, x: float, y: float, yaw: float) -> list[float]:
+        """Noise-free footprint values of every sensor at the pose."""
+        c, s = math.cos(yaw), math.sin(yaw)
+        out = []
+        rows, cols, flat = self._rows, self._cols, self._flat
+        for bx, by in self.offsets:
+            wx = x + c * bx - s * by
+            wy = y + s * bx + c * by
+            fj = (wx - self._x0) * self._inv_res
+            fi = (wy - self._y0) * self._inv_res
+            if 0.0 <= fi < rows and 0.0 <= fj < cols:
+                out.append(flat[int(fi) * cols + int(fj)])
+            else:
+                out.append(self._floor)
+        return out
+
+    def read(self, x: float, y: float, yaw: float, gauss) -> tuple[int, ...]:
+        """Readings as the robot reports them: ints in 0..1023. ``gauss()`` gives one N(0, 1) draw."""
+        noise = self.noise
+        out = []
+        for v in self.clean(x, y, yaw):
+            if noise:
+                v += noise * gauss()
+            r = int(math.floor(v + 0.5))
+            out.append(0 if r < 0 else 1023 if r > 1023 else r)
+        return tuple(out)

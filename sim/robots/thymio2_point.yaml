@@ -1,0 +1,24 @@
+# Thymio II as the report ran it in CoppeliaSim: point ground sensors, no reading noise; wheels as Enki.
+name: thymio2_point
+wheel_base: 9.4 cm                 # Enki Thymio2.cpp
+max_wheel_speed: 16.6 cm/s         # motor target 500 x 0.332 mm/s
+ground_sensors:                    # index 0 = left (Enki, ros-aseba URDF)
+  - {name: left, x: 7.2 cm, y: 1.15 cm}
+  - {name: right, x: 7.2 cm, y: -1.15 cm}
+footprint: point                   # CoppeliaSim and Webots read a single ray
+footprint_sigma: 0.4 cm
+footprint_window: 2 cm
+sensor_noise: 0                    # CoppeliaSim adds none unless asked
+sensor_rate: 10                    # Hz, the prox event rate of the firmware
+wheel_noise: 0.027                 # Enki DifferentialWheeled: uniform +-2.7 % per wheel per step
+odometry: commanded                # the robot believes its wheels turn as commanded
+outline:                           # Enki hull: front arc of radius 8 cm spanning y = +-5.5 cm, flat back at x = -3 cm
+  - [-3 cm, -5.5 cm]
+  - [5.81 cm, -5.5 cm]
+  - [7.0 cm, -3.9 cm]
+  - [7.7 cm, -2.0 cm]
+  - [8.0 cm, 0 cm]
+  - [7.7 cm, 2.0 cm]
+  - [7.0 cm, 3.9 cm]
+  - [5.81 cm, 5.5 cm]
+  - [-3 cm, 5.5 cm]
