@@ -1,3 +1,141 @@
-"""Placeholder replaced below."""
-def register_run(sub):
-    pass
+"""``thymio-fsm run``: one simulated run of a machine, with its lap table, plot and trace."""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+
+
+def parse_start(text: str) -> tuple[float, float, float]:
+    """'x,y,yaw' in metres and radians; yaw may end in 'deg'."""
+    parts = [p.strip() for p in text.split(",")]
+    if len(parts) != 3:
+        raise argparse.ArgumentTypeError(f"--start takes x,y,yaw (like -0.3,-0.5,0 or 0,0,90deg), got {text!r}")
+    try:
+        x, y = float(parts[0]), float(parts[1])
+        yaw = math.radians(float(parts[2][:-3])) if parts[2].endswith("deg") else float(parts[2])
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--start takes numbers x,y,yaw, got {text!r}") from None
+    if not all(map(math.isfinite, (x, y, yaw))):
+        raise argparse.ArgumentTypeError(f"--start must be finite, got {text!r}")
+    return x, y, yaw
+
+
+def positive(kind):
+    def conv(text):
+        try:
+            v = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
+        if not v > 0:
+            raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+        return v
+    return conv
+
+
+def non_negative(text):
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}") from None
+    if not v >= 0:
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}")
+    return v
+
+
+def add_world_options(p) -> None:
+    p.add_argument("--track", default="square", help="built-in track name or track YAML (default: square)")
+    p.add_argument("--robot", default="thymio2",
+                   help="built-in robot profile or profile YAML (default: thymio2, Enki-like; "
+                        "thymio2_point: CoppeliaSim-like point sensors, no reading noise)")
+    p.add_argument("--noise", type=non_negative, default=1.0, help="multiply the profile's noise (default 1)")
+    p.add_argument("--motor-lag", type=int, default=0, choices=range(0, 6), metavar="TICKS",
+                   help="control ticks between a command and its effect (default 0)")
+    p.add_argument("--control-rate", type=positive(float), default=10.0, help="Hz (default 10)")
+
+
+def config_from(args):
+    from .run import SimConfig
+    return SimConfig(control_rate=args.control_rate, motor_lag=args.motor_lag, noise=args.noise)
+
+
+def replay_line(machine, args_like, seed, start) -> str:
+    """The exact command that replays a run: printed with every counterexample."""
+    sets = "".join(f" --set {k}={v}" for k, v in (getattr(args_like, "overrides", None) or {}).items())
+    return (f"thymio-fsm run {machine} --seed {seed} --start {start[0]:.6g},{start[1]:.6g},{start[2]:.6g}"
+            f"{sets}")
+
+
+def cmd_run(args) -> int:
+    import thymio_fsm
+    from thymio_fsm.cli import parse_sets
+
+    from .robot import load_robot
+    from .run import simulate
+    from .track import load_track
+
+    overrides = parse_sets(args.set)
+    ctrl = thymio_fsm.load(args.machine, overrides)
+    track = load_track(args.track)
+    robot = load_robot(args.robot)
+    progress, bar = None, None
+    if not args.json and sys.stderr.isatty():
+        from tqdm import tqdm
+        bar = tqdm(total=round(args.max_time), unit="sim s", delay=2.0, leave=False, file=sys.stderr)
+
+        def progress(t):
+            bar.n = int(t)
+            bar.refresh()
+    try:
+        run = simulate(ctrl, track, robot, seed=args.seed, start=args.start, laps=args.laps,
+                       max_time=args.max_time, config=config_from(args), progress=progress)
+    finally:
+        if bar is not None:
+            bar.close()
+    if args.plot:
+        from .plot import plot_run
+        plot_run(run, args.plot)
+    if args.trace:
+        from .traceio import write_trace
+        write_trace(run.trace, args.trace)
+    if args.json:
+        print(json.dumps(run.summary))
+        return 0
+    w = track.lane_width
+    print(f"{ctrl.spec.name} on {track.name} with {robot.name}, seed {args.seed}, start "
+          f"({run.start[0]:.3f}, {run.start[1]:.3f}, {math.degrees(run.start[2]):.1f} deg)")
+    print(f"{'lap':>4} {'time s':>8} {'good':>5}   max |offset| per lane (cm), limit {100 * w / 6:.1f}")
+    for lap in run.laps:
+        offs = "  ".join(f"{100 * m:5.1f}" if math.isfinite(m) else "  n/a" for m in lap.max_offset)
+        print(f"{lap.index + 1:>4} {lap.time:>8.1f} {'yes' if lap.good else 'NO':>5}   {offs}")
+    s = run.summary
+    print(f"{s['good_laps']}/{s['laps']} good laps ({100 * s['good_fraction']:.0f} %), longest good streak "
+          f"{s['longest_good_streak']}, {s['off_track_s']:.1f} s off the track, {s['sim_time_s']:.0f} s simulated "
+          f"in {s['wall_time_s']:.2f} s")
+    if args.plot:
+        print(f"plot: {args.plot}")
+    if args.trace:
+        print(f"trace: {args.trace}")
+    return 0
+
+
+def register_run(sub) -> None:
+    p = sub.add_parser("run", help="simulate a machine on a track; lap table, plot, trace", description=
+                       "Simulate one robot running MACHINE until --laps laps or --max-time seconds.")
+    p.add_argument("machine", metavar="MACHINE")
+    add_world_options(p)
+    p.add_argument("--laps", type=positive(int), default=10, help="stop after this many laps (default 10)")
+    p.add_argument("--max-time", type=positive(float), default=1800.0, help="simulated seconds (default 1800)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--start", type=parse_start, default=None, metavar="X,Y,YAW",
+                   help="start pose in metres and radians (or e.g. 90deg); default: the track's")
+    p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a machine param (repeatable)")
+    p.add_argument("--plot", metavar="PNG", help="draw the trajectory over the track")
+    p.add_argument("--trace", metavar="CSV", help="write every tick: t, true pose, odometry, readings, state, command")
+    p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    p.set_defaults(func=cmd_run)
+
+
+__all__ = ["register_run", "parse_start", "replay_line"]

@@ -81,12 +81,21 @@ def test_lap_corner_and_exit_follow_the_report():
     # report §III: cos(yaw - yaw at snapshot) <= 0 -> 90 deg; the landed turn lands on it
     assert math.degrees(r.yaw) == pytest.approx(90.0, abs=0.06)
     assert (cmd.v, cmd.w) == (param("exit_speed"), 0.0), "report §IV: leave the red square at 0.01 m/s"
-    # report §IV: left reaches blue first -> rotate counter-clockwise, and back the other way
-    assert r.tick(BLUE, RED).fired == "exit->correct_ccw" and r.cmd.w == param("align_rate")
-    assert r.tick(RED, BLUE).fired == "correct_ccw->correct_cw" and r.cmd.w == -param("align_rate")
-    assert r.tick(BLUE, RED).fired == "correct_cw->correct_ccw"
-    assert r.tick(BLUE, BLUE).state == "correct_ccw", "one both-blue reading is not yet confident"
-    assert r.tick(BLUE, BLUE).fired == "correct_ccw->forward"
+    r.hold(RED, RED, 3)
+    # report §IV: left reaches blue first -> the robot faces clockwise of the lane -> rotate ccw
+    cmd = r.tick(BLUE, 800)
+    assert cmd.fired == "exit->align" and cmd.w == pytest.approx(min(param("align_rate"), param("align_gain") * 62))
+    assert r.tick(790, BLUE).w < 0, "right bluer -> rotate clockwise"
+    assert r.tick(BLUE, BLUE).w == 0.0, "equal readings: square to the edge, no rotation"
+    cmd = r.until("leave", BLUE, BLUE)
+    assert cmd.fired == "align->leave" and r.ctrl.time_in_state == 0.0
+    assert (cmd.v, cmd.w) == (param("exit_speed"), 0.0)
+    # a clear disagreement while leaving sends it back to align
+    r.tick(BLUE, RED)
+    assert r.tick(BLUE, RED).fired == "leave->align"
+    r.until("leave", BLUE, BLUE)
+    assert r.tick(BLUE, BLUE).state == "leave", "one both-blue reading is not yet confident"
+    assert r.tick(BLUE, BLUE).fired == "leave->forward"
     assert (r.cmd.v, r.cmd.w) == (param("cruise_speed"), 0.0)
 
 
@@ -94,48 +103,51 @@ def _to_exit(r):
     r.tick(BLUE, BLUE)
     r.tick(RED, RED)
     r.until("exit", RED, RED)
+    r.tick(RED, RED)
 
 
-def test_alignment_falls_back_to_the_20_degree_turn():
+def test_a_turn_that_ends_on_blue_backs_up_first():
     r = ScriptedRobot()
-    _to_exit(r)
-    r.tick(BLUE, RED)
-    assert r.cmd.state == "correct_ccw"
-    # report §IV: when the correction cannot work, fall back to a 20 degree turn
-    cmd = r.until("fallback_ccw", BLUE, RED)
-    assert cmd.fired == "correct_ccw->fallback_ccw"
-    yaw0 = r.yaw
-    cmd = r.until("exit", BLUE, RED)
-    assert cmd.fired == "fallback_ccw->exit"
-    assert math.degrees(r.yaw - yaw0) == pytest.approx(20.0, abs=math.degrees(param("turn_rate") * DT) + 1e-6)
-
-    assert r.tick(RED, BLUE).fired == "exit->correct_cw"
-    assert r.tick(FLOOR, BLUE).fired == "correct_cw->fallback_cw"
-    yaw0 = r.yaw
-    cmd = r.until("exit", BLUE, BLUE)
-    assert cmd.fired == "fallback_cw->exit" and r.yaw < yaw0 - math.radians(20) + 1e-9
-
-
-def test_exit_with_a_sensor_on_the_floor_turns_away_from_it():
-    r = ScriptedRobot()
-    _to_exit(r)
-    assert r.tick(FLOOR, RED).fired == "exit->fallback_cw"
-    r.until("exit", RED, RED)
-    assert r.tick(RED, FLOOR).fired == "exit->fallback_ccw"
-    r.until("exit", RED, RED)
-    assert r.hold(BLUE, BLUE, 2).fired == "exit->forward"
-
-
-def test_corrections_return_to_the_exit_when_both_sensors_are_back_on_red():
-    r = ScriptedRobot()
-    _to_exit(r)
-    r.tick(BLUE, RED)
-    assert r.tick(RED, RED).fired == "correct_ccw->exit"
-    r.tick(RED, BLUE)
-    assert r.tick(RED, RED).fired == "correct_cw->exit"
-    r.tick(RED, BLUE)
     r.tick(BLUE, BLUE)
-    assert r.tick(BLUE, BLUE).fired == "correct_cw->forward"
+    r.tick(RED, RED)
+    r.until("exit", RED, RED)
+    cmd = r.tick(BLUE, RED)
+    assert cmd.fired == "exit->back_up" and cmd.v == -param("exit_speed")
+    r.hold(RED, RED, 5)
+    assert r.cmd.state == "back_up", "keeps reversing for a second once both read red"
+    assert r.until("exit", RED, RED).fired == "back_up->exit"
+
+
+def test_floor_under_a_sensor_falls_back_to_the_20_degree_turn():
+    r = ScriptedRobot()
+    _to_exit(r)
+    # report §IV: when the alignment cannot work, a 20 degree turn, away from the sensor off the track
+    assert r.tick(FLOOR, RED).fired == "exit->fallback_cw"
+    yaw0 = r.yaw
+    cmd = r.until("exit", RED, RED)
+    assert cmd.fired == "fallback_cw->exit"
+    assert math.degrees(yaw0 - r.yaw) == pytest.approx(20.0, abs=math.degrees(param("turn_rate") * DT) + 1e-6)
+    r.tick(RED, RED)
+    assert r.tick(RED, FLOOR).fired == "exit->fallback_ccw"
+    yaw0 = r.yaw
+    assert r.until("exit", RED, RED).fired == "fallback_ccw->exit" and r.yaw > yaw0 + math.radians(20) - 1e-9
+    r.tick(RED, RED)
+    r.tick(BLUE, RED)
+    assert r.tick(FLOOR, BLUE).fired == "align->fallback_cw"
+    r.until("exit", RED, RED)
+    r.tick(RED, RED)
+    r.tick(RED, BLUE)
+    assert r.tick(BLUE, FLOOR).fired == "align->fallback_ccw"
+    r.until("exit", RED, RED)
+    r.tick(RED, RED)
+    r.tick(BLUE, BLUE)
+    r.until("leave", BLUE, BLUE)
+    assert r.tick(FLOOR, BLUE).fired == "leave->fallback_cw"
+    r.until("exit", RED, RED)
+    r.tick(RED, RED)
+    r.tick(BLUE, BLUE)
+    r.until("leave", BLUE, BLUE)
+    assert r.tick(BLUE, FLOOR).fired == "leave->fallback_ccw"
 
 
 def test_safety_net_turns_0_3_rad_ccw_again_and_again():
@@ -162,9 +174,8 @@ def test_start_in_a_red_square_advances_from_the_start_pose():
 def test_every_declared_transition_was_exercised():
     """Runs every scenario above on one shared coverage count: each declared transition fires."""
     coverage = {}
-    for scenario in (test_lap_corner_and_exit_follow_the_report, test_alignment_falls_back_to_the_20_degree_turn,
-                     test_exit_with_a_sensor_on_the_floor_turns_away_from_it,
-                     test_corrections_return_to_the_exit_when_both_sensors_are_back_on_red,
+    for scenario in (test_lap_corner_and_exit_follow_the_report, test_a_turn_that_ends_on_blue_backs_up_first,
+                     test_floor_under_a_sensor_falls_back_to_the_20_degree_turn,
                      test_safety_net_turns_0_3_rad_ccw_again_and_again,
                      test_start_in_a_red_square_advances_from_the_start_pose):
         robots = []
@@ -184,4 +195,4 @@ def test_every_declared_transition_was_exercised():
     declared = {tr.label for tr in thymio_fsm.load_spec(MACHINES / "square_track.yaml").all_transitions()}
     missing = declared - set(coverage)
     assert not missing, f"never fired: {sorted(missing)}"
-    assert len(declared) == 23
+    assert len(declared) == 22
