@@ -9,6 +9,7 @@ params:
   align_gain: null
   align_rate: null
   align_time: null
+  align_creep: null
   fallback_turn: null
 snapshots: [lane_end, turn_start, floor_start]
 states:

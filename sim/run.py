@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import time
+from math import cos, sin
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -48,6 +49,14 @@ class _Noise:
             self._u, self._ui = self.rng.uniform(-1.0, 1.0, self.block).tolist(), 0
         self._ui += 1
         return self._u[self._ui - 1]
+
+    def uniforms(self, n: int) -> list:
+        """The next n uniform draws in [-1, 1), in the same order as n calls of uniform()."""
+        i = self._ui
+        if i + n <= len(self._u):
+            self._ui = i + n
+            return self._u[i:i + n]
+        return [self.uniform() for _ in range(n)]
 
 
 @dataclass
@@ -133,14 +142,36 @@ def simulate(ctrl, track: Track, robot: RobotProfile, *, seed: int = 0, start=No
             left, right = pending.pop(0)
         if not measured:  # what the robot believes: its commands, one exact arc
             ox, oy, oyaw = arc(ox, oy, oyaw, left, right, base, period)
-        for _ in range(n_sub):
-            tl = left * (1.0 + wheel_noise * noise.uniform()) if wheel_noise else left
-            tr = right * (1.0 + wheel_noise * noise.uniform()) if wheel_noise else right
-            x, y, yaw = arc(x, y, yaw, tl, tr, base, sub_dt)
-            if measured:
-                ml = tl * (1.0 + odo_noise * noise.gauss()) if odo_noise else tl
-                mr = tr * (1.0 + odo_noise * noise.gauss()) if odo_noise else tr
-                ox, oy, oyaw = arc(ox, oy, oyaw, ml, mr, base, sub_dt)
+        if measured or not wheel_noise:
+            for _ in range(n_sub):
+                tl = left * (1.0 + wheel_noise * noise.uniform()) if wheel_noise else left
+                tr = right * (1.0 + wheel_noise * noise.uniform()) if wheel_noise else right
+                x, y, yaw = arc(x, y, yaw, tl, tr, base, sub_dt)
+                if measured:
+                    ml = tl * (1.0 + odo_noise * noise.gauss()) if odo_noise else tl
+                    mr = tr * (1.0 + odo_noise * noise.gauss()) if odo_noise else tr
+                    ox, oy, oyaw = arc(ox, oy, oyaw, ml, mr, base, sub_dt)
+        else:  # the hot path: the same arithmetic as arc(), inlined over the physics steps
+            u = noise.uniforms(2 * n_sub)
+            s0, c0 = sin(yaw), cos(yaw)
+            for i in range(0, 2 * n_sub, 2):
+                tl = left * (1.0 + wheel_noise * u[i])
+                tr = right * (1.0 + wheel_noise * u[i + 1])
+                v = 0.5 * (tl + tr)
+                dth = (tr - tl) / base * sub_dt
+                if -1e-9 < dth < 1e-9:
+                    mid = yaw + 0.5 * dth
+                    x += v * sub_dt * cos(mid)
+                    y += v * sub_dt * sin(mid)
+                    yaw += dth
+                    s0, c0 = sin(yaw), cos(yaw)
+                else:
+                    r = v * sub_dt / dth
+                    yaw += dth
+                    s1, c1 = sin(yaw), cos(yaw)
+                    x += r * (s1 - s0)
+                    y -= r * (c1 - c0)
+                    s0, c0 = s1, c1
     wall = time.perf_counter() - wall0
     trace = Trace(np.array(T), np.array(X), np.array(Y), np.array(YAW), np.array(OD), np.array(RD, dtype=np.int16),
                   ST, FI, np.array(V), np.array(W), tuple(ctrl.spec.sensors))
