@@ -102,3 +102,24 @@ def test_machine_is_a_real_transitions_machine_users_can_extend(ctrl):
 def test_unknown_backend_is_an_error():
     with pytest.raises(ValueError, match="backends are"):
         thymio_fsm.load(MACHINES / "square_track.yaml", backend="quantum")
+
+
+@pytest.mark.parametrize("ground", [(True, 862), (862, math.nan), [862, 2000], (862.0, -0.5)])
+def test_fast_path_rejects_what_the_full_check_rejects(ctrl, ground):
+    with pytest.raises(ObservationError):
+        ctrl.step(Observation(0.0, ground, (0.0, 0.0, 0.0)))
+
+
+def test_numpy_values_are_accepted_and_give_the_same_command(ctrl):
+    import numpy as np
+    a = ctrl.step(Observation(np.float64(0.0), np.array([862, 730], dtype=np.int16),
+                              (np.float32(0.0), 0.0, np.float64(0.0))))
+    ctrl.reset()
+    b = ctrl.step(Observation(0.0, (862, 730), (0.0, 0.0, 0.0)))
+    assert a == b
+
+
+def test_fast_path_catches_time_going_backwards(ctrl):
+    ctrl.step(Observation(1.0, (862, 862), (0.0, 0.0, 0.0)))
+    with pytest.raises(ObservationError, match="backwards"):
+        ctrl.step(Observation(0.5, (862, 862), (0.0, 0.0, 0.0)))

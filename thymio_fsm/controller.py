@@ -43,6 +43,7 @@ class Controller:
         self._lim_v = spec.limits["v"]
         self._lim_w = spec.limits["w"]
         self._drive = self._compiled.drive
+        self._every_tick = self._compiled.every_tick
         self._has_transitions = {n: bool(spec.transitions_from(n)) for n in spec.states}
         self.held: list = []
         self.coverage: Counter = Counter()
@@ -89,7 +90,34 @@ class Controller:
 
     # ---------------------------------------------------------------- the tick
     def _read(self, obs: Observation) -> None:
-        """Copy an observation in, checking every field; raise ObservationError naming the bad one."""
+        """Copy an observation in, checking every field; raise ObservationError naming the bad one.
+
+        The fast path takes the common shape (a tuple or list of int/float readings, a float
+        pose) and checks the same things as the full path below: types, range, NaN, finiteness
+        and time order. Anything else goes to the full path, which names the bad field.
+        """
+        g = obs.ground
+        pose = obs.pose
+        t = obs.t
+        if (type(g) is tuple or type(g) is list) and len(g) == self._n_sensors and len(pose) == 3:
+            for v in g:
+                tv = type(v)
+                if not ((tv is int or tv is float) and 0.0 <= v <= 1023.0):
+                    break
+            else:
+                x, y, yaw = pose
+                if (type(t) is float or type(t) is int) and type(x) is float and type(y) is float \
+                        and type(yaw) is float and t - t == 0.0 and x - x == 0.0 and y - y == 0.0 \
+                        and yaw - yaw == 0.0 and (t >= self.t or not self._started):
+                    self.dt = t - self.t if self._started else 0.0
+                    self.t, self.x, self.y, self.yaw = t, x, y, yaw
+                    self.raw = g
+                    table = self._table
+                    self.colour = [table[int(r + 0.5)] for r in g]
+                    return
+        self._read_checked(obs)
+
+    def _read_checked(self, obs: Observation) -> None:
         try:
             t = float(obs.t)
         except (TypeError, ValueError, AttributeError):
@@ -147,12 +175,12 @@ class Controller:
         if self._has_transitions[self.state]:
             self.tick()  # the transitions trigger: first transition whose guard holds fires
         state = self.state
-        every = self._compiled.every_tick.get(state)
-        if every:
+        every = self._every_tick.get(state)
+        if every is not None:
             every(self)
         fv, fw = self._drive[state]
         v, w = fv(self), fw(self)
-        if not (math.isfinite(v) and math.isfinite(w)):
+        if v - v != 0.0 or w - w != 0.0:  # NaN or infinite
             msg = f"state {state!r} computed a non-finite command v={v}, w={w}"
             if self.spec.on_bad_input == "stop":
                 return self._stop(msg)

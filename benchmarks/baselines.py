@@ -1,0 +1,301 @@
+"""Hand-written versions of machines/square_track.yaml: the baselines the benchmarks compare with.
+
+Both implement the YAML's behaviour by hand, tick for tick: the same colour classification,
+guards in the same order, the same debouncing and snapshots, the same drive formulas. The
+benchmark checks that they produce the same states and commands as the compiled machine on
+the whole recorded sequence before it times anything.
+"""
+from __future__ import annotations
+
+import math
+
+from transitions import Machine
+
+BLUE, RED, GREEN, FLOOR, UNKNOWN = 0, 1, 2, 3, -1
+
+
+def classify_table(colours=(862, 730, 672, 1023), tolerance=50.0):
+    table = []
+    for raw in range(1024):
+        best, best_d = UNKNOWN, None
+        for i, v in enumerate(colours):
+            d = abs(raw - v)
+            if d <= tolerance and (best_d is None or d < best_d):
+                best, best_d = i, d
+        table.append(best)
+    return table
+
+
+def wrap(a):
+    r = math.fmod(a + math.pi, 2.0 * math.pi)
+    if r <= 0.0:
+        r += 2.0 * math.pi
+    return r - math.pi
+
+
+def clamp(v, lo, hi):
+    return min(max(v, lo), hi)
+
+
+class PlainController:
+    """square_track as a plain if/elif chain."""
+
+    def __init__(self, p: dict):
+        self.p = p
+        self.table = classify_table()
+        self.cos_stop = math.cos(p["turn_angle"] - p["turn_tolerance"])
+        self.reset()
+
+    def reset(self):
+        self.state = "seek"
+        self.started = False
+        self.ticks = 0
+        self.entered_t = 0.0
+        self.entered_tick = 0
+        self.lane_end = self.turn_start = self.fallback_start = self.floor_start = None
+        self.held_back_up = None  # time the back-up guard started holding
+        self.held_leave_fwd = None  # ticks the leave->forward guard has held
+        self.held_leave_align = None
+
+    def _enter(self, state, t):
+        self.state = state
+        self.entered_t = t
+        self.entered_tick = self.ticks
+        if state == "back_up":
+            self.held_back_up = None
+        elif state == "leave":
+            self.held_leave_fwd = self.held_leave_align = None
+
+    def step(self, t, raw_left, raw_right, x, y, yaw):
+        p = self.p
+        self.ticks += 1
+        pose = (x, y, yaw, t)
+        if not self.started:
+            self.started = True
+            self.lane_end = self.turn_start = self.fallback_start = self.floor_start = pose
+            self.entered_t, self.entered_tick = t, self.ticks
+        L = self.table[int(raw_left + 0.5)]
+        R = self.table[int(raw_right + 0.5)]
+        tis = t - self.entered_t
+        kis = self.ticks - self.entered_tick
+        s = self.state
+        dest = None
+        if s != "seek" and s != "out_of_bounds" and L == FLOOR and R == FLOOR:
+            dest, self.floor_start = "out_of_bounds", pose
+        elif s == "seek":
+            if L == RED or R == RED:
+                dest, self.lane_end = "advance", pose
+            elif L == BLUE or R == BLUE:
+                dest = "forward"
+        elif s == "forward":
+            if L == RED or R == RED:
+                dest = "advance"
+        elif s == "advance":
+            if max(abs(x - self.lane_end[0]), abs(y - self.lane_end[1])) >= p["advance"]:
+                dest, self.turn_start = "turn", pose
+        elif s == "turn":
+            if math.cos(yaw - self.turn_start[2]) <= self.cos_stop:
+                dest = "exit"
+        elif s == "exit":
+            if kis <= 1 and (L == BLUE or R == BLUE):
+                dest = "back_up"
+            elif L == BLUE or R == BLUE:
+                dest = "align"
+            elif L == FLOOR:
+                dest, self.fallback_start = "fallback_cw", pose
+            elif R == FLOOR:
+                dest, self.fallback_start = "fallback_ccw", pose
+        elif s == "back_up":
+            if L == RED and R == RED:
+                if self.held_back_up is None:
+                    self.held_back_up = t
+                if t - self.held_back_up >= 1.0 - 1e-9:
+                    dest = "exit"
+            else:
+                self.held_back_up = None
+        elif s == "align":
+            if tis >= p["align_time"]:
+                dest = "leave"
+            elif L == FLOOR:
+                dest, self.fallback_start = "fallback_cw", pose
+            elif R == FLOOR:
+                dest, self.fallback_start = "fallback_ccw", pose
+        elif s == "leave":
+            if L == BLUE and R == BLUE:
+                self.held_leave_fwd = (self.held_leave_fwd or 0) + 1
+            else:
+                self.held_leave_fwd = None
+            if self.held_leave_fwd and self.held_leave_fwd >= 2:
+                dest = "forward"
+            else:
+                if (L == BLUE and R == RED) or (L == RED and R == BLUE):
+                    self.held_leave_align = (self.held_leave_align or 0) + 1
+                else:
+                    self.held_leave_align = None
+                if self.held_leave_align and self.held_leave_align >= 2:
+                    dest = "align"
+                elif L == FLOOR:
+                    dest, self.fallback_start = "fallback_cw", pose
+                elif R == FLOOR:
+                    dest, self.fallback_start = "fallback_ccw", pose
+        elif s == "fallback_ccw":
+            if wrap(yaw - self.fallback_start[2]) >= p["fallback_turn"]:
+                dest = "exit"
+        elif s == "fallback_cw":
+            if wrap(yaw - self.fallback_start[2]) <= -p["fallback_turn"]:
+                dest = "exit"
+        elif s == "out_of_bounds":
+            turned = wrap(yaw - self.floor_start[2])
+            if turned >= p["floor_turn"] and L == FLOOR and R == FLOOR:
+                dest, self.floor_start = "out_of_bounds", pose
+            elif turned >= p["floor_turn"]:
+                dest = "forward"
+        if dest is not None:
+            self._enter(dest, t)
+            s = dest
+        if s == "forward":
+            self.lane_end = pose
+        return s, *self.drive(s, raw_left, raw_right, yaw)
+
+    def drive(self, s, raw_left, raw_right, yaw):
+        p = self.p
+        if s in ("seek", "forward", "advance"):
+            return p["cruise_speed"], 0.0
+        if s == "turn":
+            w = clamp((p["turn_angle"] - wrap(yaw - self.turn_start[2])) / p["period"], p["min_turn_rate"],
+                      p["turn_rate"])
+            return 0.0, w
+        if s in ("exit", "leave"):
+            return p["exit_speed"], 0.0
+        if s == "back_up":
+            return -p["exit_speed"], 0.0
+        if s == "align":
+            return p["align_creep"], clamp(p["align_gain"] * (raw_left - raw_right), -p["align_rate"],
+                                           p["align_rate"])
+        if s == "fallback_ccw":
+            return 0.0, p["turn_rate"]
+        if s == "fallback_cw":
+            return 0.0, -p["turn_rate"]
+        return 0.0, p["floor_turn_rate"]  # out_of_bounds
+
+
+class TransitionsModel:
+    """square_track as a hand-written transitions Machine: one 'tick' trigger, conditions by name."""
+
+    STATES = ["seek", "forward", "advance", "turn", "exit", "back_up", "align", "leave", "fallback_ccw",
+              "fallback_cw", "out_of_bounds"]
+
+    def __init__(self, p: dict):
+        self.p = p
+        self.table = classify_table()
+        self.cos_stop = math.cos(p["turn_angle"] - p["turn_tolerance"])
+        exits = ["forward", "advance", "turn", "exit", "back_up", "align", "leave", "fallback_ccw", "fallback_cw"]
+        T = []
+        for s in exits:
+            T.append(dict(trigger="tick", source=s, dest="out_of_bounds", conditions="both_floor",
+                          before="snap_floor_start"))
+            T.extend(self._own(s))
+        T.extend(self._own("seek"))
+        T.extend(self._own("out_of_bounds"))
+        self.machine = Machine(model=self, states=self.STATES, transitions=T, initial="seek",
+                               auto_transitions=False, after_state_change="entered")
+        self.reset()
+
+    @staticmethod
+    def _own(s):
+        t = lambda dest, cond, before=None: dict(trigger="tick", source=s, dest=dest, conditions=cond,
+                                                 **({"before": before} if before else {}))
+        return {
+            "seek": [t("advance", "any_red", "snap_lane_end"), t("forward", "any_blue")],
+            "forward": [t("advance", "any_red")],
+            "advance": [t("turn", "advanced", "snap_turn_start")],
+            "turn": [t("exit", "turned_enough")],
+            "exit": [t("back_up", "blue_at_start"), t("align", "any_blue"),
+                     t("fallback_cw", "left_floor", "snap_fallback_start"),
+                     t("fallback_ccw", "right_floor", "snap_fallback_start")],
+            "back_up": [t("exit", "both_red_1s")],
+            "align": [t("leave", "aligned_long_enough"), t("fallback_cw", "left_floor", "snap_fallback_start"),
+                      t("fallback_ccw", "right_floor", "snap_fallback_start")],
+            "leave": [t("forward", "both_blue_2"), t("align", "disagree_2"),
+                      t("fallback_cw", "left_floor", "snap_fallback_start"),
+                      t("fallback_ccw", "right_floor", "snap_fallback_start")],
+            "fallback_ccw": [t("exit", "fallback_ccw_done")],
+            "fallback_cw": [t("exit", "fallback_cw_done")],
+            "out_of_bounds": [t("out_of_bounds", "floor_turn_still_off", "snap_floor_start"),
+                              t("forward", "floor_turn_done")],
+        }[s]
+
+    def reset(self):
+        self.machine.set_state("seek", model=self)
+        self.started = False
+        self.ticks = 0
+        self.entered_t = 0.0
+        self.entered_tick = 0
+        self.h_back_up = self.h_fwd = self.h_align = None
+
+    def entered(self):
+        self.entered_t, self.entered_tick = self.t, self.ticks
+        self.h_back_up = self.h_fwd = self.h_align = None
+
+    # snapshots
+    def snap_lane_end(self): self.lane_end = self.pose
+    def snap_turn_start(self): self.turn_start = self.pose
+    def snap_fallback_start(self): self.fallback_start = self.pose
+    def snap_floor_start(self): self.floor_start = self.pose
+
+    # conditions
+    def both_floor(self): return self.L == FLOOR and self.R == FLOOR
+    def any_red(self): return self.L == RED or self.R == RED
+    def any_blue(self): return self.L == BLUE or self.R == BLUE
+    def advanced(self):
+        return max(abs(self.x - self.lane_end[0]), abs(self.y - self.lane_end[1])) >= self.p["advance"]
+    def turned_enough(self): return math.cos(self.yaw - self.turn_start[2]) <= self.cos_stop
+    def blue_at_start(self): return self.kis <= 1 and (self.L == BLUE or self.R == BLUE)
+    def left_floor(self): return self.L == FLOOR
+    def right_floor(self): return self.R == FLOOR
+    def aligned_long_enough(self): return self.tis >= self.p["align_time"]
+
+    def both_red_1s(self):
+        if self.L == RED and self.R == RED:
+            if self.h_back_up is None:
+                self.h_back_up = self.t
+            return self.t - self.h_back_up >= 1.0 - 1e-9
+        self.h_back_up = None
+        return False
+
+    def both_blue_2(self):
+        if self.L == BLUE and self.R == BLUE:
+            self.h_fwd = (self.h_fwd or 0) + 1
+            return self.h_fwd >= 2
+        self.h_fwd = None
+        return False
+
+    def disagree_2(self):
+        if (self.L == BLUE and self.R == RED) or (self.L == RED and self.R == BLUE):
+            self.h_align = (self.h_align or 0) + 1
+            return self.h_align >= 2
+        self.h_align = None
+        return False
+
+    def fallback_ccw_done(self): return wrap(self.yaw - self.fallback_start[2]) >= self.p["fallback_turn"]
+    def fallback_cw_done(self): return wrap(self.yaw - self.fallback_start[2]) <= -self.p["fallback_turn"]
+    def floor_turn_done(self): return wrap(self.yaw - self.floor_start[2]) >= self.p["floor_turn"]
+    def floor_turn_still_off(self): return self.floor_turn_done() and self.both_floor()
+
+    def step(self, t, raw_left, raw_right, x, y, yaw):
+        self.ticks += 1
+        self.t, self.x, self.y, self.yaw = t, x, y, yaw
+        self.pose = (x, y, yaw, t)
+        if not self.started:
+            self.started = True
+            self.lane_end = self.turn_start = self.fallback_start = self.floor_start = self.pose
+            self.entered_t, self.entered_tick = t, self.ticks
+        self.L = self.table[int(raw_left + 0.5)]
+        self.R = self.table[int(raw_right + 0.5)]
+        self.tis = t - self.entered_t
+        self.kis = self.ticks - self.entered_tick
+        self.tick()
+        s = self.state
+        if s == "forward":
+            self.lane_end = self.pose
+        return s, *PlainController.drive(self, s, raw_left, raw_right, yaw)

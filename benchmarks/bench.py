@@ -1,0 +1,241 @@
+"""Speed of the controller and the simulator, beside hand-written baselines, in one run.
+
+    python benchmarks/bench.py            # prints the table and writes docs/benchmarks.md
+    python benchmarks/bench.py --quick    # fewer ticks, for a smoke run
+
+Every figure is a ratio against a baseline timed in the same process, minutes apart at most:
+the machines are shared and noisy, so absolute times from another day mean little.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import platform
+import statistics
+import sys
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+sys.path.insert(0, HERE)
+sys.path.insert(0, ROOT)
+
+import numpy as np  # noqa: E402
+
+import thymio_fsm  # noqa: E402
+from baselines import PlainController, TransitionsModel  # noqa: E402
+from sim.robot import load_robot  # noqa: E402
+from sim.run import SimConfig, simulate  # noqa: E402
+from sim.track import load_track  # noqa: E402
+from thymio_fsm import Observation  # noqa: E402
+
+MACHINE = os.path.join(ROOT, "machines", "square_track.yaml")
+# closed-loop runs whose observations make the benchmark sequence: ordinary laps, plus starts
+# and noise that visit the rare states (back-up, fallbacks, safety net)
+SEGMENTS = [
+    dict(seed=1, start=None, noise=1.0),
+    dict(seed=2, start=(0.0, 0.0, 1.0), noise=2.0),
+    dict(seed=3, start=(0.5, -0.5, math.radians(200)), noise=3.0),
+    dict(seed=4, start=(0.0, -0.5, -math.pi / 2), noise=2.0),
+    dict(seed=5, start=(-0.5, 0.1, math.radians(160)), noise=3.0),
+]
+
+
+def record_sequence(n_ticks: int):
+    """Observation segments from closed-loop sim runs: [(t, left, right, x, y, yaw), ...] per segment."""
+    track, robot = load_track("square"), load_robot("thymio2")
+    ctrl = thymio_fsm.load(MACHINE)
+    segs, total = [], 0
+    per = n_ticks // len(SEGMENTS)
+    for seg in SEGMENTS:
+        run = simulate(ctrl, track, robot, seed=seg["seed"], start=seg["start"], laps=10_000,
+                       max_time=per / 10.0 - 0.1, config=SimConfig(noise=seg["noise"]))
+        tr = run.trace
+        rows = [(float(tr.t[i]), int(tr.readings[i, 0]), int(tr.readings[i, 1]), *map(float, tr.odom[i]))
+                for i in range(len(tr.t))]
+        segs.append(rows)
+        total += len(rows)
+    return segs
+
+
+def params():
+    spec = thymio_fsm.load_spec(MACHINE)
+    return {k: p.value for k, p in spec.params.items()}
+
+
+def run_plain(cls, segs):
+    impl = cls(params())
+    out = []
+    for rows in segs:
+        impl.reset()
+        for r in rows:
+            out.append(impl.step(*r))
+    return out
+
+
+def run_fsm(segs, backend="transitions"):
+    ctrl = thymio_fsm.load(MACHINE, backend=backend)
+    out = []
+    for rows in segs:
+        ctrl.reset()
+        for t, a, b, x, y, yaw in rows:
+            c = ctrl.step(Observation(t, (a, b), (x, y, yaw)))
+            out.append((c.state, c.v, c.w))
+    return out
+
+
+def check_same(name, ref, got):
+    assert len(ref) == len(got), (name, len(ref), len(got))
+    for i, (a, b) in enumerate(zip(ref, got)):
+        if a[0] != b[0] or abs(a[1] - b[1]) > 1e-12 or abs(a[2] - b[2]) > 1e-12:
+            raise SystemExit(f"{name} differs from the compiled machine at tick {i}: {b} vs {a}")
+
+
+def time_loop(make, segs, repeats):
+    """Median seconds per tick of impl.step over the whole sequence (inputs pre-built)."""
+    best = []
+    n = sum(len(s) for s in segs)
+    for _ in range(repeats):
+        step, reset, args = make()
+        t0 = time.perf_counter()
+        for rows in args:
+            reset()
+            for a in rows:
+                step(*a)
+        best.append((time.perf_counter() - t0) / n)
+    return statistics.median(best)
+
+
+def tick_costs(segs, repeats):
+    fsm_obs = [[(Observation(t, (a, b), (x, y, yaw)),) for t, a, b, x, y, yaw in rows] for rows in segs]
+
+    def plain():
+        impl = PlainController(params())
+        return impl.step, impl.reset, segs
+
+    def handwritten_transitions():
+        impl = TransitionsModel(params())
+        return impl.step, impl.reset, segs
+
+    def bare():
+        def step(*a):
+            return None
+        return step, (lambda: None), segs
+
+    def ours(backend):
+        def make():
+            ctrl = thymio_fsm.load(MACHINE, backend=backend)
+            return ctrl.step, ctrl.reset, fsm_obs
+        return make
+
+    rows = {"loop and call only": time_loop(bare, segs, repeats),
+            "plain Python by hand": time_loop(plain, segs, repeats),
+            "transitions Machine by hand": time_loop(handwritten_transitions, segs, repeats)}
+    for backend in thymio_fsm.BACKENDS:
+        rows[f"thymio_fsm backend={backend}"] = time_loop(ours(backend), segs, repeats)
+    return rows
+
+
+def sim_speed(sim_seconds):
+    """Simulated seconds per wall second for one robot, and the controller's share of the time."""
+    track, robot = load_track("square"), load_robot("thymio2")
+    ctrl = thymio_fsm.load(MACHINE)
+    simulate(ctrl, track, robot, seed=0, laps=1)  # warm: blurred floor cached, code paths loaded
+    full = simulate(ctrl, track, robot, seed=7, laps=10_000, max_time=sim_seconds)
+
+    class Replay:  # the same commands with no controller work: the simulator's own cost
+        def __init__(self, spec, cmds):
+            self.spec, self.cmds, self.i = spec, cmds, 0
+
+        def reset(self):
+            self.i = 0
+
+        def step(self, obs):
+            c = self.cmds[self.i]
+            self.i += 1
+            return c
+
+    cmds = [thymio_fsm.Command(v, w, s) for v, w, s in zip(full.trace.v, full.trace.w, full.trace.state)]
+    bare = simulate(Replay(ctrl.spec, cmds), track, robot, seed=7, laps=10_000, max_time=sim_seconds)
+    assert np.array_equal(bare.trace.x, full.trace.x), "the replay must retrace the same run"
+    w_full, w_bare = full.summary["wall_time_s"], bare.summary["wall_time_s"]
+    return {"sim_s_per_wall_s": full.summary["sim_time_s"] / w_full, "controller_share": 1 - w_bare / w_full,
+            "sim_only_s_per_wall_s": bare.summary["sim_time_s"] / w_bare}
+
+
+def machine_facts() -> str:
+    cpu = platform.processor() or "unknown CPU"
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    import transitions
+    return (f"{cpu}, {os.cpu_count()} cores, {platform.system()} {platform.release()}, "
+            f"Python {platform.python_version()}, numpy {np.__version__}, transitions {transitions.__version__}")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="20,000 ticks instead of 200,000")
+    ap.add_argument("--out", default=os.path.join(ROOT, "docs", "benchmarks.md"))
+    args = ap.parse_args(argv)
+    n = 20_000 if args.quick else 200_000
+    repeats = 3 if args.quick else 5
+    print(f"recording {n} ticks of closed-loop observations ...", flush=True)
+    segs = record_sequence(n)
+    n = sum(len(s) for s in segs)
+    ref = run_fsm(segs)
+    visited = {s for s, _, _ in ref}
+    print(f"{n} ticks, visiting {len(visited)} of {len(thymio_fsm.load_spec(MACHINE).states)} states")
+    check_same("plain Python by hand", ref, run_plain(PlainController, segs))
+    check_same("transitions Machine by hand", ref, run_plain(TransitionsModel, segs))
+    for backend in thymio_fsm.BACKENDS[1:]:
+        check_same(f"backend={backend}", ref, run_fsm(segs, backend))
+    print("all implementations agree on every tick; timing ...", flush=True)
+    costs = tick_costs(segs, repeats)
+    plain, hand_tr = costs["plain Python by hand"], costs["transitions Machine by hand"]
+    sim = sim_speed(2000.0 if args.quick else 20000.0)
+    lines = [
+        "# Benchmarks",
+        "",
+        f"Produced by `python benchmarks/bench.py` on {time.strftime('%Y-%m-%d')}: {machine_facts()}.",
+        "",
+        f"## Controller tick: square_track, {n:,} recorded ticks visiting {len(visited)} states",
+        "",
+        "All implementations were first checked to give the same state and command on every tick.",
+        "",
+        "| implementation | µs per tick | × plain Python | × transitions by hand |",
+        "|---|---|---|---|",
+    ]
+    for name, sec in costs.items():
+        lines.append(f"| {name} | {sec * 1e6:.2f} | {sec / plain:.2f} | {sec / hand_tr:.2f} |")
+    lines += [
+        "",
+        "## Simulator: one Thymio, 10 Hz control, 10 ms physics steps, Enki-like sensors",
+        "",
+        "| what | value |",
+        "|---|---|",
+        f"| simulated s per wall s, with the controller | {sim['sim_s_per_wall_s']:,.0f} |",
+        f"| simulated s per wall s, simulator alone (recorded commands replayed) | {sim['sim_only_s_per_wall_s']:,.0f} |",
+        f"| share of the time in the controller | {100 * sim['controller_share']:.0f} % |",
+        "",
+        "Targets: backend=transitions ≤ 1.2× the transitions Machine by hand; one-robot sim ≥ 3,000",
+        "simulated s per wall s (Enki stepped from Python: ≈ 2,400 at 10 ms steps, ../shared/ANCHORS.md).",
+        "",
+    ]
+    text = "\n".join(lines)
+    print(text)
+    if not args.quick:
+        with open(args.out, "w") as fh:
+            fh.write(text)
+        print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
