@@ -10,6 +10,7 @@ params:
   align_rate: null
   align_time: null
   align_creep: null
+  back_up_limit: null
   fallback_turn: null
 snapshots: [lane_end, turn_start, floor_start]
 states:

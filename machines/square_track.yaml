@@ -21,19 +21,17 @@ params:
   advance: 0.2 m                # report §III step 2: go 0.2 m past the last all-blue snapshot
   turn_rate: 0.5 rad/s          # report gives none; 0.5 rad/s turns 90 deg in ~3 s
   turn_angle: 90 deg            # report §III; stress_turn_100.yaml makes it 100 deg (§VI test 2)
-  turn_tolerance: 0.05 deg      # lets the landed turn's last tick count despite float rounding
-  period: 0.1 s                 # the control period this machine is tuned for (Thymio sensors: 10 Hz)
-  min_turn_rate: 0.02 rad/s     # landing never stalls: the last tick turns at least this fast
   exit_speed: 0.01 m/s          # report §IV: leave the red square "extremely slowly"
   align_gain: 0.005 rad/s       # per count of raw(left) - raw(right): the exit alignment's servo gain
   align_rate: 0.3 rad/s         # fastest alignment rotation
   align_time: 3 s               # how long the robot stands on the edge aligning
+  back_up_limit: 4 cm           # at most this far in reverse, looking for the red square
   align_creep: 1 mm/s           # creep while aligning: with point sensors the edge keeps re-triggering the rotation
   fallback_turn: 20 deg         # report §IV: the assurance turn
   floor_turn: 0.3 rad           # report §V: each safety-net turn
   floor_turn_rate: 0.5 rad/s
 
-snapshots: [lane_end, turn_start, fallback_start, floor_start]
+snapshots: [lane_end, turn_start, fallback_start, floor_start, back_start]
 
 limits: {v: 0.166 m/s, w: 3.5 rad/s}   # the Thymio's wheel speed limit, 16.6 cm/s
 
@@ -78,15 +76,13 @@ states:
 
   turn:
     description: Report §III step 2 - turn counter-clockwise until cos(yaw - snapshot yaw) reaches cos(turn angle).
-    # Departure: the report turns at full rate and stops at the first tick past the angle, which at
-    # 10 Hz overshoots by up to turn_rate x period (1.4 deg on average, always the same way). Here
-    # the last tick turns only what is left, so the turn lands on the angle.
-    drive:
-      v: 0
-      w: clamp((turn_angle - turned(turn_start)) / period, min_turn_rate, turn_rate)
+    # The report's rule as written: full rate, checked once a tick. At 10 Hz it stops up to
+    # turn_rate x period (2.9 deg) past the angle, 1.4 deg on average, always the same way; the
+    # exit alignment below takes that out. machines/fast_exit.yaml lands the turn instead.
+    drive: {v: 0, w: turn_rate}
     transitions:
       - to: exit
-        when: cos(yaw - turn_start.yaw) <= cos(turn_angle - turn_tolerance)
+        when: cos(yaw - turn_start.yaw) <= cos(turn_angle)
 
   exit:
     description: Report §IV - creep out of the red square towards the blue lane.
@@ -96,6 +92,7 @@ states:
       # sensor already on blue (the robot entered the corner off-centre), back up first
       - to: back_up
         when: ticks_in_state <= 1 and (left == blue or right == blue)
+        do: [snapshot back_start]
       # report §IV: the first sensor to reach blue tells the heading error; stop there and align
       - to: align
         when: left == blue or right == blue
@@ -115,6 +112,10 @@ states:
       - to: exit
         when: left == red and right == red
         for: 1 s
+      # never reverse far, nor off the track: the axle must stay within the sensors' 7.2 cm reach
+      # of the track, or the §V safety net, turning in place, could never find it again
+      - to: leave
+        when: dist(back_start) >= back_up_limit or left == floor or right == floor
 
   align:
     description: Report §IV - rotate clockwise or counter-clockwise, according to which sensor reads bluer.

@@ -64,7 +64,7 @@ def config_from(args):
 def replay_line(machine, args_like, seed, start) -> str:
     """The exact command that replays a run: printed with every counterexample."""
     sets = "".join(f" --set {k}={v}" for k, v in (getattr(args_like, "overrides", None) or {}).items())
-    return (f"thymio-fsm run {machine} --seed {seed} --start {start[0]:.6g},{start[1]:.6g},{start[2]:.6g}"
+    return (f"thymio-fsm run {machine} --seed {seed} --start={start[0]:.6g},{start[1]:.6g},{start[2]:.6g}"
             f"{sets}")
 
 
@@ -130,7 +130,7 @@ def register_run(sub) -> None:
     p.add_argument("--max-time", type=positive(float), default=1800.0, help="simulated seconds (default 1800)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--start", type=parse_start, default=None, metavar="X,Y,YAW",
-                   help="start pose in metres and radians (or e.g. 90deg); default: the track's")
+                   help="start pose in metres and radians (or e.g. 90deg); write --start=-0.9,0.2,3.14 when x is negative; default: the track's")
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a machine param (repeatable)")
     p.add_argument("--plot", metavar="PNG", help="draw the trajectory over the track")
     p.add_argument("--trace", metavar="CSV", help="write every tick: t, true pose, odometry, readings, state, command")
@@ -138,4 +138,42 @@ def register_run(sub) -> None:
     p.set_defaults(func=cmd_run)
 
 
-__all__ = ["register_run", "parse_start", "replay_line"]
+__all__ = ["register_run", "register_stress", "parse_start", "replay_line"]
+
+
+def cmd_stress(args) -> int:
+    import json
+    import platform
+    import time
+
+    from . import stress, stress_report
+    from .stress_cases import ALL
+
+    os.makedirs(args.out, exist_ok=True)
+    t0 = time.perf_counter()
+    results = stress.run_all(args.runs, args.laps, args.jobs, ALL, progress=not args.json and sys.stderr.isatty())
+    wall = time.perf_counter() - t0
+    table = stress_report.rows(results)
+    command = f"thymio-fsm stress --runs {args.runs} --laps {args.laps} --jobs {args.jobs} --out {args.out}"
+    machine = f"{platform.machine()} {os.cpu_count()}-core, Python {platform.python_version()}"
+    stress_report.write_md(results, table, os.path.join(args.out, "stress.md"), command, args.runs, args.laps,
+                           wall, machine)
+    stress_report.write_png(results, os.path.join(args.out, "stress.png"))
+    if args.json:
+        print(json.dumps(table))
+    else:
+        print(stress_report.table_text(table, list(results)))
+        print(f"\n{wall:.0f} s; wrote {os.path.join(args.out, 'stress.md')} and {os.path.join(args.out, 'stress.png')}")
+    return 0
+
+
+def register_stress(sub) -> None:
+    p = sub.add_parser("stress", help="reproduce the report's stress tests, and go beyond them", description=
+                       "Run every case of the report's stress tests (and ours) over R seeds under two sensor "
+                       "profiles; print the table; write DIR/stress.md and DIR/stress.png.")
+    p.add_argument("--runs", type=positive(int), default=20, help="seeds per case (default 20)")
+    p.add_argument("--laps", type=positive(int), default=20, help="laps per run (default 20)")
+    p.add_argument("--jobs", type=positive(int), default=os.cpu_count() or 1, help="worker processes")
+    p.add_argument("--out", default="docs", help="folder for stress.md and stress.png (default docs)")
+    p.add_argument("--json", action="store_true", help="print the rows as JSON")
+    p.set_defaults(func=cmd_stress)

@@ -28,6 +28,7 @@ def plot_run(run, path: str, title: str | None = None) -> None:
     fig, ax = plt.subplots(figsize=(7.5, 7.5), dpi=110)
     x0, x1, y0, y1 = track.extent
     step = max(1, int(0.004 / track.resolution))  # draw at 4 mm: plenty for a picture, quick to render
+    ax.set_facecolor(_floor_rgb(track)[0, 0])  # beyond the raster the floor goes on
     ax.imshow(_floor_rgb(track)[::step, ::step], origin="lower", extent=(x0, x1, y0, y1), interpolation="nearest")
     for lane in track.lanes:  # the judged band: middle third of the lane over its central 60 %
         (ax_, ay), (bx, by) = lane.start, lane.end

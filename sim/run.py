@@ -100,8 +100,13 @@ def sensor_order(ctrl, robot: RobotProfile) -> list[int]:
 
 
 def simulate(ctrl, track: Track, robot: RobotProfile, *, seed: int = 0, start=None, laps: int = 10,
-             max_time: float = 600.0, config: SimConfig = SimConfig(), progress=None) -> Run:
-    """Run one robot until ``laps`` laps are done or ``max_time`` simulated seconds have passed."""
+             max_time: float = 600.0, config: SimConfig = SimConfig(), progress=None,
+             give_up_after: float | None = None) -> Run:
+    """Run one robot until ``laps`` laps are done or ``max_time`` simulated seconds have passed.
+
+    ``give_up_after``: also stop once this many simulated seconds pass without a lap being
+    completed (since the start or the last lap): a lost robot's run ends early.
+    """
     rng = np.random.default_rng(seed)
     noise = _Noise(rng)
     sensors = GroundSensors(track, robot, config.noise)
@@ -132,8 +137,14 @@ def simulate(ctrl, track: Track, robot: RobotProfile, *, seed: int = 0, start=No
         cmd = step(Observation(t, reading, (ox, oy, oyaw)))
         T.append(t), X.append(x), Y.append(y), YAW.append(yaw), OD.append((ox, oy, oyaw))
         RD.append(reading), ST.append(cmd.state), FI.append(cmd.fired), V.append(cmd.v), W.append(cmd.w)
-        if counter is not None and counter.update(x, y, k) >= laps:
-            break
+        if counter is not None:
+            n_laps = counter.update(x, y, k)
+            if n_laps >= laps:
+                break
+            if give_up_after is not None and k % 50 == 0:
+                last = counter.laps[-1][2] * period if counter.laps else 0.0
+                if t - last > give_up_after:
+                    break
         if progress is not None and k % 200 == 0:
             progress(t)
         left, right = wheel_speeds(cmd.v, cmd.w, base, limit)

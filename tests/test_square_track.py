@@ -78,8 +78,9 @@ def test_lap_corner_and_exit_follow_the_report():
     assert (cmd.v, cmd.w) == (0.0, param("turn_rate")), "turns counter-clockwise in place"
     cmd = r.until("exit", RED, RED)
     assert cmd.fired == "turn->exit"
-    # report §III: cos(yaw - yaw at snapshot) <= 0 -> 90 deg; the landed turn lands on it
-    assert math.degrees(r.yaw) == pytest.approx(90.0, abs=0.06)
+    # report §III: cos(yaw - yaw at snapshot) <= 0 -> stop at the first tick past 90 deg
+    overshoot = math.degrees(r.yaw) - 90.0
+    assert 0.0 <= overshoot < math.degrees(param("turn_rate") * DT)
     assert (cmd.v, cmd.w) == (param("exit_speed"), 0.0), "report §IV: leave the red square at 0.01 m/s"
     r.hold(RED, RED, 3)
     # report §IV: left reaches blue first -> the robot faces clockwise of the lane -> rotate ccw
@@ -116,6 +117,24 @@ def test_a_turn_that_ends_on_blue_backs_up_first():
     r.hold(RED, RED, 5)
     assert r.cmd.state == "back_up", "keeps reversing for a second once both read red"
     assert r.until("exit", RED, RED).fired == "back_up->exit"
+
+
+def test_backing_up_is_bounded_so_the_safety_net_can_still_find_the_track():
+    r = ScriptedRobot()
+    r.tick(BLUE, BLUE)
+    r.tick(RED, RED)
+    r.until("exit", RED, RED)
+    r.tick(BLUE, BLUE)
+    x0, y0 = r.x, r.y
+    cmd = r.until("leave", BLUE, BLUE)
+    assert cmd.fired == "back_up->leave"
+    assert math.hypot(r.x - x0, r.y - y0) == pytest.approx(param("back_up_limit"), abs=param("exit_speed") * DT + 1e-9)
+    r2 = ScriptedRobot()
+    r2.tick(BLUE, BLUE)
+    r2.tick(RED, RED)
+    r2.until("exit", RED, RED)
+    r2.tick(BLUE, BLUE)
+    assert r2.tick(BLUE, FLOOR).fired == "back_up->leave", "never reverse off the track"
 
 
 def test_floor_under_a_sensor_falls_back_to_the_20_degree_turn():
@@ -175,6 +194,7 @@ def test_every_declared_transition_was_exercised():
     """Runs every scenario above on one shared coverage count: each declared transition fires."""
     coverage = {}
     for scenario in (test_lap_corner_and_exit_follow_the_report, test_a_turn_that_ends_on_blue_backs_up_first,
+                     test_backing_up_is_bounded_so_the_safety_net_can_still_find_the_track,
                      test_floor_under_a_sensor_falls_back_to_the_20_degree_turn,
                      test_safety_net_turns_0_3_rad_ccw_again_and_again,
                      test_start_in_a_red_square_advances_from_the_start_pose):
@@ -195,4 +215,4 @@ def test_every_declared_transition_was_exercised():
     declared = {tr.label for tr in thymio_fsm.load_spec(MACHINES / "square_track.yaml").all_transitions()}
     missing = declared - set(coverage)
     assert not missing, f"never fired: {sorted(missing)}"
-    assert len(declared) == 22
+    assert len(declared) == 23

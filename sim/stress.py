@@ -1,0 +1,186 @@
+"""``thymio-fsm stress``: every case over R seeds, under both sensor profiles, in J processes."""
+from __future__ import annotations
+
+import math
+import os
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+
+from .stress_cases import ALL, STARTS, Case
+
+MACHINES_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "machines")
+# The two sensor profiles stress.md puts side by side (see sim/robots/):
+PROFILES = {
+    "report": "thymio2_point",  # as the report ran it in CoppeliaSim: point sensors, no reading noise
+    "enki": "thymio2",          # Enki-like: Gaussian footprint, reading noise sigma 10
+}
+LAP_TIME_BUDGET = 150.0  # simulated s per lap before a run is cut off (a slow-exit lap takes ~75 s)
+GIVE_UP_AFTER = 400.0  # no lap for this long: the robot is lost, stop the run
+
+
+# ---------------------------------------------------------------- one run (in a worker)
+_CACHE: dict = {}
+
+
+def _world(profile: str):
+    from .robot import load_robot
+    from .track import load_track
+    if "track" not in _CACHE:
+        _CACHE["track"] = load_track("square")
+    key = ("robot", profile)
+    if key not in _CACHE:
+        _CACHE[key] = load_robot(PROFILES[profile])
+    return _CACHE["track"], _CACHE[key]
+
+
+def _controller(case: Case):
+    import thymio_fsm
+    key = ("ctrl", case.machine, tuple(sorted(case.overrides.items())))
+    if key not in _CACHE:
+        _CACHE[key] = thymio_fsm.load(os.path.join(MACHINES_DIR, case.machine), overrides=case.overrides)
+    return _CACHE[key]
+
+
+def corner_stats(trace, turn_angle: float) -> dict:
+    """The two effects that decide most rows, measured on a run's corners.
+
+    ``overshoot``: how far each turn went past its angle (odometry), degrees.
+    ``exit_error``: the true heading error when the robot leaves the corner for the lane, degrees.
+    """
+    over, err = [], []
+    start = None
+    for i, f in enumerate(trace.fired):
+        if f is None:
+            continue
+        if f.endswith("->turn"):
+            start = i
+        elif f == "turn->exit" and start is not None:
+            over.append(math.degrees(trace.odom[i, 2] - trace.odom[start, 2] - turn_angle))
+            start = None
+        elif f.endswith("->forward") and not f.startswith(("seek", "out_of_bounds", "search")):
+            yaw = trace.yaw[i]
+            err.append(abs(math.degrees((yaw + math.pi / 4) % (math.pi / 2) - math.pi / 4)))
+    return {"overshoot": over, "exit_error": err}
+
+
+def run_task(task) -> dict:
+    from .run import simulate
+    profile, case_key, index, laps = task
+    case = CASES[case_key]
+    track, robot = _world(profile)
+    ctrl = _controller(case)
+    start = STARTS[case.starts][index % len(STARTS[case.starts])] if case.starts else None
+    run = simulate(ctrl, track, robot, seed=index, start=start, laps=laps,
+                   max_time=laps * LAP_TIME_BUDGET + GIVE_UP_AFTER, give_up_after=GIVE_UP_AFTER)
+    turn_angle = ctrl.spec.params["turn_angle"].value if "turn_angle" in ctrl.spec.params else math.pi / 2
+    return {"profile": profile, "case": case_key, "index": index, "start": start,
+            "good": [lap.good for lap in run.laps], "sim_time": run.summary["sim_time_s"],
+            **corner_stats(run.trace, turn_angle)}
+
+
+CASES = {c.key: c for c in ALL}
+
+
+# ---------------------------------------------------------------- statistics
+def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """95 % Wilson score interval of a proportion (well behaved at 0 and 1)."""
+    if n == 0:
+        return (0.0, 1.0)
+    p = k / n
+    d = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / d
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def mean_interval(values) -> tuple[float, float, float]:
+    """Mean and its 95 % t interval over runs."""
+    from statistics import mean, stdev
+    v = list(values)
+    if not v:
+        return (math.nan, math.nan, math.nan)
+    m = mean(v)
+    if len(v) < 2:
+        return (m, m, m)
+    t = {2: 12.71, 3: 4.30, 4: 3.18, 5: 2.78, 6: 2.57, 8: 2.36, 10: 2.26, 15: 2.14, 20: 2.09, 30: 2.05}
+    tv = next((t[k] for k in sorted(t) if k >= len(v)), 1.96)
+    h = tv * stdev(v) / math.sqrt(len(v))
+    return (m, m - h, m + h)
+
+
+def good_before_first_bad(flags) -> int:
+    n = 0
+    for g in flags:
+        if not g:
+            break
+        n += 1
+    return n
+
+
+def measure(case: Case, results: list[dict]) -> dict:
+    """The case's metric over its runs: estimate, 95 % interval, and what went into it."""
+    runs = len(results)
+    laps = sum(len(r["good"]) for r in results)
+    good = sum(sum(r["good"]) for r in results)
+    if case.metric == "good_fraction":
+        est = good / laps if laps else 0.0
+        lo, hi = wilson(good, laps)
+        detail = f"{good}/{laps} laps"
+    elif case.metric == "good_before_first_bad":
+        est, lo, hi = mean_interval(good_before_first_bad(r["good"]) for r in results)
+        detail = f"mean over {runs} runs of the good laps before the first bad one"
+    elif case.metric == "first_good_within_2":
+        k = sum(1 for r in results if any(r["good"][:2]))
+        est, (lo, hi) = k / runs, wilson(k, runs)
+        detail = f"{k}/{runs} runs with a good lap among their first 2"
+    elif case.metric == "runs_found":
+        k = sum(1 for r in results if r["good"])
+        est, (lo, hi) = k / runs, wilson(k, runs)
+        detail = f"{k}/{runs} runs completed a lap"
+    elif case.metric == "good_after_found":
+        found = sum(1 for r in results if r["good"])
+        g = sum(sum(r["good"][1:]) for r in results)
+        n = sum(len(r["good"][1:]) for r in results)
+        est = g / n if n and found == runs else 0.0
+        lo, hi = wilson(g, n) if found == runs else (0.0, 0.0)
+        detail = f"{found}/{runs} runs found the track; {g}/{n} later laps good"
+    else:  # pragma: no cover
+        raise ValueError(case.metric)
+    over = [o for r in results for o in r["overshoot"]]
+    err = [e for r in results for e in r["exit_error"]]
+    return {"case": case.key, "estimate": est, "low": lo, "high": hi, "detail": detail, "runs": runs,
+            "laps": laps, "good_laps": good, "pass": case.passes(est),
+            "overshoot_mean_deg": float(np.mean(over)) if over else None,
+            "overshoot_max_deg": float(np.max(over)) if over else None,
+            "exit_error_mean_deg": float(np.mean(err)) if err else None,
+            "exit_error_p90_deg": float(np.percentile(err, 90)) if err else None,
+            "sim_time_s": sum(r["sim_time"] for r in results)}
+
+
+# ---------------------------------------------------------------- the whole table
+def run_all(runs: int, laps: int, jobs: int = 1, cases=None, profiles=tuple(PROFILES), progress=True) -> dict:
+    """{profile: {case key: measurement}} for every case, R runs each."""
+    cases = list(cases or ALL)
+    tasks = [(p, c.key, i, laps) for p in profiles for c in cases for i in range(runs)]
+    bar = None
+    if progress:
+        from tqdm import tqdm
+        bar = tqdm(total=len(tasks), unit="run", desc="stress", leave=False)
+    results: dict = {p: {c.key: [] for c in cases} for p in profiles}
+
+    def collect(r):
+        results[r["profile"]][r["case"]].append(r)
+        if bar is not None:
+            bar.update(1)
+    if jobs > 1:
+        with ProcessPoolExecutor(jobs) as ex:
+            for r in ex.map(run_task, tasks, chunksize=4):
+                collect(r)
+    else:
+        for t in tasks:
+            collect(run_task(t))
+    if bar is not None:
+        bar.close()
+    return {p: {c.key: measure(c, sorted(results[p][c.key], key=lambda r: r["index"])) for c in cases}
+            for p in profiles}

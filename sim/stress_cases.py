@@ -1,0 +1,108 @@
+"""The cases ``thymio-fsm stress`` runs: the report's claims (§IV-§VII), our targets beyond them, sweeps."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+# Test 3 (report §VI): "start outside of the circuit", which §VII tells apart from outside the
+# square: off the lanes inside the square, or on the track facing out.
+STRANGE_STARTS = (
+    (0.0, 0.0, math.radians(-90)),     # centre of the floor inside, facing the first lane
+    (0.2, -0.2, math.radians(-60)),
+    (-0.2, 0.1, math.radians(180)),
+    (0.1, 0.25, math.radians(80)),
+    (0.0, -0.5, math.radians(-90)),    # on a lane, facing out of the square
+    (0.5, 0.0, math.radians(0)),
+    (-0.1, 0.5, math.radians(100)),
+    (0.5, -0.5, math.radians(-45)),    # in a corner square, facing out
+)
+# §VII: "the only case where our thymio would not be able to perform anything is when the
+# starting place is outside of the square"
+OUTSIDE_STARTS = (
+    (0.9, 0.9, math.radians(45)),
+    (-0.9, 0.2, math.radians(180)),
+    (0.3, -0.95, math.radians(-90)),
+    (1.0, -0.3, math.radians(0)),
+    (-0.8, -0.8, math.radians(-135)),
+    (0.0, 0.85, math.radians(90)),
+    (0.85, 0.4, math.radians(30)),
+    (-0.95, -0.4, math.radians(200)),
+)
+STARTS = {"strange": STRANGE_STARTS, "outside": OUTSIDE_STARTS}
+
+EXIT_SPEEDS = (0.005, 0.01, 0.02, 0.03, 0.05, 0.075, 0.1)
+CRUISE_SPEEDS = (0.05, 0.075, 0.1, 0.125, 0.15)
+TURN_RATES = (0.25, 0.5, 1.0, 1.5, 2.0)
+
+
+@dataclass(frozen=True)
+class Case:
+    key: str
+    title: str
+    machine: str  # file name in machines/
+    overrides: dict = field(default_factory=dict)
+    claim: str = ""
+    source: str = ""  # where the claim comes from: 'report §VI test 1', 'beyond the report'
+    metric: str = "good_fraction"  # see stress.METRICS
+    rule: tuple = (">", 0.9)  # the claim as a test on the metric's estimate
+    starts: str | None = None  # a key of STARTS, or None for the track's own start
+    group: str = "report"
+
+    def passes(self, value: float) -> bool:
+        op, bound = self.rule
+        return {">": value > bound, ">=": value >= bound, "<=": value <= bound, "==": value == bound}[op]
+
+    @property
+    def rule_text(self) -> str:
+        op, bound = self.rule
+        if self.metric in ("good_fraction", "good_after_found", "runs_found", "first_good_within_2"):
+            return f"{op} {100 * bound:g} %"
+        return f"{op} {bound:g}"
+
+
+REPORT = (
+    Case("baseline", "baseline: square_track, exit 0.01 m/s", "square_track.yaml",
+         claim="> 90 % good-quality laps, indefinitely", source="report §I, §IV"),
+    Case("no_adjust", "no adjustment (exit alignment and fallback off)", "no_adjust.yaml",
+         claim="no more than 6-7 good laps before the path is lost", source="report §IV",
+         metric="good_before_first_bad", rule=("<=", 7)),
+    Case("exit_0.01", "Test 1: exit speed 0.01 m/s", "square_track.yaml", {"exit_speed": 0.01},
+         claim="> 90 % good laps", source="report §VI test 1"),
+    Case("exit_0.1", "Test 1: exit speed 0.1 m/s", "stress_exit_fast.yaml",
+         claim="<= 10 % good laps", source="report §VI test 1", rule=("<=", 0.10)),
+    Case("turn_100", "Test 2: a 100 deg turn instead of 90 deg", "stress_turn_100.yaml",
+         claim="about 90 % good laps", source="report §VI test 2", rule=(">=", 0.85)),
+    Case("strange_start", "Test 3: strange start (off the circuit, facing out) with the 100 deg turn",
+         "stress_turn_100.yaml", claim="finds the path, good laps after about one lap", source="report §VI test 3",
+         metric="first_good_within_2", rule=(">=", 0.9), starts="strange"),
+    Case("outside_square", "start outside the square", "square_track.yaml",
+         claim="cannot find the track (the one case it cannot handle)", source="report §VII",
+         metric="runs_found", rule=("==", 0.0), starts="outside"),
+)
+BEYOND = (
+    Case("lost_robot", "lost robot: spiral search, started outside the square", "lost_robot.yaml",
+         claim="finds the track from outside, then > 90 % good laps", source="beyond the report (§VII idea)",
+         metric="good_after_found", rule=(">", 0.9), starts="outside", group="beyond"),
+    Case("fast_exit", "fast exit: landed turn + edge re-find, exit 0.1 m/s", "fast_exit.yaml",
+         claim="> 90 % good laps at 0.1 m/s, two sensors, 10 Hz", source="beyond the report (§VI test 1)",
+         group="beyond"),
+)
+
+
+def sweeps() -> tuple[Case, ...]:
+    out = []
+    for v in EXIT_SPEEDS:
+        out.append(Case(f"sweep_exit_{v:g}", f"square_track, exit {v:g} m/s", "square_track.yaml",
+                        {"exit_speed": v}, group="sweep_exit"))
+        out.append(Case(f"sweep_fast_exit_{v:g}", f"fast_exit, exit {v:g} m/s", "fast_exit.yaml",
+                        {"exit_speed": v}, group="sweep_fast_exit"))
+    for v in CRUISE_SPEEDS:
+        out.append(Case(f"sweep_cruise_{v:g}", f"square_track, cruise {v:g} m/s", "square_track.yaml",
+                        {"cruise_speed": v}, group="sweep_cruise"))
+    for w in TURN_RATES:
+        out.append(Case(f"sweep_turn_{w:g}", f"square_track, turn rate {w:g} rad/s", "square_track.yaml",
+                        {"turn_rate": w}, group="sweep_turn"))
+    return tuple(out)
+
+
+ALL = REPORT + BEYOND + sweeps()

@@ -1,0 +1,258 @@
+"""stress.md and stress.png from a stress run's measurements: tables, the two effects, the sweep."""
+from __future__ import annotations
+
+import math
+
+from .stress_cases import BEYOND, CRUISE_SPEEDS, EXIT_SPEEDS, REPORT, TURN_RATES
+from .stress import CASES, PROFILES
+
+SENSOR_SPACING = 0.023  # m, between the Thymio's two ground sensors (THYMIO.md)
+SENSOR_PERIOD = 0.1  # s, 10 Hz
+TURN_RATE = 0.5  # rad/s, square_track's
+
+
+def fmt(case, m) -> str:
+    if m["estimate"] is None or (isinstance(m["estimate"], float) and math.isnan(m["estimate"])):
+        return "n/a"
+    pct = case.metric in ("good_fraction", "first_good_within_2", "runs_found", "good_after_found")
+    if pct:
+        return f"{100 * m['estimate']:.0f} % [{100 * m['low']:.0f}, {100 * m['high']:.0f}]"
+    return f"{m['estimate']:.1f} [{m['low']:.1f}, {m['high']:.1f}]"
+
+
+def other_speeds(res: dict) -> dict:
+    """Test 1's 'any other velocity changes ... don't cause any problems': every sweep point > 90 %."""
+    pts = [(f"cruise {v:g}", res[f"sweep_cruise_{v:g}"]) for v in CRUISE_SPEEDS] + \
+          [(f"turn {w:g}", res[f"sweep_turn_{w:g}"]) for w in TURN_RATES]
+    worst_name, worst = min(pts, key=lambda p: p[1]["estimate"])
+    held_cruise = [v for v in CRUISE_SPEEDS if res[f"sweep_cruise_{v:g}"]["estimate"] > 0.9]
+    held_turn = [w for w in TURN_RATES if res[f"sweep_turn_{w:g}"]["estimate"] > 0.9]
+    return {"estimate": worst["estimate"], "low": worst["low"], "high": worst["high"], "worst": worst_name,
+            "pass": all(p[1]["estimate"] > 0.9 for p in pts), "cruise_ok": held_cruise, "turn_ok": held_turn}
+
+
+def rows(results: dict) -> list[dict]:
+    """One row per report or beyond case, both profiles, for the printed table and --json."""
+    out = []
+    for case in REPORT[:4] + (None,) + REPORT[4:] + BEYOND:
+        if case is None:
+            row = {"case": "other_speeds", "title": "Test 1: other speeds changed (cruise speed, turn rate)",
+                   "claim": "no problems (> 90 % good laps at every speed tried)", "source": "report §VI test 1"}
+            for p in results:
+                o = other_speeds(results[p])
+                row[p] = {"value": f"worst {100 * o['estimate']:.0f} % ({o['worst']})", "pass": o["pass"],
+                          "estimate": o["estimate"], "low": o["low"], "high": o["high"]}
+        else:
+            row = {"case": case.key, "title": case.title, "claim": case.claim, "source": case.source}
+            for p in results:
+                m = results[p][case.key]
+                row[p] = {"value": fmt(case, m), "pass": m["pass"], "estimate": m["estimate"], "low": m["low"],
+                          "high": m["high"], "detail": m["detail"]}
+        out.append(row)
+    return out
+
+
+def table_text(table: list[dict], profiles) -> str:
+    head = f"{'case':<58} {'report profile (point, no noise)':<36} {'Enki-like (footprint, noise 10)':<36}"
+    lines = [head, "-" * len(head)]
+    for r in table:
+        cells = [f"{r[p]['value']} {'PASS' if r[p]['pass'] else 'FAIL'}" for p in profiles]
+        lines.append(f"{r['title'][:58]:<58} " + " ".join(f"{c:<36}" for c in cells))
+    return "\n".join(lines)
+
+
+def write_png(results: dict, path: str) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    cases = [c for c in REPORT + BEYOND if c.metric == "good_fraction"]
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(13, 5), dpi=110)
+    width = 0.38
+    colours = {"report": "#4c72b0", "enki": "#dd8452"}
+    labels = {"report": "report profile (point sensors, no noise)", "enki": "Enki-like (footprint, noise σ 10)"}
+    for k, p in enumerate(results):
+        est = [100 * results[p][c.key]["estimate"] for c in cases]
+        lo = [100 * (results[p][c.key]["estimate"] - results[p][c.key]["low"]) for c in cases]
+        hi = [100 * (results[p][c.key]["high"] - results[p][c.key]["estimate"]) for c in cases]
+        xs = [i + (k - 0.5) * width for i in range(len(cases))]
+        ax1.bar(xs, est, width, yerr=[lo, hi], capsize=3, color=colours[p], label=labels[p])
+    ax1.axhline(90, color="k", ls=":", lw=1)
+    ax1.set_xticks(range(len(cases)))
+    ax1.set_xticklabels([c.key.replace("_", "\n") for c in cases], fontsize=8)
+    ax1.set_ylabel("good-quality laps (%) with 95 % interval")
+    ax1.set_ylim(0, 105)
+    ax1.set_title("good laps per case")
+    ax1.legend(fontsize=8, loc="lower left")
+    for p in results:
+        for group, style in (("sweep_exit", "-o"), ("sweep_fast_exit", "--s")):
+            key = "sweep_exit" if group == "sweep_exit" else "sweep_fast_exit"
+            ys = [100 * results[p][f"{key}_{v:g}"]["estimate"] for v in EXIT_SPEEDS]
+            name = "square_track" if group == "sweep_exit" else "fast_exit"
+            ax2.plot(EXIT_SPEEDS, ys, style, color=colours[p], label=f"{name}, {p} profile")
+    ax2.axhline(90, color="k", ls=":", lw=1)
+    ax2.axvline(0.01, color="grey", lw=0.8)
+    ax2.set_xscale("log")
+    ax2.set_xticks(EXIT_SPEEDS)
+    ax2.set_xticklabels([f"{v:g}" for v in EXIT_SPEEDS])
+    ax2.set_xlabel("exit speed (m/s)")
+    ax2.set_ylabel("good-quality laps (%)")
+    ax2.set_ylim(0, 105)
+    ax2.set_title("exit-speed sweep")
+    ax2.legend(fontsize=8, loc="lower left")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def write_md(results: dict, table: list[dict], path: str, command: str, runs: int, laps: int, wall: float,
+             machine: str) -> None:
+    P = list(results)
+    L = [f"# Stress tests: the report's claims, reproduced and surpassed", "",
+         f"Produced by `{command}` in {wall:.0f} s on {machine}: {runs} runs (seeds 0..{runs - 1}) of "
+         f"{laps} laps per case and profile. Intervals are 95 %: Wilson score intervals for lap and run "
+         f"proportions (laps pooled over runs), t intervals for means over runs. A run is cut off after "
+         f"{laps} laps, or when no lap is completed for 400 simulated s.", ""]
+    L += ["## The report's claims and ours", "",
+          "| case | claim | source | report profile: point sensors, no noise | | Enki-like: footprint, noise σ 10 | |",
+          "|---|---|---|---|---|---|---|"]
+    for r in table:
+        cells = " | ".join(f"{r[p]['value']} | **{'PASS' if r[p]['pass'] else 'FAIL'}**" for p in P)
+        L.append(f"| {r['title']} | {r['claim']} | {r['source']} | {cells} |")
+    L += ["", "Details: " + "; ".join(f"{CASES[r['case']].key}: {r[P[0]].get('detail', '')}"
+                                      for r in table if r["case"] in CASES), ""]
+    L += CALIBRATION
+    b = {p: results[p]["baseline"] for p in P}
+    L += ["## The two effects that decide most rows", "",
+          "**1. The turn's stopping error.** square_track turns at a fixed rate and stops at the first "
+          "tick where cos(yaw − snapshot yaw) ≤ cos(turn angle) (report §III, as written). Checked at the "
+          f"control rate, it stops past the angle by between 0 and turn rate × period = "
+          f"{math.degrees(TURN_RATE * SENSOR_PERIOD):.2f}° (mean {math.degrees(TURN_RATE * SENSOR_PERIOD) / 2:.2f}°), "
+          "always counter-clockwise. Measured on the baseline's corners (odometry): "
+          + ", ".join(f"{p} profile mean {b[p]['overshoot_mean_deg']:.2f}°, max {b[p]['overshoot_max_deg']:.2f}°"
+                      for p in P if b[p]["overshoot_mean_deg"] is not None)
+          + ". Uncorrected, four of them add up to about 6° a lap; that is why the no-adjustment row "
+          "loses the path within a lap or two, and why any exit that cannot see a 1-3° error fails.", "",
+          "**2. The exit alignment's resolution.** At the red-to-blue edge the two sensors, "
+          f"{100 * SENSOR_SPACING:.1f} cm apart, cross at points whose distance along the lane is "
+          f"{100 * SENSOR_SPACING:.1f} cm × sin(heading error). Between two readings (10 Hz) the robot moves exit "
+          "speed × 0.1 s, so the smallest heading error the sensors can tell from zero is about "
+          "atan(exit speed × 0.1 s / 2.3 cm). The table gives that bound and the true heading error "
+          "measured when the robot leaves each corner for the lane (mean and 90th percentile):", "",
+          "| exit speed (m/s) | moved per reading (mm) | resolution bound (°) | "
+          + " | ".join(f"{p}: good laps | {p}: heading error mean / p90 (°)" for p in P) + " |",
+          "|---|---|---|" + "---|---|" * len(P)]
+    for v in EXIT_SPEEDS:
+        cells = []
+        for p in P:
+            m = results[p][f"sweep_exit_{v:g}"]
+            e = (f"{m['exit_error_mean_deg']:.1f} / {m['exit_error_p90_deg']:.1f}"
+                 if m["exit_error_mean_deg"] is not None else "n/a")
+            cells.append(f"{100 * m['estimate']:.0f} % | {e}")
+        L.append(f"| {v:g} | {1000 * v * SENSOR_PERIOD:.1f} | "
+                 f"{math.degrees(math.atan(v * SENSOR_PERIOD / SENSOR_SPACING)):.1f} | " + " | ".join(cells) + " |")
+    L += [""] + exit_sweep_text(results) + [""]
+    o = {p: other_speeds(results[p]) for p in P}
+    L += ["## Other speeds (report §VI test 1: \"no problems\")", "",
+          "| | " + " | ".join(f"{v:g}" for v in CRUISE_SPEEDS) + " |", "|---|" + "---|" * len(CRUISE_SPEEDS)]
+    for p in P:
+        L.append(f"| cruise speed (m/s), {p} | " + " | ".join(
+            f"{100 * results[p][f'sweep_cruise_{v:g}']['estimate']:.0f} %" for v in CRUISE_SPEEDS) + " |")
+    L += ["", "| | " + " | ".join(f"{w:g}" for w in TURN_RATES) + " |", "|---|" + "---|" * len(TURN_RATES)]
+    for p in P:
+        L.append(f"| turn rate (rad/s), {p} | " + " | ".join(
+            f"{100 * results[p][f'sweep_turn_{w:g}']['estimate']:.0f} %" for w in TURN_RATES) + " |")
+    L += ["", "The claim holds (> 90 % good laps) for " + "; ".join(
+        f"{p}: cruise speeds {', '.join(f'{v:g}' for v in o[p]['cruise_ok']) or 'none'} m/s and turn rates "
+        f"{', '.join(f'{w:g}' for w in o[p]['turn_ok']) or 'none'} rad/s" for p in P) + ". A faster turn "
+        "overshoots more (up to turn rate × 0.1 s a corner), and the alignment has to take it out.", ""]
+    L += beyond_text(results) + [""] + fail_text(table, results)
+    with open(path, "w") as fh:
+        fh.write("\n".join(L) + "\n")
+
+
+CALIBRATION = [
+    "## Calibration: chosen once, then frozen", "",
+    "The report does not give every quantity the simulator needs. These were chosen from the report's",
+    "own numbers and the Thymio's specifications, checked only against the baseline and no-adjustment",
+    "rows, and then frozen; every other row is a prediction.", "",
+    "| quantity | value | why |", "|---|---|---|",
+    "| lane width, corner squares | 0.25 m | the 0.2 m advance (§III) then ends the axle 12.8 cm into the corner, 0.3 cm past its centre |",
+    "| side (corner centre to corner centre) | 1.0 m | gives 0.75 m of blue lane; not stated in the report |",
+    "| control and sensor rate | 10 Hz | the Thymio's ground sensors update at 10 Hz |",
+    "| turn rate | 0.5 rad/s | not stated; a 90° turn in ~3 s |",
+    "| cruise speed | 0.1 m/s | not stated; 60 % of the Thymio's maximum |",
+    "| wheel noise | uniform ±2.7 % per wheel per 10 ms step | Enki's Thymio model |",
+    "| motor lag | none | the Thymio's PI loop runs at 100 Hz |",
+    "| odometry | integrates the commanded wheel speeds, from the true start pose | the report's odometry frame is the scene's |",
+    "| report profile | point sensors, no reading noise | CoppeliaSim's ground sensors read a single ray |",
+    "| Enki-like profile | Gaussian footprint σ 0.4 cm over 2 × 2 cm, reading noise σ 10 | Enki's Thymio model: what a real Thymio would meet |",
+    "",
+    "One machine choice matters as much as any of these: square_track turns by the report's own stop",
+    "rule (§III), without landing the turn. Both negative claims (no adjustment, exit at 0.1 m/s) come",
+    "from the turn error that rule leaves. This choice was made while the exit-speed row was already",
+    "in view, so that row is not a blind prediction; it is the report's rule, not a tuned value.", "",
+]
+
+
+def exit_sweep_text(results) -> list[str]:
+    P = list(results)
+    breaks = {}
+    for p in P:
+        ok = [v for v in EXIT_SPEEDS if results[p][f"sweep_exit_{v:g}"]["estimate"] > 0.9]
+        bad = [v for v in EXIT_SPEEDS if v > max(ok, default=0)]
+        breaks[p] = (max(ok, default=None), min(bad, default=None))
+    parts = [f"{p} profile: > 90 % good laps up to {b[0]:g} m/s, below from {b[1]:g} m/s" if b[0] and b[1]
+             else f"{p} profile: see the table" for p, b in breaks.items()]
+    return ["**Where the exit breaks, and why.** " + "; ".join(parts) + ". With point sensors a reading "
+            "is red or blue and nothing between, so the only information is which sensor crossed first, in "
+            "which reading; once the robot moves more per reading than 2.3 cm × sin(1.4-2.9°) ≈ 0.6-1.2 mm, the "
+            "two crossings fall into the same reading ever more often and the 1.4° turn error goes unseen. "
+            "The Enki footprint (σ 0.4 cm) blurs each edge over about 1 cm, so the raw readings still differ "
+            "by an amount that grows with the heading error while both footprints straddle the edge: at 0.1 m/s "
+            "the first blue reading comes up to 1 cm past the edge, often with both footprints already blue, "
+            "which is why the Enki curve falls later and less far. fast_exit keeps the curve flat by landing "
+            "its turns and backing onto the edge before aligning."]
+
+
+def beyond_text(results) -> list[str]:
+    P = list(results)
+    lr = {p: results[p]["lost_robot"] for p in P}
+    fe = {p: results[p]["fast_exit"] for p in P}
+    return ["## Beyond the report", "",
+            "**Lost robot** (machines/lost_robot.yaml). §VII's idea made concrete: after 3 s with both "
+            "sensors on the floor (at start-up or in the safety net), drive an Archimedean spiral whose arms "
+            "are 15 cm apart, less than a lane's width, so every point around is swept until a sensor sees "
+            "the track. Started outside the square: " + "; ".join(f"{p}: {lr[p]['detail']}" for p in P)
+            + ". square_track from the same starts never completes a lap (row 'start outside the square').", "",
+            "**Fast exit** (machines/fast_exit.yaml). Two sensors, 10 Hz, exit at 0.1 m/s: " + "; ".join(
+                f"{p}: {100 * fe[p]['estimate']:.0f} % good laps" for p in P) + ". It works because it removes "
+            "what the slow exit was compensating for. (1) The turn is landed: the last tick turns only what is "
+            "left, so the error the alignment must find falls from 1.4° (always the same way) to the wheel "
+            "noise. (2) After crossing the edge at speed, the robot backs up at 0.01 m/s until one sensor "
+            "leaves blue: the two sensors then straddle the edge and the alignment servo works as it does "
+            "after a slow exit. The only slow motion is the last centimetre.", ""]
+
+
+def fail_text(table, results) -> list[str]:
+    fails = [(r, p) for r in table for p in results if not r[p]["pass"]]
+    if not fails:
+        return ["## Failing rows", "", "None.", ""]
+    L = ["## Failing rows", ""]
+    for r, p in fails:
+        L.append(f"- **{r['title']}**, {p} profile: measured {r[p]['value']} against the claim "
+                 f"'{r['claim']}'. " + EXPLAIN.get((r["case"], p), EXPLAIN.get(r["case"], "")))
+    return L + [""]
+
+
+# Explanations for rows that fail, from the experiments described; each names the smallest change.
+EXPLAIN = {
+    ("exit_0.1", "enki"): (
+        "The Enki footprint blurs the edge over ~1 cm, so even at 0.1 m/s the raw readings differ while "
+        "both footprints straddle it, and the proportional alignment still removes part of the error: the "
+        "report's robot, in CoppeliaSim, had point sensors (the report profile passes this row). Experiment: "
+        "the same machine with point sensors (report profile column). Smallest change that makes it pass: "
+        "none is wanted: a real Thymio's footprint makes the fast exit less bad than the report found."),
+    ("no_adjust", "enki"): (
+        "Experiment: the report profile column. Smallest change: none; see the turn-error effect above."),
+}
