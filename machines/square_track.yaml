@@ -17,11 +17,11 @@ colours:                        # report §II: raw readings in CoppeliaSim
 colour_tolerance: 50            # a reading within 50 of a colour is that colour (nearest wins)
 
 params:
-  cruise_speed: 0.1 m/s         # speed on blue; the report gives none ("other speeds ... no problems", §VI)
-  advance: 0.2 m                # report §III step 2: go 0.2 m past the last all-blue snapshot
-  turn_rate: 0.5 rad/s          # report gives none; 0.5 rad/s turns 90 deg in ~3 s
-  turn_angle: 90 deg            # report §III; stress_turn_100.yaml makes it 100 deg (§VI test 2)
-  exit_speed: 0.01 m/s          # report §IV: leave the red square "extremely slowly"
+  cruise_speed: {value: 0.1 m/s, min: 0.02 m/s, max: 0.166 m/s}   # speed on blue; the report gives none (§VI: "other speeds ... no problems")
+  advance: {value: 0.2 m, min: 0.05 m, max: 0.4 m}               # report §III step 2: go 0.2 m past the last all-blue snapshot
+  turn_rate: {value: 0.5 rad/s, min: 0.1 rad/s, max: 3 rad/s}     # report gives none; 0.5 rad/s turns 90 deg in ~3 s
+  turn_angle: {value: 90 deg, min: 45 deg, max: 135 deg}         # report §III; stress_turn_100.yaml makes it 100 deg (§VI test 2)
+  exit_speed: {value: 0.01 m/s, min: 0.001 m/s, max: 0.166 m/s} # report §IV: leave the red square "extremely slowly"
   align_gain: 0.005 rad/s       # per count of raw(left) - raw(right): the exit alignment's servo gain
   align_rate: 0.3 rad/s         # fastest alignment rotation
   align_time: 3 s               # how long the robot stands on the edge aligning

@@ -123,3 +123,14 @@ def test_fast_path_catches_time_going_backwards(ctrl):
     ctrl.step(Observation(1.0, (862, 862), (0.0, 0.0, 0.0)))
     with pytest.raises(ObservationError, match="backwards"):
         ctrl.step(Observation(0.5, (862, 862), (0.0, 0.0, 0.0)))
+
+
+def test_errors_survive_pickling_between_processes():
+    import pickle
+    from thymio_fsm import DefinitionError
+    with pytest.raises(DefinitionError) as info:
+        thymio_fsm.loads("states: {a: {transitions: [{to: b}]}}\n", "x.yaml")
+    again = pickle.loads(pickle.dumps(info.value))
+    assert again.problems == info.value.problems and str(again) == str(info.value)
+    err = pickle.loads(pickle.dumps(ObservationError("ground.left", "missing")))
+    assert err.field == "ground.left" and str(err) == "observation field 'ground.left': missing"

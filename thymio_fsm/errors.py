@@ -51,13 +51,20 @@ class DefinitionError(ThymioFSMError, ValueError):
     def first(self) -> Problem:
         return self.problems[0]
 
+    def __reduce__(self):  # survive a trip between processes (stress workers) with problems intact
+        return (type(self), (self.problems,))
+
 
 class ObservationError(ThymioFSMError, ValueError):
     """An observation handed to ``Controller.step`` is missing a field or holds an impossible value."""
 
     def __init__(self, field: str, message: str):
         self.field = field
+        self.detail = message
         super().__init__(f"observation field {field!r}: {message}")
+
+    def __reduce__(self):
+        return (type(self), (self.field, self.detail))
 
 
 def did_you_mean(word: str, choices, kind: str) -> str:

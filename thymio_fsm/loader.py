@@ -106,6 +106,12 @@ def merge(base: YMap, child: YMap, problems: list[Problem]) -> YMap:
     return YMap(out, child.loc if child.loc else base.loc)
 
 
+def range_text(p: ParamSpec) -> str:
+    lo = "-inf" if p.low is None else f"{p.low:g}"
+    hi = "inf" if p.high is None else f"{p.high:g}"
+    return f"[{lo}, {hi}]"
+
+
 def _expr_loc(node: YScalar, offset: int) -> Location:
     text = node.value if isinstance(node.value, str) else ""
     if "\n" in text[:offset]:
@@ -316,16 +322,9 @@ class Builder:
         for name, (kloc, value) in items.items():
             if not self.name_ok(name, kloc, "param"):
                 continue
-            if not isinstance(value, YScalar) or isinstance(value.value, bool) or value.value is None:
-                self.error(value.loc, f"param {name!r} must be a number, optionally with a unit "
-                                      f"('0.01 m/s', '20 deg'), got {describe(value)}")
-                continue
-            try:
-                q = parse_quantity(value.value)
-            except UnitError as exc:
-                self.error(value.loc, f"param {name!r}: {exc}")
-                continue
-            out[name] = ParamSpec(name, q.value, q.dimension, str(value.value), value.loc)
+            p = self.param(name, value)
+            if p is not None:
+                out[name] = p
         for name, raw in self.overrides.items():
             if name not in out:
                 where = node.loc if node is not None else self.root.loc
@@ -348,8 +347,55 @@ class Builder:
                 want = p.dimension or "a plain number"
                 self.error(p.loc, f"override {name}={raw!r}: {name!r} is {want}, not {q.dimension}")
                 continue
-            out[name] = ParamSpec(name, q.value, p.dimension, str(raw), p.loc)
+            if not self.in_range(p, q.value):
+                self.error(p.loc, f"override {name}={raw!r} is outside {name!r}'s documented range "
+                                  f"{range_text(p)} (SI units)")
+                continue
+            out[name] = ParamSpec(name, q.value, p.dimension, str(raw), p.loc, p.low, p.high, p.description)
         return out
+
+    @staticmethod
+    def in_range(p: ParamSpec, value: float) -> bool:
+        return (p.low is None or value >= p.low) and (p.high is None or value <= p.high)
+
+    def param(self, name: str, node) -> ParamSpec | None:
+        """``0.01 m/s``, or ``{value: 0.01 m/s, min: 0.001 m/s, max: 0.15 m/s, description: ...}``."""
+        fields = {"value": node}
+        if isinstance(node, YMap):
+            self.check_keys(node, ("value", "min", "max", "description"), f"param {name!r}")
+            fields = {k: node.get(k) for k in ("value", "min", "max") if node.get(k) is not None}
+            if "value" not in fields:
+                self.error(node.loc, f"param {name!r} needs 'value:'")
+                return None
+        qs = {}
+        for key, v in fields.items():
+            what = f"param {name!r}" + ("" if key == "value" else f" {key}")
+            if not isinstance(v, YScalar) or isinstance(v.value, bool) or v.value is None:
+                self.error(v.loc, f"{what} must be a number, optionally with a unit ('0.01 m/s', '20 deg'), "
+                                  f"got {describe(v)}")
+                return None
+            try:
+                qs[key] = parse_quantity(v.value)
+            except UnitError as exc:
+                self.error(v.loc, f"{what}: {exc}")
+                return None
+        q = qs["value"]
+        for key in ("min", "max"):
+            if key in qs and qs[key].dimension not in (None, q.dimension):
+                self.error(fields[key].loc, f"param {name!r} {key} is {qs[key].dimension}, but its value is "
+                                            f"{q.dimension or 'a plain number'}")
+                return None
+        low = qs["min"].value if "min" in qs else None
+        high = qs["max"].value if "max" in qs else None
+        desc = self._text(node.get("description"), "'description'") if isinstance(node, YMap) else ""
+        p = ParamSpec(name, q.value, q.dimension, str(fields["value"].value), fields["value"].loc, low, high, desc)
+        if low is not None and high is not None and low > high:
+            self.error(fields["min"].loc, f"param {name!r}: min {low:g} is above max {high:g}")
+            return None
+        if not self.in_range(p, q.value):
+            self.error(fields["value"].loc, f"param {name!r} = {q.value:g} is outside its range {range_text(p)}")
+            return None
+        return p
 
     def limits(self, node) -> dict:
         out = {"v": math.inf, "w": math.inf}

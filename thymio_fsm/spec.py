@@ -11,8 +11,11 @@ class ParamSpec:
     name: str
     value: float  # SI units of its dimension
     dimension: str | None
-    text: str  # as written (or as overridden), for show and dump
-    loc: Location
+    text: str = field(compare=False)  # as written (or as overridden), for show
+    loc: Location = field(compare=False)
+    low: float | None = None  # the documented range overrides must stay in (SI), if declared
+    high: float | None = None
+    description: str = ""
 
 
 @dataclass(frozen=True)
@@ -22,7 +25,7 @@ class Action:
     kind: str
     target: str
     index: int
-    loc: Location
+    loc: Location = field(compare=False)
 
     def __str__(self) -> str:
         return f"{self.kind} {self.target}"
@@ -46,8 +49,8 @@ class TransitionSpec:
     guard: object  # a checked tree from expr.py, of type condition
     debounce: Debounce | None
     actions: tuple[Action, ...]
-    loc: Location
-    label: str  # 'forward->advance' or 'always[0]->out_of_bounds'; unique within a machine
+    loc: Location = field(compare=False)
+    label: str = ""  # 'forward->advance' or 'always[0]->out_of_bounds'; unique within a machine
     excepted: tuple[str, ...] = ()  # for 'always' transitions: the states they do not apply in
     description: str = ""
 
@@ -62,14 +65,14 @@ class StateSpec:
     every_tick: tuple[Action, ...]
     transitions: tuple[TransitionSpec, ...]
     terminal: bool
-    loc: Location
+    loc: Location = field(compare=False)
     description: str = ""
 
 
 @dataclass(frozen=True)
 class MachineSpec:
     name: str
-    path: str
+    path: str = field(compare=False)
     sensors: tuple[str, ...]
     colours: dict  # name -> raw value, in declaration order
     colour_tolerance: float

@@ -1,0 +1,232 @@
+"""Hypothesis strategies for testing machines and the code that embeds them.
+
+    from hypothesis import given
+    from thymio_fsm.testing import sensor_traces
+
+    @given(sensor_traces(spec, length=50))
+    def test_never_drives_faster_than_allowed(trace): ...
+
+Needs hypothesis (the ``dev`` extra). Expression strategies yield small tuple trees; ``render``
+turns one into the language's text, so a test can evaluate the tree by its own means and
+compare with what the library compiles from the text.
+"""
+from __future__ import annotations
+
+import math
+
+from hypothesis import strategies as st
+
+from . import expr as E
+from .runtime import Observation
+from .spec import MachineSpec
+
+_FUNCS1 = ("cos", "sin", "abs", "sqrt", "wrap_angle", "deg")
+_FUNCS2 = ("atan2", "min", "max", "hypot")
+_CMP = ("==", "!=", "<", "<=", ">", ">=")
+
+
+def _scope_of(spec_or_scope) -> E.Scope:
+    if isinstance(spec_or_scope, E.Scope):
+        return spec_or_scope
+    s = spec_or_scope
+    return E.Scope(s.sensors, tuple(s.colours), {k: p.value for k, p in s.params.items()}, s.snapshots)
+
+
+def number_trees(scope, max_leaves: int = 12):
+    """Tuple trees of type number: ('num', 1.5), ('var', 'x'), ('bin', '+', a, b), ('call', 'cos', a) ..."""
+    scope = _scope_of(scope)
+    leaves = [st.floats(-100, 100, allow_nan=False).map(lambda v: ("num", round(v, 3))),
+              st.sampled_from(E.VARIABLES).map(lambda n: ("var", n))]
+    if scope.params:
+        leaves.append(st.sampled_from(sorted(scope.params)).map(lambda n: ("param", n)))
+    if scope.sensors:
+        leaves.append(st.sampled_from(scope.sensors).map(lambda n: ("raw", n)))
+    if scope.snapshots:
+        snaps = st.sampled_from(scope.snapshots)
+        leaves.append(st.tuples(snaps, st.sampled_from(E.SNAPSHOT_FIELDS)).map(lambda p: ("field", *p)))
+        leaves.append(st.tuples(st.sampled_from(("dist", "turned")), snaps).map(lambda p: ("snapfn", *p)))
+
+    def extend(inner):
+        return st.one_of(
+            st.tuples(st.just("bin"), st.sampled_from(("+", "-", "*", "/", "%")), inner, inner),
+            st.tuples(st.just("neg"), inner),
+            st.tuples(st.just("call"), st.sampled_from(_FUNCS1), inner),
+            st.tuples(st.just("call2"), st.sampled_from(_FUNCS2), inner, inner),
+            st.tuples(st.just("clamp"), inner, inner, inner))
+    return st.recursive(st.one_of(leaves), extend, max_leaves=max_leaves)
+
+
+def condition_trees(scope, max_leaves: int = 12):
+    """Tuple trees of type condition: comparisons, colour tests, and/or/not, true/false."""
+    scope = _scope_of(scope)
+    nums = number_trees(scope, max_leaves=max(2, max_leaves // 2))
+    leaves = [st.tuples(st.just("cmp"), st.sampled_from(_CMP), nums, nums), st.booleans().map(lambda b: ("bool", b))]
+    if scope.sensors and scope.colours:
+        leaves.append(st.tuples(st.just("colour"), st.sampled_from(("==", "!=")), st.sampled_from(scope.sensors),
+                                st.sampled_from(scope.colours)))
+
+    def extend(inner):
+        return st.one_of(st.tuples(st.sampled_from(("and", "or")), inner, inner), st.tuples(st.just("not"), inner))
+    return st.recursive(st.one_of(leaves), extend, max_leaves=max_leaves)
+
+
+def render(tree) -> str:
+    """The language text of a tuple tree, fully parenthesised."""
+    kind = tree[0]
+    if kind == "num":
+        return repr(tree[1]) if tree[1] >= 0 else f"({tree[1]!r})"
+    if kind == "bool":
+        return "true" if tree[1] else "false"
+    if kind in ("var", "param"):
+        return tree[1]
+    if kind == "raw":
+        return f"raw({tree[1]})"
+    if kind == "field":
+        return f"{tree[1]}.{tree[2]}"
+    if kind == "snapfn":
+        return f"{tree[1]}({tree[2]})"
+    if kind == "bin":
+        return f"({render(tree[2])} {tree[1]} {render(tree[3])})"
+    if kind == "neg":
+        return f"(-{render(tree[1])})"
+    if kind == "call":
+        return f"{tree[1]}({render(tree[2])})"
+    if kind == "call2":
+        return f"{tree[1]}({render(tree[2])}, {render(tree[3])})"
+    if kind == "clamp":
+        return f"clamp({render(tree[1])}, {render(tree[2])}, {render(tree[3])})"
+    if kind == "cmp":
+        return f"({render(tree[2])} {tree[1]} {render(tree[3])})"
+    if kind == "colour":
+        return f"({tree[2]} {tree[1]} {tree[3]})"
+    if kind in ("and", "or"):
+        return f"({render(tree[1])} {kind} {render(tree[2])})"
+    if kind == "not":
+        return f"(not {render(tree[1])})"
+    raise ValueError(kind)
+
+
+def _readings(spec: MachineSpec):
+    values = list(spec.colours.values())
+    near = st.tuples(st.sampled_from(values), st.integers(-60, 60)).map(lambda p: min(1023, max(0, p[0] + p[1])))
+    return st.one_of(st.sampled_from(values), near, st.integers(0, 1023))
+
+
+def observations(spec: MachineSpec, t=st.floats(0, 1e4, allow_nan=False)):
+    """Single valid observations for a machine: readings near its colours or anywhere in 0..1023."""
+    coord = st.floats(-5, 5, allow_nan=False)
+    return st.builds(lambda t, g, p: Observation(t, tuple(g), p), t,
+                     st.lists(_readings(spec), min_size=len(spec.sensors), max_size=len(spec.sensors)),
+                     st.tuples(coord, coord, st.floats(-math.pi, math.pi)))
+
+
+def sensor_traces(spec: MachineSpec, length: int = 60, dt: float = 0.1):
+    """Lists of ``length`` observations at ``dt`` intervals: readings that hold for a while, then change
+    (as a robot crossing colours sees them), and an odometry pose that moves and turns smoothly."""
+    n = len(spec.sensors)
+    segment = st.tuples(st.lists(_readings(spec), min_size=n, max_size=n), st.integers(1, 12))
+    motion = st.tuples(st.floats(-0.02, 0.02), st.floats(-0.3, 0.3))  # metres and radians per tick
+
+    @st.composite
+    def build(draw):
+        segs = draw(st.lists(segment, min_size=1, max_size=length))
+        moves = draw(st.lists(motion, min_size=1, max_size=8))
+        x = y = yaw = 0.0
+        out, k = [], 0
+        while len(out) < length:
+            readings, hold = segs[k % len(segs)]
+            step, turn = moves[k % len(moves)]
+            k += 1
+            for _ in range(hold):
+                if len(out) >= length:
+                    break
+                out.append(Observation(round(len(out) * dt, 9), tuple(readings), (x, y, yaw)))
+                x += step * math.cos(yaw)
+                y += step * math.sin(yaw)
+                yaw = math.atan2(math.sin(yaw + turn), math.cos(yaw + turn))
+        return out
+    return build()
+
+
+# ---------------------------------------------------------------- documents
+_SCOPE = E.Scope(("left", "right"), ("blue", "red", "green", "floor"), {"p0": 0.1, "p1": 0.5, "p2": 2.0},
+                 ("s0", "s1"))
+
+
+@st.composite
+def machines(draw, max_states: int = 5):
+    """YAML texts of random valid machines: 1..max_states states in a reachable chain, random guards,
+    drives, debounces, snapshots and machine-wide transitions."""
+    n = draw(st.integers(1, max_states))
+    names = [f"q{i}" for i in range(n)]
+    lines = ["params: {p0: 0.1 m/s, p1: 0.5 rad/s, p2: 2}", "snapshots: [s0, s1]", "limits: {v: 0.2 m/s, w: 3 rad/s}"]
+    if draw(st.booleans()):
+        lines.append("on_bad_input: stop")
+    if n > 1 and draw(st.booleans()):
+        guard = render(draw(condition_trees(_SCOPE, 4)))
+        lines += ["always:", f"  - to: {names[0]}", f"    when: \"{guard}\"", f"    except: [{names[0]}]"]
+    lines.append("states:")
+    for i, name in enumerate(names):
+        lines.append(f"  {name}:")
+        lines.append(f"    drive: {{v: \"{render(draw(number_trees(_SCOPE, 4)))}\", "
+                     f"w: \"{render(draw(number_trees(_SCOPE, 4)))}\"}}")
+        if draw(st.booleans()):
+            lines.append(f"    every_tick: [snapshot {draw(st.sampled_from(('s0', 's1')))}]")
+        dests = [names[(i + 1) % n]] + draw(st.lists(st.sampled_from(names), max_size=2))
+        lines.append("    transitions:")
+        for dest in dests:
+            lines.append(f"      - to: {dest}")
+            lines.append(f"        when: \"{render(draw(condition_trees(_SCOPE, 6)))}\"")
+            deb = draw(st.sampled_from((None, "2 ticks", "3 ticks", "0.3 s")))
+            if deb:
+                lines.append(f"        for: {deb}")
+            if draw(st.booleans()):
+                lines.append(f"        do: [snapshot {draw(st.sampled_from(('s0', 's1')))}]")
+    return "\n".join(lines) + "\n"
+
+
+def mutate(text: str, data) -> str:
+    """One random edit of a YAML text: a line deleted, duplicated, swapped, re-indented, or a scalar replaced."""
+    lines = text.splitlines()
+    if not lines:
+        return text
+    i = data.draw(st.integers(0, len(lines) - 1))
+    j = data.draw(st.integers(0, len(lines) - 1))
+    kind = data.draw(st.sampled_from(("delete", "duplicate", "swap", "indent", "scalar", "noise")))
+    if kind == "delete":
+        del lines[i]
+    elif kind == "duplicate":
+        lines.insert(i, lines[i])
+    elif kind == "swap":
+        lines[i], lines[j] = lines[j], lines[i]
+    elif kind == "indent":
+        lines[i] = " " * data.draw(st.integers(0, 9)) + lines[i].lstrip()
+    elif kind == "scalar":
+        head, sep, _ = lines[i].partition(":")
+        new = data.draw(st.one_of(st.integers(-10**6, 10**6).map(str), st.sampled_from(
+            ("", "~", "[]", "{}", "yes", "no", "on", "&a x", "*a", "!!python/name:os.system", "'", "\"x", "nan",
+             "1e999", "left == rde", "__import__", "snapshot", "0.1 furlongs")), st.text(max_size=8)))
+        lines[i] = f"{head}{sep} {new}" if sep else new
+    else:
+        pos = data.draw(st.integers(0, len(lines[i])))
+        lines[i] = lines[i][:pos] + data.draw(st.text(max_size=4)) + lines[i][pos:]
+    return "\n".join(lines) + "\n"
+
+
+def documents(bases=()):
+    """Texts a loader must survive: random valid machines, their mutations, mutations of ``bases``
+    (e.g. the shipped machines' texts), and arbitrary text."""
+    @st.composite
+    def mutated(draw):
+        base = draw(st.sampled_from(list(bases))) if bases and draw(st.booleans()) else draw(machines())
+        for _ in range(draw(st.integers(1, 3))):
+            base = mutate(base, _Drawer(draw))
+        return base
+    return st.one_of(machines(), mutated(), st.text(max_size=300))
+
+
+class _Drawer:
+    """Lets ``mutate`` draw inside a composite strategy."""
+
+    def __init__(self, draw):
+        self.draw = draw
