@@ -12,6 +12,7 @@ name: fast_exit
 params:
   exit_speed: 0.1 m/s
   edge_speed: 0.01 m/s          # back onto the edge at the report's slow exit speed
+  blue_top: null                # its exit goes by the blue class, not by raw readings
   period: 0.1 s                 # control period, for landing the turn
   min_turn_rate: 0.02 rad/s     # the landing never stalls
   turn_tolerance: 0.05 deg      # the landed last tick counts despite float rounding
@@ -37,10 +38,10 @@ states:
         when: right == floor
         do: [snapshot fallback_start]
   find_edge:
-    description: Back slowly until a sensor leaves blue - the footprints then straddle the edge.
+    description: Back slowly until a footprint is half off blue - the two then straddle the edge.
     drive: {v: -edge_speed, w: 0}
     transitions:
       - to: align
-        when: left != blue or right != blue
+        when: raw(left) < edge_reading or raw(right) < edge_reading or left == floor or right == floor
   leave:
     drive: {v: edge_speed, w: 0}

@@ -17,7 +17,7 @@ always:
   - to: out_of_bounds
     when: left == floor and right == floor
     do: [snapshot floor_start, snapshot floor_first]
-    except: [seek, out_of_bounds, search]
+    except: [look_around, seek, out_of_bounds, search]
 states:
   seek:
     transitions:

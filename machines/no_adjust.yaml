@@ -6,6 +6,8 @@
 extends: square_track.yaml
 name: no_adjust
 params:
+  edge_reading: null
+  blue_top: null
   align_gain: null
   align_rate: null
   align_time: null

@@ -22,9 +22,11 @@ params:
   turn_rate: {value: 0.5 rad/s, min: 0.1 rad/s, max: 3 rad/s}     # report gives none; 0.5 rad/s turns 90 deg in ~3 s
   turn_angle: {value: 90 deg, min: 45 deg, max: 135 deg}         # report §III; stress_turn_100.yaml makes it 100 deg (§VI test 2)
   exit_speed: {value: 0.01 m/s, min: 0.001 m/s, max: 0.166 m/s} # report §IV: leave the red square "extremely slowly"
-  align_gain: 0.005 rad/s       # per count of raw(left) - raw(right): the exit alignment's servo gain
+  edge_reading: 796             # half-way from red (730) to blue (862)
+  blue_top: 912                 # blue + 50: a reading above it is partly floor, not the lane's edge
+  align_gain: 0.003 rad/s       # per count of raw(left) - raw(right): low, so reading noise averages out
   align_rate: 0.3 rad/s         # fastest alignment rotation
-  align_time: 3 s               # how long the robot stands on the edge aligning
+  align_time: 4 s               # about twice the servo's time constant at the edge's steepest (~1.8 s)
   back_up_limit: 4 cm           # at most this far in reverse, looking for the red square
   align_creep: 1 mm/s           # creep while aligning: with point sensors the edge keeps re-triggering the rotation
   fallback_turn: 20 deg         # report §IV: the assurance turn
@@ -35,7 +37,7 @@ snapshots: [lane_end, turn_start, fallback_start, floor_start, back_start]
 
 limits: {v: 0.166 m/s, w: 3.5 rad/s}   # the Thymio's wheel speed limit, 16.6 cm/s
 
-initial: seek
+initial: look_around
 
 always:
   # report §V safety net: both sensors on the floor -> snapshot, then turn 0.3 rad counter-clockwise.
@@ -44,9 +46,24 @@ always:
   - to: out_of_bounds
     when: left == floor and right == floor
     do: [snapshot floor_start]
-    except: [seek, out_of_bounds]
+    except: [look_around, seek, out_of_bounds]
 
 states:
+  look_around:
+    description: Start-up - turn once in place, looking for the track, before driving off to seek it.
+    # Departure: a robot started beside the track with both sensors on the floor finds it this way
+    # (its sensors sweep a 7.2 cm circle), as the report's safety net would; but, unlike the safety
+    # net armed from the start, it gives up after one turn instead of spinning for ever far from it.
+    drive: {v: 0, w: floor_turn_rate}
+    transitions:
+      - to: advance
+        when: left == red or right == red
+        do: [snapshot lane_end]
+      - to: forward
+        when: left == blue or right == blue
+      - to: seek
+        when: time_in_state >= 6.283185307179586 / floor_turn_rate
+
   seek:
     description: Start-up - drive straight until a sensor first sees the track.
     drive: {v: cruise_speed, w: 0}
@@ -93,9 +110,11 @@ states:
       - to: back_up
         when: ticks_in_state <= 1 and (left == blue or right == blue)
         do: [snapshot back_start]
-      # report §IV: the first sensor to reach blue tells the heading error; stop there and align
+      # report §IV: the first sensor to reach the edge tells the heading error; stop there and align.
+      # 'the edge' is a reading half-way from red to blue: a footprint centred on the edge, where a
+      # footprint's reading changes fastest with its position (point sensors jump straight across)
       - to: align
-        when: left == blue or right == blue
+        when: edge_reading <= raw(left) <= blue_top or edge_reading <= raw(right) <= blue_top
       # report §IV fallback: a sensor on the floor means alignment cannot work; turn 20 deg away from it
       - to: fallback_cw
         when: left == floor

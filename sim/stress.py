@@ -48,7 +48,7 @@ def corner_stats(trace, turn_angle: float) -> dict:
     ``overshoot``: how far each turn went past its angle (odometry), degrees.
     ``exit_error``: the true heading error when the robot leaves the corner for the lane, degrees.
     """
-    over, err = [], []
+    over, over_true, err = [], [], []
     start = None
     for i, f in enumerate(trace.fired):
         if f is None:
@@ -57,11 +57,12 @@ def corner_stats(trace, turn_angle: float) -> dict:
             start = i
         elif f == "turn->exit" and start is not None:
             over.append(math.degrees(trace.odom[i, 2] - trace.odom[start, 2] - turn_angle))
+            over_true.append(math.degrees(trace.yaw[i] - trace.yaw[start] - turn_angle))
             start = None
         elif f.endswith("->forward") and not f.startswith(("seek", "out_of_bounds", "search")):
             yaw = trace.yaw[i]
             err.append(abs(math.degrees((yaw + math.pi / 4) % (math.pi / 2) - math.pi / 4)))
-    return {"overshoot": over, "exit_error": err}
+    return {"overshoot": over, "overshoot_true": over_true, "exit_error": err}
 
 
 def run_task(task) -> dict:
@@ -129,6 +130,7 @@ def measure(case: Case, results: list[dict]) -> dict:
         detail = f"{good}/{laps} laps"
     elif case.metric == "good_before_first_bad":
         est, lo, hi = mean_interval(good_before_first_bad(r["good"]) for r in results)
+        lo = max(0.0, lo)  # a count cannot be negative
         detail = f"mean over {runs} runs of the good laps before the first bad one"
     elif case.metric == "first_good_within_2":
         k = sum(1 for r in results if any(r["good"][:2]))
@@ -148,11 +150,14 @@ def measure(case: Case, results: list[dict]) -> dict:
     else:  # pragma: no cover
         raise ValueError(case.metric)
     over = [o for r in results for o in r["overshoot"]]
+    over_true = [o for r in results for o in r["overshoot_true"]]
     err = [e for r in results for e in r["exit_error"]]
     return {"case": case.key, "estimate": est, "low": lo, "high": hi, "detail": detail, "runs": runs,
             "laps": laps, "good_laps": good, "pass": case.passes(est),
             "overshoot_mean_deg": float(np.mean(over)) if over else None,
             "overshoot_max_deg": float(np.max(over)) if over else None,
+            "overshoot_true_mean_deg": float(np.mean(over_true)) if over_true else None,
+            "overshoot_true_sd_deg": float(np.std(over_true)) if over_true else None,
             "exit_error_mean_deg": float(np.mean(err)) if err else None,
             "exit_error_p90_deg": float(np.percentile(err, 90)) if err else None,
             "sim_time_s": sum(r["sim_time"] for r in results)}

@@ -9,6 +9,13 @@ from .stress import CASES, PROFILES
 SENSOR_SPACING = 0.023  # m, between the Thymio's two ground sensors (THYMIO.md)
 SENSOR_PERIOD = 0.1  # s, 10 Hz
 TURN_RATE = 0.5  # rad/s, square_track's
+LANE_TOLERANCE_DEG = math.degrees(math.asin(0.25 / 6 / 0.725))  # heading error that drifts out of the band
+
+
+def overshoot_theory(angle: float, rate: float = TURN_RATE, period: float = SENSOR_PERIOD) -> float:
+    """Degrees past ``angle`` where a turn at ``rate``, checked every ``period``, stops (odometry)."""
+    step = rate * period
+    return math.degrees(math.ceil(angle / step - 1e-12) * step - angle)
 
 
 def fmt(case, m) -> str:
@@ -125,14 +132,20 @@ def write_md(results: dict, table: list[dict], path: str, command: str, runs: in
     b = {p: results[p]["baseline"] for p in P}
     L += ["## The two effects that decide most rows", "",
           "**1. The turn's stopping error.** square_track turns at a fixed rate and stops at the first "
-          "tick where cos(yaw − snapshot yaw) ≤ cos(turn angle) (report §III, as written). Checked at the "
-          f"control rate, it stops past the angle by between 0 and turn rate × period = "
-          f"{math.degrees(TURN_RATE * SENSOR_PERIOD):.2f}° (mean {math.degrees(TURN_RATE * SENSOR_PERIOD) / 2:.2f}°), "
-          "always counter-clockwise. Measured on the baseline's corners (odometry): "
-          + ", ".join(f"{p} profile mean {b[p]['overshoot_mean_deg']:.2f}°, max {b[p]['overshoot_max_deg']:.2f}°"
+          "tick where cos(yaw − snapshot yaw) ≤ cos(turn angle) (report §III, as written). Checked once a "
+          "tick, the turn always ends past the angle, by at most turn rate × period = "
+          f"{math.degrees(TURN_RATE * SENSOR_PERIOD):.2f}°. The odometry integrates the commanded rate, so the "
+          "stop comes after exactly ceil(angle / (rate × period)) ticks: "
+          f"{overshoot_theory(math.pi / 2):.2f}° past 90° at 0.5 rad/s and 10 Hz, and "
+          f"{overshoot_theory(math.radians(100)):.2f}° past 100°, every time and always counter-clockwise; "
+          "the wheel noise adds a spread to the true turn. Measured on the baseline's corners: "
+          + ", ".join(f"{p} profile odometry {b[p]['overshoot_mean_deg']:.2f}° (max {b[p]['overshoot_max_deg']:.2f}°), "
+                      f"true {b[p]['overshoot_true_mean_deg']:.2f}° ± {b[p]['overshoot_true_sd_deg']:.2f}°"
                       for p in P if b[p]["overshoot_mean_deg"] is not None)
-          + ". Uncorrected, four of them add up to about 6° a lap; that is why the no-adjustment row "
-          "loses the path within a lap or two, and why any exit that cannot see a 1-3° error fails.", "",
+          + f". Uncorrected, four corners add {4 * overshoot_theory(math.pi / 2):.1f}° a lap, and a lane "
+          f"tolerates about {LANE_TOLERANCE_DEG:.1f}° (4.2 cm of drift by the far end of its judged stretch, "
+          "0.725 m from the corner): that is why the no-adjustment row loses the path within the first lap, "
+          "and why an exit that cannot see a 1.7° error fails a few corners later.", "",
           "**2. The exit alignment's resolution.** At the red-to-blue edge the two sensors, "
           f"{100 * SENSOR_SPACING:.1f} cm apart, cross at points whose distance along the lane is "
           f"{100 * SENSOR_SPACING:.1f} cm × sin(heading error). Between two readings (10 Hz) the robot moves exit "
@@ -205,14 +218,19 @@ def exit_sweep_text(results) -> list[str]:
     parts = [f"{p} profile: > 90 % good laps up to {b[0]:g} m/s, below from {b[1]:g} m/s" if b[0] and b[1]
              else f"{p} profile: see the table" for p, b in breaks.items()]
     return ["**Where the exit breaks, and why.** " + "; ".join(parts) + ". With point sensors a reading "
-            "is red or blue and nothing between, so the only information is which sensor crossed first, in "
-            "which reading; once the robot moves more per reading than 2.3 cm × sin(1.4-2.9°) ≈ 0.6-1.2 mm, the "
-            "two crossings fall into the same reading ever more often and the 1.4° turn error goes unseen. "
-            "The Enki footprint (σ 0.4 cm) blurs each edge over about 1 cm, so the raw readings still differ "
-            "by an amount that grows with the heading error while both footprints straddle the edge: at 0.1 m/s "
-            "the first blue reading comes up to 1 cm past the edge, often with both footprints already blue, "
-            "which is why the Enki curve falls later and less far. fast_exit keeps the curve flat by landing "
-            "its turns and backing onto the edge before aligning."]
+            "is red or blue and nothing between, so the alignment learns only which sensor crossed first. When "
+            "the first blue reading arrives, the leading sensor is up to exit speed × 0.1 s past the edge; if "
+            "the heading error puts the other sensor less than that behind it (2.3 cm × sin error), both read "
+            "blue, the alignment sees no difference and the error stays. Uncorrected, the "
+            f"{overshoot_theory(math.pi / 2):.2f}° turn errors add up corner after corner until 2.3 cm × "
+            "sin(error) exceeds the distance moved per reading: the resolution bound in the table. A lane "
+            f"tolerates about {LANE_TOLERANCE_DEG:.1f}°, a bound crossed between 0.01 and 0.02 m/s, and the "
+            "good-lap fraction collapses once the bound passes twice that, by 0.03 m/s. The Enki footprint "
+            "(σ 0.4 cm over 2 cm) blurs each edge over about a centimetre, so the raw readings of two "
+            "footprints near the edge still differ in proportion to the heading error even when both read "
+            "blue, and the proportional alignment uses that: the Enki curve breaks later (between 0.03 and "
+            "0.05 m/s) and falls less far. fast_exit keeps both curves flat: it lands its turns, so there is "
+            "no steady error to accumulate, and backs onto the edge at 0.01 m/s before aligning."]
 
 
 def beyond_text(results) -> list[str]:
@@ -228,7 +246,7 @@ def beyond_text(results) -> list[str]:
             "**Fast exit** (machines/fast_exit.yaml). Two sensors, 10 Hz, exit at 0.1 m/s: " + "; ".join(
                 f"{p}: {100 * fe[p]['estimate']:.0f} % good laps" for p in P) + ". It works because it removes "
             "what the slow exit was compensating for. (1) The turn is landed: the last tick turns only what is "
-            "left, so the error the alignment must find falls from 1.4° (always the same way) to the wheel "
+            "left, so the error the alignment must find falls from 1.67° (always the same way) to the wheel "
             "noise. (2) After crossing the edge at speed, the robot backs up at 0.01 m/s until one sensor "
             "leaves blue: the two sensors then straddle the edge and the alignment servo works as it does "
             "after a slow exit. The only slow motion is the last centimetre.", ""]
@@ -248,11 +266,11 @@ def fail_text(table, results) -> list[str]:
 # Explanations for rows that fail, from the experiments described; each names the smallest change.
 EXPLAIN = {
     ("exit_0.1", "enki"): (
-        "The Enki footprint blurs the edge over ~1 cm, so even at 0.1 m/s the raw readings differ while "
-        "both footprints straddle it, and the proportional alignment still removes part of the error: the "
-        "report's robot, in CoppeliaSim, had point sensors (the report profile passes this row). Experiment: "
-        "the same machine with point sensors (report profile column). Smallest change that makes it pass: "
-        "none is wanted: a real Thymio's footprint makes the fast exit less bad than the report found."),
-    ("no_adjust", "enki"): (
-        "Experiment: the report profile column. Smallest change: none; see the turn-error effect above."),
+        "Experiment: the same machine and seeds with point sensors and no reading noise, the report's "
+        "CoppeliaSim set-up (the report-profile column), gives the report's result. The difference is the "
+        "footprint: it blurs the edge over ~1 cm, so two footprints that both read blue still read "
+        "differently in proportion to the heading error, and the proportional alignment removes part of "
+        "the error even at 0.1 m/s (see the exit-speed table). Smallest change that makes the row pass: "
+        "point ground sensors on the robot (profile thymio2_point). A real Thymio, whose sensors have a "
+        "footprint, should do better at 0.1 m/s than the report found, though still far below 90 %."),
 }

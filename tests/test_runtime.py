@@ -84,7 +84,7 @@ def test_reset_returns_to_the_initial_state_and_the_trace_records_ticks():
     assert [e.state for e in ctrl.trace] == ["forward", "advance"]
     assert ctrl.trace[1].fired == "forward->advance"
     ctrl.reset()
-    assert ctrl.state == "seek" and ctrl.trace == []
+    assert ctrl.state == "look_around" and ctrl.trace == []
     assert ctrl.step(Observation(0, GOOD)).state == "forward", "time may restart after a reset"
 
 

@@ -64,8 +64,10 @@ def param(name):
 
 def test_lap_corner_and_exit_follow_the_report():
     r = ScriptedRobot()
-    assert r.tick(FLOOR, FLOOR).state == "seek"  # safety net not armed before the track is seen
-    assert r.tick(BLUE, BLUE).fired == "seek->forward"
+    cmd = r.tick(FLOOR, FLOOR)
+    assert cmd.state == "look_around" and (cmd.v, cmd.w) == (0.0, param("floor_turn_rate")), \
+        "off the track at start-up: turn in place once, looking for it (safety net not armed)"
+    assert r.tick(BLUE, BLUE).fired == "look_around->forward"
     cmd = r.hold(BLUE, BLUE, 5)
     assert (cmd.v, cmd.w) == (param("cruise_speed"), 0.0), "report §II: straight ahead on blue"
     last_blue_x = r.x
@@ -76,10 +78,11 @@ def test_lap_corner_and_exit_follow_the_report():
     assert r.x - last_blue_x >= param("advance")
     assert r.x - last_blue_x < param("advance") + param("cruise_speed") * DT + 1e-9
     assert (cmd.v, cmd.w) == (0.0, param("turn_rate")), "turns counter-clockwise in place"
+    yaw_at_snapshot = r.yaw
     cmd = r.until("exit", RED, RED)
     assert cmd.fired == "turn->exit"
     # report §III: cos(yaw - yaw at snapshot) <= 0 -> stop at the first tick past 90 deg
-    overshoot = math.degrees(r.yaw) - 90.0
+    overshoot = math.degrees(r.yaw - yaw_at_snapshot) - 90.0
     assert 0.0 <= overshoot < math.degrees(param("turn_rate") * DT)
     assert (cmd.v, cmd.w) == (param("exit_speed"), 0.0), "report §IV: leave the red square at 0.01 m/s"
     r.hold(RED, RED, 3)
@@ -187,7 +190,22 @@ def test_safety_net_turns_0_3_rad_ccw_again_and_again():
 
 def test_start_in_a_red_square_advances_from_the_start_pose():
     r = ScriptedRobot()
-    assert r.tick(RED, RED).fired == "seek->advance"
+    assert r.tick(RED, RED).fired == "look_around->advance"
+
+
+def test_far_from_the_track_it_turns_once_then_drives_straight_to_seek_it():
+    r = ScriptedRobot()
+    yaw0 = r.yaw
+    cmd = r.until("seek", FLOOR, FLOOR)
+    assert cmd.fired == "look_around->seek"
+    assert math.degrees(r.yaw - yaw0) == pytest.approx(360.0, abs=math.degrees(param("floor_turn_rate") * DT) + 1e-6)
+    assert (cmd.v, cmd.w) == (param("cruise_speed"), 0.0)
+    r.hold(FLOOR, FLOOR, 50)
+    assert r.cmd.state == "seek", "no safety-net spinning before the track was ever seen"
+    assert r.tick(BLUE, FLOOR).fired == "seek->forward"
+    r2 = ScriptedRobot()
+    r2.until("seek", FLOOR, FLOOR)
+    assert r2.tick(FLOOR, RED).fired == "seek->advance"
 
 
 def test_every_declared_transition_was_exercised():
@@ -197,7 +215,8 @@ def test_every_declared_transition_was_exercised():
                      test_backing_up_is_bounded_so_the_safety_net_can_still_find_the_track,
                      test_floor_under_a_sensor_falls_back_to_the_20_degree_turn,
                      test_safety_net_turns_0_3_rad_ccw_again_and_again,
-                     test_start_in_a_red_square_advances_from_the_start_pose):
+                     test_start_in_a_red_square_advances_from_the_start_pose,
+                     test_far_from_the_track_it_turns_once_then_drives_straight_to_seek_it):
         robots = []
         original = ScriptedRobot.__init__
 
@@ -215,4 +234,4 @@ def test_every_declared_transition_was_exercised():
     declared = {tr.label for tr in thymio_fsm.load_spec(MACHINES / "square_track.yaml").all_transitions()}
     missing = declared - set(coverage)
     assert not missing, f"never fired: {sorted(missing)}"
-    assert len(declared) == 23
+    assert len(declared) == 26

@@ -8,6 +8,7 @@ here ever reaches Python's eval: see codegen.py for how a tree becomes a callabl
 """
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass
 
@@ -333,7 +334,10 @@ class _Parser:
     def prefix(self):
         tok = self.next()
         if tok.kind == "num":
-            return Num(float(tok.text)), tok.pos
+            value = float(tok.text)
+            if not math.isfinite(value):
+                raise ExprError(tok.pos, f"number {tok.text} is too large (it would be infinite)")
+            return Num(value), tok.pos
         if tok.kind == "op" and tok.text == "(":
             if self.peek().text == ")":
                 raise ExprError(tok.pos, "empty parentheses: tuples and calls of expressions are not allowed")
@@ -458,6 +462,8 @@ def parse(text, scope: Scope, want: str | None = None):
     if isinstance(text, bool):
         return Bool(text)
     if isinstance(text, (int, float)):
+        if not math.isfinite(float(text)):
+            raise ExprError(0, f"expected a finite number, got {text!r}")
         return Num(float(text))
     if not isinstance(text, str):
         raise ExprError(0, f"expected an expression, got a {type(text).__name__}")

@@ -124,7 +124,9 @@ def sensor_traces(spec: MachineSpec, length: int = 60, dt: float = 0.1):
     """Lists of ``length`` observations at ``dt`` intervals: readings that hold for a while, then change
     (as a robot crossing colours sees them), and an odometry pose that moves and turns smoothly."""
     n = len(spec.sensors)
-    segment = st.tuples(st.lists(_readings(spec), min_size=n, max_size=n), st.integers(1, 12))
+    # most readings hold a few ticks (a colour crossed); some hold for long (parked on one colour)
+    hold = st.one_of(st.integers(1, 12), st.integers(1, 12), st.integers(1, 12), st.integers(40, 160))
+    segment = st.tuples(st.lists(_readings(spec), min_size=n, max_size=n), hold)
     motion = st.tuples(st.floats(-0.02, 0.02), st.floats(-0.3, 0.3))  # metres and radians per tick
 
     @st.composite
@@ -153,6 +155,12 @@ _SCOPE = E.Scope(("left", "right"), ("blue", "red", "green", "floor"), {"p0": 0.
                  ("s0", "s1"))
 
 
+# built once: constructing recursive strategies is far dearer than drawing from them
+_NUM4 = number_trees(_SCOPE, 4)
+_COND4 = condition_trees(_SCOPE, 4)
+_COND6 = condition_trees(_SCOPE, 6)
+
+
 @st.composite
 def machines(draw, max_states: int = 5):
     """YAML texts of random valid machines: 1..max_states states in a reachable chain, random guards,
@@ -163,20 +171,19 @@ def machines(draw, max_states: int = 5):
     if draw(st.booleans()):
         lines.append("on_bad_input: stop")
     if n > 1 and draw(st.booleans()):
-        guard = render(draw(condition_trees(_SCOPE, 4)))
+        guard = render(draw(_COND4))
         lines += ["always:", f"  - to: {names[0]}", f"    when: \"{guard}\"", f"    except: [{names[0]}]"]
     lines.append("states:")
     for i, name in enumerate(names):
         lines.append(f"  {name}:")
-        lines.append(f"    drive: {{v: \"{render(draw(number_trees(_SCOPE, 4)))}\", "
-                     f"w: \"{render(draw(number_trees(_SCOPE, 4)))}\"}}")
+        lines.append(f"    drive: {{v: \"{render(draw(_NUM4))}\", w: \"{render(draw(_NUM4))}\"}}")
         if draw(st.booleans()):
             lines.append(f"    every_tick: [snapshot {draw(st.sampled_from(('s0', 's1')))}]")
         dests = [names[(i + 1) % n]] + draw(st.lists(st.sampled_from(names), max_size=2))
         lines.append("    transitions:")
         for dest in dests:
             lines.append(f"      - to: {dest}")
-            lines.append(f"        when: \"{render(draw(condition_trees(_SCOPE, 6)))}\"")
+            lines.append(f"        when: \"{render(draw(_COND6))}\"")
             deb = draw(st.sampled_from((None, "2 ticks", "3 ticks", "0.3 s")))
             if deb:
                 lines.append(f"        for: {deb}")

@@ -1,0 +1,114 @@
+"""Properties of whole simulated runs, over fuzzed start poses, seeds, noise and params.
+
+A failing example prints as start=(x, y, yaw), seed=s with the `thymio-fsm run` line that
+replays it. The soak variants (pytest -m soak, HYPOTHESIS_PROFILE=soak) run thousands of starts.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import example, given, note, strategies as st
+
+import thymio_fsm
+from sim.robot import load_robot
+from sim.run import SimConfig, simulate
+from sim.strategies import describe_start, start_poses
+from sim.track import load_track
+from tests.budget import budget
+from tests.conftest import MACHINES
+
+TRACK = load_track("square")
+ENKI = load_robot("thymio2")
+SQUARE = str(MACHINES / "square_track.yaml")
+LOST = str(MACHINES / "lost_robot.yaml")
+_CTRL = {}
+
+
+def ctrl(path, overrides=None):
+    key = (path, tuple(sorted((overrides or {}).items())))
+    if key not in _CTRL:
+        _CTRL[key] = thymio_fsm.load(path, overrides=overrides)
+    return _CTRL[key]
+
+
+seeds = st.integers(0, 2**31 - 1)
+
+
+# ---------------------------------------------------------------- converges
+@budget(ci=12, dev=60, soak=2000)
+@given(start_poses(TRACK, where="lane", heading="along", spread_deg=30), seeds)
+def test_converges_from_any_lane_start_within_30_degrees(start, seed):
+    """Good laps within 2 laps, then at least 90 % good over the next 5 (report §I: > 90 %)."""
+    note(describe_start("machines/square_track.yaml", start, seed))
+    run = simulate(ctrl(SQUARE), TRACK, ENKI, seed=seed, start=start, laps=7, max_time=7 * 150)
+    good = [lap.good for lap in run.laps]
+    assert len(good) == 7, f"only {len(good)} laps in {run.summary['sim_time_s']} s"
+    first = good.index(True) if True in good else None
+    assert first is not None and first < 2, f"no good lap within 2 laps: {good}"
+    nxt = good[first + 1:first + 6]
+    assert sum(nxt) >= 0.9 * len(nxt), f"laps after the first good one: {good}"
+
+
+# ---------------------------------------------------------------- recovers
+def recovery(machine, start, seed, horizon=150.0):
+    """(seconds until a sensor first sees the track, longest later stretch with both on the floor)."""
+    run = simulate(ctrl(machine), TRACK, ENKI, seed=seed, start=start, laps=10**6, max_time=horizon)
+    floor = np.all(run.trace.readings >= (TRACK.floor_value + 862) / 2, axis=1)
+    on = np.flatnonzero(~floor)
+    if on.size == 0:
+        return math.inf, math.inf
+    back = float(run.trace.t[on[0]])
+    longest, cur = 0, 0
+    for f in floor[on[0]:]:
+        cur = cur + 1 if f else 0
+        longest = max(longest, cur)
+    return back, longest * 0.1
+
+
+@budget(ci=15, dev=100, soak=2000)
+@given(start_poses(TRACK, where="near_track", heading="any", near=0.10), seeds)
+@example((0.7, -0.3, 0.3), 1)  # off the outer edge facing away: square_track never comes back from here
+@example((-0.15, -0.55, -1.05), 0)
+def test_lost_robot_recovers_from_any_pose_near_the_track(start, seed):
+    """Back on the track within 60 s from the track or the floor within 10 cm of it, facing any way;
+    after that never more than 10 s with both sensors on the floor."""
+    note(describe_start("machines/lost_robot.yaml", start, seed))
+    back, longest_off = recovery(LOST, start, seed)
+    assert back <= 60.0, f"not back on the track within 60 s (took {back} s)"
+    assert longest_off <= 10.0, f"{longest_off:.1f} s with both sensors on the floor after finding the track"
+
+
+# ---------------------------------------------------------------- never crashes
+def documented_overrides(spec):
+    """Strategy of overrides drawn inside each param's documented range (params that declare one)."""
+    ranged = {n: p for n, p in spec.params.items() if p.low is not None and p.high is not None}
+    return st.fixed_dictionaries({}, optional={n: st.floats(p.low, p.high) for n, p in ranged.items()})
+
+
+SQUARE_SPEC = thymio_fsm.load_spec(SQUARE)
+MACHINE_FILES = sorted(str(p) for p in MACHINES.glob("*.yaml"))
+
+
+@budget(ci=25, dev=200, soak=3000)
+@given(st.sampled_from(MACHINE_FILES), start_poses(TRACK, where="anywhere", heading="any"), seeds,
+       st.floats(0.0, 3.0), documented_overrides(SQUARE_SPEC), st.sampled_from(["thymio2", "thymio2_point"]))
+def test_never_crashes(machine, start, seed, noise, overrides, robot):
+    """No start, seed, noise level (0-3x) or in-range override makes the sim or the controller raise."""
+    overrides = overrides if machine == SQUARE else {}
+    note(describe_start(machine, start, seed, overrides) + f"  --noise {noise}  --robot {robot}")
+    c = thymio_fsm.load(machine, overrides=overrides)
+    run = simulate(c, TRACK, load_robot(robot), seed=seed, start=start, laps=3, max_time=60.0,
+                   config=SimConfig(noise=noise))
+    assert np.isfinite(run.trace.x).all() and np.isfinite(run.trace.v).all()
+    lim = c.spec.limits
+    assert (np.abs(run.trace.v) <= lim["v"]).all() and (np.abs(run.trace.w) <= lim["w"]).all()
+
+
+# ---------------------------------------------------------------- soak
+@pytest.mark.soak
+@budget(ci=2000, dev=2000, soak=2500)
+@given(start_poses(TRACK, where="near_track", heading="any", near=0.10), seeds)
+def test_soak_lost_robot_recovers(start, seed):
+    test_lost_robot_recovers_from_any_pose_near_the_track.hypothesis.inner_test(start, seed)
