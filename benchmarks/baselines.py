@@ -43,16 +43,17 @@ class PlainController:
     def __init__(self, p: dict):
         self.p = p
         self.table = classify_table()
-        self.cos_stop = math.cos(p["turn_angle"] - p["turn_tolerance"])
+        self.cos_stop = math.cos(p["turn_angle"])
+        self.look_time = 6.283185307179586 / p["floor_turn_rate"]
         self.reset()
 
     def reset(self):
-        self.state = "seek"
+        self.state = "look_around"
         self.started = False
         self.ticks = 0
         self.entered_t = 0.0
         self.entered_tick = 0
-        self.lane_end = self.turn_start = self.fallback_start = self.floor_start = None
+        self.lane_end = self.turn_start = self.fallback_start = self.floor_start = self.back_start = None
         self.held_back_up = None  # time the back-up guard started holding
         self.held_leave_fwd = None  # ticks the leave->forward guard has held
         self.held_leave_align = None
@@ -72,7 +73,7 @@ class PlainController:
         pose = (x, y, yaw, t)
         if not self.started:
             self.started = True
-            self.lane_end = self.turn_start = self.fallback_start = self.floor_start = pose
+            self.lane_end = self.turn_start = self.fallback_start = self.floor_start = self.back_start = pose
             self.entered_t, self.entered_tick = t, self.ticks
         L = self.table[int(raw_left + 0.5)]
         R = self.table[int(raw_right + 0.5)]
@@ -80,8 +81,15 @@ class PlainController:
         kis = self.ticks - self.entered_tick
         s = self.state
         dest = None
-        if s != "seek" and s != "out_of_bounds" and L == FLOOR and R == FLOOR:
+        if s != "look_around" and s != "seek" and s != "out_of_bounds" and L == FLOOR and R == FLOOR:
             dest, self.floor_start = "out_of_bounds", pose
+        elif s == "look_around":
+            if L == RED or R == RED:
+                dest, self.lane_end = "advance", pose
+            elif L == BLUE or R == BLUE:
+                dest = "forward"
+            elif tis >= self.look_time:
+                dest = "seek"
         elif s == "seek":
             if L == RED or R == RED:
                 dest, self.lane_end = "advance", pose
@@ -98,8 +106,8 @@ class PlainController:
                 dest = "exit"
         elif s == "exit":
             if kis <= 1 and (L == BLUE or R == BLUE):
-                dest = "back_up"
-            elif L == BLUE or R == BLUE:
+                dest, self.back_start = "back_up", pose
+            elif p["edge_reading"] <= raw_left <= p["blue_top"] or p["edge_reading"] <= raw_right <= p["blue_top"]:
                 dest = "align"
             elif L == FLOOR:
                 dest, self.fallback_start = "fallback_cw", pose
@@ -113,6 +121,9 @@ class PlainController:
                     dest = "exit"
             else:
                 self.held_back_up = None
+            if dest is None and (math.hypot(x - self.back_start[0], y - self.back_start[1]) >= p["back_up_limit"]
+                                 or L == FLOOR or R == FLOOR):
+                dest = "leave"
         elif s == "align":
             if tis >= p["align_time"]:
                 dest = "leave"
@@ -162,9 +173,7 @@ class PlainController:
         if s in ("seek", "forward", "advance"):
             return p["cruise_speed"], 0.0
         if s == "turn":
-            w = clamp((p["turn_angle"] - wrap(yaw - self.turn_start[2])) / p["period"], p["min_turn_rate"],
-                      p["turn_rate"])
-            return 0.0, w
+            return 0.0, p["turn_rate"]
         if s in ("exit", "leave"):
             return p["exit_speed"], 0.0
         if s == "back_up":
@@ -176,28 +185,30 @@ class PlainController:
             return 0.0, p["turn_rate"]
         if s == "fallback_cw":
             return 0.0, -p["turn_rate"]
-        return 0.0, p["floor_turn_rate"]  # out_of_bounds
+        return 0.0, p["floor_turn_rate"]  # out_of_bounds, look_around
 
 
 class TransitionsModel:
     """square_track as a hand-written transitions Machine: one 'tick' trigger, conditions by name."""
 
-    STATES = ["seek", "forward", "advance", "turn", "exit", "back_up", "align", "leave", "fallback_ccw",
+    STATES = ["look_around", "seek", "forward", "advance", "turn", "exit", "back_up", "align", "leave", "fallback_ccw",
               "fallback_cw", "out_of_bounds"]
 
     def __init__(self, p: dict):
         self.p = p
         self.table = classify_table()
-        self.cos_stop = math.cos(p["turn_angle"] - p["turn_tolerance"])
+        self.cos_stop = math.cos(p["turn_angle"])
+        self.look_time = 6.283185307179586 / p["floor_turn_rate"]
         exits = ["forward", "advance", "turn", "exit", "back_up", "align", "leave", "fallback_ccw", "fallback_cw"]
         T = []
         for s in exits:
             T.append(dict(trigger="tick", source=s, dest="out_of_bounds", conditions="both_floor",
                           before="snap_floor_start"))
             T.extend(self._own(s))
+        T.extend(self._own("look_around"))
         T.extend(self._own("seek"))
         T.extend(self._own("out_of_bounds"))
-        self.machine = Machine(model=self, states=self.STATES, transitions=T, initial="seek",
+        self.machine = Machine(model=self, states=self.STATES, transitions=T, initial="look_around",
                                auto_transitions=False, after_state_change="entered")
         self.reset()
 
@@ -206,14 +217,16 @@ class TransitionsModel:
         t = lambda dest, cond, before=None: dict(trigger="tick", source=s, dest=dest, conditions=cond,
                                                  **({"before": before} if before else {}))
         return {
+            "look_around": [t("advance", "any_red", "snap_lane_end"), t("forward", "any_blue"),
+                            t("seek", "looked_around")],
             "seek": [t("advance", "any_red", "snap_lane_end"), t("forward", "any_blue")],
             "forward": [t("advance", "any_red")],
             "advance": [t("turn", "advanced", "snap_turn_start")],
             "turn": [t("exit", "turned_enough")],
-            "exit": [t("back_up", "blue_at_start"), t("align", "any_blue"),
+            "exit": [t("back_up", "blue_at_start", "snap_back_start"), t("align", "at_edge"),
                      t("fallback_cw", "left_floor", "snap_fallback_start"),
                      t("fallback_ccw", "right_floor", "snap_fallback_start")],
-            "back_up": [t("exit", "both_red_1s")],
+            "back_up": [t("exit", "both_red_1s"), t("leave", "backed_up_enough")],
             "align": [t("leave", "aligned_long_enough"), t("fallback_cw", "left_floor", "snap_fallback_start"),
                       t("fallback_ccw", "right_floor", "snap_fallback_start")],
             "leave": [t("forward", "both_blue_2"), t("align", "disagree_2"),
@@ -226,7 +239,7 @@ class TransitionsModel:
         }[s]
 
     def reset(self):
-        self.machine.set_state("seek", model=self)
+        self.machine.set_state("look_around", model=self)
         self.started = False
         self.ticks = 0
         self.entered_t = 0.0
@@ -242,6 +255,7 @@ class TransitionsModel:
     def snap_turn_start(self): self.turn_start = self.pose
     def snap_fallback_start(self): self.fallback_start = self.pose
     def snap_floor_start(self): self.floor_start = self.pose
+    def snap_back_start(self): self.back_start = self.pose
 
     # conditions
     def both_floor(self): return self.L == FLOOR and self.R == FLOOR
@@ -254,6 +268,15 @@ class TransitionsModel:
     def left_floor(self): return self.L == FLOOR
     def right_floor(self): return self.R == FLOOR
     def aligned_long_enough(self): return self.tis >= self.p["align_time"]
+    def looked_around(self): return self.tis >= self.look_time
+
+    def at_edge(self):
+        lo, hi = self.p["edge_reading"], self.p["blue_top"]
+        return lo <= self.raw_left <= hi or lo <= self.raw_right <= hi
+
+    def backed_up_enough(self):
+        return (math.hypot(self.x - self.back_start[0], self.y - self.back_start[1]) >= self.p["back_up_limit"]
+                or self.L == FLOOR or self.R == FLOOR)
 
     def both_red_1s(self):
         if self.L == RED and self.R == RED:
@@ -288,8 +311,9 @@ class TransitionsModel:
         self.pose = (x, y, yaw, t)
         if not self.started:
             self.started = True
-            self.lane_end = self.turn_start = self.fallback_start = self.floor_start = self.pose
+            self.lane_end = self.turn_start = self.fallback_start = self.floor_start = self.back_start = self.pose
             self.entered_t, self.entered_tick = t, self.ticks
+        self.raw_left, self.raw_right = raw_left, raw_right
         self.L = self.table[int(raw_left + 0.5)]
         self.R = self.table[int(raw_right + 0.5)]
         self.tis = t - self.entered_t

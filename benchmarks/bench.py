@@ -93,21 +93,19 @@ def check_same(name, ref, got):
 
 
 def time_loop(make, segs, repeats):
-    """Median seconds per tick of impl.step over the whole sequence (inputs pre-built)."""
-    best = []
+    """Seconds per tick of impl.step over the whole sequence (inputs pre-built), one repetition."""
     n = sum(len(s) for s in segs)
-    for _ in range(repeats):
-        step, reset, args = make()
-        t0 = time.perf_counter()
-        for rows in args:
-            reset()
-            for a in rows:
-                step(*a)
-        best.append((time.perf_counter() - t0) / n)
-    return statistics.median(best)
+    step, reset, args = make()
+    t0 = time.perf_counter()
+    for rows in args:
+        reset()
+        for a in rows:
+            step(*a)
+    return (time.perf_counter() - t0) / n
 
 
 def tick_costs(segs, repeats):
+    """Median per-tick cost of each implementation; repetitions interleaved so all share the noise."""
     fsm_obs = [[(Observation(t, (a, b), (x, y, yaw)),) for t, a, b, x, y, yaw in rows] for rows in segs]
 
     def plain():
@@ -129,12 +127,17 @@ def tick_costs(segs, repeats):
             return ctrl.step, ctrl.reset, fsm_obs
         return make
 
-    rows = {"loop and call only": time_loop(bare, segs, repeats),
-            "plain Python by hand": time_loop(plain, segs, repeats),
-            "transitions Machine by hand": time_loop(handwritten_transitions, segs, repeats)}
+    makers = {"loop and call only": bare, "plain Python by hand": plain,
+              "transitions Machine by hand": handwritten_transitions}
     for backend in thymio_fsm.BACKENDS:
-        rows[f"thymio_fsm backend={backend}"] = time_loop(ours(backend), segs, repeats)
-    return rows
+        makers[f"thymio_fsm backend={backend}"] = ours(backend)
+    samples = {k: [] for k in makers}
+    for _ in range(repeats):
+        for name, make in makers.items():
+            if name.endswith("numpy") and len(samples[name]) >= 1:
+                continue  # one pass is plenty for the slowest; N = 1 is not what it is for
+            samples[name].append(time_loop(make, segs, 1))
+    return {k: statistics.median(v) for k, v in samples.items()}
 
 
 def sim_speed(sim_seconds):

@@ -12,18 +12,30 @@ from .runtime import Command, Observation, TraceEntry
 from .spec import MachineSpec
 
 __version__ = "0.1.0"
-BACKENDS = ("transitions",)
+BACKENDS = ("transitions", "compiled", "numpy")
 
 
 def _controller(spec: MachineSpec, backend: str, trace: bool):
-    if backend not in BACKENDS:
-        raise ValueError(f"unknown backend {backend!r}; backends are: {', '.join(BACKENDS)}")
-    return Controller(spec, trace=trace)
+    if backend == "transitions":
+        return Controller(spec, trace=trace)
+    if backend == "compiled":
+        from .backend_compiled import CompiledController
+        return CompiledController(spec, trace=trace)
+    if backend == "numpy":
+        from .backend_numpy import NumpyController
+        return NumpyController(spec, trace=trace)
+    raise ValueError(f"unknown backend {backend!r}; backends are: {', '.join(BACKENDS)}")
 
 
 def load(path, overrides: dict | None = None, *, backend: str = "transitions", trace: bool = False):
     """Load a machine file into a ready-to-tick controller; raise DefinitionError if it is invalid."""
     return _controller(load_spec(path, overrides), backend, trace)
+
+
+def load_batch(path, n: int, overrides: dict | None = None):
+    """N controllers of one machine ticked together (numpy backend); overrides may be per-robot arrays."""
+    from .backend_numpy import BatchController
+    return BatchController(load_spec(path), n, overrides)
 
 
 def loads(text: str, path: str = "<string>", overrides: dict | None = None, *,
@@ -32,6 +44,6 @@ def loads(text: str, path: str = "<string>", overrides: dict | None = None, *,
     return _controller(loads_spec(text, path, overrides), backend, trace)
 
 
-__all__ = ["load", "loads", "load_spec", "loads_spec", "Controller", "Observation", "Command",
+__all__ = ["load", "load_batch", "loads", "load_spec", "loads_spec", "Controller", "Observation", "Command",
            "TraceEntry", "MachineSpec", "DefinitionError", "ObservationError", "ThymioFSMError",
            "Problem", "Location", "BACKENDS"]

@@ -113,9 +113,21 @@ def _const(v):
     return ast.Constant(v) if v >= 0 else ast.UnaryOp(op=ast.USub(), operand=ast.Constant(-v))
 
 
-def to_py(node) -> ast.expr:
-    """Translate one checked tree into a Python expression over the controller ``c``."""
+LOCAL_VAR = {"x": "x", "y": "y", "yaw": "yaw", "t": "t", "dt": "dt", "time_in_state": "tis",
+             "ticks_in_state": "kis"}
+
+
+def to_py(node, local: bool = False) -> ast.expr:
+    """Translate one checked tree into a Python expression.
+
+    By default it reads the controller ``c`` (``c.x``, ``c.colour[0]``, ``c.snap[1][2]``); with
+    ``local=True`` it reads the locals of the compiled backend's step (``x``, ``g0``, ``snap[1][2]``).
+    """
     c = _name("c")
+    if local:
+        return _LocalTranslator().visit(node)
+    if isinstance(node, _Leaf):
+        return node.expr
     if isinstance(node, E.Num):
         return _const(node.value)
     if isinstance(node, E.Bool):
@@ -161,6 +173,51 @@ def to_py(node) -> ast.expr:
         return ast.BoolOp(op=ast.And() if node.op == "and" else ast.Or(),
                           values=[to_py(o) for o in node.operands])
     raise TypeError(f"no translation for {type(node).__name__}")  # pragma: no cover
+
+
+class _LocalTranslator:
+    """to_py with locals: the leaves differ, the operators are translated by to_py itself."""
+
+    def visit(self, node):
+        if isinstance(node, E.Var):
+            return _name(LOCAL_VAR[node.name])
+        if isinstance(node, E.SensorColour):
+            return _name(f"g{node.index}")
+        if isinstance(node, E.SensorRaw):
+            return _name(f"r{node.index}")
+        if isinstance(node, E.Field):
+            return _sub(_sub(_name("snap"), node.index), _FIELD_INDEX[node.field])
+        if isinstance(node, E.SnapshotFn):
+            snap = _sub(_name("snap"), node.index)
+            if node.func == "dist":
+                return _call("_hypot", ast.BinOp(_name("x"), ast.Sub(), _sub(snap, 0)),
+                             ast.BinOp(_name("y"), ast.Sub(), _sub(snap, 1)))
+            return _call("_wrap", ast.BinOp(_name("yaw"), ast.Sub(), _sub(snap, 2)))
+        if isinstance(node, (E.Num, E.Bool, E.Param, E.ColourConst)):
+            return to_py(node)
+        # an operator: rebuild it with translated children
+        if isinstance(node, E.Call):
+            return to_py(E.Call(node.func, tuple(_Leaf(self.visit(a)) for a in node.args)))
+        if isinstance(node, E.Neg):
+            return ast.UnaryOp(op=ast.USub(), operand=self.visit(node.operand))
+        if isinstance(node, E.Arith):
+            return to_py(E.Arith(node.op, _Leaf(self.visit(node.left)), _Leaf(self.visit(node.right))))
+        if isinstance(node, E.Compare):
+            return ast.Compare(left=self.visit(node.operands[0]), ops=[_CMP[o]() for o in node.ops],
+                               comparators=[self.visit(o) for o in node.operands[1:]])
+        if isinstance(node, E.Not):
+            return ast.UnaryOp(op=ast.Not(), operand=self.visit(node.operand))
+        if isinstance(node, E.BoolOp):
+            return ast.BoolOp(op=ast.And() if node.op == "and" else ast.Or(),
+                              values=[self.visit(o) for o in node.operands])
+        raise TypeError(f"no translation for {type(node).__name__}")  # pragma: no cover
+
+
+class _Leaf:
+    """An already-translated Python expression standing in a tree."""
+
+    def __init__(self, expr):
+        self.expr = expr
 
 
 def source(node) -> str:

@@ -5,7 +5,7 @@ import math
 from collections import Counter
 
 from .compile import CompiledSpec, build_machine
-from .errors import ObservationError
+from .errors import ObservationError, ThymioFSMError
 from .runtime import Command, Observation, TraceEntry
 from .spec import MachineSpec
 
@@ -26,36 +26,25 @@ def colour_table(spec: MachineSpec) -> list[int]:
     return table
 
 
-class Controller:
-    """One robot's behaviour, ticked once per control step.
+class BaseController:
+    """What every backend shares: checking observations, the first tick, faults, the public fields."""
 
-    ``ctrl.machine`` is the underlying ``transitions.Machine`` (this object is its model), so
-    transitions' own callbacks and extensions can be attached to it.
-    """
+    backend = ""
 
-    def __init__(self, spec: MachineSpec, *, trace: bool = False, compiled: CompiledSpec | None = None):
+    def __init__(self, spec: MachineSpec, *, trace: bool = False):
         self.spec = spec
-        self._compiled = compiled or CompiledSpec(spec)
         self._sensors = spec.sensors
         self._n_sensors = len(spec.sensors)
         self._table = colour_table(spec)
         self._colour_names = list(spec.colours)
         self._lim_v = spec.limits["v"]
         self._lim_w = spec.limits["w"]
-        self._drive = self._compiled.drive
-        self._every_tick = self._compiled.every_tick
-        self._has_transitions = {n: bool(spec.transitions_from(n)) for n in spec.states}
         self.held: list = []
         self.coverage: Counter = Counter()
         self.faults: list[str] = []
         self.trace: list[TraceEntry] | None = [] if trace else None
-        self.machine = build_machine(self, self._compiled)
-        self.reset()
 
-    # ---------------------------------------------------------------- lifecycle
-    def reset(self) -> None:
-        """Back to the initial state, as if never ticked; coverage counts are kept."""
-        self.machine.set_state(self.spec.initial, model=self)
+    def _reset_fields(self) -> None:
         self.t = self.x = self.y = self.yaw = 0.0
         self.dt = 0.0
         self.raw = [0.0] * self._n_sensors
@@ -73,22 +62,6 @@ class Controller:
         if self.trace is not None:
             self.trace.clear()
 
-    # called by the machine on entering any state (see compile.py)
-    def _entered(self) -> None:
-        self._entered_t = self.t
-        self._entered_tick = self.ticks
-        self.time_in_state = 0.0
-        self.ticks_in_state = 0
-        slots = self._debounce_slots.get(self.state)
-        if slots:
-            for i in slots:
-                self.held[i] = None
-
-    def _fire(self, label: str) -> None:
-        self.fired = label
-        self.coverage[label] += 1
-
-    # ---------------------------------------------------------------- the tick
     def _read(self, obs: Observation) -> None:
         """Copy an observation in, checking every field; raise ObservationError naming the bad one.
 
@@ -158,6 +131,78 @@ class Controller:
         table = self._table
         self.colour = [table[int(r + 0.5)] for r in raw]
 
+    def _start(self) -> None:
+        """First tick: snapshots start at the first pose, and the initial state is entered."""
+        self._started = True
+        pose = [self.x, self.y, self.yaw, self.t]
+        for s in self.snap:
+            s[:] = pose
+        self._entered()
+        enter = self._on_enter_initial
+        if enter:
+            enter(self)
+
+    def _stop(self, message: str) -> Command:
+        self.faults.append(message)
+        cmd = Command(0.0, 0.0, self.state, None, message)
+        if self.trace is not None:
+            self.trace.append(TraceEntry(self.t, self.state, None, 0.0, 0.0))
+        return cmd
+
+    def _non_finite(self, state: str, v: float, w: float) -> Command:
+        msg = f"state {state!r} computed a non-finite command v={v}, w={w}"
+        if self.spec.on_bad_input == "stop":
+            return self._stop(msg)
+        raise ThymioFSMError(msg + " (set 'on_bad_input: stop' to stop the robot instead)")
+
+    def colour_of(self, sensor: str) -> str:
+        """Name of the colour a sensor read on the last tick ('unknown' when none is within tolerance)."""
+        i = self.colour[self._sensors.index(sensor)]
+        return "unknown" if i == UNKNOWN else self._colour_names[i]
+
+    def __repr__(self) -> str:
+        return f"<{type(self).__name__} {self.spec.name!r} state={self.state!r} t={self.t:g}>"
+
+
+class Controller(BaseController):
+    """One robot's behaviour, ticked once per control step: the reference backend.
+
+    ``ctrl.machine`` is the underlying ``transitions.Machine`` (this object is its model), so
+    transitions' own callbacks and extensions can be attached to it.
+    """
+
+    backend = "transitions"
+
+    def __init__(self, spec: MachineSpec, *, trace: bool = False, compiled: CompiledSpec | None = None):
+        super().__init__(spec, trace=trace)
+        self._compiled = compiled or CompiledSpec(spec)
+        self._drive = self._compiled.drive
+        self._every_tick = self._compiled.every_tick
+        self._on_enter_initial = self._compiled.on_enter_initial
+        self._has_transitions = {n: bool(spec.transitions_from(n)) for n in spec.states}
+        self.machine = build_machine(self, self._compiled)
+        self.reset()
+
+    def reset(self) -> None:
+        """Back to the initial state, as if never ticked; coverage counts are kept."""
+        self.machine.set_state(self.spec.initial, model=self)
+        self._reset_fields()
+
+    # called by the machine on entering any state (see compile.py)
+    def _entered(self) -> None:
+        self._entered_t = self.t
+        self._entered_tick = self.ticks
+        self.time_in_state = 0.0
+        self.ticks_in_state = 0
+        slots = self._debounce_slots.get(self.state)
+        if slots:
+            for i in slots:
+                self.held[i] = None
+
+    def _fire(self, label: str) -> None:
+        self.fired = label
+        self.coverage[label] += 1
+
     def step(self, obs: Observation) -> Command:
         """Advance one control tick and return what the motors should do until the next one."""
         try:
@@ -181,11 +226,7 @@ class Controller:
         fv, fw = self._drive[state]
         v, w = fv(self), fw(self)
         if v - v != 0.0 or w - w != 0.0:  # NaN or infinite
-            msg = f"state {state!r} computed a non-finite command v={v}, w={w}"
-            if self.spec.on_bad_input == "stop":
-                return self._stop(msg)
-            from .errors import ThymioFSMError
-            raise ThymioFSMError(msg + " (set 'on_bad_input: stop' to stop the robot instead)")
+            return self._non_finite(state, v, w)
         lim_v, lim_w = self._lim_v, self._lim_w
         if v > lim_v:
             v = lim_v
@@ -198,30 +239,3 @@ class Controller:
         if self.trace is not None:
             self.trace.append(TraceEntry(self.t, state, self.fired, v, w))
         return Command(v, w, state, self.fired)
-
-    def _start(self) -> None:
-        """First tick: snapshots start at the first pose, and the initial state is entered."""
-        self._started = True
-        pose = [self.x, self.y, self.yaw, self.t]
-        for s in self.snap:
-            s[:] = pose
-        self._entered()
-        enter = self._compiled.on_enter_initial
-        if enter:
-            enter(self)
-
-    def _stop(self, message: str) -> Command:
-        self.faults.append(message)
-        cmd = Command(0.0, 0.0, self.state, None, message)
-        if self.trace is not None:
-            self.trace.append(TraceEntry(self.t, self.state, None, 0.0, 0.0))
-        return cmd
-
-    # ---------------------------------------------------------------- conveniences
-    def colour_of(self, sensor: str) -> str:
-        """Name of the colour a sensor read on the last tick ('unknown' when none is within tolerance)."""
-        i = self.colour[self._sensors.index(sensor)]
-        return "unknown" if i == UNKNOWN else self._colour_names[i]
-
-    def __repr__(self) -> str:
-        return f"<Controller {self.spec.name!r} state={self.state!r} t={self.t:g}>"

@@ -1,0 +1,350 @@
+"""backend="numpy": N controllers of one machine ticked at once over arrays.
+
+States, snapshots, timers and debounce counters are arrays over robots; params may differ per
+robot. Each tick is generated straight-line numpy code (built like backend_compiled's, from the
+checked trees only). Transitions are taken state by state on masks of the robots that were in
+that state when the tick began, in the machine's order, so every robot follows exactly the
+scalar semantics; tests/test_prop_backends.py checks it against the transitions backend.
+"""
+from __future__ import annotations
+
+import ast
+import math
+
+import numpy as np
+
+from . import expr as E
+from .controller import BaseController, colour_table
+from .errors import ThymioFSMError
+from .runtime import Command, Observation, TraceEntry
+from .spec import MachineSpec
+
+_TWO_PI = 2.0 * math.pi
+
+
+def _wrap(a):
+    a = np.asarray(a, dtype=float)
+    r = np.fmod(a + math.pi, _TWO_PI)
+    r = np.where(r <= 0.0, r + _TWO_PI, r) - math.pi
+    return np.where(np.isfinite(a), r, np.nan)
+
+
+def _sqrt(a):
+    a = np.asarray(a, dtype=float)
+    return np.sqrt(np.where(a < 0, np.nan, a))
+
+
+NP_HELPERS = {"_div": np.divide, "_mod": np.fmod, "_cos": np.cos, "_sin": np.sin, "_sqrt": _sqrt, "_wrap": _wrap,
+              "_min": np.minimum, "_max": np.maximum, "_atan2": np.arctan2, "_hypot": np.hypot, "_abs": np.abs,
+              "_and": np.logical_and, "_or": np.logical_or, "_not": np.logical_not}
+_FN = {"cos": "_cos", "sin": "_sin", "sqrt": "_sqrt", "wrap_angle": "_wrap", "min": "_min", "max": "_max",
+       "atan2": "_atan2", "hypot": "_hypot", "abs": "_abs"}
+_OPS = {"+": ast.Add, "-": ast.Sub, "*": ast.Mult}
+_CMPS = {"==": ast.Eq, "!=": ast.NotEq, "<": ast.Lt, "<=": ast.LtE, ">": ast.Gt, ">=": ast.GtE}
+_VARS = {"x": "x", "y": "y", "yaw": "yaw", "t": "t", "dt": "dt", "time_in_state": "tis", "ticks_in_state": "kis"}
+
+
+def _n(name):
+    return ast.Name(id=name, ctx=ast.Load())
+
+
+def _call(fn, *args):
+    return ast.Call(func=_n(fn), args=list(args), keywords=[])
+
+
+def _sub(obj, i):
+    return ast.Subscript(value=obj, slice=ast.Constant(i), ctx=ast.Load())
+
+
+def to_numpy(node, param_names: dict) -> ast.expr:
+    """A checked tree as a numpy expression over the batch step's locals."""
+    t = lambda n: to_numpy(n, param_names)  # noqa: E731
+    if isinstance(node, E.Num):
+        return ast.Constant(float(node.value))
+    if isinstance(node, E.Bool):
+        return ast.Constant(bool(node.value))
+    if isinstance(node, E.Param):
+        return _n(param_names[node.name])
+    if isinstance(node, E.Var):
+        return _n(_VARS[node.name])
+    if isinstance(node, E.SensorColour):
+        return _n(f"g{node.index}")
+    if isinstance(node, E.ColourConst):
+        return ast.Constant(node.index)
+    if isinstance(node, E.SensorRaw):
+        return _n(f"r{node.index}")
+    if isinstance(node, E.Field):
+        return _sub(_sub(_n("snap"), node.index), E.SNAPSHOT_FIELDS.index(node.field))
+    if isinstance(node, E.SnapshotFn):
+        s = _sub(_n("snap"), node.index)
+        if node.func == "dist":
+            return _call("_hypot", ast.BinOp(_n("x"), ast.Sub(), _sub(s, 0)), ast.BinOp(_n("y"), ast.Sub(), _sub(s, 1)))
+        return _call("_wrap", ast.BinOp(_n("yaw"), ast.Sub(), _sub(s, 2)))
+    if isinstance(node, E.Call):
+        args = [t(a) for a in node.args]
+        if node.func == "deg":
+            return ast.BinOp(args[0], ast.Mult(), ast.Constant(math.pi / 180.0))
+        if node.func == "clamp":
+            return _call("_min", _call("_max", args[0], args[1]), args[2])
+        return _call(_FN[node.func], *args)
+    if isinstance(node, E.Neg):
+        return ast.UnaryOp(op=ast.USub(), operand=t(node.operand))
+    if isinstance(node, E.Arith):
+        a, b = t(node.left), t(node.right)
+        if node.op == "/":
+            return _call("_div", a, b)
+        if node.op == "%":
+            return _call("_mod", a, b)
+        return ast.BinOp(a, _OPS[node.op](), b)
+    if isinstance(node, E.Compare):
+        vals = [t(o) for o in node.operands]
+        parts = [ast.Compare(left=vals[i], ops=[_CMPS[op]()], comparators=[vals[i + 1]])
+                 for i, op in enumerate(node.ops)]
+        out = parts[0]
+        for p in parts[1:]:
+            out = _call("_and", out, p)
+        return out
+    if isinstance(node, E.Not):
+        return _call("_not", t(node.operand))
+    if isinstance(node, E.BoolOp):
+        out = t(node.operands[0])
+        for o in node.operands[1:]:
+            out = _call("_and" if node.op == "and" else "_or", out, t(o))
+        return out
+    raise TypeError(type(node).__name__)  # pragma: no cover
+
+
+def generate(spec: MachineSpec) -> tuple[str, list[str], dict]:
+    """Source of ``tick(self, t)`` for a batch, the transition labels, and debounce slots per state."""
+    names = list(spec.states)
+    index = {n: i for i, n in enumerate(names)}
+    pnames = {p: f"P{i}" for i, p in enumerate(spec.params)}
+
+    def ex(tree):
+        return ast.unparse(ast.fix_missing_locations(to_numpy(tree, pnames)))
+
+    labels, slots_of, plan, n_slots = [], {}, [], 0
+    for name in names:
+        rows = []
+        for tr in spec.transitions_from(name):
+            slot = None
+            if tr.debounce is not None:
+                slot = n_slots
+                n_slots += 1
+                slots_of.setdefault(index[name], []).append(slot)
+            labels.append(tr.label)
+            rows.append((tr, slot, len(labels) - 1))
+        plan.append((name, rows))
+
+    def snaps(actions, mask, ind):
+        return [f"{ind}snap[{a.index}][:, {mask}] = pose4[:, {mask}]" for a in actions]
+
+    L = ["def tick(self, t):",
+         "    x = self.x; y = self.y; yaw = self.yaw; dt = self.dt; ticks = self.ticks",
+         "    " + "; ".join(f"r{i} = self.raw[{i}]; g{i} = self.colour[{i}]" for i in range(len(spec.sensors))),
+         "    " + "; ".join(f"{v} = self.params[{p!r}]" for p, v in pnames.items()) if pnames else "    pass",
+         "    snap = self.snap; held = self.held; si = self.si; fired = self.fired",
+         "    fired[:] = -1",
+         "    pose4 = self.pose4",
+         "    tis = t - self.entered_t; kis = ticks - self.entered_tick",
+         "    s0 = si.copy()"]
+    for name, rows in plan:
+        if not rows:
+            continue
+        k = index[name]
+        L.append(f"    m = s0 == {k}  # {name}")
+        L.append("    if m.any():")
+        for tr, slot, j in rows:
+            L.append("        act = m & (fired < 0)")
+            L.append(f"        c = np.broadcast_to({ex(tr.guard)}, m.shape)")
+            if slot is None:
+                L.append("        ok = act & c")
+            elif tr.debounce.unit == "ticks":
+                L.append(f"        h = held[{slot}]")
+                L.append("        h[:] = np.where(act & c, np.where(np.isnan(h), 0.0, h) + 1.0, np.where(act, np.nan, h))")
+                L.append(f"        ok = act & c & (h >= {int(tr.debounce.amount)})")
+            else:
+                L.append(f"        h = held[{slot}]")
+                L.append("        h[:] = np.where(act & c, np.where(np.isnan(h), t, h), np.where(act, np.nan, h))")
+                L.append(f"        ok = act & c & (t - h >= {tr.debounce.amount - 1e-9!r})")
+            L.append("        if ok.any():")
+            L.append(f"            fired[ok] = {j}")
+            L += snaps(spec.states[name].on_exit, "ok", "            ")
+            L += snaps(tr.actions, "ok", "            ")
+            d = index[tr.dest]
+            L.append(f"            si[ok] = {d}; self.entered_t[ok] = t; self.entered_tick[ok] = ticks")
+            L += [f"            held[{s}][ok] = np.nan" for s in slots_of.get(d, [])]
+            L += snaps(spec.states[tr.dest].on_enter, "ok", "            ")
+    for name, st in spec.states.items():
+        if st.every_tick:
+            L.append(f"    m = si == {index[name]}")
+            L.append("    if m.any():")
+            L += snaps(st.every_tick, "m", "        ")
+    L += ["    tis = t - self.entered_t; kis = ticks - self.entered_tick",
+          "    v = self.v; w = self.w"]
+    for name, st in spec.states.items():
+        k = index[name]
+        L.append(f"    m = si == {k}  # {name}")
+        L.append("    if m.any():")
+        L.append(f"        v[m] = np.broadcast_to({ex(st.v)}, m.shape)[m]")
+        L.append(f"        w[m] = np.broadcast_to({ex(st.w)}, m.shape)[m]")
+    L.append("    return v, w")
+    return "\n".join(L) + "\n", labels, slots_of
+
+
+def _param_arrays(spec: MachineSpec, n: int, overrides) -> dict:
+    """{param name: scalar or (n,) array}: per-robot overrides go through the loader's own checks."""
+    from .loader import loads_spec  # noqa: F401 - the checks below mirror it
+    base = {k: p.value for k, p in spec.params.items()}
+    if not overrides:
+        return base
+    out = {}
+    for name, value in overrides.items():
+        if name not in base:
+            from .errors import did_you_mean
+            raise ValueError(f"unknown param {name!r}; " + did_you_mean(name, base, "params"))
+        arr = np.broadcast_to(np.asarray(value, dtype=float), (n,)).copy()
+        p = spec.params[name]
+        if not np.isfinite(arr).all():
+            raise ValueError(f"param {name!r}: every value must be finite")
+        if (p.low is not None and (arr < p.low).any()) or (p.high is not None and (arr > p.high).any()):
+            raise ValueError(f"param {name!r}: a value is outside its documented range [{p.low}, {p.high}]")
+        out[name] = arr
+    return {**base, **out}
+
+
+class BatchController:
+    """N controllers of one machine. ``step(t, ground, pose) -> (v, w)``, arrays over robots.
+
+    ground: (n, sensors) readings in the machine's sensor order; pose: (n, 3) odometry poses.
+    ``overrides``: {param: value or (n,) array} for per-robot params. ``state_names()`` gives
+    each robot's state; ``fired`` holds the index into ``labels`` of the transition each robot
+    took this tick (-1: none).
+    """
+
+    def __init__(self, spec: MachineSpec, n: int, overrides=None):
+        if n < 1:
+            raise ValueError("a batch needs at least one robot")
+        self.spec, self.n = spec, n
+        self.source, self.labels, self._slots_of = generate(spec)
+        self.names = list(spec.states)
+        self.params = _param_arrays(spec, n, overrides)
+        ns = {"np": np, **NP_HELPERS}
+        exec(compile(self.source, f"<thymio_fsm numpy {spec.name}>", "exec"), ns)  # noqa: S102 - generated
+        self._tick = ns["tick"]
+        self._table = np.array(colour_table(spec), dtype=np.int64)
+        self._lim = (spec.limits["v"], spec.limits["w"])
+        n_slots = sum(len(v) for v in self._slots_of.values())
+        self.held = np.full((n_slots, n), np.nan)
+        self.snap = np.zeros((len(spec.snapshots), 4, n))
+        self.v, self.w = np.zeros(n), np.zeros(n)
+        self.fired = np.full(n, -1, dtype=np.int64)
+        self.faults: list[tuple[int, str]] = []
+        self.reset()
+
+    def reset(self) -> None:
+        self.si = np.full(self.n, self.names.index(self.spec.initial), dtype=np.int64)
+        self.entered_t = np.zeros(self.n)
+        self.entered_tick = np.zeros(self.n, dtype=np.int64)
+        self.held[:] = np.nan
+        self.ticks = 0
+        self.t = 0.0
+        self._started = False
+
+    def state_names(self) -> list[str]:
+        return [self.names[i] for i in self.si]
+
+    def step(self, t: float, ground, pose):
+        ground = np.asarray(ground, dtype=float)
+        pose = np.asarray(pose, dtype=float)
+        if ground.shape != (self.n, len(self.spec.sensors)) or pose.shape != (self.n, 3):
+            raise ValueError(f"expected ground of shape ({self.n}, {len(self.spec.sensors)}) and pose of shape "
+                             f"({self.n}, 3), got {ground.shape} and {pose.shape}")
+        if not (np.isfinite(pose).all() and ((ground >= 0) & (ground <= 1023)).all() and math.isfinite(t)):
+            raise ThymioFSMError("a batch observation has a reading outside 0..1023 or a non-finite pose")
+        if self._started and t < self.t:
+            raise ThymioFSMError(f"time went backwards from {self.t} to {t}")
+        self.dt = t - self.t if self._started else 0.0
+        self.t = t
+        self.x, self.y, self.yaw = pose[:, 0], pose[:, 1], pose[:, 2]
+        self.pose4 = np.stack([self.x, self.y, self.yaw, np.full(self.n, t)])
+        self.raw = [ground[:, i] for i in range(ground.shape[1])]
+        self.colour = [self._table[(g + 0.5).astype(np.int64)] for g in self.raw]
+        self.ticks += 1
+        if not self._started:
+            self._started = True
+            self.snap[:] = self.pose4[None, :, :]
+            self.entered_t[:] = t
+            self.entered_tick[:] = self.ticks
+            init = self.spec.states[self.spec.initial]
+            for a in init.on_enter:
+                self.snap[a.index] = self.pose4
+        with np.errstate(all="ignore"):
+            v, w = self._tick(self, t)
+            bad = ~(np.isfinite(v) & np.isfinite(w))
+        if bad.any():
+            idx = np.flatnonzero(bad)
+            if self.spec.on_bad_input != "stop":
+                raise ThymioFSMError(f"robots {idx.tolist()[:10]} computed a non-finite command "
+                                     "(set 'on_bad_input: stop' to stop them instead)")
+            for i in idx:
+                self.faults.append((int(i), f"state {self.names[self.si[i]]!r} computed a non-finite command"))
+            v[bad] = 0.0
+            w[bad] = 0.0
+        np.clip(v, -self._lim[0], self._lim[0], out=v)
+        np.clip(w, -self._lim[1], self._lim[1], out=w)
+        return v, w
+
+
+class NumpyController(BaseController):
+    """One robot through the numpy backend, with the Controller API: for tests and small embeddings."""
+
+    backend = "numpy"
+
+    def __init__(self, spec: MachineSpec, *, trace: bool = False):
+        super().__init__(spec, trace=trace)
+        self.batch = BatchController(spec, 1)
+        self.machine = None
+        self._on_enter_initial = None
+        self.reset()
+
+    @property
+    def state(self) -> str:
+        return self.batch.names[int(self.batch.si[0])]
+
+    def reset(self) -> None:
+        self.batch.reset()
+        self._reset_fields()
+
+    def _entered(self) -> None:  # the batch keeps its own timers; BaseController._start calls this
+        pass
+
+    def step(self, obs: Observation) -> Command:
+        from .errors import ObservationError
+        try:
+            self._read(obs)
+        except ObservationError as exc:
+            if self.spec.on_bad_input == "stop":
+                return self._stop(str(exc))
+            raise
+        self._started = True
+        b = self.batch
+        before = len(b.faults)
+        try:
+            v, w = b.step(self.t, np.array([self.raw], dtype=float), np.array([[self.x, self.y, self.yaw]]))
+        except ThymioFSMError:
+            st = self.state
+            return self._non_finite(st, math.nan, math.nan)
+        state = self.state
+        if len(b.faults) > before:
+            b.faults.pop()
+            return self._stop(f"state {state!r} computed a non-finite command")
+        f = int(b.fired[0])
+        fired = b.labels[f] if f >= 0 else None
+        if fired:
+            self.coverage[fired] += 1
+        self.fired = fired
+        v, w = float(v[0]), float(w[0])
+        if self.trace is not None:
+            self.trace.append(TraceEntry(self.t, state, fired, v, w))
+        return Command(v, w, state, fired)
