@@ -167,6 +167,40 @@ def sim_speed(sim_seconds):
             "sim_only_s_per_wall_s": bare.summary["sim_time_s"] / w_bare}
 
 
+def batch_controller_speed(segs, n: int, ticks: int) -> float:
+    """Robot-ticks per second of the numpy backend alone, n robots fed recorded observations."""
+    rows = [r for seg in segs for r in seg]
+    G = np.array([[a, b] for _, a, b, _, _, _ in rows], dtype=float)
+    P = np.array([[x, y, yaw] for _, _, _, x, y, yaw in rows])
+    offsets = np.random.default_rng(0).integers(0, len(rows), n)
+    batch = thymio_fsm.load_batch(MACHINE, n)
+    spent = 0.0
+    for k in range(ticks):
+        idx = (k + offsets) % len(rows)
+        g, p = G[idx], P[idx]
+        t0 = time.perf_counter()
+        batch.step(k * 0.1, g, p)
+        spent += time.perf_counter() - t0
+    return n * ticks / spent
+
+
+def batch_sim_speed(n: int, sim_seconds: float) -> tuple[float, float]:
+    """(robot-ticks per second, peak MiB allocated) for n robots in sim/batch.py, controller included."""
+    import tracemalloc
+
+    from sim.batch import simulate_batch
+    track, robot = load_track("square"), load_robot("thymio2")
+    spec = thymio_fsm.load_spec(MACHINE)
+    simulate_batch(spec, track, robot, seeds=range(2), laps=1, max_time=1.0)  # warm: floor cached
+    rng = np.random.default_rng(1)
+    starts = [(track.start[0] + d, track.start[1], track.start[2]) for d in rng.uniform(0, 0.4, n)]
+    tracemalloc.start()
+    run = simulate_batch(spec, track, robot, seeds=range(n), starts=starts, laps=10**6, max_time=sim_seconds)
+    peak = tracemalloc.get_traced_memory()[1] / 2**20
+    tracemalloc.stop()
+    return run.robot_ticks / run.wall_time, peak
+
+
 def machine_facts() -> str:
     cpu = platform.processor() or "unknown CPU"
     try:
@@ -203,6 +237,10 @@ def main(argv=None) -> int:
     costs = tick_costs(segs, repeats)
     plain, hand_tr = costs["plain Python by hand"], costs["transitions Machine by hand"]
     sim = sim_speed(2000.0 if args.quick else 20000.0)
+    print("numpy backend and batch simulator ...", flush=True)
+    ctrl_rates = {n: batch_controller_speed(segs, n, t) for n, t in
+                  ((1, 300), (100, 300), (10_000, 30 if args.quick else 100))}
+    bsim = {n: batch_sim_speed(n, secs) for n, secs in ((100, 20.0), (10_000, 3.0 if args.quick else 10.0))}
     lines = [
         "# Benchmarks",
         "",
@@ -227,8 +265,39 @@ def main(argv=None) -> int:
         f"| simulated s per wall s, simulator alone (recorded commands replayed) | {sim['sim_only_s_per_wall_s']:,.0f} |",
         f"| share of the time in the controller | {100 * sim['controller_share']:.0f} % |",
         "",
-        "Targets: backend=transitions ≤ 1.2× the transitions Machine by hand; one-robot sim ≥ 3,000",
-        "simulated s per wall s (Enki stepped from Python: ≈ 2,400 at 10 ms steps, ../shared/ANCHORS.md).",
+        "## Many robots at once",
+        "",
+        "| what | robot-ticks per s | note |",
+        "|---|---|---|",
+    ]
+    for n, rate in ctrl_rates.items():
+        lines.append(f"| numpy backend, controller only, N = {n:,} | {rate:,.0f} | {1e6 / rate:.3f} µs per robot-tick |")
+    for n, (rate, peak) in bsim.items():
+        lines.append(f"| batch simulator with the controller, N = {n:,} | {rate:,.0f} | peak {peak:,.0f} MiB allocated |")
+    lines += [
+        "",
+        "## Against the targets (ratios from this run)",
+        "",
+        "| target | measured | met |",
+        "|---|---|---|",
+        f"| backend=transitions ≤ 1.2× the transitions Machine by hand | "
+        f"{costs['thymio_fsm backend=transitions'] / hand_tr:.2f}× | "
+        f"{'yes' if costs['thymio_fsm backend=transitions'] / hand_tr <= 1.2 else 'no'} |",
+        f"| backend=compiled ≤ 2× plain Python by hand | {costs['thymio_fsm backend=compiled'] / plain:.2f}× | "
+        f"{'yes' if costs['thymio_fsm backend=compiled'] / plain <= 2 else 'no'} |",
+        f"| numpy backend, N = 10,000, ≥ 10 M robot-ticks/s | {ctrl_rates[10_000] / 1e6:.1f} M | "
+        f"{'yes' if ctrl_rates[10_000] >= 1e7 else 'no'} |",
+        f"| batch sim with the controller ≥ 2 M robot-ticks/s (N = 10,000) | {bsim[10_000][0] / 1e6:.2f} M | "
+        f"{'yes' if bsim[10_000][0] >= 2e6 else 'no'} |",
+        f"| one-robot sim ≥ 3,000 simulated s per wall s | {sim['sim_s_per_wall_s']:,.0f} | "
+        f"{'yes' if sim['sim_s_per_wall_s'] >= 3000 else 'no'} |",
+        "",
+        "Anchors (../shared/ANCHORS.md, same machine kind): plain Python by hand 0.18 µs/tick, transitions by",
+        "hand 6.3 µs, sismic 43 µs, python-statemachine 85 µs; plain controller vectorised with numpy, 10,000",
+        "robots: 19 M robot-ticks/s; Enki stepped from Python ≈ 2,400 simulated s per wall s; IR-SIM ≈ 12,000",
+        "steps/s. The hand-written baselines here implement the whole of square_track (12 states, 26 guarded",
+        "transitions, debouncing, snapshots), which is why plain Python costs more than the anchors' 8-state",
+        "controller.",
         "",
     ]
     text = "\n".join(lines)

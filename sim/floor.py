@@ -73,12 +73,12 @@ class GroundSensors:
         return out
 
     def read(self, x: float, y: float, yaw: float, gauss) -> tuple[int, ...]:
-        """Readings as the robot reports them: ints in 0..1023. ``gauss()`` gives one N(0, 1) draw."""
+        """Readings as the robot reports them: ints in 0..1023. ``gauss[i]`` is sensor i's N(0, 1) draw."""
         noise = self.noise
         out = []
-        for v in self.clean(x, y, yaw):
+        for i, v in enumerate(self.clean(x, y, yaw)):
             if noise:
-                v += noise * gauss()
+                v += noise * gauss[i]
             r = int(math.floor(v + 0.5))
             out.append(0 if r < 0 else 1023 if r > 1023 else r)
         return tuple(out)

@@ -30,33 +30,37 @@ class SimConfig:
     noise: float = 1.0  # multiplies the profile's sensor and wheel noise (0: a noiseless world)
 
 
-class _Noise:
-    """Blocks of draws from one Generator, in a fixed order: fast, and the same for the same seed."""
+class TickNoise:
+    """A robot's random draws, in blocks of whole ticks from its own Generator.
 
-    def __init__(self, rng: np.random.Generator, block: int = 8192):
-        self.rng, self.block = rng, block
-        self._g, self._gi = [], 0
-        self._u, self._ui = [], 0
+    Every tick takes one row of each block: a Gaussian per ground sensor, two uniforms (one per
+    wheel) per physics step, and, for measured odometry, two Gaussians per physics step. The
+    blocks are drawn in a fixed order, so the batch simulator, refilling every robot's blocks at
+    the same ticks, gets exactly the numbers this one does for the same seed.
+    """
 
-    def gauss(self) -> float:
-        if self._gi >= len(self._g):
-            self._g, self._gi = self.rng.standard_normal(self.block).tolist(), 0
-        self._gi += 1
-        return self._g[self._gi - 1]
+    BLOCK = 256
 
-    def uniform(self) -> float:  # in [-1, 1)
-        if self._ui >= len(self._u):
-            self._u, self._ui = self.rng.uniform(-1.0, 1.0, self.block).tolist(), 0
-        self._ui += 1
-        return self._u[self._ui - 1]
+    def __init__(self, rng: np.random.Generator, sensors: int, steps: int, measured: bool):
+        self.rng, self.sensors, self.steps, self.measured = rng, sensors, steps, measured
+        self.k = self.BLOCK
 
-    def uniforms(self, n: int) -> list:
-        """The next n uniform draws in [-1, 1), in the same order as n calls of uniform()."""
-        i = self._ui
-        if i + n <= len(self._u):
-            self._ui = i + n
-            return self._u[i:i + n]
-        return [self.uniform() for _ in range(n)]
+    def draw_block(self):
+        rng, B = self.rng, self.BLOCK
+        g = rng.standard_normal((B, self.sensors))
+        u = rng.uniform(-1.0, 1.0, (B, 2 * self.steps))
+        o = rng.standard_normal((B, 2 * self.steps)) if self.measured else None
+        return g, u, o
+
+    def tick(self):
+        if self.k >= self.BLOCK:
+            g, u, o = self.draw_block()
+            self._g, self._u = g.tolist(), u.tolist()
+            self._o = o.tolist() if o is not None else None
+            self.k = 0
+        k = self.k
+        self.k += 1
+        return self._g[k], self._u[k], (self._o[k] if self._o is not None else None)
 
 
 @dataclass
@@ -108,7 +112,6 @@ def simulate(ctrl, track: Track, robot: RobotProfile, *, seed: int = 0, start=No
     completed (since the start or the last lap): a lost robot's run ends early.
     """
     rng = np.random.default_rng(seed)
-    noise = _Noise(rng)
     sensors = GroundSensors(track, robot, config.noise)
     order = sensor_order(ctrl, robot)
     ctrl.reset()
@@ -120,6 +123,7 @@ def simulate(ctrl, track: Track, robot: RobotProfile, *, seed: int = 0, start=No
     wheel_noise = robot.wheel_noise * config.noise
     odo_noise = robot.odometry_noise * config.noise
     measured = robot.odometry == "measured"
+    noise = TickNoise(rng, len(robot.sensors), n_sub, measured)
     base, limit = robot.wheel_base, robot.max_wheel_speed
     sample_every = max(1, int(round(config.control_rate / robot.sensor_rate))) if robot.sensor_rate < config.control_rate else 1
     pending = [(0.0, 0.0)] * config.motor_lag
@@ -131,8 +135,9 @@ def simulate(ctrl, track: Track, robot: RobotProfile, *, seed: int = 0, start=No
     step = ctrl.step
     for k in range(max_ticks + 1):
         t = k * period
+        g_row, u, o_row = noise.tick()
         if k % sample_every == 0 or reading is None:
-            raw = sensors.read(x, y, yaw, noise.gauss)
+            raw = sensors.read(x, y, yaw, g_row)
             reading = tuple(raw[i] for i in order)
         cmd = step(Observation(t, reading, (ox, oy, oyaw)))
         T.append(t), X.append(x), Y.append(y), YAW.append(yaw), OD.append((ox, oy, oyaw))
@@ -153,17 +158,15 @@ def simulate(ctrl, track: Track, robot: RobotProfile, *, seed: int = 0, start=No
             left, right = pending.pop(0)
         if not measured:  # what the robot believes: its commands, one exact arc
             ox, oy, oyaw = arc(ox, oy, oyaw, left, right, base, period)
-        if measured or not wheel_noise:
-            for _ in range(n_sub):
-                tl = left * (1.0 + wheel_noise * noise.uniform()) if wheel_noise else left
-                tr = right * (1.0 + wheel_noise * noise.uniform()) if wheel_noise else right
+        if measured:
+            for i in range(n_sub):
+                tl = left * (1.0 + wheel_noise * u[2 * i])
+                tr = right * (1.0 + wheel_noise * u[2 * i + 1])
                 x, y, yaw = arc(x, y, yaw, tl, tr, base, sub_dt)
-                if measured:
-                    ml = tl * (1.0 + odo_noise * noise.gauss()) if odo_noise else tl
-                    mr = tr * (1.0 + odo_noise * noise.gauss()) if odo_noise else tr
-                    ox, oy, oyaw = arc(ox, oy, oyaw, ml, mr, base, sub_dt)
-        else:  # the hot path: the same arithmetic as arc(), inlined over the physics steps
-            u = noise.uniforms(2 * n_sub)
+                ml = tl * (1.0 + odo_noise * o_row[2 * i])
+                mr = tr * (1.0 + odo_noise * o_row[2 * i + 1])
+                ox, oy, oyaw = arc(ox, oy, oyaw, ml, mr, base, sub_dt)
+        else:  # the hot path: arc() inlined over the physics steps (sim/batch.py does the same sums)
             s0, c0 = sin(yaw), cos(yaw)
             for i in range(0, 2 * n_sub, 2):
                 tl = left * (1.0 + wheel_noise * u[i])

@@ -83,6 +83,26 @@ def run_task(task) -> dict:
 CASES = {c.key: c for c in ALL}
 
 
+def run_group(task) -> list[dict]:
+    """Every run of every case that shares a machine file, as one batch: one robot per run."""
+    import thymio_fsm
+
+    from .batch import simulate_batch
+    profile, machine, members, laps = task
+    track, robot = _world(profile)
+    spec = thymio_fsm.load_spec(os.path.join(MACHINES_DIR, machine))
+    keys = sorted({k for case_key, _ in members for k in CASES[case_key].overrides})
+    overrides = {k: [CASES[c].overrides.get(k, spec.params[k].value) for c, _ in members] for k in keys}
+    starts = [STARTS[CASES[c].starts][i % len(STARTS[CASES[c].starts])] if CASES[c].starts else track.start
+              for c, i in members]
+    run = simulate_batch(spec, track, robot, seeds=[i for _, i in members], starts=starts, overrides=overrides,
+                         laps=laps, max_time=laps * LAP_TIME_BUDGET + GIVE_UP_AFTER, give_up_after=GIVE_UP_AFTER)
+    return [{"profile": profile, "case": c, "index": i, "start": starts[r], "good": run.good[r],
+             "sim_time": float(run.sim_time[r]), "overshoot": run.overshoot[r],
+             "overshoot_true": run.overshoot_true[r], "exit_error": run.exit_error[r]}
+            for r, (c, i) in enumerate(members)]
+
+
 # ---------------------------------------------------------------- statistics
 def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
     """95 % Wilson score interval of a proportion (well behaved at 0 and 1)."""
@@ -164,27 +184,43 @@ def measure(case: Case, results: list[dict]) -> dict:
 
 
 # ---------------------------------------------------------------- the whole table
-def run_all(runs: int, laps: int, jobs: int = 1, cases=None, profiles=tuple(PROFILES), progress=True) -> dict:
-    """{profile: {case key: measurement}} for every case, R runs each."""
+def run_all(runs: int, laps: int, jobs: int = 1, cases=None, profiles=tuple(PROFILES), progress=True,
+            batch: bool = True) -> dict:
+    """{profile: {case key: measurement}} for every case, R runs each.
+
+    batch=True runs every (profile, machine file) group as one vectorised batch (sim/batch.py);
+    batch=False runs each run on its own through sim/run.py. Both give the same numbers.
+    """
     cases = list(cases or ALL)
-    tasks = [(p, c.key, i, laps) for p in profiles for c in cases for i in range(runs)]
+    results: dict = {p: {c.key: [] for c in cases} for p in profiles}
+    if batch:
+        groups: dict = {}
+        for p in profiles:
+            for c in cases:
+                groups.setdefault((p, c.machine), []).extend((c.key, i) for i in range(runs))
+        tasks = [(p, m, members, laps) for (p, m), members in groups.items()]
+        tasks.sort(key=lambda t: -len(t[2]))  # the biggest batches first, so the workers finish together
+        fn = run_group
+    else:
+        tasks = [(p, c.key, i, laps) for p in profiles for c in cases for i in range(runs)]
+        fn = run_task
     bar = None
     if progress:
         from tqdm import tqdm
-        bar = tqdm(total=len(tasks), unit="run", desc="stress", leave=False)
-    results: dict = {p: {c.key: [] for c in cases} for p in profiles}
+        bar = tqdm(total=len(tasks), unit="batch" if batch else "run", desc="stress", leave=False)
 
-    def collect(r):
-        results[r["profile"]][r["case"]].append(r)
+    def collect(out):
+        for r in (out if batch else [out]):
+            results[r["profile"]][r["case"]].append(r)
         if bar is not None:
             bar.update(1)
     if jobs > 1:
         with ProcessPoolExecutor(jobs) as ex:
-            for r in ex.map(run_task, tasks, chunksize=4):
-                collect(r)
+            for out in ex.map(fn, tasks):
+                collect(out)
     else:
         for t in tasks:
-            collect(run_task(t))
+            collect(fn(t))
     if bar is not None:
         bar.close()
     return {p: {c.key: measure(c, sorted(results[p][c.key], key=lambda r: r["index"])) for c in cases}

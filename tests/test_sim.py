@@ -107,11 +107,11 @@ def test_footprint_across_an_edge_is_the_gaussian_weighted_average():
 def test_noise_is_gaussian_rounded_and_clipped():
     gs = GroundSensors(TRACK, load_robot("thymio2"))
     rng = np.random.default_rng(0)
-    reads = np.array([gs.read(-0.072, -0.5115 + 0.0115, 0.0, rng.standard_normal) for _ in range(4000)])
+    reads = np.array([gs.read(-0.072, -0.5115 + 0.0115, 0.0, rng.standard_normal(2)) for _ in range(4000)])
     assert reads.dtype.kind == "i"
     assert reads[:, 0].mean() == pytest.approx(862, abs=1.0)
     assert reads[:, 0].std() == pytest.approx(10, rel=0.08)
-    on_floor = np.array([gs.read(-0.072, 0.0, 0.0, rng.standard_normal) for _ in range(2000)])
+    on_floor = np.array([gs.read(-0.072, 0.0, 0.0, rng.standard_normal(2)) for _ in range(2000)])
     assert on_floor.max() == 1023 and (on_floor <= 1023).all(), "clipped at 1023"
 
 

@@ -34,7 +34,14 @@ def _sqrt(a):
     return np.sqrt(np.where(a < 0, np.nan, a))
 
 
-NP_HELPERS = {"_div": np.divide, "_mod": np.fmod, "_cos": np.cos, "_sin": np.sin, "_sqrt": _sqrt, "_wrap": _wrap,
+def _b(value, like):
+    """``value`` as an array shaped like ``like``: expressions of constants come out as scalars."""
+    if type(value) is np.ndarray and value.shape == like.shape:
+        return value
+    return np.broadcast_to(value, like.shape)
+
+
+NP_HELPERS = {"_b": _b, "_div": np.divide, "_mod": np.fmod, "_cos": np.cos, "_sin": np.sin, "_sqrt": _sqrt, "_wrap": _wrap,
               "_min": np.minimum, "_max": np.maximum, "_atan2": np.arctan2, "_hypot": np.hypot, "_abs": np.abs,
               "_and": np.logical_and, "_or": np.logical_or, "_not": np.logical_not}
 _FN = {"cos": "_cos", "sin": "_sin", "sqrt": "_sqrt", "wrap_angle": "_wrap", "min": "_min", "max": "_max",
@@ -156,7 +163,7 @@ def generate(spec: MachineSpec) -> tuple[str, list[str], dict]:
         L.append("    if m.any():")
         for tr, slot, j in rows:
             L.append("        act = m & (fired < 0)")
-            L.append(f"        c = np.broadcast_to({ex(tr.guard)}, m.shape)")
+            L.append(f"        c = _b({ex(tr.guard)}, m)")
             if slot is None:
                 L.append("        ok = act & c")
             elif tr.debounce.unit == "ticks":
@@ -186,8 +193,8 @@ def generate(spec: MachineSpec) -> tuple[str, list[str], dict]:
         k = index[name]
         L.append(f"    m = si == {k}  # {name}")
         L.append("    if m.any():")
-        L.append(f"        v[m] = np.broadcast_to({ex(st.v)}, m.shape)[m]")
-        L.append(f"        w[m] = np.broadcast_to({ex(st.w)}, m.shape)[m]")
+        L.append(f"        v[m] = _b({ex(st.v)}, m)[m]")
+        L.append(f"        w[m] = _b({ex(st.w)}, m)[m]")
     L.append("    return v, w")
     return "\n".join(L) + "\n", labels, slots_of
 
@@ -319,6 +326,14 @@ class NumpyController(BaseController):
     def _entered(self) -> None:  # the batch keeps its own timers; BaseController._start calls this
         pass
 
+    def _count(self, b) -> str | None:
+        f = int(b.fired[0])
+        fired = b.labels[f] if f >= 0 else None
+        if fired:
+            self.coverage[fired] += 1
+        self.fired = fired
+        return fired
+
     def step(self, obs: Observation) -> Command:
         from .errors import ObservationError
         try:
@@ -333,17 +348,13 @@ class NumpyController(BaseController):
         try:
             v, w = b.step(self.t, np.array([self.raw], dtype=float), np.array([[self.x, self.y, self.yaw]]))
         except ThymioFSMError:
-            st = self.state
-            return self._non_finite(st, math.nan, math.nan)
+            self._count(b)
+            return self._non_finite(self.state, math.nan, math.nan)
         state = self.state
+        fired = self._count(b)
         if len(b.faults) > before:
             b.faults.pop()
             return self._stop(f"state {state!r} computed a non-finite command")
-        f = int(b.fired[0])
-        fired = b.labels[f] if f >= 0 else None
-        if fired:
-            self.coverage[fired] += 1
-        self.fired = fired
         v, w = float(v[0]), float(w[0])
         if self.trace is not None:
             self.trace.append(TraceEntry(self.t, state, fired, v, w))

@@ -72,6 +72,10 @@ def cmd_show(args) -> int:
             print(f"      -> {tr.dest:<14} when {E.to_text(tr.guard)}{extra}{do}   [{tr.label}]")
             if args.source:
                 print(f"           python: {codegen.source(tr.guard)}")
+    if args.source:
+        from .backend_compiled import generate
+        print("\n# backend='compiled': the whole tick as generated Python\n")
+        print(generate(spec)[0])
     for w in spec.warnings:
         print(str(w), file=sys.stderr)
     return 0
@@ -102,7 +106,8 @@ def build_parser() -> argparse.ArgumentParser:
                        "Print a machine's resolved params, states and transitions in firing order.")
     p.add_argument("file", metavar="FILE")
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a param (repeatable)")
-    p.add_argument("--source", action="store_true", help="also print the Python each guard compiles to")
+    p.add_argument("--source", action="store_true",
+                   help="also print the Python each guard compiles to, and the compiled backend's step function")
     p.set_defaults(func=cmd_show)
 
     p = sub.add_parser("diagram", help="Mermaid or dot diagram of a machine", description=

@@ -1,0 +1,198 @@
+"""N simulated robots in one vectorised loop, each with its own seed, start pose and params.
+
+The same world as sim/run.py, step for step and draw for draw: a robot of a batch, given the
+seed and start of a single run, follows the same trajectory (tests/test_batch.py checks it).
+The controller is the numpy backend; laps are counted and judged on the fly (the definitions of
+sim/metrics.py), so memory does not grow with the length of the runs.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from thymio_fsm.backend_numpy import BatchController
+
+from .floor import GroundSensors
+from .kinematics import arc_batch
+from .metrics import CENTRAL, MIDDLE
+from .robot import RobotProfile
+from .run import SimConfig, TickNoise
+from .track import Track
+
+
+@dataclass
+class BatchRun:
+    good: list  # per robot: good flag of each lap, in order
+    sim_time: np.ndarray  # per robot: simulated seconds until it stopped
+    overshoot: list  # per robot: turn overshoots (odometry), degrees
+    overshoot_true: list
+    exit_error: list  # per robot: true heading error on leaving a corner for a lane, degrees
+    wall_time: float
+    robot_ticks: int
+
+
+def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=None, overrides=None, laps: int = 10,
+                   max_time: float = 600.0, config: SimConfig = SimConfig(),
+                   give_up_after: float | None = None) -> BatchRun:
+    seeds = [int(s) for s in seeds]
+    n = len(seeds)
+    ctrl = BatchController(spec, n, overrides)
+    names = [s.name for s in robot.sensors]
+    order = [names.index(s) for s in spec.sensors]
+    gs = GroundSensors(track, robot, config.noise)
+    flat = np.ascontiguousarray(gs.image).reshape(-1)
+    rows, cols = gs.image.shape
+    x0, y0 = track.origin
+    inv = 1.0 / track.resolution
+    st = np.asarray(starts if starts is not None else [track.start] * n, dtype=float).reshape(n, 3)
+    x, y, yaw = st[:, 0].copy(), st[:, 1].copy(), st[:, 2].copy()
+    ox, oy, oyaw = x.copy(), y.copy(), yaw.copy()
+    period = 1.0 / config.control_rate
+    n_sub = max(1, int(round(period / config.physics_dt)))
+    sub_dt = period / n_sub
+    wn = robot.wheel_noise * config.noise
+    base, limit = robot.wheel_base, robot.max_wheel_speed
+    if robot.odometry != "commanded":
+        raise NotImplementedError("the batch simulator integrates commanded odometry only; use sim.run.simulate")
+    sample_every = max(1, int(round(config.control_rate / robot.sensor_rate))) if robot.sensor_rate < config.control_rate else 1
+    streams = [TickNoise(np.random.default_rng(s), len(robot.sensors), n_sub, False) for s in seeds]
+    B = TickNoise.BLOCK
+    G = np.empty((B, len(robot.sensors), n))
+    U = np.empty((B, 2 * n_sub, n))
+    pending = [(np.zeros(n), np.zeros(n))] * config.motor_lag
+    # laps: the corner tracker and the lane judgement of sim/metrics.py, vectorised
+    boxes = [(cx, cy) for cx, cy in track.corners]
+    h = track.lane_width
+    nc = len(boxes)
+    last = np.full(n, -1)
+    run_len = np.zeros(n, dtype=int)
+    run_corner = np.zeros(n, dtype=int)
+    lap_count = np.zeros(n, dtype=int)
+    last_lap_t = np.zeros(n)
+    seen = np.zeros((nc, n), dtype=bool)
+    worst = np.zeros((nc, n))
+    done = np.zeros(n, dtype=bool)
+    sim_time = np.zeros(n)
+    good = [[] for _ in range(n)]
+    lanes = track.lanes
+    windows = [(lane.width / 2 + CENTRAL[0] * (lane.length - lane.width),
+                lane.width / 2 + CENTRAL[1] * (lane.length - lane.width)) for lane in lanes]
+    limits_off = np.array([lane.width * MIDDLE for lane in lanes])
+    # corner statistics, from the transitions each robot takes
+    lab = ctrl.labels
+    # lookup tables over label index; index -1 (no transition) lands on the last, False, entry
+    to_turn = np.array([l.endswith("->turn") for l in lab] + [False])
+    turn_exit = np.array([l == "turn->exit" for l in lab] + [False])
+    to_lane = np.array([l.endswith("->forward") and not l.startswith(("seek", "out_of_bounds", "search", "look_around"))
+                        for l in lab] + [False])
+    turn_angle = np.broadcast_to(np.asarray(ctrl.params.get("turn_angle", math.pi / 2), dtype=float), (n,))
+    t0_odo, t0_true = np.zeros(n), np.zeros(n)
+    over, over_true, err = [[] for _ in range(n)], [[] for _ in range(n)], [[] for _ in range(n)]
+    offsets = [(s.x, s.y) for s in robot.sensors]
+    max_ticks = int(math.ceil(max_time * config.control_rate))
+    reading = None
+    wall0 = time.perf_counter()
+    k = 0
+    for k in range(max_ticks + 1):
+        t = k * period
+        if k % B == 0:
+            for i, s in enumerate(streams):
+                g, u, _ = s.draw_block()
+                G[:, :, i] = g
+                U[:, :, i] = u
+        g_row, u = G[k % B], U[k % B]
+        if k % sample_every == 0 or reading is None:
+            c, s_ = np.cos(yaw), np.sin(yaw)
+            vals = []
+            for j, (bx, by) in enumerate(offsets):
+                fj = (x + c * bx - s_ * by - x0) * inv
+                fi = (y + s_ * bx + c * by - y0) * inv
+                inside = (fi >= 0.0) & (fi < rows) & (fj >= 0.0) & (fj < cols)
+                idx = np.where(inside, fi, 0).astype(np.int64) * cols + np.where(inside, fj, 0).astype(np.int64)
+                v = np.where(inside, flat[idx], track.floor_value).astype(float)
+                if gs.noise:
+                    v = v + gs.noise * g_row[j]
+                vals.append(np.clip(np.floor(v + 0.5), 0, 1023))
+            reading = np.stack([vals[i] for i in order], axis=1)
+        v, w = ctrl.step(t, reading, np.stack([ox, oy, oyaw], axis=1))
+        live = ~done
+        f = ctrl.fired
+        if (f >= 0).any():
+            m = to_turn[f]
+            t0_odo[m], t0_true[m] = oyaw[m], yaw[m]
+            for i in np.flatnonzero(turn_exit[f] & live):
+                over[i].append(math.degrees(oyaw[i] - t0_odo[i] - turn_angle[i]))
+                over_true[i].append(math.degrees(yaw[i] - t0_true[i] - turn_angle[i]))
+            for i in np.flatnonzero(to_lane[f] & live):
+                err[i].append(abs(math.degrees((yaw[i] + math.pi / 4) % (math.pi / 2) - math.pi / 4)))
+        if lanes:
+            corner = np.full(n, -1)
+            for ci in range(nc - 1, -1, -1):
+                cx, cy = boxes[ci]
+                corner = np.where((np.abs(x - cx) <= h) & (np.abs(y - cy) <= h), ci, corner)
+            new = (corner >= 0) & (corner != last)
+            in_order = new & (last >= 0) & (corner == (last + 1) % nc)
+            restart = new & ~in_order
+            last = np.where(new, corner, last)
+            run_len = np.where(in_order, run_len + 1, run_len)
+            complete = in_order & (run_len >= nc)
+            # this tick's sample belongs to the lap that ends here and to the one that starts here
+            ins = []
+            for j, lane in enumerate(lanes):
+                dx, dy = lane.direction
+                px, py = x - lane.start[0], y - lane.start[1]
+                along, lat = px * dx + py * dy, -px * dy + py * dx
+                inw = (along >= windows[j][0]) & (along <= windows[j][1]) & (np.abs(lat) < lane.length / 2)
+                ins.append((inw, np.abs(lat)))
+                seen[j] |= inw
+                worst[j] = np.where(inw, np.maximum(worst[j], np.abs(lat)), worst[j])
+            for i in np.flatnonzero(complete & live):
+                ok = all(seen[(run_corner[i] + j) % nc, i] and worst[(run_corner[i] + j) % nc, i] <= limits_off[
+                    (run_corner[i] + j) % nc] for j in range(nc))
+                good[i].append(bool(ok))
+                lap_count[i] += 1
+                last_lap_t[i] = t
+            reset = restart | complete
+            if reset.any():
+                run_corner = np.where(reset, corner, run_corner)
+                run_len = np.where(reset, 0, run_len)
+                for j in range(nc):
+                    inw, lat = ins[j]
+                    seen[j] = np.where(reset, inw, seen[j])
+                    worst[j] = np.where(reset, np.where(inw, lat, 0.0), worst[j])
+            finished = live & (lap_count >= laps)
+            if give_up_after is not None and k % 50 == 0:
+                finished |= live & (t - last_lap_t > give_up_after)
+            sim_time[finished] = t
+            done |= finished
+            if done.all():
+                break
+        half = 0.5 * base * w
+        left = np.clip(v - half, -limit, limit)
+        right = np.clip(v + half, -limit, limit)
+        if config.motor_lag:
+            pending.append((left, right))
+            left, right = pending.pop(0)
+        ox, oy, oyaw = arc_batch(ox, oy, oyaw, left, right, base, period)
+        # all physics steps of the tick at once, on (steps, robots) arrays; cumulative sums over rows
+        # that start with the current pose add up in the same order as sim/run.py's loop does
+        tl = left * (1.0 + wn * u[0::2])
+        tr = right * (1.0 + wn * u[1::2])
+        vv = 0.5 * (tl + tr)
+        dth = (tr - tl) / base * sub_dt
+        yaws = np.cumsum(np.vstack([yaw[None, :], dth]), axis=0)
+        sy, cy = np.sin(yaws), np.cos(yaws)
+        straight = (dth > -1e-9) & (dth < 1e-9)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            r = vv * sub_dt / dth
+        mid = yaws[:-1] + 0.5 * dth
+        dx = np.where(straight, vv * sub_dt * np.cos(mid), r * (sy[1:] - sy[:-1]))
+        dy = np.where(straight, vv * sub_dt * np.sin(mid), -(r * (cy[1:] - cy[:-1])))
+        x = np.cumsum(np.vstack([x[None, :], dx]), axis=0)[-1]
+        y = np.cumsum(np.vstack([y[None, :], dy]), axis=0)[-1]
+        yaw = yaws[-1]
+    sim_time[~done] = k * period
+    return BatchRun(good, sim_time, over, over_true, err, time.perf_counter() - wall0, (k + 1) * n)

@@ -1,0 +1,39 @@
+"""The batch simulator is the single-robot simulator, N times at once."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import thymio_fsm
+from sim.batch import simulate_batch
+from sim.robot import load_robot
+from sim.run import simulate
+from sim.track import square
+from tests.conftest import MACHINES
+
+TRACK = square()
+
+
+@pytest.mark.parametrize("robot", ["thymio2", "thymio2_point"])
+def test_each_robot_of_a_batch_follows_its_single_run(robot):
+    spec = thymio_fsm.load_spec(MACHINES / "square_track.yaml")
+    starts = [TRACK.start, (0.0, 0.0, 1.0), (0.5, -0.5, math.radians(200))]
+    seeds = [3, 4, 5]
+    rb = load_robot(robot)
+    batch = simulate_batch(spec, TRACK, rb, seeds=seeds, starts=starts, laps=3, max_time=400)
+    for i, (seed, start) in enumerate(zip(seeds, starts)):
+        one = simulate(thymio_fsm.Controller(spec), TRACK, rb, seed=seed, start=start, laps=3, max_time=400)
+        assert batch.good[i] == [lap.good for lap in one.laps], i
+        assert batch.sim_time[i] == pytest.approx(one.summary["sim_time_s"]), i
+
+
+def test_per_robot_params_in_one_batch():
+    spec = thymio_fsm.load_spec(MACHINES / "square_track.yaml")
+    speeds = np.array([0.01, 0.1])
+    batch = simulate_batch(spec, TRACK, load_robot("thymio2_point"), seeds=[0, 0], overrides={"exit_speed": speeds},
+                           laps=6, max_time=900)
+    assert sum(batch.good[0]) > sum(batch.good[1]), "the fast exit does worse, in the same batch"
+    with pytest.raises(ValueError, match="documented range"):
+        simulate_batch(spec, TRACK, load_robot("thymio2"), seeds=[0], overrides={"exit_speed": [5.0]}, laps=1)

@@ -1,0 +1,128 @@
+"""The three backends are one machine: same states, same transitions, same commands (to 1e-12).
+
+transitions is the reference; compiled is generated straight-line Python; numpy ticks robots as
+arrays. Checked on random sensor traces for random and shipped machines, and on whole runs.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, strategies as st
+
+import thymio_fsm
+from thymio_fsm import ThymioFSMError
+from thymio_fsm.backend_compiled import CompiledController
+from thymio_fsm.backend_numpy import BatchController, NumpyController
+from thymio_fsm.testing import machines, sensor_traces
+from sim.robot import load_robot
+from sim.run import simulate
+from sim.strategies import start_poses
+from sim.track import load_track
+from tests.budget import budget
+from tests.conftest import MACHINES
+
+SHIPPED = {p.name: thymio_fsm.load_spec(p) for p in sorted(MACHINES.glob("*.yaml"))}
+TRACK = load_track("square")
+
+
+def outcome(ctrl, obs):
+    try:
+        c = ctrl.step(obs)
+    except ThymioFSMError as exc:
+        return ("raised", type(exc).__name__)
+    return (c.state, c.fired, c.v, c.w, c.fault is not None)
+
+
+def same(a, b):
+    if a[0] == "raised" or b[0] == "raised":
+        return a == b
+    return a[0] == b[0] and a[1] == b[1] and a[4] == b[4] and abs(a[2] - b[2]) <= 1e-12 and abs(a[3] - b[3]) <= 1e-12
+
+
+def check(spec, trace):
+    ctrls = [thymio_fsm.Controller(spec), CompiledController(spec), NumpyController(spec)]
+    for k, obs in enumerate(trace):
+        outs = [outcome(c, obs) for c in ctrls]
+        assert same(outs[0], outs[1]) and same(outs[0], outs[2]), f"tick {k}: {outs}"
+        if outs[0][0] == "raised":
+            return
+    assert ctrls[0].coverage == ctrls[1].coverage == ctrls[2].coverage
+
+
+@budget(ci=40, dev=300, soak=3000)
+@given(st.data())
+def test_backends_agree_on_random_machines(data):
+    spec = thymio_fsm.loads_spec(data.draw(machines()))
+    check(spec, data.draw(sensor_traces(spec, length=80)))
+
+
+@budget(ci=30, dev=200, soak=2000)
+@given(st.sampled_from(sorted(SHIPPED)), st.data())
+def test_backends_agree_on_the_shipped_machines(name, data):
+    spec = SHIPPED[name]
+    check(spec, data.draw(sensor_traces(spec, length=250)))
+
+
+@budget(ci=6, dev=40, soak=500)
+@given(st.sampled_from(sorted(SHIPPED)), start_poses(TRACK, where="near_track", heading="any"),
+       st.integers(0, 10**6))
+def test_backends_agree_on_whole_simulated_runs(name, start, seed):
+    spec = SHIPPED[name]
+    robot = load_robot("thymio2")
+    runs = [simulate(c, TRACK, robot, seed=seed, start=start, laps=2, max_time=150)
+            for c in (thymio_fsm.Controller(spec), CompiledController(spec), NumpyController(spec))]
+    for r in runs[1:]:
+        assert r.trace.state == runs[0].trace.state
+        np.testing.assert_allclose(r.trace.v, runs[0].trace.v, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(r.trace.w, runs[0].trace.w, rtol=0, atol=1e-12)
+
+
+def test_a_batch_is_its_robots_side_by_side():
+    """N robots in one BatchController equal N scalar controllers, per-robot params included."""
+    spec = SHIPPED["square_track.yaml"]
+    rng = np.random.default_rng(0)
+    n, ticks = 5, 400
+    speeds = [0.005, 0.01, 0.02, 0.05, 0.1]
+    batch = BatchController(spec, n, {"exit_speed": speeds})
+    scalars = [thymio_fsm.load(MACHINES / "square_track.yaml", {"exit_speed": s}) for s in speeds]
+    colours = np.array([862, 730, 1023, 800])
+    ground = colours[rng.integers(0, 4, size=(ticks // 8 + 1, n, 2))].repeat(8, axis=0)
+    pose = np.cumsum(rng.normal(0, 0.02, size=(ticks, n, 3)), axis=0)
+    for k in range(ticks):
+        v, w = batch.step(k * 0.1, ground[k], pose[k])
+        for i, c in enumerate(scalars):
+            cmd = c.step(thymio_fsm.Observation(k * 0.1, tuple(int(g) for g in ground[k, i]), tuple(pose[k, i])))
+            assert batch.state_names()[i] == cmd.state, (k, i)
+            assert abs(v[i] - cmd.v) <= 1e-12 and abs(w[i] - cmd.w) <= 1e-12, (k, i)
+
+
+def test_compiled_source_is_inspectable_and_has_no_user_text():
+    src = CompiledController(SHIPPED["square_track.yaml"]).source
+    assert src.startswith("def step(self, obs):")
+    assert "import" not in src and "eval" not in src and "__" not in src
+
+
+def test_batch_rejects_out_of_range_per_robot_params():
+    with pytest.raises(ValueError, match="documented range"):
+        BatchController(SHIPPED["square_track.yaml"], 2, {"exit_speed": [0.01, 9.0]})
+
+
+FIRES_INTO_A_FAULT = """\
+on_bad_input: stop
+states:
+  q0:
+    drive: {v: "1 / (raw(left) - 862)", w: 0}
+    transitions: [{to: q0, when: "left == blue"}]
+"""
+
+
+@pytest.mark.parametrize("text", [FIRES_INTO_A_FAULT])
+def test_counterexample_a_transition_into_a_faulting_drive_counts_in_every_backend(text):
+    """Found by test_backends_agree_on_random_machines: the compiled and numpy backends skipped the
+    coverage count of a transition whose new state's drive was non-finite. It fired, so it counts."""
+    spec = thymio_fsm.loads_spec(text)
+    obs = [thymio_fsm.Observation(k * 0.1, (862, 862), (0.0, 0.0, 0.0)) for k in range(3)]
+    check(spec, obs)
+    c = CompiledController(spec)
+    assert [c.step(o).fault is not None for o in obs] == [True, True, True]
+    assert c.coverage["q0->q0"] == 3
