@@ -38,6 +38,7 @@ snapshots: [lane_end, turn_start, fallback_start, floor_start, back_start]
 limits: {v: 0.166 m/s, w: 3.5 rad/s}   # the Thymio's wheel speed limit, 16.6 cm/s
 
 initial: look_around
+reload_state: look_around       # after a hot reload that removed the running state: look for the track again
 
 always:
   # report §V safety net: both sensors on the floor -> snapshot, then turn 0.3 rad counter-clockwise.

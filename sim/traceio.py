@@ -1,28 +1,22 @@
-"""Traces as CSV: written by ``thymio-fsm run --trace``, read back by replay tools."""
+"""Traces as CSV, in the format of thymio_fsm.traces: written by ``thymio-fsm run --trace``."""
 from __future__ import annotations
-
-import csv
 
 import numpy as np
 
-from .run import Trace
+from thymio_fsm import traces
 
-FIXED = ("t", "x", "y", "yaw", "odom_x", "odom_y", "odom_yaw")
-TAIL = ("state", "fired", "v", "w")
+from .run import Trace
 
 
 def write_trace(trace: Trace, path: str) -> None:
-    with open(path, "w", newline="") as fh:
-        out = csv.writer(fh)
-        out.writerow([*FIXED, *(f"ground_{s}" for s in trace.sensors), *TAIL])
-        for i in range(len(trace.t)):
-            o = trace.odom[i]
-            out.writerow([f"{trace.t[i]:.4f}", f"{trace.x[i]:.6f}", f"{trace.y[i]:.6f}", f"{trace.yaw[i]:.6f}",
-                          f"{o[0]:.6f}", f"{o[1]:.6f}", f"{o[2]:.6f}", *map(int, trace.readings[i]),
-                          trace.state[i], trace.fired[i] or "", repr(float(trace.v[i])), repr(float(trace.w[i]))])
+    traces.write_trace(path, trace.sensors, (
+        (float(trace.t[i]), (trace.x[i], trace.y[i], trace.yaw[i]), trace.odom[i], trace.readings[i],
+         trace.state[i], trace.fired[i], trace.v[i], trace.w[i]) for i in range(len(trace.t))))
 
 
 def read_trace(path: str) -> Trace:
+    """A sim Trace from a CSV the simulator wrote (true pose included)."""
+    import csv
     with open(path, newline="") as fh:
         rows = list(csv.reader(fh))
     head, body = rows[0], rows[1:]

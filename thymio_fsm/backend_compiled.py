@@ -151,6 +151,19 @@ class CompiledController(BaseController):
 
     def __init__(self, spec: MachineSpec, *, trace: bool = False):
         super().__init__(spec, trace=trace)
+        self._setup(spec)
+        self.reset()
+
+    def _rebuild(self, spec: MachineSpec) -> None:
+        trace, coverage, faults = self.trace, self.coverage, self.faults
+        BaseController.__init__(self, spec, trace=False)
+        self.trace, self.coverage, self.faults = trace, coverage, faults
+        self._setup(spec)
+
+    def _set_state(self, state: str) -> None:
+        self._si = self._names.index(state)
+
+    def _setup(self, spec: MachineSpec) -> None:
         self.source, names, labels, slots_of = generate(spec)
         self._names = names
         self._slots_of = slots_of
@@ -171,7 +184,6 @@ class CompiledController(BaseController):
                 c.snap[i] = [c.x, c.y, c.yaw, c.t]
         self._on_enter_initial = on_enter_initial if idx else None
         self.machine = None  # the transitions Machine exists only in the transitions backend
-        self.reset()
 
     @property
     def state(self) -> str:

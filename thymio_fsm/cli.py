@@ -89,6 +89,28 @@ def cmd_diagram(args) -> int:
     return 0
 
 
+def cmd_replay(args) -> int:
+    from . import load
+    from .loader import load_spec
+    from .replay import describe, replay
+    from .traces import read_trace
+
+    ticks = read_trace(args.trace)
+    ctrl = load(args.machine, parse_sets(args.set))
+    recorded_spec = load_spec(args.recorded_with) if args.recorded_with else None
+    diffs = replay(ctrl, ticks)
+    if not diffs:
+        print(f"{args.machine}: the same decisions as recorded on all {len(ticks)} ticks")
+        return 0
+    print(f"{args.machine}: {len(diffs)} of {len(ticks)} ticks decide differently from the recording; "
+          f"the first at tick {diffs[0].tick} (t={diffs[0].t:.2f} s)")
+    for d in diffs[:args.limit]:
+        print(describe(d, ctrl.spec, recorded_spec))
+    if len(diffs) > args.limit:
+        print(f"... {len(diffs) - args.limit} more (--limit to see them)")
+    return 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="thymio-fsm", description="YAML state machines for ground-sensor robots.")
     from . import __version__
@@ -116,6 +138,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--format", choices=("mermaid", "dot"), default="mermaid")
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a param (repeatable)")
     p.set_defaults(func=cmd_diagram)
+
+    p = sub.add_parser("replay", help="feed a recorded trace to a machine; show where its decisions differ",
+                       description="Replay a trace CSV (from 'thymio-fsm run --trace' or a robot log) through "
+                                   "MACHINE, open loop. Prints the first tick and every later tick where the "
+                                   "machine's state, transition or command differs from the recorded ones, with "
+                                   "the guard that fired on each side. Exit 0 when nothing differs, 1 otherwise.")
+    p.add_argument("machine", metavar="MACHINE")
+    p.add_argument("trace", metavar="TRACE.csv")
+    p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a param (repeatable)")
+    p.add_argument("--recorded-with", metavar="FILE", help="the machine that made the recording, to show its guards")
+    p.add_argument("--limit", type=int, default=20, help="differences to print (default 20)")
+    p.set_defaults(func=cmd_replay)
 
     _plugins(sub)
     return parser

@@ -5,7 +5,7 @@ import math
 from collections import Counter
 
 from .compile import CompiledSpec, build_machine
-from .errors import ObservationError, ThymioFSMError
+from .errors import DefinitionError, Location, ObservationError, Problem, ThymioFSMError
 from .runtime import Command, Observation, TraceEntry
 from .spec import MachineSpec
 
@@ -163,6 +163,43 @@ class BaseController:
     def __repr__(self) -> str:
         return f"<{type(self).__name__} {self.spec.name!r} state={self.state!r} t={self.t:g}>"
 
+    # ---------------------------------------------------------------- hot reload
+    def reload(self, source, overrides: dict | None = None) -> str:
+        """Swap in an edited machine while running; returns the state it continues in.
+
+        ``source`` is a path or a MachineSpec. The current state is kept if the new machine still has
+        it, otherwise the robot moves to the new machine's ``reload_state``; snapshots keep their
+        values where the name still exists (new ones start at the current pose). An invalid edit
+        raises DefinitionError and the old machine keeps running, untouched.
+        """
+        from .loader import load_spec
+        spec = source if isinstance(source, MachineSpec) else load_spec(source, overrides)
+        where = Location(spec.path, 1, 1)
+        if spec.sensors != self.spec.sensors:
+            raise DefinitionError([Problem(where, f"a reload cannot change the sensors ({', '.join(self.spec.sensors)}"
+                                                  f" -> {', '.join(spec.sensors)})")])
+        old_state = self.state
+        state = old_state if old_state in spec.states else spec.reload_state
+        if state is None:
+            raise DefinitionError([Problem(where, f"the running state {old_state!r} is not in the edited machine, "
+                                                  "which declares no 'reload_state:' to continue in")])
+        snaps = dict(zip(self.spec.snapshots, self.snap))
+        pose = [self.x, self.y, self.yaw, self.t]
+        keep = {k: getattr(self, k) for k in ("t", "x", "y", "yaw", "dt", "raw", "colour", "ticks", "_started",
+                                               "_entered_t", "_entered_tick", "time_in_state", "ticks_in_state")}
+        self._rebuild(spec)
+        for k, v in keep.items():
+            setattr(self, k, v)
+        self.snap = [list(snaps.get(n, pose)) for n in spec.snapshots]
+        for i in range(len(self.held)):
+            self.held[i] = None
+        self._set_state(state)
+        if state != old_state:
+            self._entered()
+            for a in spec.states[state].on_enter:
+                self.snap[a.index] = list(pose)
+        return state
+
 
 class Controller(BaseController):
     """One robot's behaviour, ticked once per control step: the reference backend.
@@ -175,13 +212,28 @@ class Controller(BaseController):
 
     def __init__(self, spec: MachineSpec, *, trace: bool = False, compiled: CompiledSpec | None = None):
         super().__init__(spec, trace=trace)
-        self._compiled = compiled or CompiledSpec(spec)
-        self._drive = self._compiled.drive
-        self._every_tick = self._compiled.every_tick
-        self._on_enter_initial = self._compiled.on_enter_initial
-        self._has_transitions = {n: bool(spec.transitions_from(n)) for n in spec.states}
-        self.machine = build_machine(self, self._compiled)
+        self._setup(compiled or CompiledSpec(spec))
         self.reset()
+
+    def _setup(self, compiled: CompiledSpec) -> None:
+        self._compiled = compiled
+        self._drive = compiled.drive
+        self._every_tick = compiled.every_tick
+        self._on_enter_initial = compiled.on_enter_initial
+        self._has_transitions = {n: bool(self.spec.transitions_from(n)) for n in self.spec.states}
+        self.machine = build_machine(self, compiled)
+
+    def _rebuild(self, spec: MachineSpec) -> None:
+        compiled = CompiledSpec(spec)  # any failure here leaves the running machine as it was
+        for name in [n for n in vars(self) if n == "tick" or n.startswith("is_")]:
+            delattr(self, name)  # the old machine's bindings on this model
+        trace, coverage, faults = self.trace, self.coverage, self.faults
+        BaseController.__init__(self, spec, trace=False)
+        self.trace, self.coverage, self.faults = trace, coverage, faults
+        self._setup(compiled)
+
+    def _set_state(self, state: str) -> None:
+        self.machine.set_state(state, model=self)
 
     def reset(self) -> None:
         """Back to the initial state, as if never ticked; coverage counts are kept."""
