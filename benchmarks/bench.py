@@ -194,8 +194,10 @@ def batch_sim_speed(n: int, sim_seconds: float) -> tuple[float, float]:
     simulate_batch(spec, track, robot, seeds=range(2), laps=1, max_time=1.0)  # warm: floor cached
     rng = np.random.default_rng(1)
     starts = [(track.start[0] + d, track.start[1], track.start[2]) for d in rng.uniform(0, 0.4, n)]
-    tracemalloc.start()
     run = simulate_batch(spec, track, robot, seeds=range(n), starts=starts, laps=10**6, max_time=sim_seconds)
+    # memory in a second, short run: tracemalloc slows every allocation, so it must not be timed
+    tracemalloc.start()
+    simulate_batch(spec, track, robot, seeds=range(n), starts=starts, laps=10**6, max_time=1.0)
     peak = tracemalloc.get_traced_memory()[1] / 2**20
     tracemalloc.stop()
     return run.robot_ticks / run.wall_time, peak

@@ -9,7 +9,7 @@
 extends: square_track.yaml
 name: lost_robot
 params:
-  lost_after: 3 s               # on the floor this long (at start-up or in the safety net): lost
+  lost_after: 3 s               # on the floor this long in the safety net: lost
   spiral_start: 0.05 m          # radius of the first turn of the spiral
   spiral_spacing: 0.15 m        # distance between two arms: less than the 25 cm lanes
 snapshots: [lane_end, turn_start, fallback_start, floor_start, back_start, floor_first]
@@ -17,9 +17,11 @@ always:
   - to: out_of_bounds
     when: left == floor and right == floor
     do: [snapshot floor_start, snapshot floor_first]
-    except: [look_around, seek, out_of_bounds, search]
+    except: [look_around, out_of_bounds, search]
 states:
-  seek:
+  # a robot that looked around once and saw nothing spirals out from where it stands, instead of
+  # first driving straight off (square_track's seek) and spiralling from further away
+  look_around:
     transitions:
       - to: advance
         when: left == red or right == red
@@ -27,7 +29,8 @@ states:
       - to: forward
         when: left == blue or right == blue
       - to: search
-        when: time_in_state >= lost_after
+        when: time_in_state >= 6.283185307179586 / floor_turn_rate
+  seek: null
   out_of_bounds:
     transitions:
       - to: search

@@ -39,6 +39,12 @@ seeds = st.integers(0, 2**31 - 1)
 # ---------------------------------------------------------------- converges
 @budget(ci=12, dev=60, soak=2000)
 @given(start_poses(TRACK, where="lane", heading="along", spread_deg=30), seeds)
+# found by this property; fixed in square_track: a start on the lane's outer edge facing out (both
+# sensors on the floor: the start-up look-around), and two whose alignment began with both
+# footprints already on blue (the alignment now starts at mid-edge, with a lower servo gain)
+@example((-0.375, -0.625, -0.5), 0)
+@example((-0.375, -0.625, 0.224609375), 0)
+@example((-0.375, -0.625, 0.25), 0)
 def test_converges_from_any_lane_start_within_30_degrees(start, seed):
     """Good laps within 2 laps, then at least 90 % good over the next 5 (report §I: > 90 %)."""
     note(describe_start("machines/square_track.yaml", start, seed))
@@ -53,10 +59,15 @@ def test_converges_from_any_lane_start_within_30_degrees(start, seed):
 
 # ---------------------------------------------------------------- recovers
 def recovery(machine, start, seed, horizon=150.0):
-    """(seconds until a sensor first sees the track, longest later stretch with both on the floor)."""
+    """(seconds until the robot is back on the track, longest later stretch with both sensors on the floor).
+
+    Back on the track: the robot's centre (true pose) over the painted track. A footprint brushing
+    a lane's edge while the robot turns beside it does not count (it did in a first version of
+    this property, which then timed that start-up turn as time off the track)."""
     run = simulate(ctrl(machine), TRACK, ENKI, seed=seed, start=start, laps=10**6, max_time=horizon)
     floor = np.all(run.trace.readings >= (TRACK.floor_value + 862) / 2, axis=1)
-    on = np.flatnonzero(~floor)
+    centre_on = np.array([TRACK.value_at(x, y) != TRACK.floor_value for x, y in zip(run.trace.x, run.trace.y)])
+    on = np.flatnonzero(centre_on)
     if on.size == 0:
         return math.inf, math.inf
     back = float(run.trace.t[on[0]])
@@ -71,6 +82,8 @@ def recovery(machine, start, seed, horizon=150.0):
 @given(start_poses(TRACK, where="near_track", heading="any", near=0.10), seeds)
 @example((0.7, -0.3, 0.3), 1)  # off the outer edge facing away: square_track never comes back from here
 @example((-0.15, -0.55, -1.05), 0)
+@example((0.014677750174150406, 0.3011329519555369, 1.5235732360083292), 86)  # the start-up turn beside a lane
+@example((0.6602899098860712, 0.7091740904852782, 0.345732619514473), 362)  # 60.3 s: seek drove off before the spiral
 def test_lost_robot_recovers_from_any_pose_near_the_track(start, seed):
     """Back on the track within 60 s from the track or the floor within 10 cm of it, facing any way;
     after that never more than 10 s with both sensors on the floor."""

@@ -34,6 +34,11 @@ def _sqrt(a):
     return np.sqrt(np.where(a < 0, np.nan, a))
 
 
+def _take(value, ix):
+    """A per-robot param's values for the robots ``ix``; a shared param stays a scalar."""
+    return value[ix] if type(value) is np.ndarray else value
+
+
 def _b(value, like):
     """``value`` as an array shaped like ``like``: expressions of constants come out as scalars."""
     if type(value) is np.ndarray and value.shape == like.shape:
@@ -41,7 +46,7 @@ def _b(value, like):
     return np.broadcast_to(value, like.shape)
 
 
-NP_HELPERS = {"_b": _b, "_div": np.divide, "_mod": np.fmod, "_cos": np.cos, "_sin": np.sin, "_sqrt": _sqrt, "_wrap": _wrap,
+NP_HELPERS = {"_b": _b, "_take": _take, "_div": np.divide, "_mod": np.fmod, "_cos": np.cos, "_sin": np.sin, "_sqrt": _sqrt, "_wrap": _wrap,
               "_min": np.minimum, "_max": np.maximum, "_atan2": np.arctan2, "_hypot": np.hypot, "_abs": np.abs,
               "_and": np.logical_and, "_or": np.logical_or, "_not": np.logical_not}
 _FN = {"cos": "_cos", "sin": "_sin", "sqrt": "_sqrt", "wrap_angle": "_wrap", "min": "_min", "max": "_max",
@@ -121,14 +126,57 @@ def to_numpy(node, param_names: dict) -> ast.expr:
     raise TypeError(type(node).__name__)  # pragma: no cover
 
 
+def _used(trees) -> set:
+    """The step locals a set of trees reads: variables, sensors, params, snapshots."""
+    names = set()
+    for tree in trees:
+        for n in E.walk(tree):
+            if isinstance(n, E.Var):
+                names.add(_VARS[n.name])
+            elif isinstance(n, E.SensorColour):
+                names.add(f"g{n.index}")
+            elif isinstance(n, E.SensorRaw):
+                names.add(f"r{n.index}")
+            elif isinstance(n, E.Param):
+                names.add(("param", n.name))
+            elif isinstance(n, (E.Field, E.SnapshotFn)):
+                names.add("snap")
+                if isinstance(n, E.SnapshotFn):
+                    names.update(("x", "y") if n.func == "dist" else ("yaw",))
+    return names
+
+
 def generate(spec: MachineSpec) -> tuple[str, list[str], dict]:
-    """Source of ``tick(self, t)`` for a batch, the transition labels, and debounce slots per state."""
+    """Source of ``tick(self, t)`` for a batch, the transition labels, and debounce slots per state.
+
+    Each state's block works on the robots in that state only: it gathers the arrays its guards
+    read (``x = X[ix]``), decides on those, and scatters the outcome back. The work per tick is
+    then about one guard list per robot, not every guard of every state for every robot.
+    """
     names = list(spec.states)
     index = {n: i for i, n in enumerate(names)}
     pnames = {p: f"P{i}" for i, p in enumerate(spec.params)}
 
     def ex(tree):
         return ast.unparse(ast.fix_missing_locations(to_numpy(tree, pnames)))
+
+    def gather(trees, ind):
+        out = []
+        for name in sorted(_used(trees), key=str):
+            if name in ("t", "dt"):
+                continue  # one clock for the whole batch: scalars, already in scope
+            if isinstance(name, tuple):
+                v = pnames[name[1]]
+                out.append(f"{ind}{v} = _take(F{v}, ix)")
+            elif name == "snap":
+                out.append(f"{ind}snap = SNAP[:, :, ix]")
+            elif name in ("tis", "kis"):
+                src = "self.entered_t" if name == "tis" else "self.entered_tick"
+                base = "t" if name == "tis" else "ticks"
+                out.append(f"{ind}{name} = {base} - {src}[ix]")
+            else:
+                out.append(f"{ind}{name} = F{name}[ix]")
+        return out
 
     labels, slots_of, plan, n_slots = [], {}, [], 0
     for name in names:
@@ -143,58 +191,66 @@ def generate(spec: MachineSpec) -> tuple[str, list[str], dict]:
             rows.append((tr, slot, len(labels) - 1))
         plan.append((name, rows))
 
-    def snaps(actions, mask, ind):
-        return [f"{ind}snap[{a.index}][:, {mask}] = pose4[:, {mask}]" for a in actions]
+    def snaps(actions, who, ind):
+        return [f"{ind}SNAP[{a.index}][:, {who}] = POSE4[:, {who}]" for a in actions]
 
+    n_s = len(spec.sensors)
     L = ["def tick(self, t):",
-         "    x = self.x; y = self.y; yaw = self.yaw; dt = self.dt; ticks = self.ticks",
-         "    " + "; ".join(f"r{i} = self.raw[{i}]; g{i} = self.colour[{i}]" for i in range(len(spec.sensors))),
-         "    " + "; ".join(f"{v} = self.params[{p!r}]" for p, v in pnames.items()) if pnames else "    pass",
-         "    snap = self.snap; held = self.held; si = self.si; fired = self.fired",
+         "    Fx = self.x; Fy = self.y; Fyaw = self.yaw; dt = self.dt; ticks = self.ticks",
+         "    " + "; ".join(f"Fr{i} = self.raw[{i}]; Fg{i} = self.colour[{i}]" for i in range(n_s)),
+         "    " + "; ".join(f"F{v} = self.params[{p!r}]" for p, v in pnames.items()) if pnames else "    pass",
+         "    SNAP = self.snap; HELD = self.held; si = self.si; fired = self.fired; POSE4 = self.pose4",
          "    fired[:] = -1",
-         "    pose4 = self.pose4",
-         "    tis = t - self.entered_t; kis = ticks - self.entered_tick",
-         "    s0 = si.copy()"]
+         "    order = np.argsort(si, kind='stable'); counts = np.bincount(si, minlength=NSTATES)",
+         "    starts = np.concatenate(([0], np.cumsum(counts)))"]
     for name, rows in plan:
         if not rows:
             continue
         k = index[name]
-        L.append(f"    m = s0 == {k}  # {name}")
-        L.append("    if m.any():")
+        L.append(f"    if counts[{k}]:  # {name}")
+        L.append(f"        ix = order[starts[{k}]:starts[{k + 1}]]")
+        L += gather([tr.guard for tr, _, _ in rows], "        ")
+        L.append("        left = np.ones(ix.size, dtype=bool)  # not yet fired")
         for tr, slot, j in rows:
-            L.append("        act = m & (fired < 0)")
-            L.append(f"        c = _b({ex(tr.guard)}, m)")
+            L.append(f"        c = _b({ex(tr.guard)}, left)")
             if slot is None:
-                L.append("        ok = act & c")
+                L.append("        ok = left & c")
             elif tr.debounce.unit == "ticks":
-                L.append(f"        h = held[{slot}]")
-                L.append("        h[:] = np.where(act & c, np.where(np.isnan(h), 0.0, h) + 1.0, np.where(act, np.nan, h))")
-                L.append(f"        ok = act & c & (h >= {int(tr.debounce.amount)})")
+                L.append(f"        h = HELD[{slot}, ix]")
+                L.append("        h = np.where(left & c, np.where(np.isnan(h), 0.0, h) + 1.0, np.where(left, np.nan, h))")
+                L.append(f"        HELD[{slot}, ix] = h")
+                L.append(f"        ok = left & c & (h >= {int(tr.debounce.amount)})")
             else:
-                L.append(f"        h = held[{slot}]")
-                L.append("        h[:] = np.where(act & c, np.where(np.isnan(h), t, h), np.where(act, np.nan, h))")
-                L.append(f"        ok = act & c & (t - h >= {tr.debounce.amount - 1e-9!r})")
+                L.append(f"        h = HELD[{slot}, ix]")
+                L.append("        h = np.where(left & c, np.where(np.isnan(h), t, h), np.where(left, np.nan, h))")
+                L.append(f"        HELD[{slot}, ix] = h")
+                L.append(f"        ok = left & c & (t - h >= {tr.debounce.amount - 1e-9!r})")
             L.append("        if ok.any():")
-            L.append(f"            fired[ok] = {j}")
-            L += snaps(spec.states[name].on_exit, "ok", "            ")
-            L += snaps(tr.actions, "ok", "            ")
+            L.append("            who = ix[ok]")
+            L.append(f"            fired[who] = {j}; left &= ~ok")
+            L += snaps(spec.states[name].on_exit, "who", "            ")
+            L += snaps(tr.actions, "who", "            ")
             d = index[tr.dest]
-            L.append(f"            si[ok] = {d}; self.entered_t[ok] = t; self.entered_tick[ok] = ticks")
-            L += [f"            held[{s}][ok] = np.nan" for s in slots_of.get(d, [])]
-            L += snaps(spec.states[tr.dest].on_enter, "ok", "            ")
+            L.append(f"            si[who] = {d}; self.entered_t[who] = t; self.entered_tick[who] = ticks")
+            L += [f"            HELD[{s_}, who] = np.nan" for s_ in slots_of.get(d, [])]
+            L += snaps(spec.states[tr.dest].on_enter, "who", "            ")
+    L += ["    order = np.argsort(si, kind='stable'); counts = np.bincount(si, minlength=NSTATES)",
+          "    starts = np.concatenate(([0], np.cumsum(counts)))"]
     for name, st in spec.states.items():
         if st.every_tick:
-            L.append(f"    m = si == {index[name]}")
-            L.append("    if m.any():")
-            L += snaps(st.every_tick, "m", "        ")
-    L += ["    tis = t - self.entered_t; kis = ticks - self.entered_tick",
-          "    v = self.v; w = self.w"]
+            k = index[name]
+            L.append(f"    if counts[{k}]:")
+            L.append(f"        ix = order[starts[{k}]:starts[{k + 1}]]")
+            L += snaps(st.every_tick, "ix", "        ")
+    L.append("    v = self.v; w = self.w")
     for name, st in spec.states.items():
         k = index[name]
-        L.append(f"    m = si == {k}  # {name}")
-        L.append("    if m.any():")
-        L.append(f"        v[m] = _b({ex(st.v)}, m)[m]")
-        L.append(f"        w[m] = _b({ex(st.w)}, m)[m]")
+        L.append(f"    if counts[{k}]:  # {name}")
+        L.append(f"        ix = order[starts[{k}]:starts[{k + 1}]]")
+        L += gather([st.v, st.w], "        ")
+        L.append("        one = np.ones(ix.size, dtype=bool)")
+        L.append(f"        v[ix] = _b({ex(st.v)}, one)")
+        L.append(f"        w[ix] = _b({ex(st.w)}, one)")
     L.append("    return v, w")
     return "\n".join(L) + "\n", labels, slots_of
 
@@ -236,7 +292,7 @@ class BatchController:
         self.source, self.labels, self._slots_of = generate(spec)
         self.names = list(spec.states)
         self.params = _param_arrays(spec, n, overrides)
-        ns = {"np": np, **NP_HELPERS}
+        ns = {"np": np, **NP_HELPERS, "NSTATES": len(spec.states)}
         exec(compile(self.source, f"<thymio_fsm numpy {spec.name}>", "exec"), ns)  # noqa: S102 - generated
         self._tick = ns["tick"]
         self._table = np.array(colour_table(spec), dtype=np.int64)

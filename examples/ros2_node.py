@@ -1,0 +1,102 @@
+"""A ROS 2 node that runs a thymio_fsm machine: ground sensors and odometry in, cmd_vel out.
+
+    ros2 run --prefix 'python3' ... or simply:  python3 examples/ros2_node.py machines/square_track.yaml
+
+Not tested in CI (rclpy is not on PyPI); needs a sourced ROS 2 environment and a Thymio driver.
+Defaults follow jeguzzi/ros-aseba's Thymio driver: each ground sensor as sensor_msgs/Range on
+``ground/left`` and ``ground/right``, odometry as nav_msgs/Odometry on ``odom``, commands as
+geometry_msgs/Twist on ``cmd_vel``. Check what your driver puts in the Range messages
+(``ros2 topic echo ground/left``): this node maps ``range`` linearly onto the 0..1023 reading
+the machine's colours use, with the parameters ``ground_min`` and ``ground_max``; a driver that
+publishes raw readings (std_msgs/Int16) is supported with ``ground_type:=int16``.
+"""
+from __future__ import annotations
+
+import math
+import sys
+
+import rclpy
+from geometry_msgs.msg import Twist
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from sensor_msgs.msg import Range
+from std_msgs.msg import Int16
+
+import thymio_fsm
+from thymio_fsm import DefinitionError, Observation, ObservationError
+
+
+def yaw_of(q) -> float:
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
+class FsmNode(Node):
+    def __init__(self, machine: str):
+        super().__init__("thymio_fsm")
+        self.declare_parameter("rate", 10.0)
+        self.declare_parameter("ground_type", "range")  # or "int16"
+        self.declare_parameter("ground_min", 0.0)  # Range.range that means a reading of 0
+        self.declare_parameter("ground_max", 1.0)  # Range.range that means a reading of 1023
+        self.ctrl = thymio_fsm.load(machine)
+        self.readings: dict[str, float] = {}
+        self.pose = None
+        kind = self.get_parameter("ground_type").value
+        for name in self.ctrl.spec.sensors:
+            if kind == "int16":
+                self.create_subscription(Int16, f"ground/{name}", lambda m, n=name: self._raw(n, m.data), 10)
+            else:
+                self.create_subscription(Range, f"ground/{name}", lambda m, n=name: self._range(n, m.range), 10)
+        self.create_subscription(Odometry, "odom", self._odom, 10)
+        self.cmd = self.create_publisher(Twist, "cmd_vel", 10)
+        self.create_timer(1.0 / self.get_parameter("rate").value, self._tick)
+
+    def _raw(self, name, value):
+        self.readings[name] = float(value)
+
+    def _range(self, name, value):
+        lo, hi = self.get_parameter("ground_min").value, self.get_parameter("ground_max").value
+        self.readings[name] = min(1023.0, max(0.0, 1023.0 * (value - lo) / (hi - lo)))
+
+    def _odom(self, msg):
+        p = msg.pose.pose
+        self.pose = (p.position.x, p.position.y, yaw_of(p.orientation))
+
+    def _tick(self):
+        if self.pose is None or len(self.readings) < len(self.ctrl.spec.sensors):
+            return  # nothing to decide on yet; the robot stays as it is (stopped at start)
+        t = self.get_clock().now().nanoseconds * 1e-9
+        try:
+            cmd = self.ctrl.step(Observation(t, dict(self.readings), self.pose))
+        except ObservationError as exc:
+            self.get_logger().error(str(exc))
+            self.stop()
+            return
+        out = Twist()
+        out.linear.x, out.angular.z = cmd.v, cmd.w
+        self.cmd.publish(out)
+
+    def stop(self):
+        self.cmd.publish(Twist())
+
+
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else argv
+    rclpy.init()
+    try:
+        node = FsmNode(argv[0] if argv else "machines/square_track.yaml")
+    except DefinitionError as exc:
+        print(exc, file=sys.stderr)
+        return 1
+    try:
+        rclpy.spin(node)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        node.stop()  # never leave the robot driving
+        node.destroy_node()
+        rclpy.shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

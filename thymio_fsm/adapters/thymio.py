@@ -1,0 +1,128 @@
+"""Drive a real Thymio II through the Thymio Device Manager with tdmclient (extra ``[thymio]``).
+
+    thymio-fsm thymio machines/square_track.yaml
+
+Reads ``prox.ground.delta`` [left, right] and ``motor.left/right.speed`` every control tick,
+integrates odometry from the measured speeds, writes ``motor.left/right.target``. Both targets
+are set to 0 on every way out: normal end, Ctrl-C, an exception, a lost connection.
+No robot was available when this was written: the loop is tested against a fake node
+(tests/test_adapters.py) that offers the part of tdmclient's node interface used here.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+from ..runtime import Command, Observation
+from .odometry import Odometry
+
+SPEED_PER_UNIT = 0.000332  # m/s per motor unit: 500 -> 16.6 cm/s (THYMIO.md; calibrate on the robot)
+WHEEL_BASE = 0.094  # m
+TARGET_LIMIT = 500  # documented motor target range
+VARIABLES = ("prox.ground.delta", "motor.left.speed", "motor.right.speed")
+
+
+def units_to_mps(units: float, scale: float = SPEED_PER_UNIT) -> float:
+    """Motor speed units (as motor.*.speed reports them) to m/s."""
+    return float(units) * scale
+
+
+def mps_to_target(speed: float, scale: float = SPEED_PER_UNIT, limit: int = TARGET_LIMIT) -> int:
+    """m/s to a motor target: rounded to the nearest unit and clipped to +-limit."""
+    if not math.isfinite(speed):
+        raise ValueError(f"wheel speed must be finite, got {speed}")
+    return int(max(-limit, min(limit, round(speed / scale))))
+
+
+def targets(cmd: Command, wheel_base: float = WHEEL_BASE, scale: float = SPEED_PER_UNIT) -> tuple[int, int]:
+    """(left, right) motor targets for a controller command."""
+    left, right = cmd.wheel_speeds(wheel_base)
+    return mps_to_target(left, scale), mps_to_target(right, scale)
+
+
+class ThymioLink:
+    """One control loop between a controller and a tdmclient node (or anything with its interface)."""
+
+    def __init__(self, ctrl, *, period: float = 0.1, wheel_base: float = WHEEL_BASE, scale: float = SPEED_PER_UNIT,
+                 ground: str = "delta", clock=time.monotonic):
+        if ground not in ("delta", "reflected"):
+            raise ValueError("ground must be 'delta' or 'reflected'")
+        self.ctrl, self.period, self.wheel_base, self.scale = ctrl, period, wheel_base, scale
+        self.ground_var = f"prox.ground.{ground}"
+        self.odometry = Odometry(wheel_base)
+        self.clock = clock
+        self.ticks = 0
+
+    def _read(self, node):
+        g = list(getattr(node.v.prox.ground, self.ground_var.rsplit(".", 1)[1]))
+        left = units_to_mps(node.v.motor.left.speed, self.scale)
+        right = units_to_mps(node.v.motor.right.speed, self.scale)
+        return g, left, right
+
+    def _write(self, node, left: int, right: int) -> None:
+        node.v.motor.left.target = left
+        node.v.motor.right.target = right
+        node.flush()
+
+    def stop(self, node) -> bool:
+        """Both targets to 0. True if the robot acknowledged the write (False: the link is gone)."""
+        try:
+            self._write(node, 0, 0)
+            return True
+        except Exception:  # the connection may be what failed; nothing more can be done from here
+            return False
+
+    async def run(self, client, node, max_ticks: int | None = None) -> None:
+        """The loop; returns after max_ticks, or raises. The motors are stopped in every case."""
+        try:
+            await node.wait_for_variables({self.ground_var, "motor.left.speed", "motor.right.speed"})
+            t0 = last = self.clock()
+            while max_ticks is None or self.ticks < max_ticks:
+                now = self.clock()
+                ground, left, right = self._read(node)
+                pose = self.odometry.update(left, right, now - last)
+                last = now
+                cmd = self.ctrl.step(Observation(now - t0, ground, pose))
+                self._write(node, *targets(cmd, self.wheel_base, self.scale))
+                self.ticks += 1
+                await client.sleep(self.period)
+        finally:
+            self.stop(node)
+
+
+def run_on_robot(ctrl, period: float = 0.1, **link_options) -> None:  # pragma: no cover - needs a robot
+    """Connect to the Thymio Device Manager, lock the first robot, run until Ctrl-C."""
+    try:
+        from tdmclient import ClientAsync
+    except ImportError:
+        raise SystemExit("thymio-fsm: error: the Thymio adapter needs tdmclient: pip install 'thymio_fsm[thymio]'") \
+            from None
+    link = ThymioLink(ctrl, period=period, **link_options)
+    with ClientAsync() as client:
+        async def program():
+            with await client.lock() as node:
+                await link.run(client, node)
+        try:
+            client.run_async_program(program)
+        except KeyboardInterrupt:
+            pass
+
+
+def register(sub) -> None:
+    p = sub.add_parser("thymio", help="run a machine on a real Thymio II (tdmclient)", description=
+                       "Drive a Thymio II through the Thymio Device Manager until Ctrl-C; the motors are "
+                       "stopped on every way out. Needs the [thymio] extra.")
+    p.add_argument("machine", metavar="MACHINE")
+    p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a param (repeatable)")
+    p.add_argument("--period", type=float, default=0.1, help="control period in s (default 0.1)")
+    p.add_argument("--speed-per-unit", type=float, default=SPEED_PER_UNIT, help="m/s per motor unit")
+    p.add_argument("--wheel-base", type=float, default=WHEEL_BASE, help="m (default 0.094)")
+    p.add_argument("--ground", choices=("delta", "reflected"), default="delta")
+
+    def go(args):
+        from .. import load
+        from ..cli import parse_sets
+        ctrl = load(args.machine, parse_sets(args.set))
+        run_on_robot(ctrl, args.period, wheel_base=args.wheel_base, scale=args.speed_per_unit, ground=args.ground)
+        return 0
+    p.set_defaults(func=go)
