@@ -27,7 +27,7 @@ params:
   align_gain: 0.003 rad/s       # per count of raw(left) - raw(right): low, so reading noise averages out
   align_rate: 0.3 rad/s         # fastest alignment rotation
   align_time: 4 s               # about twice the servo's time constant at the edge's steepest (~1.8 s)
-  back_up_limit: 4 cm           # at most this far in reverse, looking for the red square
+  back_up_limit: 7 cm           # at most this far in reverse, looking for red: less than the sensors' 7.2 cm lead
   align_creep: 1 mm/s           # creep while aligning: with point sensors the edge keeps re-triggering the rotation
   fallback_turn: 20 deg         # report §IV: the assurance turn
   floor_turn: 0.3 rad           # report §V: each safety-net turn

@@ -150,9 +150,18 @@ def cmd_stress(args) -> int:
     from .stress_cases import ALL
 
     os.makedirs(args.out, exist_ok=True)
-    t0 = time.perf_counter()
-    results = stress.run_all(args.runs, args.laps, args.jobs, ALL, progress=not args.json and sys.stderr.isatty())
-    wall = time.perf_counter() - t0
+    raw = os.path.join(args.out, "stress.json")
+    if args.replot:  # re-render stress.md and stress.png from the measurements of the last run
+        with open(raw) as fh:
+            saved = json.load(fh)
+        results, wall = saved["results"], saved["wall_s"]
+        args.runs, args.laps, args.jobs = saved["runs"], saved["laps"], saved["jobs"]
+    else:
+        t0 = time.perf_counter()
+        results = stress.run_all(args.runs, args.laps, args.jobs, ALL, progress=not args.json and sys.stderr.isatty())
+        wall = time.perf_counter() - t0
+        with open(raw, "w") as fh:
+            json.dump({"runs": args.runs, "laps": args.laps, "jobs": args.jobs, "wall_s": wall, "results": results}, fh)
     table = stress_report.rows(results)
     command = f"thymio-fsm stress --runs {args.runs} --laps {args.laps} --jobs {args.jobs} --out {args.out}"
     machine = f"{platform.machine()} {os.cpu_count()}-core, Python {platform.python_version()}"
@@ -176,4 +185,5 @@ def register_stress(sub) -> None:
     p.add_argument("--jobs", type=positive(int), default=os.cpu_count() or 1, help="worker processes")
     p.add_argument("--out", default="docs", help="folder for stress.md and stress.png (default docs)")
     p.add_argument("--json", action="store_true", help="print the rows as JSON")
+    p.add_argument("--replot", action="store_true", help="re-render DIR/stress.md and .png from DIR/stress.json")
     p.set_defaults(func=cmd_stress)

@@ -228,8 +228,9 @@ def exit_sweep_text(results) -> list[str]:
             "good-lap fraction collapses once the bound passes twice that, by 0.03 m/s. The Enki footprint "
             "(σ 0.4 cm over 2 cm) blurs each edge over about a centimetre, so the raw readings of two "
             "footprints near the edge still differ in proportion to the heading error even when both read "
-            "blue, and the proportional alignment uses that: the Enki curve breaks later (between 0.03 and "
-            "0.05 m/s) and falls less far. fast_exit keeps both curves flat: it lands its turns, so there is "
+            "blue, and the proportional alignment uses that: the Enki curve breaks later"
+            + (f" (between {breaks['enki'][0]:g} and {breaks['enki'][1]:g} m/s)" if "enki" in breaks and all(breaks["enki"])
+               else "") + " and falls less far. fast_exit keeps both curves flat: it lands its turns, so there is "
             "no steady error to accumulate, and backs onto the edge at 0.01 m/s before aligning."]
 
 
@@ -238,10 +239,10 @@ def beyond_text(results) -> list[str]:
     lr = {p: results[p]["lost_robot"] for p in P}
     fe = {p: results[p]["fast_exit"] for p in P}
     return ["## Beyond the report", "",
-            "**Lost robot** (machines/lost_robot.yaml). §VII's idea made concrete: after 3 s with both "
-            "sensors on the floor (at start-up or in the safety net), drive an Archimedean spiral whose arms "
-            "are 15 cm apart, less than a lane's width, so every point around is swept until a sensor sees "
-            "the track. Started outside the square: " + "; ".join(f"{p}: {lr[p]['detail']}" for p in P)
+            "**Lost robot** (machines/lost_robot.yaml). §VII's idea made concrete: when one turn in place "
+            "at start-up shows no track, or after 3 s with both sensors on the floor in the safety net, drive "
+            "an Archimedean spiral from where the robot stands, its arms 15 cm apart (less than a lane's "
+            "width), so every point around is swept until a sensor sees the track. Started outside the square: " + "; ".join(f"{p}: {lr[p]['detail']}" for p in P)
             + ". square_track from the same starts never completes a lap (row 'start outside the square').", "",
             "**Fast exit** (machines/fast_exit.yaml). Two sensors, 10 Hz, exit at 0.1 m/s: " + "; ".join(
                 f"{p}: {100 * fe[p]['estimate']:.0f} % good laps" for p in P) + ". It works because it removes "

@@ -10,7 +10,10 @@ from hypothesis import HealthCheck, settings
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 MACHINES = ROOT / "machines"
 
-settings.register_profile("ci", max_examples=60, deadline=None, derandomize=True,
+# ci: the same examples on every run, whatever ran before: derandomized and with no example
+# database (a database replays examples saved by earlier runs, and targeted examples saved by one
+# test's inner strategies would steer another's)
+settings.register_profile("ci", max_examples=60, deadline=None, derandomize=True, database=None,
                           suppress_health_check=[HealthCheck.too_slow])
 settings.register_profile("dev", max_examples=200, deadline=None,
                           suppress_health_check=[HealthCheck.too_slow])

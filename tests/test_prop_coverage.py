@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from collections import Counter
 
-from hypothesis import given, strategies as st, target
+from hypothesis import example, given, strategies as st, target
 
 import thymio_fsm
 from sim.robot import load_robot
@@ -40,6 +40,7 @@ def exercise(name: str, n_traces: int, n_runs: int) -> Counter:
                      start_poses(TRACK, where="floor_inside", heading="any"),
                      start_poses(TRACK, where="anywhere", heading="any")),
            st.integers(0, 10**6), st.floats(1.0, 3.0), st.sampled_from(["thymio2", "thymio2_point"]))
+    @example((0.85, 0.85, -2.356), 1, 1.0, "thymio2")  # far off, facing a corner: seek meets red first
     def runs(start, seed, noise, robot):
         ctrl = thymio_fsm.Controller(spec)
         simulate(ctrl, TRACK, load_robot(robot), seed=seed, start=start, laps=2, max_time=200,
@@ -60,7 +61,7 @@ def report(name, seen) -> str:
 
 
 def test_every_transition_of_square_track_is_exercised(capsys):
-    seen = exercise("square_track.yaml", n_traces=400, n_runs=30)
+    seen = exercise("square_track.yaml", n_traces=600, n_runs=30)
     with capsys.disabled():
         print("\n" + report("square_track.yaml", seen))
     declared = {tr.label for tr in SHIPPED["square_track.yaml"].all_transitions()}

@@ -45,6 +45,9 @@ seeds = st.integers(0, 2**31 - 1)
 @example((-0.375, -0.625, -0.5), 0)
 @example((-0.375, -0.625, 0.224609375), 0)
 @example((-0.375, -0.625, 0.25), 0)
+# found in the full suite: off-centre into every corner, so every exit began on blue and a 4 cm
+# back-up never reached red; square_track now backs up to 7 cm, inside the sensors' 7.2 cm lead
+@example((-0.375, -0.4375, 0.09375), 0)
 def test_converges_from_any_lane_start_within_30_degrees(start, seed):
     """Good laps within 2 laps, then at least 90 % good over the next 5 (report §I: > 90 %)."""
     note(describe_start("machines/square_track.yaml", start, seed))

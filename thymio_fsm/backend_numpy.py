@@ -201,14 +201,13 @@ def generate(spec: MachineSpec) -> tuple[str, list[str], dict]:
          "    " + "; ".join(f"F{v} = self.params[{p!r}]" for p, v in pnames.items()) if pnames else "    pass",
          "    SNAP = self.snap; HELD = self.held; si = self.si; fired = self.fired; POSE4 = self.pose4",
          "    fired[:] = -1",
-         "    order = np.argsort(si, kind='stable'); counts = np.bincount(si, minlength=NSTATES)",
-         "    starts = np.concatenate(([0], np.cumsum(counts)))"]
+         "    s0 = si.copy(); counts = np.bincount(s0, minlength=NSTATES)"]
     for name, rows in plan:
         if not rows:
             continue
         k = index[name]
         L.append(f"    if counts[{k}]:  # {name}")
-        L.append(f"        ix = order[starts[{k}]:starts[{k + 1}]]")
+        L.append(f"        ix = np.flatnonzero(s0 == {k})")
         L += gather([tr.guard for tr, _, _ in rows], "        ")
         L.append("        left = np.ones(ix.size, dtype=bool)  # not yet fired")
         for tr, slot, j in rows:
@@ -234,19 +233,18 @@ def generate(spec: MachineSpec) -> tuple[str, list[str], dict]:
             L.append(f"            si[who] = {d}; self.entered_t[who] = t; self.entered_tick[who] = ticks")
             L += [f"            HELD[{s_}, who] = np.nan" for s_ in slots_of.get(d, [])]
             L += snaps(spec.states[tr.dest].on_enter, "who", "            ")
-    L += ["    order = np.argsort(si, kind='stable'); counts = np.bincount(si, minlength=NSTATES)",
-          "    starts = np.concatenate(([0], np.cumsum(counts)))"]
+    L += ["    counts = np.bincount(si, minlength=NSTATES)"]
     for name, st in spec.states.items():
         if st.every_tick:
             k = index[name]
             L.append(f"    if counts[{k}]:")
-            L.append(f"        ix = order[starts[{k}]:starts[{k + 1}]]")
+            L.append(f"        ix = np.flatnonzero(si == {k})")
             L += snaps(st.every_tick, "ix", "        ")
     L.append("    v = self.v; w = self.w")
     for name, st in spec.states.items():
         k = index[name]
         L.append(f"    if counts[{k}]:  # {name}")
-        L.append(f"        ix = order[starts[{k}]:starts[{k + 1}]]")
+        L.append(f"        ix = np.flatnonzero(si == {k})")
         L += gather([st.v, st.w], "        ")
         L.append("        one = np.ones(ix.size, dtype=bool)")
         L.append(f"        v[ix] = _b({ex(st.v)}, one)")
