@@ -77,6 +77,8 @@ def cmd_run(args) -> int:
     from .track import load_track
 
     overrides = parse_sets(args.set)
+    if args.max_time is None:
+        args.max_time = 150.0 * args.laps + 300.0  # a lap with slow exits takes ~90 s
     ctrl = thymio_fsm.load(args.machine, overrides)
     track = load_track(args.track)
     robot = load_robot(args.robot)
@@ -127,7 +129,8 @@ def register_run(sub) -> None:
     p.add_argument("machine", metavar="MACHINE")
     add_world_options(p)
     p.add_argument("--laps", type=positive(int), default=10, help="stop after this many laps (default 10)")
-    p.add_argument("--max-time", type=positive(float), default=1800.0, help="simulated seconds (default 1800)")
+    p.add_argument("--max-time", type=positive(float), default=None,
+                   help="simulated seconds before giving up (default: 150 s a lap, plus 300 s)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--start", type=parse_start, default=None, metavar="X,Y,YAW",
                    help="start pose in metres and radians (or e.g. 90deg); write --start=-0.9,0.2,3.14 when x is negative; default: the track's")
