@@ -46,17 +46,9 @@ _KEYS = {"name": None, "wheel_base": "length", "max_wheel_speed": "speed", "grou
 
 def load_robot(name_or_path: str, **overrides) -> RobotProfile:
     """A profile by name (``thymio2``, ``thymio2_point``) or path; keyword overrides replace fields."""
-    path = name_or_path
-    if not os.path.exists(path):
-        candidate = os.path.join(ROBOTS_DIR, f"{name_or_path}.yaml")
-        if not os.path.exists(candidate):
-            names = [f[:-5] for f in os.listdir(ROBOTS_DIR) if f.endswith(".yaml")]
-            raise DefinitionError([Problem(Location(name_or_path, 1, 1), "no such robot profile; "
-                                           + did_you_mean(name_or_path, names, "built-in profiles"))])
-        path = candidate
+    from .files import read_builtin
     problems: list[Problem] = []
-    with open(path, "rb") as fh:
-        root = read_yaml(fh.read(), path, problems)
+    path, root = read_builtin(name_or_path, ROBOTS_DIR, "robot profile", problems)
     profile = _build(root, path, problems) if root is not None else None
     errors = [p for p in problems if p.severity == "error"]
     if errors or profile is None:

@@ -109,17 +109,9 @@ _IMAGE_KEYS = ("kind", "name", "image", "resolution", "colours", "floor", "lanes
 
 def load_track(name_or_path: str) -> Track:
     """A track by name (``square``) or path to a track YAML; raise DefinitionError with path:line:col."""
-    path = name_or_path
-    if not os.path.exists(path):
-        candidate = os.path.join(TRACKS_DIR, f"{name_or_path}.yaml")
-        if not os.path.exists(candidate):
-            names = [f[:-5] for f in os.listdir(TRACKS_DIR) if f.endswith(".yaml")]
-            raise DefinitionError([Problem(Location(name_or_path, 1, 1), "no such track file; "
-                                           + did_you_mean(name_or_path, names, "built-in tracks"))])
-        path = candidate
+    from .files import read_builtin
     problems: list[Problem] = []
-    with open(path, "rb") as fh:
-        root = read_yaml(fh.read(), path, problems)
+    path, root = read_builtin(name_or_path, TRACKS_DIR, "track", problems)
     track = None
     if root is not None:
         if not isinstance(root, YMap):

@@ -29,9 +29,6 @@ def generate(spec: MachineSpec) -> tuple[str, list[str], list[str], dict]:
     """(source of ``step``, state names, transition labels, debounce slots per state index)."""
     names = list(spec.states)
     index = {n: i for i, n in enumerate(names)}
-    labels: list[str] = []
-    slots: dict[int, list[int]] = {}
-    n_slots = 0
     n = len(spec.sensors)
     rs = ", ".join(f"r{i}" for i in range(n)) + ("," if n == 1 else "")
     good_reading = " and ".join(f"(type(r{i}) is int or type(r{i}) is float) and 0.0 <= r{i} <= 1023.0"
@@ -76,19 +73,7 @@ def generate(spec: MachineSpec) -> tuple[str, list[str], list[str], dict]:
         return out
 
     # debounce slots first, so entering a state can reset its own
-    slots_of: dict[int, list[int]] = {}
-    plan = []
-    for name in names:
-        rows = []
-        for tr in spec.transitions_from(name):
-            slot = None
-            if tr.debounce is not None:
-                slot = n_slots
-                n_slots += 1
-                slots_of.setdefault(index[name], []).append(slot)
-            labels.append(tr.label)
-            rows.append((tr, slot, len(labels) - 1))
-        plan.append((name, rows))
+    labels, slots_of, plan = codegen.transition_plan(spec)
     first = True
     for name, rows in plan:
         if not rows:

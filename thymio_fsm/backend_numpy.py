@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 
+from . import codegen
 from . import expr as E
 from .controller import BaseController, colour_table
 from .errors import ThymioFSMError
@@ -178,18 +179,7 @@ def generate(spec: MachineSpec) -> tuple[str, list[str], dict]:
                 out.append(f"{ind}{name} = F{name}[ix]")
         return out
 
-    labels, slots_of, plan, n_slots = [], {}, [], 0
-    for name in names:
-        rows = []
-        for tr in spec.transitions_from(name):
-            slot = None
-            if tr.debounce is not None:
-                slot = n_slots
-                n_slots += 1
-                slots_of.setdefault(index[name], []).append(slot)
-            labels.append(tr.label)
-            rows.append((tr, slot, len(labels) - 1))
-        plan.append((name, rows))
+    labels, slots_of, plan = codegen.transition_plan(spec)
 
     def snaps(actions, who, ind):
         return [f"{ind}SNAP[{a.index}][:, {who}] = POSE4[:, {who}]" for a in actions]

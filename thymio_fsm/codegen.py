@@ -220,6 +220,29 @@ class _Leaf:
         self.expr = expr
 
 
+def transition_plan(spec):
+    """What a generated backend needs to lay out a machine's transitions, in firing order.
+
+    Returns (labels, slots_of, plan): every transition's label by number; the debounce slots each
+    state index owns (reset on entering it); and per state, (name, [(transition, slot or None,
+    label number), ...]). Slots and numbers are the same in every backend that uses this.
+    """
+    index = {n: i for i, n in enumerate(spec.states)}
+    labels, slots_of, plan, n_slots = [], {}, [], 0
+    for name in spec.states:
+        rows = []
+        for tr in spec.transitions_from(name):
+            slot = None
+            if tr.debounce is not None:
+                slot = n_slots
+                n_slots += 1
+                slots_of.setdefault(index[name], []).append(slot)
+            labels.append(tr.label)
+            rows.append((tr, slot, len(labels) - 1))
+        plan.append((name, rows))
+    return labels, slots_of, plan
+
+
 def source(node) -> str:
     """The Python text of a tree, for ``thymio-fsm show --source`` and for reading."""
     return ast.unparse(ast.fix_missing_locations(to_py(node)))
