@@ -379,13 +379,9 @@ class NumpyController(BaseController):
         return fired
 
     def step(self, obs: Observation) -> Command:
-        from .errors import ObservationError
-        try:
-            self._read(obs)
-        except ObservationError as exc:
-            if self.spec.on_bad_input == "stop":
-                return self._stop(str(exc))
-            raise
+        stopped = self._take(obs)
+        if stopped is not None:
+            return stopped
         self._started = True
         b = self.batch
         before = len(b.faults)

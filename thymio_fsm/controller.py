@@ -131,6 +131,16 @@ class BaseController:
         table = self._table
         self.colour = [table[int(r + 0.5)] for r in raw]
 
+    def _take(self, obs: Observation) -> Command | None:
+        """Read an observation in; on a bad one, the stop command (on_bad_input: stop) or the error."""
+        try:
+            self._read(obs)
+        except ObservationError as exc:
+            if self.spec.on_bad_input == "stop":
+                return self._stop(str(exc))
+            raise
+        return None
+
     def _start(self) -> None:
         """First tick: snapshots start at the first pose, and the initial state is entered."""
         self._started = True
@@ -257,12 +267,9 @@ class Controller(BaseController):
 
     def step(self, obs: Observation) -> Command:
         """Advance one control tick and return what the motors should do until the next one."""
-        try:
-            self._read(obs)
-        except ObservationError as exc:
-            if self.spec.on_bad_input == "stop":
-                return self._stop(str(exc))
-            raise
+        stopped = self._take(obs)
+        if stopped is not None:
+            return stopped
         self.ticks += 1
         if not self._started:
             self._start()
