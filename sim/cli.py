@@ -82,12 +82,13 @@ def cmd_run(args) -> int:
     ctrl = thymio_fsm.load(args.machine, overrides)
     track = load_track(args.track)
     robot = load_robot(args.robot)
-    progress, bar = None, None
+    bar = None
     if not args.json and sys.stderr.isatty():
         from tqdm import tqdm
         bar = tqdm(total=round(args.max_time), unit="sim s", delay=2.0, leave=False, file=sys.stderr)
 
-        def progress(t):
+    def progress(t):
+        if bar is not None:
             bar.n = int(t)
             bar.refresh()
     try:

@@ -31,7 +31,7 @@ def plot_run(run, path: str, title: str | None = None) -> None:
     ax.set_facecolor(_floor_rgb(track)[0, 0])  # beyond the raster the floor goes on
     ax.imshow(_floor_rgb(track)[::step, ::step], origin="lower", extent=(x0, x1, y0, y1), interpolation="nearest")
     for lane in track.lanes:  # the judged band: middle third of the lane over its central 60 %
-        (ax_, ay), (bx, by) = lane.start, lane.end
+        ax_, ay = lane.start
         dx, dy = lane.direction
         nx, ny = -dy, dx
         blue = lane.length - lane.width
@@ -49,7 +49,6 @@ def plot_run(run, path: str, title: str | None = None) -> None:
         colour = cmap(i / n_laps) if i < len(run.laps) + 1 else "k"
         ax.plot(trace.x[a:b], trace.y[a:b], lw=0.9, color=colour, alpha=0.9)
     # bad lanes: a cross where each bad lap left the band furthest
-    from .metrics import lane_offsets  # noqa: F401  (kept for readers: the same judgement)
     for lap in run.laps:
         if lap.good:
             continue

@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 
 from .stress_cases import BEYOND, CRUISE_SPEEDS, EXIT_SPEEDS, REPORT, TURN_RATES
-from .stress import CASES, PROFILES
+from .stress import CASES
 
 SENSOR_SPACING = 0.023  # m, between the Thymio's two ground sensors (THYMIO.md)
 SENSOR_PERIOD = 0.1  # s, 10 Hz
@@ -115,7 +115,7 @@ def write_png(results: dict, path: str) -> None:
 def write_md(results: dict, table: list[dict], path: str, command: str, runs: int, laps: int, wall: float,
              machine: str) -> None:
     P = list(results)
-    L = [f"# Stress tests: the report's claims, reproduced and surpassed", "",
+    L = ["# Stress tests: the report's claims, reproduced and surpassed", "",
          f"Produced by `{command}` in {wall:.0f} s on {machine}: {runs} runs (seeds 0..{runs - 1}) of "
          f"{laps} laps per case and profile. Intervals are 95 %: Wilson score intervals for lap and run "
          f"proportions (laps pooled over runs), t intervals for means over runs. A run is cut off after "

@@ -9,7 +9,7 @@ import numpy as np
 
 from thymio_fsm.errors import DefinitionError, Location, Problem, did_you_mean
 from thymio_fsm.units import UnitError, parse_quantity
-from thymio_fsm.yamlio import YMap, YScalar, YSeq, describe, read_yaml
+from thymio_fsm.yamlio import YMap, YScalar, YSeq, describe
 
 TRACKS_DIR = os.path.join(os.path.dirname(__file__), "tracks")
 MAX_PIXELS = 25_000_000  # 5 x 5 m at 1 mm: bounds what a track file can make us allocate

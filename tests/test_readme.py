@@ -1,7 +1,6 @@
 """The README's Python snippets run as written (from the project root)."""
 from __future__ import annotations
 
-import os
 import re
 
 import pytest

@@ -178,13 +178,8 @@ class CompiledController(BaseController):
         self._si = self._names.index(self.spec.initial)
         self._reset_fields()
 
-    def _entered(self) -> None:
-        self._entered_t = self.t
-        self._entered_tick = self.ticks
-        self.time_in_state = 0.0
-        self.ticks_in_state = 0
-        for i in self._slots_of.get(self._si, []):
-            self.held[i] = None
+    def _current_slots(self):
+        return self._slots_of.get(self._si, ())
 
     def step(self, obs: Observation) -> Command:
         """Advance one control tick and return what the motors should do until the next one."""

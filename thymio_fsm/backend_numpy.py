@@ -245,7 +245,6 @@ def generate(spec: MachineSpec) -> tuple[str, list[str], dict]:
 
 def _param_arrays(spec: MachineSpec, n: int, overrides) -> dict:
     """{param name: scalar or (n,) array}: per-robot overrides go through the loader's own checks."""
-    from .loader import loads_spec  # noqa: F401 - the checks below mirror it
     base = {k: p.value for k, p in spec.params.items()}
     if not overrides:
         return base

@@ -131,6 +131,18 @@ class BaseController:
         table = self._table
         self.colour = [table[int(r + 0.5)] for r in raw]
 
+    def _entered(self) -> None:
+        """On entering a state (or re-entering it): its clocks restart and its debounce counters clear."""
+        self._entered_t = self.t
+        self._entered_tick = self.ticks
+        self.time_in_state = 0.0
+        self.ticks_in_state = 0
+        for i in self._current_slots():
+            self.held[i] = None
+
+    def _current_slots(self):
+        return ()
+
     def _take(self, obs: Observation) -> Command | None:
         """Read an observation in; on a bad one, the stop command (on_bad_input: stop) or the error."""
         try:
@@ -250,16 +262,9 @@ class Controller(BaseController):
         self.machine.set_state(self.spec.initial, model=self)
         self._reset_fields()
 
-    # called by the machine on entering any state (see compile.py)
-    def _entered(self) -> None:
-        self._entered_t = self.t
-        self._entered_tick = self.ticks
-        self.time_in_state = 0.0
-        self.ticks_in_state = 0
-        slots = self._debounce_slots.get(self.state)
-        if slots:
-            for i in slots:
-                self.held[i] = None
+    # _entered (BaseController) is called by the machine on entering any state (see compile.py)
+    def _current_slots(self):
+        return self._debounce_slots.get(self.state, ())
 
     def _fire(self, label: str) -> None:
         self.fired = label
