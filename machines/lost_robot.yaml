@@ -11,7 +11,7 @@ name: lost_robot
 params:
   lost_after: 3 s               # on the floor this long in the safety net: lost
   spiral_start: 0.05 m          # radius of the first turn of the spiral
-  spiral_spacing: 0.15 m        # distance between two arms: less than the 25 cm lanes
+  spiral_spacing: 0.6 * lane_width   # distance between two arms: less than a lane, so no lane slips through
 snapshots: [lane_end, turn_start, fallback_start, floor_start, back_start, floor_first]
 always:
   - to: out_of_bounds

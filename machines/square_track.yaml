@@ -9,26 +9,32 @@ name: square_track
 description: Report behaviour - forward on blue, 0.2 m into red, 90 deg turn, slow exit with alignment, floor safety net.
 
 sensors: [left, right]          # report §II: index 0 = left, 1 = right
-colours:                        # report §II: raw readings in CoppeliaSim
+colours:                        # report §II: raw readings in CoppeliaSim (its green, unused here, is left out)
   blue: 862
   red: 730
-  green: 672
   floor: 1023
 colour_tolerance: 50            # a reading within 50 of a colour is that colour (nearest wins)
 
+# A new circuit needs --set lane_width=...; a new floor needs only its colours (--set blue=800 ...):
+# every param that depends on them is derived from them.
 params:
+  lane_width: {value: 25 cm, min: 5 cm, max: 60 cm}              # the track's lanes (and corner squares)
+  sensor_lead: 7.2 cm           # the ground sensors are 7.2 cm ahead of the axle (Enki Thymio2.cpp)
   cruise_speed: {value: 0.1 m/s, min: 0.02 m/s, max: 0.166 m/s}   # speed on blue; the report gives none (§VI: "other speeds ... no problems")
-  advance: {value: 0.2 m, min: 0.05 m, max: 0.4 m}               # report §III step 2: go 0.2 m past the last all-blue snapshot
+  # report §III step 2: go 0.2 m past the last all-blue snapshot. The snapshot is where the sensors,
+  # 7.2 cm ahead, met red: half a lane on, the axle is at the corner's centre (19.7 cm on 25 cm lanes)
+  advance: {value: lane_width / 2 + sensor_lead, min: 0.05 m, max: 0.4 m}
   turn_rate: {value: 0.5 rad/s, min: 0.1 rad/s, max: 3 rad/s}     # report gives none; 0.5 rad/s turns 90 deg in ~3 s
   turn_angle: {value: 90 deg, min: 45 deg, max: 135 deg}         # report §III; stress_turn_100.yaml makes it 100 deg (§VI test 2)
   exit_speed: {value: 0.01 m/s, min: 0.001 m/s, max: 0.166 m/s} # report §IV: leave the red square "extremely slowly"
-  edge_reading: 796             # half-way from red (730) to blue (862)
-  blue_top: 912                 # blue + 50: a reading above it is partly floor, not the lane's edge
-  align_gain: 0.003 rad/s       # per count of raw(left) - raw(right): low, so reading noise averages out
+  edge_reading: (red + blue) / 2                # half-way from red to blue: the corner's exit edge
+  blue_top: blue + (floor - blue) / 3           # a reading above it is partly floor, not the lane's edge
+  align_gain: 0.003 rad/s       # per count of raw(left) - raw(right), at the start of the alignment
+  align_settle: 2 s             # the gain falls as 1 / (1 + t / align_settle): quick at first, then averaging noise
   align_rate: 0.3 rad/s         # fastest alignment rotation
-  align_time: 4 s               # about twice the servo's time constant at the edge's steepest (~1.8 s)
-  back_up_limit: 7 cm           # at most this far in reverse, looking for red: less than the sensors' 7.2 cm lead
-  align_creep: 1 mm/s           # creep while aligning: with point sensors the edge keeps re-triggering the rotation
+  align_time: 10 s              # long enough for the falling gain to average the reading noise to ~0.3 deg
+  back_up_limit: 0.97 * sensor_lead   # at most this far in reverse, looking for red: within the sensors' lead
+  align_creep: 0.5 mm/s         # creep while aligning: with point sensors the edge keeps re-triggering the rotation
   fallback_turn: 20 deg         # report §IV: the assurance turn
   floor_turn: 0.3 rad           # report §V: each safety-net turn
   floor_turn_rate: 0.5 rad/s
@@ -87,9 +93,10 @@ states:
     description: Report §III step 1 - on red, keep going; the last blue snapshot stays behind.
     drive: {v: cruise_speed, w: 0}
     transitions:
-      # report §III step 2: "the distance ... with respect to x or y is above 0.2 m" (the track is axis-aligned)
+      # report §III step 2: "the distance ... with respect to x or y is above 0.2 m". On its
+      # axis-aligned square that is the distance driven; dist() is the same on a lane at any angle
       - to: turn
-        when: max(abs(x - lane_end.x), abs(y - lane_end.y)) >= advance
+        when: dist(lane_end) >= advance
         do: [snapshot turn_start]
 
   turn:
@@ -144,10 +151,11 @@ states:
     # noise, and a fixed-rate rotation started by one noisy reading goes the wrong way. Here the
     # robot stops on the edge and rotates in proportion to raw(left) - raw(right): the two
     # footprints straddle the edge, so the difference is zero exactly when the robot is square
-    # to it, and the slow rotation averages the noise over align_time.
+    # to it. The gain falls with time in the state, so late readings move the heading less and
+    # the noise averages out: the long lanes of a rectangle need the heading to ~0.3 deg.
     drive:
       v: align_creep
-      w: clamp(align_gain * (raw(left) - raw(right)), -align_rate, align_rate)
+      w: clamp(align_gain * (raw(left) - raw(right)) / (1 + time_in_state / align_settle), -align_rate, align_rate)
     transitions:
       - to: leave
         when: time_in_state >= align_time

@@ -17,7 +17,7 @@ from thymio_fsm.backend_numpy import BatchController
 
 from .floor import GroundSensors
 from .kinematics import arc_batch
-from .metrics import CENTRAL, MIDDLE
+from .metrics import CHUNK, LapJudge
 from .robot import RobotProfile
 from .run import SimConfig, TickNoise
 from .track import Track
@@ -34,7 +34,7 @@ class BatchRun:
     robot_ticks: int
 
 
-def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=None, overrides=None, laps: int = 10,
+def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=None, overrides=None, laps: int | None = 10,
                    max_time: float = 600.0, config: SimConfig = SimConfig(),
                    give_up_after: float | None = None) -> BatchRun:
     seeds = [int(s) for s in seeds]
@@ -63,24 +63,14 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
     G = np.empty((B, len(robot.sensors), n))
     U = np.empty((B, 2 * n_sub, n))
     pending = [(np.zeros(n), np.zeros(n))] * config.motor_lag
-    # laps: the corner tracker and the lane judgement of sim/metrics.py, vectorised
-    boxes = [(cx, cy) for cx, cy in track.corners]
-    h = track.lane_width
-    nc = len(boxes)
-    last = np.full(n, -1)
-    run_len = np.zeros(n, dtype=int)
-    run_corner = np.zeros(n, dtype=int)
-    lap_count = np.zeros(n, dtype=int)
-    last_lap_t = np.zeros(n)
-    seen = np.zeros((nc, n), dtype=bool)
-    worst = np.zeros((nc, n))
+    # laps: the judge of sim/metrics.py, fed the same chunks of ticks as sim/run.py feeds it
+    judge = LapJudge(track, n, period) if track.can_count_laps else None
+    if laps is not None and judge is None:
+        raise ValueError(f"track {track.name!r} has no centre-line, so it cannot count laps")
+    buf = np.empty((3, CHUNK, n))
     done = np.zeros(n, dtype=bool)
     sim_time = np.zeros(n)
     good = [[] for _ in range(n)]
-    lanes = track.lanes
-    windows = [(lane.width / 2 + CENTRAL[0] * (lane.length - lane.width),
-                lane.width / 2 + CENTRAL[1] * (lane.length - lane.width)) for lane in lanes]
-    limits_off = np.array([lane.width * MIDDLE for lane in lanes])
     # corner statistics, from the transitions each robot takes
     lab = ctrl.labels
     # lookup tables over label index; index -1 (no transition) lands on the last, False, entry
@@ -128,48 +118,21 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
                 over_true[i].append(math.degrees(yaw[i] - t0_true[i] - turn_angle[i]))
             for i in np.flatnonzero(to_lane[f] & live):
                 err[i].append(abs(math.degrees((yaw[i] + math.pi / 4) % (math.pi / 2) - math.pi / 4)))
-        if lanes:
-            corner = np.full(n, -1)
-            for ci in range(nc - 1, -1, -1):
-                cx, cy = boxes[ci]
-                corner = np.where((np.abs(x - cx) <= h) & (np.abs(y - cy) <= h), ci, corner)
-            new = (corner >= 0) & (corner != last)
-            in_order = new & (last >= 0) & (corner == (last + 1) % nc)
-            restart = new & ~in_order
-            last = np.where(new, corner, last)
-            run_len = np.where(in_order, run_len + 1, run_len)
-            complete = in_order & (run_len >= nc)
-            # this tick's sample belongs to the lap that ends here and to the one that starts here
-            ins = []
-            for j, lane in enumerate(lanes):
-                dx, dy = lane.direction
-                px, py = x - lane.start[0], y - lane.start[1]
-                along, lat = px * dx + py * dy, -px * dy + py * dx
-                inw = (along >= windows[j][0]) & (along <= windows[j][1]) & (np.abs(lat) < lane.length / 2)
-                ins.append((inw, np.abs(lat)))
-                seen[j] |= inw
-                worst[j] = np.where(inw, np.maximum(worst[j], np.abs(lat)), worst[j])
-            for i in np.flatnonzero(complete & live):
-                ok = all(seen[(run_corner[i] + j) % nc, i] and worst[(run_corner[i] + j) % nc, i] <= limits_off[
-                    (run_corner[i] + j) % nc] for j in range(nc))
-                good[i].append(bool(ok))
-                lap_count[i] += 1
-                last_lap_t[i] = t
-            reset = restart | complete
-            if reset.any():
-                run_corner = np.where(reset, corner, run_corner)
-                run_len = np.where(reset, 0, run_len)
-                for j in range(nc):
-                    inw, lat = ins[j]
-                    seen[j] = np.where(reset, inw, seen[j])
-                    worst[j] = np.where(reset, np.where(inw, lat, 0.0), worst[j])
-            finished = live & (lap_count >= laps)
-            if give_up_after is not None and k % 50 == 0:
-                finished |= live & (t - last_lap_t > give_up_after)
-            sim_time[finished] = t
-            done |= finished
-            if done.all():
-                break
+        if judge is not None:
+            row = k % CHUNK
+            buf[0, row], buf[1, row], buf[2, row] = x, y, yaw
+            if row == CHUNK - 1:
+                judge.feed(buf[0], buf[1], buf[2])
+                counts = judge.lap_counts()
+                finished = live & (counts >= laps) if laps is not None else np.zeros(n, dtype=bool)
+                if give_up_after is not None:
+                    finished |= live & (t - judge.last_lap_end() > give_up_after)
+                for i in np.flatnonzero(finished):
+                    good[i] = [lap.good for lap in judge.laps[i][:laps]]
+                sim_time[finished] = t
+                done |= finished
+                if done.all():
+                    break
         half = 0.5 * base * w
         left = np.clip(v - half, -limit, limit)
         right = np.clip(v + half, -limit, limit)
@@ -194,5 +157,12 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
         x = np.cumsum(np.vstack([x[None, :], dx]), axis=0)[-1]
         y = np.cumsum(np.vstack([y[None, :], dy]), axis=0)[-1]
         yaw = yaws[-1]
+    if judge is not None and not done.all():
+        rows = k % CHUNK + 1
+        if rows < CHUNK:
+            judge.feed(buf[0, :rows], buf[1, :rows], buf[2, :rows])
+        for i in np.flatnonzero(~done):
+            good[i] = [lap.good for lap in judge.laps[i][:laps]] if laps is not None else \
+                [lap.good for lap in judge.laps[i]]
     sim_time[~done] = k * period
     return BatchRun(good, sim_time, over, over_true, err, time.perf_counter() - wall0, (k + 1) * n)

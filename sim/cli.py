@@ -68,6 +68,14 @@ def replay_line(machine, args_like, seed, start) -> str:
             f"{sets}")
 
 
+def default_max_time(track, laps) -> float:
+    """Simulated seconds a run may take: a lap of slow exits takes ~30 s a metre on the square."""
+    if laps is None:
+        return 600.0
+    per_lap = max(150.0, 40.0 * track.centreline.length)
+    return per_lap * laps + 300.0
+
+
 def cmd_run(args) -> int:
     import thymio_fsm
     from thymio_fsm.cli import parse_sets
@@ -76,12 +84,22 @@ def cmd_run(args) -> int:
     from .run import simulate
     from .track import load_track
 
+    from .floorcheck import check_floor
+
     overrides = parse_sets(args.set)
-    if args.max_time is None:
-        args.max_time = 150.0 * args.laps + 300.0  # a lap with slow exits takes ~90 s
     ctrl = thymio_fsm.load(args.machine, overrides)
     track = load_track(args.track)
     robot = load_robot(args.robot)
+    if not track.can_count_laps and args.laps is not None:
+        print(f"thymio-fsm: error: track {track.name!r} cannot count laps: it has no centre-line (give it "
+              "'corners:' or 'segments:', docs/tracks.md); run it without --laps, for --max-time seconds",
+              file=sys.stderr)
+        return 2
+    laps = args.laps if args.laps is not None else (10 if track.can_count_laps else None)
+    if args.max_time is None:
+        args.max_time = default_max_time(track, laps)
+    for warning in check_floor(ctrl.spec, track, robot):
+        print(f"thymio-fsm: warning: {warning}", file=sys.stderr)
     bar = None
     if not args.json and sys.stderr.isatty():
         from tqdm import tqdm
@@ -92,7 +110,7 @@ def cmd_run(args) -> int:
             bar.n = int(t)
             bar.refresh()
     try:
-        run = simulate(ctrl, track, robot, seed=args.seed, start=args.start, laps=args.laps,
+        run = simulate(ctrl, track, robot, seed=args.seed, start=args.start, laps=laps,
                        max_time=args.max_time, config=config_from(args), progress=progress)
     finally:
         if bar is not None:
@@ -106,17 +124,25 @@ def cmd_run(args) -> int:
     if args.json:
         print(json.dumps(run.summary))
         return 0
-    w = track.lane_width
     print(f"{ctrl.spec.name} on {track.name} with {robot.name}, seed {args.seed}, start "
           f"({run.start[0]:.3f}, {run.start[1]:.3f}, {math.degrees(run.start[2]):.1f} deg)")
-    print(f"{'lap':>4} {'time s':>8} {'good':>5}   max |offset| per lane (cm), limit {100 * w / 6:.1f}")
-    for lap in run.laps:
-        offs = "  ".join(f"{100 * m:5.1f}" if math.isfinite(m) else "  n/a" for m in lap.max_offset)
-        print(f"{lap.index + 1:>4} {lap.time:>8.1f} {'yes' if lap.good else 'NO':>5}   {offs}")
     s = run.summary
-    print(f"{s['good_laps']}/{s['laps']} good laps ({100 * s['good_fraction']:.0f} %), longest good streak "
-          f"{s['longest_good_streak']}, {s['off_track_s']:.1f} s off the track, {s['sim_time_s']:.0f} s simulated "
-          f"in {s['wall_time_s']:.2f} s")
+    if track.can_count_laps:
+        limits = sorted({round(100 * st.tolerance, 1) for st in track.stretches})
+        print(f"{'lap':>4} {'time s':>8} {'good':>5}   max |offset| per judged stretch (cm), limit "
+              f"{' / '.join(f'{v:.1f}' for v in limits)}")
+        for lap in run.laps:
+            offs = "  ".join(f"{100 * m:5.1f}" if math.isfinite(m) else "  n/a" for m in lap.max_offset)
+            print(f"{lap.index + 1:>4} {lap.time:>8.1f} {'yes' if lap.good else 'NO':>5}   {offs}"
+                  + ("   left the track" if lap.off_track else ""))
+        asked = s["laps_requested"]
+        print(f"{s['good_laps']}/{max(s['laps'], asked or 0)} good laps ({100 * s['good_fraction']:.0f} %)"
+              + (f", {s['laps']} of {asked} laps done" if asked and s["laps"] < asked else "")
+              + f", longest good streak {s['longest_good_streak']}, {s['off_track_s']:.1f} s off the track, "
+              f"{s['sim_time_s']:.0f} s simulated in {s['wall_time_s']:.2f} s")
+    else:
+        print(f"track {track.name!r} cannot count laps (no centre-line): {s['sim_time_s']:.0f} s simulated "
+              f"in {s['wall_time_s']:.2f} s")
     if args.plot:
         print(f"plot: {args.plot}")
     if args.trace:
@@ -129,9 +155,11 @@ def register_run(sub) -> None:
                        "Simulate one robot running MACHINE until --laps laps or --max-time seconds.")
     p.add_argument("machine", metavar="MACHINE")
     add_world_options(p)
-    p.add_argument("--laps", type=positive(int), default=10, help="stop after this many laps (default 10)")
+    p.add_argument("--laps", type=positive(int), default=None,
+                   help="stop after this many laps (default 10; none on a track that cannot count laps)")
     p.add_argument("--max-time", type=positive(float), default=None,
-                   help="simulated seconds before giving up (default: 150 s a lap, plus 300 s)")
+                   help="simulated seconds before giving up (default: 40 s per metre of track a lap, at least "
+                        "150 s, plus 300 s; 600 s without laps)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--start", type=parse_start, default=None, metavar="X,Y,YAW",
                    help="start pose in metres and radians (or e.g. 90deg); write --start=-0.9,0.2,3.14 when x is negative; default: the track's")

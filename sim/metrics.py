@@ -1,9 +1,21 @@
-"""Laps and lap quality: pure functions over a trace's true poses and a track's lanes.
+"""Laps and lap quality, defined once for every kind of track, from the robots' true poses.
 
-A lap is the four corners passed in travel order. A good-quality lap is the report's
-(§IV: "all 4 of the segments are crossed by the thymio on the middle of them"), made
-measurable: on each lane, over its central 60 % (away from the corners), the robot's
-centre stays in the middle third of the lane's width.
+- **Progress** is arc length along the track's centre-line, at the robot centre's nearest point
+  (on the branch its heading follows where a path crosses itself). It is credited only between
+  two ticks that are both on the track (centre within ``track.capture`` of the centre-line), so a
+  robot that leaves the track and comes back elsewhere gains nothing for the part it skipped.
+- **A lap** starts at the first tick and ends at the first tick where progress has risen by the
+  centre-line's length above its lowest value since the lap began; the next lap starts there.
+- **A good lap** (report §IV, "all 4 of the segments are crossed ... on the middle of them"): on
+  every judged stretch of the track the robot's centre stayed within the stretch's tolerance, it
+  was sampled on every stretch, and it never left the track during the lap. For lane tracks a
+  stretch is the central 60 % of a lane's blue part, tolerance a sixth of the lane width (the
+  middle third); for paths, each segment, tolerance the line's width (docs/tracks.md).
+- ``good_fraction`` = good laps / max(laps done, laps asked for): a run that stops short of the
+  laps asked for cannot score more than what it did.
+
+``LapJudge`` does this online for N robots at once, fed in chunks of ticks; the single and the
+batch simulators both use it, and a trace judged afterwards (``judge_trace``) gives the same laps.
 """
 from __future__ import annotations
 
@@ -12,105 +24,144 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .centreline import wrap_progress
 from .track import Track
 
-CENTRAL = (0.2, 0.8)  # the part of each blue lane that is judged, as fractions of its length
-MIDDLE = 1.0 / 6.0  # |lateral offset| <= width / 6: the middle third of the lane
-
-
-class LapCounter:
-    """Online corner tracker: the same definition is used to stop a run and to score it."""
-
-    def __init__(self, track: Track):
-        self.boxes = [(cx, cy, track.lane_width) for cx, cy in track.corners]  # half-size = lane width
-        self.n = len(self.boxes)
-        self.last = None  # corner we are in or last were in
-        self.visits: list[tuple[int, int]] = []  # (corner, tick index) on each entry of a new corner
-        self.laps: list[tuple[int, int, int]] = []  # (start corner, start tick, end tick)
-        self._run_start = None  # index into visits where the current in-order run began
-
-    def corner_at(self, x: float, y: float):
-        for k, (cx, cy, h) in enumerate(self.boxes):
-            if abs(x - cx) <= h and abs(y - cy) <= h:
-                return k
-        return None
-
-    def update(self, x: float, y: float, tick: int) -> int:
-        k = self.corner_at(x, y)
-        if k is None or k == self.last:
-            return len(self.laps)
-        in_order = self.last is not None and k == (self.last + 1) % self.n
-        self.last = k
-        self.visits.append((k, tick))
-        if not in_order:
-            self._run_start = len(self.visits) - 1
-        elif len(self.visits) - 1 - self._run_start >= self.n:
-            start_corner, start_tick = self.visits[len(self.visits) - 1 - self.n]
-            self.laps.append((start_corner, start_tick, tick))
-            self._run_start = len(self.visits) - 1
-        return len(self.laps)
+CHUNK = 50  # ticks fed to the judge at a time; runs stop on chunk boundaries
 
 
 @dataclass
 class LapResult:
     index: int
-    start_corner: int
     t_start: float
     t_end: float
     good: bool
-    mean_offset: list = field(default_factory=list)  # per lane, metres (abs lateral offset)
-    max_offset: list = field(default_factory=list)
-    lanes: list = field(default_factory=list)  # lane indices in the order travelled
+    max_offset: list = field(default_factory=list)  # per stretch, metres (|offset| from the centre-line)
+    stretches: list = field(default_factory=list)  # stretch names, in track order
+    off_track: bool = False  # left the track during the lap
+    tick_start: int = 0
+    tick_end: int = 0
 
     @property
     def time(self) -> float:
         return self.t_end - self.t_start
 
-    def bad_lanes(self, width: float) -> list[int]:
-        return [lane for lane, m in zip(self.lanes, self.max_offset) if not (m <= width * MIDDLE)]
+    def bad_stretches(self, track: Track) -> list[int]:
+        return [k for k, (st, m) in enumerate(zip(track.stretches, self.max_offset)) if not (m <= st.tolerance)]
 
 
-def lane_offsets(track: Track, lane_index: int, x, y):
-    """Absolute lateral offsets of the samples that lie in the lane's judged central window."""
-    lane = track.lanes[lane_index]
-    along, lateral = lane.frame(x, y)
-    blue = lane.length - lane.width  # blue part between the two corner squares
-    lo = lane.width / 2 + CENTRAL[0] * blue
-    hi = lane.width / 2 + CENTRAL[1] * blue
-    near = (along >= lo) & (along <= hi) & (np.abs(lateral) < lane.length / 2)
-    return np.abs(lateral[near])
+class LapJudge:
+    """Progress, laps and lap quality of N robots on one track, fed ``CHUNK`` ticks at a time."""
+
+    def __init__(self, track: Track, n: int, period: float):
+        if not track.can_count_laps:
+            raise ValueError(f"track {track.name!r} has no centre-line, so laps cannot be counted")
+        self.line, self.capture, self.period, self.n = track.centreline, track.capture, period, n
+        self.length = track.centreline.length
+        st = track.stretches
+        self.names = [s.name for s in st]
+        self.lo = np.array([s.lo for s in st])
+        self.hi = np.array([s.hi for s in st])
+        self.tol = np.array([s.tolerance for s in st])
+        self.k = 0  # ticks fed so far
+        self.s_prev = np.zeros(n)
+        self.on_prev = np.zeros(n, dtype=bool)
+        self.P = np.zeros(n)  # progress credited so far
+        self.R = np.zeros(n)  # lowest progress since the current lap began
+        self.start = np.zeros(n, dtype=int)
+        self.worst = np.zeros((n, len(st)))
+        self.seen = np.zeros((n, len(st)), dtype=bool)
+        self.off = np.zeros(n, dtype=bool)
+        self.laps: list[list[LapResult]] = [[] for _ in range(n)]
+
+    def stretch_of(self, s):
+        """Index of the judged stretch each arc length lies in, or -1."""
+        s = np.mod(s, self.length)
+        k = np.searchsorted(self.lo, s, side="right") - 1
+        inside = (k >= 0) & (s <= self.hi[np.maximum(k, 0)])
+        return np.where(inside, k, -1)
+
+    def feed(self, x, y, yaw):
+        """Poses of the next ticks: arrays (ticks, robots)."""
+        x, y, yaw = (np.asarray(a, dtype=float).reshape(len(a), self.n) for a in (x, y, yaw))
+        m = len(x)
+        if m == 0:
+            return
+        s, lat, d = self.line.project(x, y, yaw)
+        on = d <= self.capture
+        idx = self.stretch_of(s)
+        lat = np.abs(lat)
+        ds = wrap_progress(np.diff(np.vstack([self.s_prev[None], s]), axis=0), self.length)
+        credit = on & np.vstack([self.on_prev[None], on[:-1]])
+        ds = np.where(credit, ds, 0.0)
+        P = np.cumsum(np.vstack([self.P[None], ds]), axis=0)[1:]  # sequential sums: chunking changes no bit
+        R = np.minimum(self.R[None], np.minimum.accumulate(P, axis=0))
+        ends = (P - R) >= self.length
+        simple = ~ends.any(axis=0)
+        if simple.any():
+            robots = np.flatnonzero(simple)
+            self._absorb(robots, idx[:, robots], lat[:, robots], on[:, robots])
+            self.R[simple] = R[-1, simple]
+        for i in np.flatnonzero(~simple):
+            self._feed_one(i, P[:, i], idx[:, i], lat[:, i], on[:, i])
+        self.P = P[-1].copy()
+        self.s_prev, self.on_prev = s[-1].copy(), on[-1].copy()
+        self.k += m
+
+    def _absorb(self, robots, ii, rr, on):
+        """Add samples (ticks, len(robots)) of ``robots`` to their current laps."""
+        self.off[robots] |= ~on.all(axis=0)
+        cols = np.broadcast_to(robots[None, :], ii.shape)
+        keep = ii >= 0
+        np.maximum.at(self.worst, (cols[keep], ii[keep]), rr[keep])
+        self.seen[cols[keep], ii[keep]] = True
+
+    def _feed_one(self, i, P, idx, lat, on):
+        """One robot whose chunk holds the end of a lap: split it lap by lap."""
+        a, m = 0, len(P)
+        R = self.R[i]
+        robots = np.array([i])
+        while a < m:
+            lows = np.minimum(R, np.minimum.accumulate(P[a:]))
+            hit = np.flatnonzero(P[a:] - lows >= self.length)
+            e = a + int(hit[0]) if len(hit) else m
+            b = min(e + 1, m)
+            self._absorb(robots, idx[a:b, None], lat[a:b, None], on[a:b, None])
+            if e == m:
+                R = lows[-1]
+                break
+            self._close(i, self.k + e)
+            R = P[e]
+            # a lap's last tick is also the next one's first
+            self._absorb(robots, idx[e:e + 1, None], lat[e:e + 1, None], on[e:e + 1, None])
+            a = e + 1
+        self.R[i] = R
+
+    def _close(self, i, tick):
+        worst = [float(w) if s else math.inf for w, s in zip(self.worst[i], self.seen[i])]
+        ok = bool(self.seen[i].all() and (self.worst[i] <= self.tol).all() and not self.off[i])
+        self.laps[i].append(LapResult(len(self.laps[i]), self.start[i] * self.period, tick * self.period, ok,
+                                      worst, list(self.names), bool(self.off[i]), int(self.start[i]), tick))
+        self.start[i] = tick
+        self.worst[i] = 0.0
+        self.seen[i] = False
+        self.off[i] = False
+
+    def lap_counts(self) -> np.ndarray:
+        return np.array([len(laps) for laps in self.laps])
+
+    def last_lap_end(self) -> np.ndarray:
+        """Simulated time of each robot's last completed lap (0 before the first)."""
+        return np.array([laps[-1].t_end if laps else 0.0 for laps in self.laps])
 
 
-def score_laps(track: Track, t, x, y, laps) -> list[LapResult]:
-    """Judge each (start corner, start tick, end tick) lap from the true trajectory."""
-    out = []
-    n = len(track.lanes)
-    for i, (corner, a, b) in enumerate(laps):
-        xs, ys = x[a:b + 1], y[a:b + 1]
-        means, maxes, lanes = [], [], []
-        good = True
-        for j in range(n):
-            lane = (corner + j) % n
-            off = lane_offsets(track, lane, xs, ys)
-            lanes.append(lane)
-            if off.size == 0:
-                means.append(math.nan)
-                maxes.append(math.inf)
-                good = False
-                continue
-            means.append(float(off.mean()))
-            maxes.append(float(off.max()))
-            if off.max() > track.lanes[lane].width * MIDDLE:
-                good = False
-        out.append(LapResult(i, corner, float(t[a]), float(t[b]), good, means, maxes, lanes))
-    return out
-
-
-def count_laps(track: Track, x, y) -> list[tuple[int, int, int]]:
-    counter = LapCounter(track)
-    for k in range(len(x)):
-        counter.update(float(x[k]), float(y[k]), k)
-    return counter.laps
+def judge_trace(track: Track, t, x, y, yaw) -> list[LapResult]:
+    """The laps of one recorded trajectory, judged as the simulators judge them online."""
+    period = float(t[1] - t[0]) if len(t) > 1 else 0.1
+    judge = LapJudge(track, 1, period)
+    for a in range(0, len(x), CHUNK):
+        judge.feed(x[a:a + CHUNK], y[a:a + CHUNK], yaw[a:a + CHUNK])
+    return judge.laps[0]
 
 
 def longest_streak(flags) -> int:
@@ -121,20 +172,26 @@ def longest_streak(flags) -> int:
     return best
 
 
-def summarize(track: Track, trace, laps: list[LapResult], wall_time: float | None = None) -> dict:
+def good_fraction(good_laps: int, laps_done: int, laps_requested: int | None) -> float:
+    denominator = max(laps_done, laps_requested or 0)
+    return good_laps / denominator if denominator else 0.0
+
+
+def summarize(track: Track, trace, laps: list[LapResult], wall_time: float | None = None,
+              laps_requested: int | None = None) -> dict:
     """The run's summary, as ``thymio-fsm run --json`` prints it."""
     good = [lap.good for lap in laps]
     period = float(np.median(np.diff(trace.t))) if len(trace.t) > 1 else 0.0
     off = 0.0
-    if len(trace.t) and track.lanes:
-        floor_cut = (track.floor_value + max(v for v in track.colours.values() if v != track.floor_value)) / 2 \
-            if len(track.colours) > 1 else track.floor_value
-        off = float(np.all(trace.readings >= floor_cut, axis=1).sum() * period)
+    if len(trace.t) and track.can_count_laps:
+        _, _, d = track.centreline.project(trace.x, trace.y, trace.yaw)
+        off = float((d > track.capture).sum() * period)
     first_good = next((lap for lap in laps if lap.good), None)
     return {
         "laps": len(laps),
+        "laps_requested": laps_requested,
         "good_laps": int(sum(good)),
-        "good_fraction": (sum(good) / len(laps)) if laps else 0.0,
+        "good_fraction": good_fraction(int(sum(good)), len(laps), laps_requested),
         "longest_good_streak": longest_streak(good),
         "off_track_s": round(off, 3),
         "time_to_first_good_lap_s": round(first_good.t_end, 3) if first_good else None,

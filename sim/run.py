@@ -15,7 +15,7 @@ import numpy as np
 
 from .floor import GroundSensors
 from .kinematics import arc, wheel_speeds
-from .metrics import LapCounter, score_laps, summarize
+from .metrics import CHUNK, LapJudge, summarize
 from .robot import RobotProfile
 from .track import Track
 
@@ -103,14 +103,20 @@ def sensor_order(ctrl, robot: RobotProfile) -> list[int]:
     return [names.index(s) for s in ctrl.spec.sensors]
 
 
-def simulate(ctrl, track: Track, robot: RobotProfile, *, seed: int = 0, start=None, laps: int = 10,
+def simulate(ctrl, track: Track, robot: RobotProfile, *, seed: int = 0, start=None, laps: int | None = 10,
              max_time: float = 600.0, config: SimConfig = SimConfig(), progress=None,
              give_up_after: float | None = None) -> Run:
     """Run one robot until ``laps`` laps are done or ``max_time`` simulated seconds have passed.
 
+    Laps are judged online (sim/metrics.py) and checked every ``CHUNK`` ticks, so a run ends
+    within CHUNK ticks after its last lap. ``laps=None`` runs for ``max_time``. On a track that
+    cannot count laps, asking for laps is an error.
     ``give_up_after``: also stop once this many simulated seconds pass without a lap being
     completed (since the start or the last lap): a lost robot's run ends early.
     """
+    if laps is not None and not track.can_count_laps:
+        raise ValueError(f"track {track.name!r} has no centre-line, so it cannot count laps; give it "
+                         "'corners:' or 'segments:' (docs/tracks.md), or run for a time instead of laps")
     rng = np.random.default_rng(seed)
     sensors = GroundSensors(track, robot, config.noise)
     order = sensor_order(ctrl, robot)
@@ -127,7 +133,8 @@ def simulate(ctrl, track: Track, robot: RobotProfile, *, seed: int = 0, start=No
     base, limit = robot.wheel_base, robot.max_wheel_speed
     sample_every = max(1, int(round(config.control_rate / robot.sensor_rate))) if robot.sensor_rate < config.control_rate else 1
     pending = [(0.0, 0.0)] * config.motor_lag
-    counter = LapCounter(track) if track.lanes else None
+    judge = LapJudge(track, 1, period) if track.can_count_laps else None
+    fed = 0
     T, X, Y, YAW, OD, RD, ST, FI, V, W = [], [], [], [], [], [], [], [], [], []
     reading = None
     wall0 = time.perf_counter()
@@ -142,14 +149,14 @@ def simulate(ctrl, track: Track, robot: RobotProfile, *, seed: int = 0, start=No
         cmd = step(Observation(t, reading, (ox, oy, oyaw)))
         T.append(t), X.append(x), Y.append(y), YAW.append(yaw), OD.append((ox, oy, oyaw))
         RD.append(reading), ST.append(cmd.state), FI.append(cmd.fired), V.append(cmd.v), W.append(cmd.w)
-        if counter is not None:
-            n_laps = counter.update(x, y, k)
-            if n_laps >= laps:
+        if judge is not None and k - fed == CHUNK - 1:
+            judge.feed(X[fed:], Y[fed:], YAW[fed:])
+            fed = k + 1
+            done = judge.laps[0]
+            if laps is not None and len(done) >= laps:
                 break
-            if give_up_after is not None and k % 50 == 0:
-                last = counter.laps[-1][2] * period if counter.laps else 0.0
-                if t - last > give_up_after:
-                    break
+            if give_up_after is not None and t - (done[-1].t_end if done else 0.0) > give_up_after:
+                break
         if progress is not None and k % 200 == 0:
             progress(t)
         left, right = wheel_speeds(cmd.v, cmd.w, base, limit)
@@ -189,6 +196,9 @@ def simulate(ctrl, track: Track, robot: RobotProfile, *, seed: int = 0, start=No
     wall = time.perf_counter() - wall0
     trace = Trace(np.array(T), np.array(X), np.array(Y), np.array(YAW), np.array(OD), np.array(RD, dtype=np.int16),
                   ST, FI, np.array(V), np.array(W), tuple(ctrl.spec.sensors))
-    lap_list = score_laps(track, trace.t, trace.x, trace.y, counter.laps) if counter else []
-    return Run(trace, lap_list, summarize(track, trace, lap_list, wall), seed,
+    lap_list = []
+    if judge is not None:
+        judge.feed(X[fed:], Y[fed:], YAW[fed:])
+        lap_list = judge.laps[0][:laps] if laps is not None else judge.laps[0]
+    return Run(trace, lap_list, summarize(track, trace, lap_list, wall, laps), seed,
                tuple(start if start is not None else track.start), config, track, robot)

@@ -10,10 +10,10 @@ import thymio_fsm
 from sim.batch import simulate_batch
 from sim.robot import load_robot
 from sim.run import simulate
-from sim.track import square
+from sim.track import load_track
 from tests.conftest import MACHINES
 
-TRACK = square()
+TRACK = load_track("square")
 
 
 @pytest.mark.parametrize("robot", ["thymio2", "thymio2_point"])

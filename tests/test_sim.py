@@ -9,14 +9,14 @@ import pytest
 import thymio_fsm
 from sim.floor import GroundSensors, gaussian_kernel
 from sim.kinematics import arc, arc_batch, wheel_speeds
-from sim.metrics import count_laps, score_laps, summarize
+from sim.metrics import summarize
 from sim.robot import load_robot
 from sim.run import SimConfig, simulate
-from sim.track import load_track, square
+from sim.track import load_track
 from tests.conftest import MACHINES
 from thymio_fsm import DefinitionError
 
-TRACK = square(resolution=0.001)  # the default square, built once for the module
+TRACK = load_track("square")  # the report's square, built once for the module
 
 
 # ---------------------------------------------------------------- kinematics
@@ -75,12 +75,11 @@ def sensors_at(profile, x, y, yaw=0.0, track=TRACK):
 
 
 def test_point_sensor_reads_the_painted_colour():
-    s = TRACK.lanes[0]
     assert sensors_at("thymio2_point", 0.0, -0.5)[0] == 862  # middle of the bottom lane
     assert sensors_at("thymio2_point", 0.5, -0.5)[0] == 730  # a corner square
     assert sensors_at("thymio2_point", 0.0, 0.0)[0] == 1023  # the floor inside the square
     assert sensors_at("thymio2_point", 50.0, 50.0)[0] == 1023  # far outside the raster: floor
-    assert s.width == 0.25
+    assert TRACK.width == 0.25
 
 
 def test_footprint_far_from_edges_reads_the_colour():
@@ -115,50 +114,7 @@ def test_noise_is_gaussian_rounded_and_clipped():
     assert on_floor.max() == 1023 and (on_floor <= 1023).all(), "clipped at 1023"
 
 
-# ---------------------------------------------------------------- metrics
-def square_path(offset_lane=None, offset=0.0, step=0.005, laps=2):
-    """A synthetic trajectory: corner centre to corner centre, optionally offset on one lane."""
-    xs, ys = [], []
-    for _ in range(laps):
-        for lane in TRACK.lanes:
-            (ax, ay), (bx, by) = lane.start, lane.end
-            n = int(lane.length / step)
-            dx, dy = lane.direction
-            nx, ny = -dy, dx
-            off = offset if lane.index == offset_lane else 0.0
-            for i in range(n):
-                f = i / n
-                # stay on the centreline near the corners, offset in the middle of the lane
-                o = off if 0.15 < f < 0.85 else 0.0
-                xs.append(ax + (bx - ax) * f + nx * o)
-                ys.append(ay + (by - ay) * f + ny * o)
-    xs.append(TRACK.lanes[0].start[0])
-    ys.append(TRACK.lanes[0].start[1])
-    return np.array(xs), np.array(ys)
-
-
-def test_a_perfect_square_is_all_good_laps():
-    x, y = square_path()
-    t = np.arange(len(x)) * 0.1
-    laps = score_laps(TRACK, t, x, y, count_laps(TRACK, x, y))
-    assert len(laps) == 2 and all(lap.good for lap in laps)
-    assert max(max(lap.max_offset) for lap in laps) < 1e-9
-
-
-@pytest.mark.parametrize("fraction, good", [(0.40, False), (0.30, True), (-0.40, False)])
-def test_one_lane_offset_by_a_fraction_of_the_half_width(fraction, good):
-    x, y = square_path(offset_lane=2, offset=fraction * 0.125)
-    t = np.arange(len(x)) * 0.1
-    laps = score_laps(TRACK, t, x, y, count_laps(TRACK, x, y))
-    assert [lap.good for lap in laps] == [good, good]
-    if not good:
-        assert laps[0].bad_lanes(TRACK.lane_width) == [2]
-
-
-def test_corners_out_of_order_are_not_a_lap():
-    x, y = square_path(laps=1)
-    x, y = x[::-1], y[::-1]  # clockwise: corners in the wrong order
-    assert count_laps(TRACK, x, y) == []
+# the lap metric is tested in tests/test_laps.py, on every kind of track
 
 
 # ---------------------------------------------------------------- runs
@@ -218,7 +174,7 @@ def test_motor_lag_delays_the_command():
 
 def test_summary_fields():
     r = run(seed=2, laps=1)
-    assert set(r.summary) == {"laps", "good_laps", "good_fraction", "longest_good_streak", "off_track_s",
+    assert set(r.summary) == {"laps", "laps_requested", "good_laps", "good_fraction", "longest_good_streak", "off_track_s",
                               "time_to_first_good_lap_s", "sim_time_s", "wall_time_s"}
     assert summarize(TRACK, r.trace, r.laps)["laps"] == 1
 
@@ -226,15 +182,18 @@ def test_summary_fields():
 # ---------------------------------------------------------------- files
 def test_default_track_file_is_the_report_square():
     t = load_track("square")
-    assert t.lane_width == 0.25 and len(t.lanes) == 4 and t.resolution <= 0.002
+    assert t.lane_width == 0.25 and len(t.stretches) == 4 and len(t.corners) == 4 and t.resolution <= 0.002
+    assert t.colours == {"blue": 862, "red": 730, "floor": 1023}, "named as machines name them (report §II)"
 
 
 @pytest.mark.parametrize("text, line, col, fragment", [
     ("kind: square\nlane_width: wide\n", 2, 13, "expected a number"),
-    ("kind: circle\n", 1, 7, "kind: square"),
+    ("kind: circle\n", 1, 7, "one of square, rectangle, lanes, path, image"),
     ("kind: square\nsidee: 1 m\n", 2, 1, "did you mean 'side'"),
     ("kind: square\nresolution: 5 mm\n", 2, 13, "2 mm or finer"),
-    ("kind: square\ncolours: {lane: 2000}\n", 2, 17, "0..1023"),
+    ("kind: square\ncolours: {blue: 2000}\n", 2, 17, "0..1023"),
+    ("kind: square\ncolours: {'#0000ff': 862}\n", 2, 11, "under 'pixels:'"),
+    ("kind: square\nroles: {lane: bleu}\n", 2, 15, "did you mean 'blue'"),
 ])
 def test_bad_track_files_say_where(tmp_path, text, line, col, fragment):
     p = tmp_path / "t.yaml"
@@ -251,11 +210,14 @@ def test_png_track_with_a_colour_table(tmp_path):
     img[40:60, :, :] = (0, 0, 255)  # a blue band across the middle
     Image.fromarray(img).save(tmp_path / "band.png")
     (tmp_path / "band.yaml").write_text("kind: image\nimage: band.png\nresolution: 2 mm\n"
-                                        "colours: {'#ffffff': 1023, '#0000ff': 862}\n")
+                                        "colours: {floor: 1023, blue: 862}\n"
+                                        "pixels: {'#ffffff': floor, '#0000ff': blue}\n")
     t = load_track(str(tmp_path / "band.yaml"))
     assert t.value_at(0.0, 0.0) == 862 and t.value_at(0.0, 0.09) == 1023
-    (tmp_path / "bad.yaml").write_text("kind: image\nimage: band.png\ncolours: {'#ffffff': 1023}\n")
-    with pytest.raises(DefinitionError, match="matches no colour"):
+    assert t.colour_at(0.0, 0.0) == "blue" and not t.can_count_laps
+    (tmp_path / "bad.yaml").write_text("kind: image\nimage: band.png\ncolours: {floor: 1023}\n"
+                                       "pixels: {'#ffffff': floor}\n")
+    with pytest.raises(DefinitionError, match="like no colour"):
         load_track(str(tmp_path / "bad.yaml"))
 
 

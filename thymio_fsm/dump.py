@@ -12,7 +12,7 @@ SI_UNIT = {"length": "m", "speed": "m/s", "angle": "rad", "angular_speed": "rad/
 
 
 def _quantity(value: float, dimension) -> object:
-    return f"{value!r} {SI_UNIT[dimension]}" if dimension else value
+    return f"{value!r} {SI_UNIT[dimension]}" if dimension in SI_UNIT else value  # a reading is a plain count
 
 
 def _transition(tr: TransitionSpec, machine_wide: bool) -> dict:
@@ -31,10 +31,11 @@ def _transition(tr: TransitionSpec, machine_wide: bool) -> dict:
 def to_data(spec: MachineSpec) -> dict:
     params = {}
     for p in spec.params.values():
+        value = p.formula or _quantity(p.value, p.dimension)
         if p.low is None and p.high is None and not p.description:
-            params[p.name] = _quantity(p.value, p.dimension)
+            params[p.name] = value
         else:
-            entry = {"value": _quantity(p.value, p.dimension)}
+            entry = {"value": value}
             if p.low is not None:
                 entry["min"] = _quantity(p.low, p.dimension)
             if p.high is not None:

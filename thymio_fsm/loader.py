@@ -10,16 +10,19 @@ import os
 import re
 from dataclasses import replace
 
+from . import derived as D
 from . import expr as E
 from .errors import DefinitionError, Location, Problem, did_you_mean
 from .spec import Action, Debounce, MachineSpec, ParamSpec, StateSpec, TransitionSpec
-from .units import UnitError, parse_quantity
+from .units import UNITS, UnitError, parse_quantity
 from .validate import validate
 from .yamlio import YMap, YScalar, YSeq, describe, read_yaml
 
 MAX_EXTENDS_DEPTH = 8
 MAX_STATES = 500
 MAX_TRANSITIONS = 5000
+# '0.2 m', '-3', '1e-3 rad/s' (or a unit mistake like '0.2 metres'): a quantity; anything else is a formula
+_LOOKS_LIKE_QUANTITY = re.compile(r"^\s*[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?\s*[A-Za-z/]*\s*$")
 NAME = re.compile(r"^[a-z][a-z0-9_]{0,63}$")
 RESERVED = set(E.KEYWORDS) | set(E.VARIABLES) | set(E.FUNCTIONS) | {"unknown", "tick", "state", "machine"}
 
@@ -131,6 +134,8 @@ class Builder:
         self.read_snapshots: set[str] = set()
         self.taken_snapshots: set[str] = set()
         self.label_counts: dict[str, int] = {}
+        self.formula_bounds: dict = {}
+        self.overridden_formulas: dict = {}
 
     # -- reporting
     def error(self, loc, message):
@@ -213,6 +218,7 @@ class Builder:
                 self.error(tol_node.loc, f"'colour_tolerance' must be between 0 and 512, got {tolerance}")
             tolerance = float(tolerance or DEFAULT_TOLERANCE)
 
+        self.close_colours(colours, tolerance, r.get("colours"))
         params = self.params(r.get("params"))
         snapshots = [s for s, _ in self.name_list(r.get("snapshots"), "snapshots")]
         self.snapshot_locs = {s: loc for s, loc in self.name_list(r.get("snapshots"), "snapshots")} \
@@ -310,10 +316,36 @@ class Builder:
                     self.error(value.loc, f"colours {other!r} and {name!r} have the same reading {raw}; "
                                           "a sensor could not tell them apart")
             out[name] = int(raw)
+        for name in [k for k in self.overrides if k in out]:
+            raw = self.overrides.pop(name)
+            try:
+                value = float(raw.strip()) if isinstance(raw, str) else float(raw)
+            except (TypeError, ValueError):
+                value = math.nan
+            if not (value.is_integer() and 0 <= value <= 1023):
+                self.error(node.items[name][1].loc, f"override {name}={raw!r}: colour {name!r} takes a reading, "
+                                                    "a whole number 0..1023")
+                continue
+            out[name] = int(value)
+        self.colour_values = dict(out)
         return out
+
+    def close_colours(self, colours, tolerance, node):
+        """Warn where two colours' classes overlap: a reading between them goes to the nearer one."""
+        names = list(colours)
+        for i, a in enumerate(names):
+            for b in names[i + 1:]:
+                gap = abs(colours[a] - colours[b])
+                if gap < 2 * tolerance:
+                    loc = node.items[b][1].loc if isinstance(node, YMap) and b in node.items else self.root.loc
+                    self.warn(loc, f"colours {a!r} ({colours[a]}) and {b!r} ({colours[b]}) are {gap} apart, less "
+                                   f"than 2 x colour_tolerance ({2 * tolerance:g}): readings between them are "
+                                   f"classed by whichever is nearer; drop a colour the machine does not use, or "
+                                   f"lower colour_tolerance")
 
     def params(self, node) -> dict:
         out = {}
+        self.formula_nodes: dict = {}
         if node is not None and not isinstance(node, YMap):
             self.error(node.loc, f"'params' must map names to numbers like 0.01 or '0.01 m/s', "
                                  f"got {describe(node)}")
@@ -351,8 +383,81 @@ class Builder:
                 self.error(p.loc, f"override {name}={raw!r} is outside {name!r}'s documented range "
                                   f"{range_text(p)} (SI units)")
                 continue
+            if p.formula:  # a derived param overridden: a constant now, checked once its formula's dimension is known
+                self.overridden_formulas[name] = (raw, q)
+                continue
             out[name] = ParamSpec(name, q.value, p.dimension, str(raw), p.loc, p.low, p.high, p.description)
+        return self.derive(out)
+
+    def derive(self, out: dict) -> dict:
+        """Evaluate the derived params in dependency order (thymio_fsm/derived.py)."""
+        colours = getattr(self, "colour_values", {})
+        trees, deps = {}, {}
+        for name, p in out.items():
+            if not p.formula:
+                continue
+            tree = self.formula_tree(name, p, out, colours)
+            if tree is not None:
+                trees[name] = tree
+                deps[name] = D.dependencies(tree)
+                self.used_params.update(deps[name])
+        formulas = {n: (trees[n], deps[n]) for n in trees}
+        names, cycle = D.order(formulas, set(out))
+        if cycle:
+            self.error(out[cycle[0]].loc, "params derive from each other in a cycle: " + " -> ".join(cycle)
+                       + "; give one of them a value")
+            return out
+        dims = {**{n: p.dimension for n, p in out.items()}, **{c: D.READING for c in colours}}
+        for name in names:
+            p = out[name]
+            try:
+                dim = D.dimension(trees[name], dims)
+            except D.DimensionError as exc:
+                self.error(p.loc, f"param {name!r} = {p.formula}: {exc}")
+                continue
+            dims[name] = dim
+            for key, q in self.formula_bounds.get(name, {}).items():
+                if q.dimension not in (None, dim) and not (dim == D.READING and q.dimension is None):
+                    self.error(p.loc, f"param {name!r} {key} is {q.dimension}, but its formula gives "
+                                      f"{D._name(dim)}")
+            if name in self.overridden_formulas:
+                raw, q = self.overridden_formulas[name]
+                if q.dimension is not None and q.dimension != dim:
+                    self.error(p.loc, f"override {name}={raw!r}: {name!r} is {D._name(dim)}, not {q.dimension}")
+                    continue
+                value, text = q.value, str(raw)
+            else:
+                values = {**{n: q.value for n, q in out.items()}, **{c: float(v) for c, v in colours.items()}}
+                value = D.evaluate(E.parse(p.formula, E.Scope((), (), values, ()), E.NUM))
+                text = p.formula
+                if not math.isfinite(value):
+                    self.error(p.loc, f"param {name!r} = {p.formula} = {value} is not a finite number")
+                    continue
+            new = replace(p, value=value, dimension=dim, text=text,
+                          formula="" if name in self.overridden_formulas else p.formula)
+            if not self.in_range(new, value):
+                self.error(p.loc, f"param {name!r} = {p.formula} = {value:g} is outside its range {range_text(p)}"
+                                  f" (SI units)")
+                continue
+            out[name] = new
         return out
+
+    def formula_tree(self, name, p, out, colours):
+        node = self.formula_nodes[name]
+        placeholders = {**{n: 0.0 for n in out}, **{c: float(v) for c, v in colours.items()}}
+        try:
+            tree = E.parse(p.formula, E.Scope((), (), placeholders, ()), E.NUM)
+        except E.ExprError as exc:
+            word = re.match(r"[A-Za-z/]+", p.formula[exc.offset:])
+            hint = ("; a formula's numbers have no units: give the quantity a param of its own "
+                    f"('margin: 2 {word.group()}') and use that" if word and word.group() in UNITS else
+                    "; a derived param uses numbers, other params and colours")
+            self.error(_expr_loc(node, exc.offset), f"param {name!r}: {exc.message}{hint}")
+            return None
+        if name in D.dependencies(tree):
+            self.error(node.loc, f"param {name!r} is derived from itself")
+            return None
+        return tree
 
     @staticmethod
     def in_range(p: ParamSpec, value: float) -> bool:
@@ -368,6 +473,10 @@ class Builder:
                 self.error(node.loc, f"param {name!r} needs 'value:'")
                 return None
         qs = {}
+        value_node = fields["value"]
+        if isinstance(value_node, YScalar) and isinstance(value_node.value, str) \
+                and not _LOOKS_LIKE_QUANTITY.match(value_node.value):
+            return self.formula_param(name, node, fields)
         for key, v in fields.items():
             what = f"param {name!r}" + ("" if key == "value" else f" {key}")
             if not isinstance(v, YScalar) or isinstance(v.value, bool) or v.value is None:
@@ -396,6 +505,24 @@ class Builder:
             self.error(fields["value"].loc, f"param {name!r} = {q.value:g} is outside its range {range_text(p)}")
             return None
         return p
+
+    def formula_param(self, name, node, fields) -> ParamSpec | None:
+        """A derived param: its formula is parsed and evaluated once every param is read."""
+        bounds = {}
+        for key in ("min", "max"):
+            if key in fields:
+                try:
+                    bounds[key] = parse_quantity(fields[key].value if isinstance(fields[key], YScalar) else None)
+                except UnitError as exc:
+                    self.error(fields[key].loc, f"param {name!r} {key}: {exc}")
+                    return None
+        self.formula_nodes[name] = fields["value"]
+        self.formula_bounds[name] = bounds
+        desc = self._text(node.get("description"), "'description'") if isinstance(node, YMap) else ""
+        text = fields["value"].value.strip()
+        return ParamSpec(name, math.nan, None, text, fields["value"].loc,
+                         bounds["min"].value if "min" in bounds else None,
+                         bounds["max"].value if "max" in bounds else None, desc, formula=text)
 
     def limits(self, node) -> dict:
         out = {"v": math.inf, "w": math.inf}

@@ -16,6 +16,7 @@ class ParamSpec:
     low: float | None = None  # the documented range overrides must stay in (SI), if declared
     high: float | None = None
     description: str = ""
+    formula: str = field(default="", compare=False)  # a derived param's expression, as written
 
 
 @dataclass(frozen=True)
@@ -86,6 +87,13 @@ class MachineSpec:
     reload_state: str | None = None
     description: str = ""
     warnings: tuple[Problem, ...] = field(default=(), compare=False)
+
+    def classify(self, reading: float) -> str | None:
+        """The colour a reading is classed as: the nearest within colour_tolerance, or None."""
+        best = min(self.colours, key=lambda c: abs(self.colours[c] - reading), default=None)
+        if best is None or abs(self.colours[best] - reading) > self.colour_tolerance:
+            return None
+        return best
 
     def transitions_from(self, state: str) -> list[TransitionSpec]:
         """The transitions checked in ``state``, in firing order: machine-wide ones first."""

@@ -1,0 +1,55 @@
+"""Does a machine read this floor? Checked before a run: the track's colours against the machine's.
+
+The track names its colours as machines do. Every colour the floor shows must be classed by the
+machine as the colour of the same name, or the machine would drive on a floor it misreads (a
+floor of 938 where it expects 1023 reads as nothing, and its safety net never fires).
+"""
+from __future__ import annotations
+
+from thymio_fsm.errors import ThymioFSMError
+
+
+class FloorMismatch(ThymioFSMError, ValueError):
+    """The machine would misread the floor it is about to run on."""
+
+
+def check_floor(spec, track, robot=None) -> list[str]:
+    """Raise FloorMismatch naming every misread colour; return warnings (close colours, wrong widths)."""
+    problems = []
+    for name, reading in track.colours.items():
+        seen = spec.classify(reading)
+        if seen == name:
+            continue
+        machine_has = f"its {name} is {spec.colours[name]}" if name in spec.colours else f"it has no colour {name!r}"
+        what = "nothing" if seen is None else f"{seen!r} ({spec.colours[seen]})"
+        problems.append(f"the floor's {name!r} reads {reading}, which machine {spec.name!r} classes as {what} "
+                        f"({machine_has}, tolerance {spec.colour_tolerance:g})")
+    if problems:
+        import os
+
+        from .track import TRACKS_DIR
+        ref = track.name if os.path.dirname(os.path.abspath(track.path)) == TRACKS_DIR else track.path
+        sets = " ".join(f"--set {n}={v}" for n, v in track.colours.items()
+                        if n in spec.colours and spec.colours[n] != v)
+        way = (f"give the machine this floor's colours ({sets}), or a colours: block from "
+               f"'thymio-fsm calibrate --track {ref}'") if sets else \
+            "name the track's colours as the machine does, or add them to the machine's colours:"
+        raise FloorMismatch(f"track {track.name!r} and machine {spec.name!r} disagree on the floor:\n  "
+                            + "\n  ".join(problems) + f"\n  way out: {way}")
+    warnings = []
+    noise = robot.sensor_noise if robot is not None else 0.0
+    names = list(spec.colours)
+    for i, a in enumerate(names):
+        for b in names[i + 1:]:
+            gap = abs(spec.colours[a] - spec.colours[b])
+            need = 2 * spec.colour_tolerance + 3 * noise
+            if gap < need:
+                warnings.append(f"machine colours {a!r} ({spec.colours[a]}) and {b!r} ({spec.colours[b]}) are {gap} "
+                                f"apart, less than 2 x tolerance + 3 x sensor noise ({need:g}): noisy readings of "
+                                "one will be classed as the other")
+    for param in ("lane_width", "line_width"):
+        p = spec.params.get(param)
+        if p is not None and track.width and abs(p.value - track.width) > 0.001:
+            warnings.append(f"machine {spec.name!r} has {param} {p.value:g} m but track {track.name!r} is "
+                            f"{track.width:g} m wide; run it with --set {param}={track.width:g}m")
+    return warnings

@@ -1,0 +1,421 @@
+"""The kinds of track a file can describe, one class each, in a registry keyed by ``kind:``.
+
+square and rectangle are lane tracks with fixed shapes; lanes is any closed polygon of straight
+lanes with a corner square at each corner; path is a line or band along a closed curve of
+straights and arcs; image is a painted PNG, with optional lane or path geometry for laps.
+Each kind returns a Track: the painted raster, the centre-line and the judged stretches.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from thymio_fsm.yamlio import YMap, YScalar, YSeq, describe
+
+from .centreline import Centreline, polyline_from_segments
+from .track import MAX_PIXELS, Stretch, Track, TrackReader
+
+KINDS: dict[str, type] = {}
+
+# report §IV: a good-quality lap crosses each lane "on the middle of them", made measurable: over
+# the central 60 % of each lane's blue part, the robot's centre stays in the middle third of the width
+JUDGED = (0.2, 0.8)
+MIDDLE = 1.0 / 6.0
+SENSOR_REACH = 0.075  # the ground sensors lead the axle by 7.2 cm: what a robot turning in place can see
+LANE_COLOURS = {"blue": 862, "red": 730, "floor": 1023}  # report §II (CoppeliaSim)
+LANE_ROLES = {"lane": "blue", "corner": "red", "floor": "floor"}
+LINE_COLOURS = {"black": 76, "white": 938}  # Enki's Thymio over black and white paper (THYMIO.md)
+LINE_ROLES = {"line": "black", "floor": "white"}
+
+
+def register(cls):
+    KINDS[cls.name] = cls
+    return cls
+
+
+# ---------------------------------------------------------------- painting
+class Canvas:
+    """A raster over a world rectangle, painted shape by shape, each inside its bounding box."""
+
+    def __init__(self, x0, y0, x1, y1, res, value):
+        self.res = res
+        self.cols = int(math.ceil((x1 - x0) / res))
+        self.rows = int(math.ceil((y1 - y0) / res))
+        self.origin = (x0, y0)
+        self.raster = np.full((self.rows, self.cols), float(value), dtype=np.float32)
+
+    def paint(self, box, inside, value):
+        """Set every pixel whose centre is in ``box`` (x0, y0, x1, y1) and where inside(X, Y) holds."""
+        x0, y0, x1, y1 = box
+        j0 = max(0, int((x0 - self.origin[0]) / self.res))
+        j1 = min(self.cols, int(math.ceil((x1 - self.origin[0]) / self.res)) + 1)
+        i0 = max(0, int((y0 - self.origin[1]) / self.res))
+        i1 = min(self.rows, int(math.ceil((y1 - self.origin[1]) / self.res)) + 1)
+        if j0 >= j1 or i0 >= i1:
+            return
+        X = self.origin[0] + (np.arange(j0, j1) + 0.5) * self.res
+        Y = self.origin[1] + (np.arange(i0, i1) + 0.5) * self.res
+        X, Y = np.meshgrid(X, Y)
+        self.raster[i0:i1, j0:j1][inside(X, Y)] = value
+
+
+def _frame(X, Y, origin, direction):
+    (ox, oy), (dx, dy) = origin, direction
+    px, py = X - ox, Y - oy
+    return px * dx + py * dy, -px * dy + py * dx
+
+
+def lane_geometry(corners, width):
+    """Centre-line, judged stretches and default start of lanes joining ``corners`` in travel order."""
+    line = Centreline(np.asarray(corners, dtype=float))
+    n = len(line.seg_len)
+    stretches = []
+    for k in range(n):
+        s0, L = float(line.s[k]), float(line.seg_len[k])
+        blue = L - width
+        stretches.append(Stretch(f"lane {k + 1}", s0 + width / 2 + JUDGED[0] * blue,
+                                 s0 + width / 2 + JUDGED[1] * blue, width * MIDDLE))
+    # on the first lane, past its corner square, facing along it (as the report's runs start)
+    along = min(width + 0.1, float(line.seg_len[0]) / 2)
+    x, y, h = line.at(along)
+    return line, tuple(stretches), (float(x), float(y), float(h))
+
+
+def paint_lanes(canvas, corners, width, lane_value, corner_value):
+    pts = [tuple(map(float, c)) for c in corners]
+    n, h = len(pts), width / 2
+    for k in range(n):
+        a, b = pts[k], pts[(k + 1) % n]
+        L = math.hypot(b[0] - a[0], b[1] - a[1])
+        d = ((b[0] - a[0]) / L, (b[1] - a[1]) / L)
+        box = (min(a[0], b[0]) - h, min(a[1], b[1]) - h, max(a[0], b[0]) + h, max(a[1], b[1]) + h)
+
+        def on_lane(X, Y, a=a, d=d, L=L):
+            along, lat = _frame(X, Y, a, d)
+            return (along >= 0) & (along <= L) & (np.abs(lat) <= h)
+        canvas.paint(box, on_lane, lane_value)
+    for k in range(n):
+        prev, c, nxt = pts[k - 1], pts[k], pts[(k + 1) % n]
+        din = np.subtract(c, prev) / math.dist(c, prev)
+        dout = np.subtract(nxt, c) / math.dist(nxt, c)
+        r = h * math.sqrt(2)
+        box = (c[0] - r, c[1] - r, c[0] + r, c[1] + r)
+
+        # the squares of both lanes' ends, cut at the entry and exit edges, so that each edge is
+        # square to its own lane: the exit alignment squares the robot to the lane it leaves on
+        def in_corner(X, Y, c=c, din=din, dout=dout):
+            ai, li = _frame(X, Y, c, din)
+            ao, lo = _frame(X, Y, c, dout)
+            squares = ((np.abs(ai) <= h) & (np.abs(li) <= h)) | ((np.abs(ao) <= h) & (np.abs(lo) <= h))
+            return squares & (ai >= -h) & (ao <= h)
+        canvas.paint(box, in_corner, corner_value)
+
+
+def paint_line(canvas, points, width, value):
+    """A band of ``width`` along the closed polyline ``points`` (round joints)."""
+    h = width / 2
+    pts = np.asarray(points, dtype=float)
+    for a, b in zip(pts, np.roll(pts, -1, axis=0)):
+        L = math.dist(a, b)
+        if L < 1e-12:
+            continue
+        d = (b - a) / L
+        box = (min(a[0], b[0]) - h, min(a[1], b[1]) - h, max(a[0], b[0]) + h, max(a[1], b[1]) + h)
+
+        def near(X, Y, a=a, d=d, L=L):
+            along, lat = _frame(X, Y, a, d)
+            along = np.clip(along, 0.0, L)
+            return np.hypot(X - a[0] - along * d[0], Y - a[1] - along * d[1]) <= h
+        canvas.paint(box, near, value)
+
+
+# ---------------------------------------------------------------- kinds
+class LaneKind:
+    """Shared by the lane kinds: corner points -> painted lanes and corner squares."""
+
+    keys = ("kind", "name", "lane_width", "margin", "resolution", "colours", "roles", "start")
+
+    @classmethod
+    def corners(cls, r: TrackReader):  # pragma: no cover - each kind has its own
+        raise NotImplementedError
+
+    @classmethod
+    def build(cls, r: TrackReader):
+        r.check_keys(cls.keys)
+        colours = r.colours(LANE_COLOURS)
+        roles = r.roles(colours, LANE_ROLES)
+        width = r.length("lane_width", 0.25)
+        margin = r.length("margin", 0.5)
+        res = r.resolution(0.001)
+        corners = cls.corners(r, width)
+        if r.failed or corners is None:
+            return None
+        return lane_track(r, r.name(), cls.name, corners, width, margin, res, colours, roles)
+
+
+def lane_track(r, name, kind, corners, width, margin, res, colours, roles):
+    xs, ys = [c[0] for c in corners], [c[1] for c in corners]
+    pad = width / 2 * math.sqrt(2) + margin
+    x0, x1, y0, y1 = min(xs) - pad, max(xs) + pad, min(ys) - pad, max(ys) + pad
+    if not r.check_size(x1 - x0, y1 - y0, res):
+        return None
+    canvas = Canvas(x0, y0, x1, y1, res, colours[roles["floor"]])
+    paint_lanes(canvas, corners, width, colours[roles["lane"]], colours[roles["corner"]])
+    line, stretches, start = lane_geometry(corners, width)
+    used = {roles["floor"], roles["lane"], roles["corner"]}
+    return Track(name, kind, canvas.raster, res, canvas.origin, {c: v for c, v in colours.items() if c in used},
+                 roles, line, stretches, width, width / 2 + SENSOR_REACH, r.start(start),
+                 tuple(tuple(map(float, c)) for c in corners))
+
+
+@register
+class Square(LaneKind):
+    """The report's circuit: four lanes on a square, corner centres ``side`` apart, travelled ccw."""
+
+    name = "square"
+    keys = LaneKind.keys + ("side",)
+
+    @classmethod
+    def corners(cls, r, width):
+        s = r.length("side", 1.0) / 2
+        if 2 * s <= width:
+            r.err(r.loc("side"), f"side ({2 * s:g} m) must be longer than lane_width ({width:g} m)")
+            return None
+        return [(-s, -s), (s, -s), (s, s), (-s, s)]
+
+
+@register
+class Rectangle(LaneKind):
+    """Four lanes on a rectangle ``width`` x ``height`` between corner centres, travelled ccw."""
+
+    name = "rectangle"
+    keys = LaneKind.keys + ("width", "height")
+
+    @classmethod
+    def corners(cls, r, width):
+        w, h = r.length("width", 2.5) / 2, r.length("height", 1.2) / 2
+        if min(w, h) * 2 <= width:
+            r.err(r.root.loc, "width and height must be longer than lane_width")
+            return None
+        return [(-w, -h), (w, -h), (w, h), (-w, h)]
+
+
+@register
+class Lanes(LaneKind):
+    """Any closed polygon of straight lanes: ``corners`` in travel order."""
+
+    name = "lanes"
+    keys = LaneKind.keys + ("corners",)
+
+    @classmethod
+    def corners(cls, r, width):
+        return read_corners(r, width)
+
+
+def read_corners(r, width):
+    node = r.root.get("corners")
+    if not (isinstance(node, YSeq) and len(node.items) >= 3):
+        r.err(r.loc("corners"), "corners must list at least 3 points [x, y] in travel order, like "
+                                "[[0 m, 0 m], [1 m, 0 m], [0.5 m, 1 m]]")
+        return None
+    pts = [r.point(item, "a corner") for item in node.items]
+    if None in pts:
+        return None
+    for k, (a, b) in enumerate(zip(pts, pts[1:] + pts[:1])):
+        if math.dist(a, b) <= width:
+            r.err(node.items[k].loc, f"corners {k + 1} and {(k + 1) % len(pts) + 1} are {math.dist(a, b):.3g} m "
+                                     f"apart, no more than a lane width ({width:g} m): the lane between them has no blue")
+            return None
+    return pts
+
+
+@register
+class Path:
+    """A line (or band) along a closed walk of straights and arcs, for line-following behaviours."""
+
+    name = "path"
+    keys = ("kind", "name", "from", "segments", "width", "tolerance", "margin", "resolution", "colours",
+            "roles", "start")
+
+    @classmethod
+    def build(cls, r: TrackReader):
+        r.check_keys(cls.keys)
+        colours = r.colours(LINE_COLOURS)
+        roles = r.roles(colours, LINE_ROLES)
+        margin = r.length("margin", 0.3)
+        res = r.resolution(0.001)
+        geometry = read_path(r)
+        if r.failed or geometry is None:
+            return None
+        points, line, stretches, width, start = geometry
+        xs, ys = points[:, 0], points[:, 1]
+        pad = width / 2 + margin
+        x0, x1, y0, y1 = xs.min() - pad, xs.max() + pad, ys.min() - pad, ys.max() + pad
+        if not r.check_size(x1 - x0, y1 - y0, res):
+            return None
+        canvas = Canvas(x0, y0, x1, y1, res, colours[roles["floor"]])
+        paint_line(canvas, points, width, colours[roles["line"]])
+        used = {roles["floor"], roles["line"]}
+        return Track(r.name(), cls.name, canvas.raster, res, canvas.origin,
+                     {c: v for c, v in colours.items() if c in used}, roles, line, stretches, width,
+                     width / 2 + SENSOR_REACH, r.start(start))
+
+
+def read_path(r: TrackReader):
+    """(points, centre-line, stretches, width, start) of ``from:`` + ``segments:``, or None."""
+    width = r.length("width", 0.03)
+    frm = r.root.get("from")
+    if not (isinstance(frm, YSeq) and len(frm.items) == 3):
+        r.err(r.loc("from"), "a path needs 'from: [x, y, heading]', like [0 m, -0.3 m, 0 deg]")
+        return None
+    start = [r.quantity(frm.items[0], "length", "from", False), r.quantity(frm.items[1], "length", "from", False),
+             r.quantity(frm.items[2], "angle", "from", False)]
+    node = r.root.get("segments")
+    if not (isinstance(node, YSeq) and node.items):
+        r.err(r.loc("segments"), "a path needs 'segments:', a list of {straight: LENGTH} and "
+                                 "{arc: RADIUS, angle: ANGLE} (angle > 0 turns left)")
+        return None
+    if len(node.items) > 1000:
+        r.err(node.loc, "a path has at most 1000 segments")
+        return None
+    segments, total = [], 0.0
+    for item in node.items:
+        seg = read_segment(r, item)
+        if seg is None:
+            return None
+        total += seg[1] if seg[0] == "straight" else seg[1] * abs(seg[2])
+        segments.append(seg)
+    if None in start:
+        return None
+    if total > 100.0:
+        r.err(node.loc, f"the path is {total:.0f} m long; at most 100 m")
+        return None
+    points, end, bounds = polyline_from_segments(tuple(start), segments)
+    gap = math.dist(end[:2], start[:2])
+    turn = (end[2] - start[2] + math.pi) % (2 * math.pi) - math.pi
+    if gap > 0.002 or abs(turn) > math.radians(1):
+        r.err(node.loc, f"the path does not close: it ends at ({end[0]:.3f}, {end[1]:.3f}) m heading "
+                        f"{math.degrees(end[2]) % 360:.1f} deg, {100 * gap:.1f} cm and {math.degrees(turn):.1f} deg "
+                        f"from where it starts; adjust the last segments")
+        return None
+    line = Centreline(points[:-1])
+    tol_node = r.root.get("tolerance")
+    tolerance = width if tol_node is None else r.quantity(tol_node, "length", "tolerance")
+    if tolerance is None:
+        return None
+    stretches = tuple(Stretch(f"segment {k + 1}", lo, hi, tolerance) for k, (lo, hi) in enumerate(bounds))
+    return points, line, stretches, width, (start[0], start[1], start[2])
+
+
+def read_segment(r: TrackReader, item):
+    if isinstance(item, YMap) and "straight" in item.items and len(item.items) == 1:
+        v = r.quantity(item.get("straight"), "length", "straight")
+        return None if v is None else ("straight", v)
+    if isinstance(item, YMap) and set(item.items) == {"arc", "angle"}:
+        radius = r.quantity(item.get("arc"), "length", "arc radius")
+        angle = r.quantity(item.get("angle"), "angle", "arc angle", positive=False)
+        if radius is None or angle is None:
+            return None
+        if angle == 0 or abs(angle) > 2 * math.pi:
+            r.err(item.get("angle").loc, "an arc's angle must be non-zero and at most 360 deg")
+            return None
+        return ("arc", radius, angle)
+    r.err(item.loc, f"a segment is {{straight: LENGTH}} or {{arc: RADIUS, angle: ANGLE}}, got {describe(item)}")
+    return None
+
+
+@register
+class Image:
+    """A PNG painted with colours, each pixel colour named in ``pixels:``; geometry optional."""
+
+    name = "image"
+    keys = ("kind", "name", "image", "resolution", "origin", "colours", "pixels", "roles", "start",
+            "corners", "lane_width", "from", "segments", "width", "tolerance")
+
+    @classmethod
+    def build(cls, r: TrackReader):
+        import os
+        r.check_keys(cls.keys)
+        node = r.root.get("image")
+        if not isinstance(node, YScalar) or not isinstance(node.value, str):
+            r.err(r.loc("image"), "an image track needs 'image: file.png' (relative to the track file)")
+            return None
+        colours = r.colours({})
+        if not colours:
+            r.err(r.loc("colours"), "an image track needs 'colours:', readings by name, like {blue: 862, floor: 1023}")
+        roles = r.roles(colours, {"floor": "floor"})
+        res = r.resolution(0.002)
+        table = read_pixels(r, colours)
+        if r.failed or table is None:
+            return None
+        img_path = os.path.join(os.path.dirname(r.path), node.value)
+        try:
+            from PIL import Image as PILImage
+            with PILImage.open(img_path) as im:
+                if im.width * im.height > MAX_PIXELS:
+                    r.err(node.loc, f"image of {im.width}x{im.height} pixels is too large (at most {MAX_PIXELS})")
+                    return None
+                rgb = np.asarray(im.convert("RGB"), dtype=np.int16)
+        except (OSError, ImportError, ValueError) as exc:
+            r.err(node.loc, f"cannot read image {node.value!r}: {exc}")
+            return None
+        keys = np.array(list(table), dtype=np.int16)
+        names = list(table.values())
+        values = np.array([colours[n] for n in names], dtype=np.float32)
+        d = np.abs(rgb[:, :, None, :] - keys[None, None, :, :]).sum(axis=3)
+        nearest, worst = d.argmin(axis=2), d.min(axis=2)
+        if worst.max() > 90:
+            row, col = np.unravel_index(worst.argmax(), worst.shape)
+            px = tuple(int(v) for v in rgb[row, col])
+            r.err(r.loc("pixels"), f"pixel {px} at column {col}, row {row} of {node.value} is like no colour of "
+                                   "'pixels:'; add it, e.g. '#%02x%02x%02x': floor" % px)
+            return None
+        raster = values[nearest][::-1].copy()  # image row 0 is the top; raster row 0 is the lowest y
+        rows, cols = raster.shape
+        origin = (-cols * res / 2, -rows * res / 2)
+        if r.root.get("origin") is not None:
+            origin = r.point(r.root.get("origin"), "origin") or origin
+        painted = {names[i] for i in np.unique(nearest)} | {roles["floor"]}
+        track = Track(r.name(), cls.name, raster, res, origin, {c: v for c, v in colours.items() if c in painted},
+                      roles, start=(origin[0] + cols * res / 2, origin[1] + rows * res / 2, 0.0))
+        if r.root.get("corners") is not None:
+            width = r.length("lane_width", 0.25)
+            corners = read_corners(r, width)
+            if corners is None:
+                return None
+            track.centreline, track.stretches, start = lane_geometry(corners, width)
+            track.width, track.corners = width, tuple(tuple(c) for c in corners)
+        elif r.root.get("segments") is not None:
+            geometry = read_path(r)
+            if geometry is None:
+                return None
+            _, track.centreline, track.stretches, track.width, start = geometry
+        else:
+            start = track.start
+        track.capture = track.width / 2 + SENSOR_REACH
+        track.start = r.start(start)
+        return None if r.failed else track
+
+
+def read_pixels(r: TrackReader, colours):
+    node = r.root.get("pixels")
+    if not isinstance(node, YMap) or not node.items:
+        r.err(r.loc("pixels"), "an image track needs 'pixels:', the colour name of each pixel colour, "
+                               "like {'#3050f0': blue, '#ffffff': floor}")
+        return None
+    table = {}
+    for key, (kloc, val) in node.items.items():
+        try:
+            if not (len(key) == 7 and key.startswith("#")):
+                raise ValueError
+            rgb = tuple(int(key[i:i + 2], 16) for i in (1, 3, 5))
+        except ValueError:
+            r.err(kloc, f"pixel colour {key!r} must be '#rrggbb'")
+            continue
+        if not (isinstance(val, YScalar) and isinstance(val.value, str) and val.value in colours):
+            r.err(val.loc, f"pixel colour {key} must name a colour of 'colours:' ({', '.join(colours)}), "
+                           f"got {describe(val)}")
+            continue
+        table[rgb] = val.value
+    return table
