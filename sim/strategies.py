@@ -1,10 +1,10 @@
-"""Hypothesis strategies for start poses on a track: the usual way to fuzz a behaviour.
+"""Hypothesis strategies for start poses on any track: the usual way to fuzz a behaviour.
 
     from hypothesis import given
     from sim.strategies import start_poses
     from sim.track import load_track
 
-    TRACK = load_track("square")
+    TRACK = load_track("square")          # or "rectangle", "oval", a track file of your own
 
     @given(start_poses(TRACK, where="lane", heading="along"))
     def test_laps_from_any_lane_start(start): ...
@@ -15,101 +15,45 @@ import math
 
 from hypothesis import strategies as st
 
+from .places import HEADING, WHERE, heading_along, place, place_near
 from .track import Track
 
-WHERE = ("lane", "corner", "floor_inside", "floor_outside", "near_track", "anywhere")
-HEADING = ("along", "any")
-
-
-def _lane_heading(lane) -> float:
-    dx, dy = lane.direction
-    return math.atan2(dy, dx)
-
-
-def _nearest_lane(track: Track, x: float, y: float):
-    def distance(lane):
-        along, lat = lane.frame(x, y)
-        along = min(max(float(along), 0.0), lane.length)
-        dx, dy = lane.direction
-        px, py = lane.start[0] + dx * along, lane.start[1] + dy * along
-        return math.hypot(x - px, y - py)
-    return min(track.lanes, key=distance)
-
-
-def _track_distance(track: Track, x: float, y: float) -> float:
-    """Distance from a point to the nearest painted track (0 on it), from the lane geometry."""
-    best = math.inf
-    for lane in track.lanes:
-        along, lat = lane.frame(x, y)
-        along, lat = float(along), float(lat)
-        h = lane.width / 2
-        da = max(-h - along, 0.0, along - (lane.length + h))
-        dl = max(abs(lat) - h, 0.0)
-        best = min(best, math.hypot(da, dl))
-    return best
+__all__ = ["start_poses", "describe_start", "WHERE", "HEADING"]
 
 
 def start_poses(track: Track, where: str = "lane", heading: str = "along", spread_deg: float = 30.0,
                 near: float = 0.10):
     """(x, y, yaw) start poses.
 
-    where: lane (on a blue lane), corner (in a corner square), floor_inside (the floor inside the
-    square), floor_outside (floor within 0.3 m outside it), near_track (on the track or on the floor
-    within ``near`` metres of it), anywhere (anywhere on the floor raster).
-    heading: along (the direction of travel of the nearest lane, within +-spread_deg), any.
+    where: lane (on a lane between its corner squares, or on a path's line), corner (in a corner
+    square of a lane track), floor_inside (the floor inside the circuit), floor_outside (floor
+    within 0.3 m outside it), near_track (on the track or on the floor within ``near`` metres of
+    it), anywhere (anywhere on the floor raster).
+    heading: along (the direction of travel of the nearest stretch of track, within
+    +-spread_deg), any.
     """
     if where not in WHERE:
         raise ValueError(f"where must be one of {', '.join(WHERE)}, got {where!r}")
     if heading not in HEADING:
         raise ValueError(f"heading must be one of {', '.join(HEADING)}, got {heading!r}")
-    if not track.lanes:
-        raise ValueError("this track has no lane geometry to place starts on")
-    w = track.lane_width
+    if not track.can_count_laps:
+        raise ValueError(f"track {track.name!r} has no centre-line to place starts on")
+    if where == "corner" and not track.corners:
+        raise ValueError(f"track {track.name!r} has no corner squares; where='corner' needs a lane track")
     unit = st.floats(0.0, 1.0)
-    side = st.sampled_from(track.lanes)
-
-    def on_lane(args):
-        lane, a, b = args
-        dx, dy = lane.direction
-        along = w / 2 + a * (lane.length - w)
-        lat = (b - 0.5) * w
-        return lane.start[0] + dx * along - dy * lat, lane.start[1] + dy * along + dx * lat
-
-    def in_corner(args):
-        lane, a, b = args
-        return lane.start[0] + (a - 0.5) * w, lane.start[1] + (b - 0.5) * w
-
-    xs = [lane.start[0] for lane in track.lanes]
-    ys = [lane.start[1] for lane in track.lanes]
-    inner = (min(xs) + w / 2, max(xs) - w / 2, min(ys) + w / 2, max(ys) - w / 2)
-    outer = (min(xs) - w / 2, max(xs) + w / 2, min(ys) - w / 2, max(ys) + w / 2)
-    x0, x1, y0, y1 = track.extent
-
-    if where == "lane":
-        point = st.tuples(side, unit, unit).map(on_lane)
-    elif where == "corner":
-        point = st.tuples(side, unit, unit).map(in_corner)
-    elif where == "floor_inside":
-        point = st.tuples(st.floats(inner[0] + 0.005, inner[1] - 0.005), st.floats(inner[2] + 0.005, inner[3] - 0.005))
-    elif where == "floor_outside":
-        band = 0.3
-        point = st.tuples(st.floats(outer[0] - band, outer[1] + band), st.floats(outer[2] - band, outer[3] + band)) \
-            .filter(lambda p: not (outer[0] <= p[0] <= outer[1] and outer[2] <= p[1] <= outer[3]))
-    elif where == "near_track":
-        point = st.tuples(st.floats(outer[0] - near, outer[1] + near), st.floats(outer[2] - near, outer[3] + near)) \
-            .filter(lambda p: _track_distance(track, *p) <= near)
+    draws = st.tuples(unit, unit, unit)
+    if where == "near_track":
+        point = draws.map(lambda u: place_near(track, near, u))
     else:
-        point = st.tuples(st.floats(x0, x1), st.floats(y0, y1))
-
+        point = draws.map(lambda u: place(track, where, u)).filter(lambda p: p is not None)
     if heading == "any":
         yaw = st.floats(-math.pi, math.pi)
         return st.tuples(point, yaw).map(lambda p: (p[0][0], p[0][1], p[1]))
     offset = st.floats(-math.radians(spread_deg), math.radians(spread_deg))
-    return st.tuples(point, offset).map(
-        lambda p: (p[0][0], p[0][1], _lane_heading(_nearest_lane(track, *p[0])) + p[1]))
+    return st.tuples(point, offset).map(lambda p: (p[0][0], p[0][1], heading_along(track, *p[0]) + p[1]))
 
 
-def describe_start(machine: str, start, seed: int, overrides=None) -> str:
+def describe_start(machine: str, start, seed: int, overrides=None, track: str | None = None) -> str:
     """A counterexample as a user can replay it: start=(x, y, yaw), seed=s, and the exact command."""
     from .cli import replay_line
 
@@ -117,5 +61,5 @@ def describe_start(machine: str, start, seed: int, overrides=None) -> str:
         pass
     a = A()
     a.overrides = overrides or {}
-    return (f"start=({start[0]:.6g}, {start[1]:.6g}, {start[2]:.6g}), seed={seed}\n"
-            f"replay: {replay_line(machine, a, seed, start)}")
+    line = replay_line(machine, a, seed, start) + (f" --track {track}" if track else "")
+    return f"start=({start[0]:.6g}, {start[1]:.6g}, {start[2]:.6g}), seed={seed}\nreplay: {line}"

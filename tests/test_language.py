@@ -92,12 +92,16 @@ def test_sensor_names_mean_classified_colours_and_raw_gives_readings():
 
 
 def test_nearest_colour_wins_when_tolerances_overlap():
-    ctrl = thymio_fsm.loads(doc("""
+    spec = thymio_fsm.loads_spec(doc("""
+        colours: {blue: 862, red: 730, green: 672, floor: 1023}
         colour_tolerance: 100
         states: {s: {terminal: true}}
         """))
+    ctrl = thymio_fsm.Controller(spec)
     ctrl.step(obs(0, left=705, right=690))  # red 730, green 672: 705 is nearer red, 690 nearer green
     assert (ctrl.colour_of("left"), ctrl.colour_of("right")) == ("red", "green")
+    close = [w.message for w in spec.warnings if "apart" in w.message]
+    assert close and "'red' (730) and 'green' (672) are 58 apart" in close[0], "issue 10: validate says so"
 
 
 def test_snapshots_copy_the_pose_and_expose_fields():

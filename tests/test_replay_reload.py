@@ -35,7 +35,7 @@ def test_an_edit_on_purpose_shows_where_decisions_change(recorded, tmp_path, cap
     first = diffs[0]
     assert first.recorded.state == "advance" and first.state == "turn" and first.fired == "advance->turn"
     assert f"the first at tick {first.tick}" in out
-    assert "when max(abs(x - lane_end.x), abs(y - lane_end.y)) >= advance" in out, "the guard that fired"
+    assert "when dist(lane_end) >= advance" in out, "the guard that fired"
     before = [d for d in diffs if d.tick < first.tick]
     assert before == [], "nothing differs before the edited guard first fires"
 

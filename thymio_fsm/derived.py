@@ -51,9 +51,9 @@ def dimension(node, dims: dict):
                                  f"{_name(b)} {'to' if node.op == '+' else 'from'} {_name(a)}"
                                  if node.op != "%" else f"'%' needs the same dimension on both sides, "
                                  f"got {_name(a)} and {_name(b)}")
-        if b is None:
-            return a
-        if a is None and node.op == "*":
+        if b is None or (b == READING and node.op in "*/" and a != READING):
+            return a  # a reading is a count: a gain per count keeps its dimension
+        if (a is None or a == READING) and node.op == "*":
             return b
         if a == b and node.op == "/":
             return None

@@ -26,7 +26,7 @@ _LOOKS_LIKE_QUANTITY = re.compile(r"^\s*[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)
 NAME = re.compile(r"^[a-z][a-z0-9_]{0,63}$")
 RESERVED = set(E.KEYWORDS) | set(E.VARIABLES) | set(E.FUNCTIONS) | {"unknown", "tick", "state", "machine"}
 
-DEFAULT_COLOURS = {"blue": 862, "red": 730, "green": 672, "floor": 1023}  # report §II
+DEFAULT_COLOURS = {"blue": 862, "red": 730, "floor": 1023}  # report §II (its green served one test only)
 DEFAULT_TOLERANCE = 50.0
 TOP_KEYS = ("name", "description", "extends", "sensors", "colours", "colour_tolerance", "params",
             "snapshots", "initial", "limits", "on_bad_input", "reload_state", "always", "states")
@@ -452,7 +452,22 @@ class Builder:
             hint = ("; a formula's numbers have no units: give the quantity a param of its own "
                     f"('margin: 2 {word.group()}') and use that" if word and word.group() in UNITS else
                     "; a derived param uses numbers, other params and colours")
+            if exc.message.startswith("unknown name"):
+                bad = re.match(r"[A-Za-z_][A-Za-z0-9_]*", p.formula[exc.offset:])
+                word = bad.group() if bad else p.formula
+                known = [n for n in (*out, *colours) if n != name]
+                self.error(_expr_loc(node, exc.offset),
+                           f"param {name!r}: expected a number with an optional unit, like '0.01 m/s', or a formula "
+                           f"of other params and colours, but {word!r} is neither; "
+                           + did_you_mean(word, known, "params and colours"))
+                return None
             self.error(_expr_loc(node, exc.offset), f"param {name!r}: {exc.message}{hint}")
+            return None
+        bad = D.not_constant(tree)
+        if bad is not None:
+            what = E.to_text(bad)
+            self.error(node.loc, f"param {name!r} = {p.formula}: {what!r} changes while the robot runs, but a param "
+                                 "is fixed when the machine loads; use the expression in a guard or a drive instead")
             return None
         if name in D.dependencies(tree):
             self.error(node.loc, f"param {name!r} is derived from itself")

@@ -151,7 +151,7 @@ def sensor_traces(spec: MachineSpec, length: int = 60, dt: float = 0.1):
 
 
 # ---------------------------------------------------------------- documents
-_SCOPE = E.Scope(("left", "right"), ("blue", "red", "green", "floor"), {"p0": 0.1, "p1": 0.5, "p2": 2.0},
+_SCOPE = E.Scope(("left", "right"), ("blue", "red", "floor"), {"p0": 0.1, "p1": 0.5, "p2": 2.0},
                  ("s0", "s1"))
 
 
