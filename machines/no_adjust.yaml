@@ -9,6 +9,7 @@ params:
   edge_reading: null
   blue_top: null
   align_gain: null
+  align_hold: null
   align_settle: null
   align_rate: null
   align_time: null

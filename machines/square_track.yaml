@@ -29,10 +29,11 @@ params:
   exit_speed: {value: 0.01 m/s, min: 0.001 m/s, max: 0.166 m/s} # report §IV: leave the red square "extremely slowly"
   edge_reading: (red + blue) / 2                # half-way from red to blue: the corner's exit edge
   blue_top: blue + (floor - blue) / 3           # a reading above it is partly floor, not the lane's edge
-  align_gain: 0.003 rad/s       # per count of raw(left) - raw(right), at the start of the alignment
-  align_settle: 2 s             # the gain falls as 1 / (1 + t / align_settle): quick at first, then averaging noise
+  align_gain: 0.003 rad/s       # per count of raw(left) - raw(right), while the robot squares up
+  align_hold: 4 s               # the full gain this long: about twice the servo's time constant at the edge (~1.8 s)
+  align_settle: 1.5 s           # then the gain falls as 1 / (1 + t / align_settle), averaging the reading noise
   align_rate: 0.3 rad/s         # fastest alignment rotation
-  align_time: 10 s              # long enough for the falling gain to average the reading noise to ~0.3 deg
+  align_time: 12 s              # 8 s of falling gain average the reading noise to ~0.3 deg
   back_up_limit: 0.97 * sensor_lead   # at most this far in reverse, looking for red: within the sensors' lead
   align_creep: 0.5 mm/s         # creep while aligning: with point sensors the edge keeps re-triggering the rotation
   fallback_turn: 20 deg         # report §IV: the assurance turn
@@ -151,11 +152,11 @@ states:
     # noise, and a fixed-rate rotation started by one noisy reading goes the wrong way. Here the
     # robot stops on the edge and rotates in proportion to raw(left) - raw(right): the two
     # footprints straddle the edge, so the difference is zero exactly when the robot is square
-    # to it. The gain falls with time in the state, so late readings move the heading less and
-    # the noise averages out: the long lanes of a rectangle need the heading to ~0.3 deg.
+    # to it. After align_hold the gain falls with time, so late readings move the heading less
+    # and the noise averages out: the long lanes of a rectangle need the heading to ~0.3 deg.
     drive:
       v: align_creep
-      w: clamp(align_gain * (raw(left) - raw(right)) / (1 + time_in_state / align_settle), -align_rate, align_rate)
+      w: clamp(align_gain * (raw(left) - raw(right)) / (1 + max(0, time_in_state - align_hold) / align_settle), -align_rate, align_rate)
     transitions:
       - to: leave
         when: time_in_state >= align_time

@@ -170,7 +170,116 @@ def register_run(sub) -> None:
     p.set_defaults(func=cmd_run)
 
 
-__all__ = ["register_run", "register_stress", "parse_start", "replay_line"]
+__all__ = ["register_run", "register_stress", "register_calibrate", "register_track", "parse_start", "replay_line"]
+
+
+def cmd_calibrate(args) -> int:
+    import numpy as np
+
+    from . import calibrate as C
+    from .robot import load_robot
+    from .track import load_track
+
+    sources = [bool(args.trace), bool(args.thymio), bool(args.track) and not args.trace]
+    if sum(sources) != 1:
+        print("thymio-fsm: error: calibrate from one source: --track TRACK, --trace CSV [--track TRACK], "
+              "or --thymio --colours blue,red,floor", file=sys.stderr)
+        return 2
+    robot = load_robot(args.robot)
+    track = load_track(args.track) if args.track else None
+    if args.thymio:
+        names = [c.strip() for c in (args.colours or "").split(",") if c.strip()]
+        if not names:
+            print("thymio-fsm: error: --thymio needs --colours, the names to measure, like blue,red,floor",
+                  file=sys.stderr)
+            return 2
+        from thymio_fsm.adapters.thymio import calibrate_on_robot
+
+        def ask(colour):
+            input(f"put the robot with both ground sensors on {colour}, then press Enter ")
+        samples = calibrate_on_robot(names, args.samples, ask)
+        source = f"a Thymio II, {args.samples} readings per sensor a colour"
+    elif args.trace:
+        samples = C.from_trace(args.trace, track, robot)
+        source = f"trace {args.trace}" + (f" on track {track.name}" if track is not None else "")
+    else:
+        samples = C.from_track(track, robot, args.samples, np.random.default_rng(args.seed))
+        source = f"track {track.name} read by robot {robot.name}, {args.samples} readings a colour, seed {args.seed}"
+    stats = C.statistics(samples)
+    if not stats:
+        print("thymio-fsm: error: no readings to calibrate from", file=sys.stderr)
+        return 2
+    tolerance, why = C.suggest_tolerance(stats)
+    block = C.colours_block(stats, tolerance, why, source)
+    text = block
+    if args.machine:
+        import thymio_fsm
+        spec = thymio_fsm.load_spec(args.machine)
+        missing = [n for n in spec.colours if n not in stats]
+        if missing:
+            print(f"thymio-fsm: warning: machine {spec.name!r} also uses {', '.join(missing)}, not measured here; "
+                  "it keeps its own readings for them", file=sys.stderr)
+        params = {}
+        if track is not None and "lane_width" in spec.params and abs(spec.params["lane_width"].value - track.width) > 1e-3:
+            params["lane_width"] = f"{track.width:g} m"
+        text = C.machine_file(args.machine, args.out or "calibrated.yaml", block, params)
+    if args.out:
+        tmp = args.out + ".tmp"
+        with open(tmp, "w") as fh:
+            fh.write(text)
+        os.replace(tmp, args.out)
+        print(f"wrote {args.out}")
+    print(text, end="")
+    return 0
+
+
+def register_calibrate(sub) -> None:
+    p = sub.add_parser("calibrate", help="measure a floor's colours; write the colours: block", description=
+                       "Measure the readings of a floor's colours from a track (the simulated sensors), a trace "
+                       "CSV, or a real Thymio; print the colours: block with the noise seen and a suggested "
+                       "tolerance. With --machine, write a machine that extends it with them.")
+    p.add_argument("--track", help="a built-in track or track YAML: read it with the robot's sensor model "
+                                   "(with --trace: label the trace's readings by the track)")
+    p.add_argument("--trace", metavar="CSV", help="a trace CSV with a 'label' column, or a run's trace with --track")
+    p.add_argument("--thymio", action="store_true", help="measure on a real Thymio II (tdmclient)")
+    p.add_argument("--colours", help="with --thymio: the colour names to measure, like blue,red,floor")
+    p.add_argument("--robot", default="thymio2", help="robot profile (default thymio2)")
+    p.add_argument("--samples", type=positive(int), default=200, help="readings a colour (default 200)")
+    p.add_argument("--seed", type=int, default=0, help="random seed for --track (default 0)")
+    p.add_argument("--machine", help="write a machine that extends this one with the measured colours")
+    p.add_argument("--out", help="write the block (or the machine) to this file")
+    p.set_defaults(func=cmd_calibrate)
+
+
+def cmd_track(args) -> int:
+    from .track import load_track
+    track = load_track(args.track)
+    x0, x1, y0, y1 = track.extent
+    print(f"track {track.name} ({track.kind}), {x1 - x0:.2f} x {y1 - y0:.2f} m at {1000 * track.resolution:g} mm")
+    print("colours: " + ", ".join(f"{k}={v}" for k, v in track.colours.items())
+          + "   roles: " + ", ".join(f"{k}={v}" for k, v in track.roles.items()))
+    if track.can_count_laps:
+        print(f"centre-line {track.centreline.length:.3f} m, width {100 * track.width:g} cm, off the track beyond "
+              f"{100 * track.capture:g} cm from it")
+        for st in track.stretches:
+            print(f"  judged {st.name}: {st.lo:.3f}..{st.hi:.3f} m along, within {100 * st.tolerance:.1f} cm")
+    else:
+        print("no centre-line: this track cannot count laps")
+    print(f"default start: ({track.start[0]:.3f}, {track.start[1]:.3f}, {math.degrees(track.start[2]):.1f} deg)")
+    if args.preview:
+        from .plot import plot_track
+        plot_track(track, args.preview)
+        print(f"preview: {args.preview}")
+    return 0
+
+
+def register_track(sub) -> None:
+    p = sub.add_parser("track", help="describe a track; draw a preview", description=
+                       "Load a track (built-in name or YAML) and print its colours, centre-line, judged "
+                       "stretches and default start (docs/tracks.md).")
+    p.add_argument("track", metavar="TRACK")
+    p.add_argument("--preview", metavar="PNG", help="draw the track, its judged bands and its start")
+    p.set_defaults(func=cmd_track)
 
 
 def cmd_stress(args) -> int:

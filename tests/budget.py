@@ -13,5 +13,5 @@ PROFILE = os.environ.get("HYPOTHESIS_PROFILE", "ci")
 
 
 def budget(ci: int, dev: int | None = None, soak: int | None = None):
-    n = {"ci": ci, "dev": dev or 4 * ci, "soak": soak or 25 * ci}.get(PROFILE, ci)
+    n = {"ci": ci, "triage": ci, "dev": dev or 4 * ci, "soak": soak or 25 * ci}.get(PROFILE, ci)
     return settings(max_examples=n)

@@ -5,7 +5,7 @@ import os
 import pathlib
 
 import pytest
-from hypothesis import HealthCheck, settings
+from hypothesis import HealthCheck, Phase, settings
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 MACHINES = ROOT / "machines"
@@ -15,6 +15,9 @@ MACHINES = ROOT / "machines"
 # test's inner strategies would steer another's)
 settings.register_profile("ci", max_examples=60, deadline=None, derandomize=True, database=None,
                           suppress_health_check=[HealthCheck.too_slow])
+# triage: the ci examples without shrinking, to see at once which properties fail and where
+settings.register_profile("triage", parent=settings.get_profile("ci"),
+                          phases=[Phase.explicit, Phase.reuse, Phase.generate])
 settings.register_profile("dev", max_examples=200, deadline=None,
                           suppress_health_check=[HealthCheck.too_slow])
 settings.register_profile("soak", max_examples=2500, deadline=None,

@@ -48,6 +48,9 @@ seeds = st.integers(0, 2**31 - 1)
 # found in the full suite: off-centre into every corner, so every exit began on blue and a 4 cm
 # back-up never reached red; square_track now backs up to 7 cm, inside the sensors' 7.2 cm lead
 @example((-0.375, -0.4375, 0.09375), 0)
+# found with the falling-gain alignment (issue 10): from a 28 deg error at the first exit the gain fell
+# before the robot was square, and it left 6.7 deg off; the gain now holds for align_hold first
+@example((-0.2068282756052819, 0.625, 3.6112812060756383), 96)
 def test_converges_from_any_lane_start_within_30_degrees(start, seed):
     """Good laps within 2 laps, then at least 90 % good over the next 5 (report §I: > 90 %)."""
     note(describe_start("machines/square_track.yaml", start, seed))

@@ -90,6 +90,42 @@ class ThymioLink:
             self.stop(node)
 
 
+async def sample_ground(client, node, samples: int, period: float = 0.1, ground: str = "delta") -> list:
+    """``samples`` readings of both ground sensors, one per period, for calibration (motors untouched)."""
+    var = f"prox.ground.{ground}"
+    await node.wait_for_variables({var})
+    out = []
+    for _ in range(samples):
+        out.extend(int(v) for v in getattr(node.v.prox.ground, ground))
+        await client.sleep(period)
+    return out
+
+
+async def calibrate_colours(client, node, colours, samples: int, ask, period: float = 0.1) -> dict:
+    """{colour: readings}: ``ask(colour)`` waits until the robot stands on that colour (press Enter)."""
+    out = {}
+    for colour in colours:
+        ask(colour)
+        out[colour] = await sample_ground(client, node, samples, period)
+    return out
+
+
+def calibrate_on_robot(colours, samples: int, ask) -> dict:  # pragma: no cover - needs a robot
+    """Connect to the Thymio Device Manager and measure each colour in turn."""
+    try:
+        from tdmclient import ClientAsync
+    except ImportError:
+        raise SystemExit("thymio-fsm: error: calibrating a Thymio needs tdmclient: pip install 'thymio_fsm[thymio]'") \
+            from None
+    result = {}
+    with ClientAsync() as client:
+        async def program():
+            with await client.lock() as node:
+                result.update(await calibrate_colours(client, node, colours, samples, ask))
+        client.run_async_program(program)
+    return result
+
+
 def run_on_robot(ctrl, period: float = 0.1, **link_options) -> None:  # pragma: no cover - needs a robot
     """Connect to the Thymio Device Manager, lock the first robot, run until Ctrl-C."""
     try:
