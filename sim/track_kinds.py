@@ -107,8 +107,10 @@ def paint_lanes(canvas, corners, width, lane_value, corner_value):
         def in_corner(X, Y, c=c, din=din, dout=dout):
             ai, li = _frame(X, Y, c, din)
             ao, lo = _frame(X, Y, c, dout)
-            squares = ((np.abs(ai) <= h) & (np.abs(li) <= h)) | ((np.abs(ao) <= h) & (np.abs(lo) <= h))
-            return squares & (ai >= -h) & (ao <= h)
+            # each square only as far past the corner as the other lane reaches (no spikes at sharp corners)
+            sq_in = (np.abs(ai) <= h) & (np.abs(li) <= h) & ((ai <= 0) | (np.abs(lo) <= h))
+            sq_out = (np.abs(ao) <= h) & (np.abs(lo) <= h) & ((ao >= 0) | (np.abs(li) <= h))
+            return (sq_in | sq_out) & (ai >= -h) & (ao <= h)
         canvas.paint(box, in_corner, corner_value)
 
 
