@@ -1,6 +1,6 @@
 """Where square_track and lost_robot recover: start poses swept over the track and the floor near it.
 
-    python benchmarks/recovery_envelope.py [--starts 2000]   # writes docs/recovery.md
+    python benchmarks/recovery_envelope.py [--starts 2000] [--track square] [--out docs/recovery.md]
 
 "Recovers" is the property of tests/test_prop_sim.py: the robot's centre back on the track within
 60 s, and never more than 10 s with both sensors on the floor after that. Starts are drawn from a
@@ -22,20 +22,18 @@ sys.path.insert(0, ROOT)
 
 
 def classify(track, x, y):
-    from sim.strategies import _track_distance
-    d = _track_distance(track, x, y)
-    half = 0.5 + 0.125
-    inside = abs(x) < half - 0.25 and abs(y) < half - 0.25
-    if d == 0:
-        return "on the track"
-    return ("floor inside, " if inside else "floor outside, ") + ("0-5 cm" if d <= 0.05 else "5-10 cm")
+    from sim.places import band_distance, where_is
+    where = where_is(track, x, y)
+    if where == "on the track":
+        return where
+    return where + (", 0-5 cm" if band_distance(track, x, y) <= 0.05 else ", 5-10 cm")
 
 
 def one(args):
-    machine, start, seed = args
+    machine, start, seed, track = args
     sys.path.insert(0, ROOT)
     from tests.test_prop_sim import recovery
-    back, longest = recovery(os.path.join(ROOT, "machines", machine), start, seed)
+    back, longest = recovery(os.path.join(ROOT, "machines", machine), start, seed, track=track)
     return back <= 60.0 and longest <= 10.0
 
 
@@ -43,26 +41,25 @@ def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--starts", type=int, default=2000)
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--track", default="square", help="any track (default square)")
+    ap.add_argument("--out", default=os.path.join(ROOT, "docs", "recovery.md"))
     args = ap.parse_args(argv)
-    from sim.strategies import _track_distance
+    from sim.places import sample_starts
     from sim.track import load_track
-    track = load_track("square")
-    rng = np.random.default_rng(2026)
-    starts = []
-    while len(starts) < args.starts:
-        x, y = rng.uniform(-0.725, 0.725, 2)
-        if _track_distance(track, x, y) <= 0.10:
-            starts.append((float(x), float(y), float(rng.uniform(-math.pi, math.pi))))
+    track = load_track(args.track)
+    starts = sample_starts(track, "near_track", "any", args.starts, np.random.default_rng(2026), near=0.10)
     groups = [classify(track, x, y) for x, y, _ in starts]
     lines = ["# Recovery envelope", "",
-             f"`python benchmarks/recovery_envelope.py --starts {args.starts}`: {args.starts} start poses within "
+             f"`python benchmarks/recovery_envelope.py --starts {args.starts}"
+             + (f" --track {args.track}" if args.track != "square" else "")
+             + f"`: {args.starts} start poses on track {track.name} or within "
              "10 cm of the track (seeded), any heading, Enki-like robot. Recovered = the robot's centre back on "
              "the track within 60 s, then never more than 10 s with both sensors on the floor.", "",
              "| where the robot starts | starts | square_track recovers | lost_robot recovers |", "|---|---|---|---|"]
     res = {}
     with ProcessPoolExecutor(args.jobs) as ex:
         for m in ("square_track.yaml", "lost_robot.yaml"):
-            res[m] = list(ex.map(one, [(m, s, i) for i, s in enumerate(starts)], chunksize=20))
+            res[m] = list(ex.map(one, [(m, s, i, args.track) for i, s in enumerate(starts)], chunksize=20))
     for g in sorted(set(groups)):
         idx = [i for i, gg in enumerate(groups) if gg == g]
         cells = [f"{100 * np.mean([res[m][i] for i in idx]):.2f} %" for m in res]
@@ -75,7 +72,7 @@ def main(argv=None):
                  if fails['lost_robot.yaml'] else "") + ".", ""]
     text = "\n".join(lines) + "\n"
     print(text)
-    with open(os.path.join(ROOT, "docs", "recovery.md"), "w") as fh:
+    with open(args.out, "w") as fh:
         fh.write(text)
 
 

@@ -297,14 +297,20 @@ def cmd_stress(args) -> int:
             saved = json.load(fh)
         results, wall = saved["results"], saved["wall_s"]
         args.runs, args.laps, args.jobs = saved["runs"], saved["laps"], saved["jobs"]
+        args.track = saved.get("track", "square")
     else:
+        for warning in stress.check_worlds(ALL, args.track):
+            print(f"thymio-fsm: warning: {warning}", file=sys.stderr)
         t0 = time.perf_counter()
-        results = stress.run_all(args.runs, args.laps, args.jobs, ALL, progress=not args.json and sys.stderr.isatty())
+        results = stress.run_all(args.runs, args.laps, args.jobs, ALL, progress=not args.json and sys.stderr.isatty(),
+                                 track=args.track)
         wall = time.perf_counter() - t0
         with open(raw, "w") as fh:
-            json.dump({"runs": args.runs, "laps": args.laps, "jobs": args.jobs, "wall_s": wall, "results": results}, fh)
+            json.dump({"runs": args.runs, "laps": args.laps, "jobs": args.jobs, "track": args.track, "wall_s": wall,
+                       "results": results}, fh)
     table = stress_report.rows(results)
-    command = f"thymio-fsm stress --runs {args.runs} --laps {args.laps} --jobs {args.jobs} --out {args.out}"
+    command = (f"thymio-fsm stress --runs {args.runs} --laps {args.laps} --jobs {args.jobs}"
+               + (f" --track {args.track}" if args.track != "square" else "") + f" --out {args.out}")
     machine = f"{platform.machine()} {os.cpu_count()}-core, Python {platform.python_version()}"
     stress_report.write_md(results, table, os.path.join(args.out, "stress.md"), command, args.runs, args.laps,
                            wall, machine)
@@ -324,6 +330,8 @@ def register_stress(sub) -> None:
     p.add_argument("--runs", type=positive(int), default=20, help="seeds per case (default 20)")
     p.add_argument("--laps", type=positive(int), default=20, help="laps per run (default 20)")
     p.add_argument("--jobs", type=positive(int), default=os.cpu_count() or 1, help="worker processes")
+    p.add_argument("--track", default="square",
+                   help="lane track for the square_track cases (default square; the line cases keep their paths)")
     p.add_argument("--out", default="docs", help="folder for stress.md and stress.png (default docs)")
     p.add_argument("--json", action="store_true", help="print the rows as JSON")
     p.add_argument("--replot", action="store_true", help="re-render DIR/stress.md and .png from DIR/stress.json")

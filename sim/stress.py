@@ -7,7 +7,7 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-from .stress_cases import ALL, STARTS, Case
+from .stress_cases import ALL, Case, starts_on
 
 MACHINES_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "machines")
 # The two sensor profiles stress.md puts side by side (see sim/robots/):
@@ -23,15 +23,27 @@ GIVE_UP_AFTER = 400.0  # no lap for this long: the robot is lost, stop the run
 _CACHE: dict = {}
 
 
-def _world(profile: str):
+def _world(profile: str, track: str):
     from .robot import load_robot
     from .track import load_track
-    if "track" not in _CACHE:
-        _CACHE["track"] = load_track("square")
+    if ("track", track) not in _CACHE:
+        _CACHE[("track", track)] = load_track(track)
     key = ("robot", profile)
     if key not in _CACHE:
         _CACHE[key] = load_robot(PROFILES[profile])
-    return _CACHE["track"], _CACHE[key]
+    return _CACHE[("track", track)], _CACHE[key]
+
+
+def case_track(case: Case, lane_track: str) -> str:
+    """The track a case runs on: the lane cases on the chosen lane track, the others on their own."""
+    return lane_track if case.track == "square" else case.track
+
+
+def case_starts(case: Case, track, n: int) -> list:
+    if not case.starts:
+        return [track.start] * n
+    pool = starts_on(track, case.starts)
+    return [pool[i % len(pool)] for i in range(n)]
 
 
 def _controller(case: Case):
@@ -67,11 +79,11 @@ def corner_stats(trace, turn_angle: float) -> dict:
 
 def run_task(task) -> dict:
     from .run import simulate
-    profile, case_key, index, laps = task
+    profile, case_key, index, laps, lane_track = task
     case = CASES[case_key]
-    track, robot = _world(profile)
+    track, robot = _world(profile, case_track(case, lane_track))
     ctrl = _controller(case)
-    start = STARTS[case.starts][index % len(STARTS[case.starts])] if case.starts else None
+    start = case_starts(case, track, index + 1)[index] if case.starts else None
     run = simulate(ctrl, track, robot, seed=index, start=start, laps=laps,
                    max_time=laps * LAP_TIME_BUDGET + GIVE_UP_AFTER, give_up_after=GIVE_UP_AFTER)
     turn_angle = ctrl.spec.params["turn_angle"].value if "turn_angle" in ctrl.spec.params else math.pi / 2
@@ -88,13 +100,12 @@ def run_group(task) -> list[dict]:
     import thymio_fsm
 
     from .batch import simulate_batch
-    profile, machine, members, laps = task
-    track, robot = _world(profile)
+    profile, machine, track_name, members, laps = task
+    track, robot = _world(profile, track_name)
     spec = thymio_fsm.load_spec(os.path.join(MACHINES_DIR, machine))
     keys = sorted({k for case_key, _ in members for k in CASES[case_key].overrides})
     overrides = {k: [CASES[c].overrides.get(k, spec.params[k].value) for c, _ in members] for k in keys}
-    starts = [STARTS[CASES[c].starts][i % len(STARTS[CASES[c].starts])] if CASES[c].starts else track.start
-              for c, i in members]
+    starts = [case_starts(CASES[c], track, i + 1)[i] for c, i in members]
     run = simulate_batch(spec, track, robot, seeds=[i for _, i in members], starts=starts, overrides=overrides,
                          laps=laps, max_time=laps * LAP_TIME_BUDGET + GIVE_UP_AFTER, give_up_after=GIVE_UP_AFTER)
     return [{"profile": profile, "case": c, "index": i, "start": starts[r], "good": run.good[r],
@@ -112,7 +123,10 @@ def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
     d = 1 + z * z / n
     centre = (p + z * z / (2 * n)) / d
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
-    return max(0.0, centre - half), min(1.0, centre + half)
+    # exact at the ends (rounding left 1 - 1e-16 above 1.0 = k/n), and always around the estimate
+    low = 0.0 if k == 0 else min(p, max(0.0, centre - half))
+    high = 1.0 if k == n else max(p, min(1.0, centre + half))
+    return low, high
 
 
 def mean_interval(values) -> tuple[float, float, float]:
@@ -184,8 +198,23 @@ def measure(case: Case, results: list[dict]) -> dict:
 
 
 # ---------------------------------------------------------------- the whole table
+def check_worlds(cases, lane_track: str, profiles=tuple(PROFILES)) -> list[str]:
+    """Check every (machine, track) pair's floor before the runs start; return the warnings."""
+    import thymio_fsm
+
+    from .floorcheck import check_floor
+    warnings = []
+    for case in cases:
+        track, robot = _world(profiles[-1], case_track(case, lane_track))
+        spec = thymio_fsm.load_spec(os.path.join(MACHINES_DIR, case.machine), overrides=case.overrides)
+        for w in check_floor(spec, track, robot):
+            if w not in warnings:
+                warnings.append(w)
+    return warnings
+
+
 def run_all(runs: int, laps: int, jobs: int = 1, cases=None, profiles=tuple(PROFILES), progress=True,
-            batch: bool = True) -> dict:
+            batch: bool = True, track: str = "square") -> dict:
     """{profile: {case key: measurement}} for every case, R runs each.
 
     batch=True runs every (profile, machine file) group as one vectorised batch (sim/batch.py);
@@ -197,12 +226,12 @@ def run_all(runs: int, laps: int, jobs: int = 1, cases=None, profiles=tuple(PROF
         groups: dict = {}
         for p in profiles:
             for c in cases:
-                groups.setdefault((p, c.machine), []).extend((c.key, i) for i in range(runs))
-        tasks = [(p, m, members, laps) for (p, m), members in groups.items()]
-        tasks.sort(key=lambda t: -len(t[2]))  # the biggest batches first, so the workers finish together
+                groups.setdefault((p, c.machine, case_track(c, track)), []).extend((c.key, i) for i in range(runs))
+        tasks = [(p, m, tr, members, laps) for (p, m, tr), members in groups.items()]
+        tasks.sort(key=lambda t: -len(t[3]))  # the biggest batches first, so the workers finish together
         fn = run_group
     else:
-        tasks = [(p, c.key, i, laps) for p in profiles for c in cases for i in range(runs)]
+        tasks = [(p, c.key, i, laps, track) for p in profiles for c in cases for i in range(runs)]
         fn = run_task
     bar = None
     if progress:

@@ -30,6 +30,20 @@ OUTSIDE_STARTS = (
 )
 STARTS = {"strange": STRANGE_STARTS, "outside": OUTSIDE_STARTS}
 
+
+def starts_on(track, key: str) -> tuple:
+    """The start poses of a STARTS key on a track: the report's own on its square, and on any other
+    track the same kinds of place, drawn from a Generator seeded by the key (sim/places.py)."""
+    if track.name == "square":
+        return STARTS[key]
+    import numpy as np
+
+    from .places import sample_starts
+    rng = np.random.default_rng(sum(map(ord, key)))
+    if key == "strange":  # off the circuit inside it, or on it facing anywhere
+        return tuple(sample_starts(track, "floor_inside", "any", 4, rng) + sample_starts(track, "lane", "any", 4, rng))
+    return tuple(sample_starts(track, "floor_outside", "any", 8, rng))
+
 EXIT_SPEEDS = (0.005, 0.01, 0.02, 0.03, 0.05, 0.075, 0.1)
 CRUISE_SPEEDS = (0.05, 0.075, 0.1, 0.125, 0.15)
 TURN_RATES = (0.25, 0.5, 1.0, 1.5, 2.0)
@@ -47,6 +61,7 @@ class Case:
     rule: tuple = (">", 0.9)  # the claim as a test on the metric's estimate
     starts: str | None = None  # a key of STARTS, or None for the track's own start
     group: str = "report"
+    track: str = "square"  # the lane cases follow `thymio-fsm stress --track`; the line cases keep theirs
 
     def passes(self, value: float) -> bool:
         op, bound = self.rule
@@ -86,7 +101,12 @@ BEYOND = (
     Case("fast_exit", "fast exit: landed turn + edge re-find, exit 0.1 m/s", "fast_exit.yaml",
          claim="> 90 % good laps at 0.1 m/s, two sensors, 10 Hz", source="beyond the report (§VI test 1)",
          group="beyond"),
+    Case("line_oval", "a second behaviour: line_follower on the oval", "line_follower.yaml",
+         claim="> 90 % good laps", source="beyond the report (issue 10)", group="beyond", track="oval"),
+    Case("line_figure8", "line_follower on the figure-8 (a path that crosses itself)", "line_follower.yaml",
+         claim="> 90 % good laps", source="beyond the report (issue 10)", group="beyond", track="figure8"),
 )
+LINE_SPEEDS = (0.05, 0.075, 0.1, 0.125, 0.15)
 
 
 def sweeps() -> tuple[Case, ...]:
@@ -102,6 +122,9 @@ def sweeps() -> tuple[Case, ...]:
     for w in TURN_RATES:
         out.append(Case(f"sweep_turn_{w:g}", f"square_track, turn rate {w:g} rad/s", "square_track.yaml",
                         {"turn_rate": w}, group="sweep_turn"))
+    for v in LINE_SPEEDS:
+        out.append(Case(f"sweep_line_{v:g}", f"line_follower on the oval, {v:g} m/s", "line_follower.yaml",
+                        {"cruise_speed": v}, group="sweep_line", track="oval"))
     return tuple(out)
 
 

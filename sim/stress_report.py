@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import math
 
-from .stress_cases import BEYOND, CRUISE_SPEEDS, EXIT_SPEEDS, REPORT, TURN_RATES
+from .stress_cases import BEYOND, CRUISE_SPEEDS, EXIT_SPEEDS, LINE_SPEEDS, REPORT, TURN_RATES
 from .stress import CASES
 
 SENSOR_SPACING = 0.023  # m, between the Thymio's two ground sensors (THYMIO.md)
@@ -179,7 +179,7 @@ def write_md(results: dict, table: list[dict], path: str, command: str, runs: in
         f"{p}: cruise speeds {', '.join(f'{v:g}' for v in o[p]['cruise_ok']) or 'none'} m/s and turn rates "
         f"{', '.join(f'{w:g}' for w in o[p]['turn_ok']) or 'none'} rad/s" for p in P) + ". A faster turn "
         "overshoots more (up to turn rate × 0.1 s a corner), and the alignment has to take it out.", ""]
-    L += beyond_text(results) + [""] + fail_text(table, results)
+    L += beyond_text(results) + [""] + line_text(results) + [""] + fail_text(table, results)
     with open(path, "w") as fh:
         fh.write("\n".join(L) + "\n")
 
@@ -190,7 +190,7 @@ CALIBRATION = [
     "own numbers and the Thymio's specifications, checked only against the baseline and no-adjustment",
     "rows, and then frozen; every other row is a prediction.", "",
     "| quantity | value | why |", "|---|---|---|",
-    "| lane width, corner squares | 0.25 m | the 0.2 m advance (§III) then ends the axle 12.8 cm into the corner, 0.3 cm past its centre |",
+    "| lane width, corner squares | 0.25 m | the advance (§III's 0.2 m) is derived as lane_width / 2 + sensor lead = 0.197 m: the axle stops at the corner's centre |",
     "| side (corner centre to corner centre) | 1.0 m | gives 0.75 m of blue lane; not stated in the report |",
     "| control and sensor rate | 10 Hz | the Thymio's ground sensors update at 10 Hz |",
     "| turn rate | 0.5 rad/s | not stated; a 90° turn in ~3 s |",
@@ -205,6 +205,11 @@ CALIBRATION = [
     "rule (§III), without landing the turn. Both negative claims (no adjustment, exit at 0.1 m/s) come",
     "from the turn error that rule leaves. This choice was made while the exit-speed row was already",
     "in view, so that row is not a blind prediction; it is the report's rule, not a tuned value.", "",
+    "Tuned in round 2 (issue 10), on the 2.5 x 1.2 m rectangle, not on these rows: the exit alignment holds",
+    "its gain for 4 s, then lets it fall as 1 / (1 + t / 1.5 s) until 12 s, averaging the reading noise so",
+    "that the rectangle's 2.25 m lanes stay in the band (5 seeds x 20 laps there: 98 % good, against 70-95 %",
+    "with the 4 s constant-gain alignment). The laps are now counted by progress along the centre-line,",
+    "from the start (docs/tracks.md), where round 1 counted them from corner to corner.", "",
 ]
 
 
@@ -251,6 +256,21 @@ def beyond_text(results) -> list[str]:
             "noise. (2) After crossing the edge at speed, the robot backs up at 0.01 m/s until one sensor "
             "leaves blue: the two sensors then straddle the edge and the alignment servo works as it does "
             "after a slow exit. The only slow motion is the last centimetre.", ""]
+
+
+def line_text(results) -> list[str]:
+    P = list(results)
+    L = ["## A second behaviour: the line follower", "",
+         "machines/line_follower.yaml is the classic two-sensor Thymio line follower: it steers towards the "
+         "darker sensor in proportion to the difference of the readings, remembers which sensor last saw the "
+         "line darker, and turns that way when both lose it. The tracks are 3 cm black lines on white "
+         "(sim/tracks/oval.yaml, figure8.yaml); a lap is good while the robot's centre stays within 3 cm of "
+         "the line's middle (docs/tracks.md). Speed sweep on the oval:", "",
+         "| | " + " | ".join(f"{v:g} m/s" for v in LINE_SPEEDS) + " |", "|---|" + "---|" * len(LINE_SPEEDS)]
+    for p in P:
+        L.append(f"| {p} | " + " | ".join(f"{fmt(CASES[f'sweep_line_{v:g}'], results[p][f'sweep_line_{v:g}'])}"
+                                          for v in LINE_SPEEDS) + " |")
+    return L + [""]
 
 
 def fail_text(table, results) -> list[str]:

@@ -101,7 +101,7 @@ def test_nearest_colour_wins_when_tolerances_overlap():
     ctrl.step(obs(0, left=705, right=690))  # red 730, green 672: 705 is nearer red, 690 nearer green
     assert (ctrl.colour_of("left"), ctrl.colour_of("right")) == ("red", "green")
     close = [w.message for w in spec.warnings if "apart" in w.message]
-    assert close and "'red' (730) and 'green' (672) are 58 apart" in close[0], "issue 10: validate says so"
+    assert any("'red' (730) and 'green' (672) are 58 apart" in m for m in close), "issue 10: validate says so"
 
 
 def test_snapshots_copy_the_pose_and_expose_fields():

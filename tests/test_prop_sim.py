@@ -64,15 +64,17 @@ def test_converges_from_any_lane_start_within_30_degrees(start, seed):
 
 
 # ---------------------------------------------------------------- recovers
-def recovery(machine, start, seed, horizon=150.0):
+def recovery(machine, start, seed, horizon=150.0, track="square"):
     """(seconds until the robot is back on the track, longest later stretch with both sensors on the floor).
 
     Back on the track: the robot's centre (true pose) over the painted track. A footprint brushing
     a lane's edge while the robot turns beside it does not count (it did in a first version of
     this property, which then timed that start-up turn as time off the track)."""
-    run = simulate(ctrl(machine), TRACK, ENKI, seed=seed, start=start, laps=10**6, max_time=horizon)
-    floor = np.all(run.trace.readings >= (TRACK.floor_value + 862) / 2, axis=1)
-    centre_on = np.array([TRACK.value_at(x, y) != TRACK.floor_value for x, y in zip(run.trace.x, run.trace.y)])
+    tr = TRACK if track == "square" else load_track(track)
+    run = simulate(ctrl(machine), tr, ENKI, seed=seed, start=start, laps=None, max_time=horizon)
+    lane = tr.colours[tr.roles.get("lane", tr.roles.get("line", "blue"))]
+    floor = np.all(run.trace.readings >= (tr.floor_value + lane) / 2, axis=1)
+    centre_on = np.array([tr.value_at(x, y) != tr.floor_value for x, y in zip(run.trace.x, run.trace.y)])
     on = np.flatnonzero(centre_on)
     if on.size == 0:
         return math.inf, math.inf
