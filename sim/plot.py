@@ -67,6 +67,10 @@ def plot_track(track, path: str) -> None:
     _draw_robot(ax, track.start, None, plt)
     colours = ", ".join(f"{k} {v}" for k, v in track.colours.items())
     ax.set_title(f"{track.name} ({track.kind}): {colours}", fontsize=10)
+    _save(fig, ax, path, plt)
+
+
+def _save(fig, ax, path, plt):
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_aspect("equal")
@@ -106,9 +110,4 @@ def plot_run(run, path: str, title: str | None = None) -> None:
     ax.set_title(title or f"{summ['good_laps']}/{max(summ['laps'], asked or 0)} good laps "
                  f"({100 * summ['good_fraction']:.0f} %), seed {run.seed}, {summ['sim_time_s']:.0f} s simulated",
                  fontsize=10)
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.set_aspect("equal")
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+    _save(fig, ax, path, plt)

@@ -181,10 +181,7 @@ class Square(LaneKind):
     @classmethod
     def corners(cls, r, width):
         s = r.length("side", 1.0) / 2
-        if 2 * s <= width:
-            r.err(r.loc("side"), f"side ({2 * s:g} m) must be longer than lane_width ({width:g} m)")
-            return None
-        return [(-s, -s), (s, -s), (s, s), (-s, s)]
+        return box_corners(r, s, s, width, "side")
 
 
 @register
@@ -196,11 +193,16 @@ class Rectangle(LaneKind):
 
     @classmethod
     def corners(cls, r, width):
-        w, h = r.length("width", 2.5) / 2, r.length("height", 1.2) / 2
-        if min(w, h) * 2 <= width:
-            r.err(r.root.loc, "width and height must be longer than lane_width")
-            return None
-        return [(-w, -h), (w, -h), (w, h), (-w, h)]
+        return box_corners(r, r.length("width", 2.5) / 2, r.length("height", 1.2) / 2, width, "width")
+
+
+def box_corners(r, half_w, half_h, width, key):
+    """Corner centres of an axis-aligned box, counter-clockwise from the lower left."""
+    if 2 * min(half_w, half_h) <= width:
+        r.err(r.loc(key), f"the circuit ({2 * half_w:g} x {2 * half_h:g} m) must be longer on each side than "
+                          f"lane_width ({width:g} m)")
+        return None
+    return [(-half_w, -half_h), (half_w, -half_h), (half_w, half_h), (-half_w, half_h)]
 
 
 @register

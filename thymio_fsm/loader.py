@@ -14,7 +14,7 @@ from . import derived as D
 from . import expr as E
 from .errors import DefinitionError, Location, Problem, did_you_mean
 from .spec import Action, Debounce, MachineSpec, ParamSpec, StateSpec, TransitionSpec
-from .units import UNITS, UnitError, parse_quantity
+from .units import UnitError, parse_quantity
 from .validate import validate
 from .yamlio import YMap, YScalar, YSeq, describe, read_yaml
 
@@ -375,6 +375,9 @@ class Builder:
             except UnitError as exc:
                 self.error(p.loc, f"override {name}={raw!r}: {exc}")
                 continue
+            if p.formula:  # a derived param overridden: a constant, checked once its formula's dimension is known
+                self.overridden_formulas[name] = (raw, q)
+                continue
             if q.dimension is not None and q.dimension != p.dimension:
                 want = p.dimension or "a plain number"
                 self.error(p.loc, f"override {name}={raw!r}: {name!r} is {want}, not {q.dimension}")
@@ -383,96 +386,12 @@ class Builder:
                 self.error(p.loc, f"override {name}={raw!r} is outside {name!r}'s documented range "
                                   f"{range_text(p)} (SI units)")
                 continue
-            if p.formula:  # a derived param overridden: a constant now, checked once its formula's dimension is known
-                self.overridden_formulas[name] = (raw, q)
-                continue
             out[name] = ParamSpec(name, q.value, p.dimension, str(raw), p.loc, p.low, p.high, p.description)
         return self.derive(out)
 
     def derive(self, out: dict) -> dict:
         """Evaluate the derived params in dependency order (thymio_fsm/derived.py)."""
-        colours = getattr(self, "colour_values", {})
-        trees, deps = {}, {}
-        for name, p in out.items():
-            if not p.formula:
-                continue
-            tree = self.formula_tree(name, p, out, colours)
-            if tree is not None:
-                trees[name] = tree
-                deps[name] = D.dependencies(tree)
-                self.used_params.update(deps[name])
-        formulas = {n: (trees[n], deps[n]) for n in trees}
-        names, cycle = D.order(formulas, set(out))
-        if cycle:
-            self.error(out[cycle[0]].loc, "params derive from each other in a cycle: " + " -> ".join(cycle)
-                       + "; give one of them a value")
-            return out
-        dims = {**{n: p.dimension for n, p in out.items()}, **{c: D.READING for c in colours}}
-        for name in names:
-            p = out[name]
-            try:
-                dim = D.dimension(trees[name], dims)
-            except D.DimensionError as exc:
-                self.error(p.loc, f"param {name!r} = {p.formula}: {exc}")
-                continue
-            dims[name] = dim
-            for key, q in self.formula_bounds.get(name, {}).items():
-                if q.dimension not in (None, dim) and not (dim == D.READING and q.dimension is None):
-                    self.error(p.loc, f"param {name!r} {key} is {q.dimension}, but its formula gives "
-                                      f"{D._name(dim)}")
-            if name in self.overridden_formulas:
-                raw, q = self.overridden_formulas[name]
-                if q.dimension is not None and q.dimension != dim:
-                    self.error(p.loc, f"override {name}={raw!r}: {name!r} is {D._name(dim)}, not {q.dimension}")
-                    continue
-                value, text = q.value, str(raw)
-            else:
-                values = {**{n: q.value for n, q in out.items()}, **{c: float(v) for c, v in colours.items()}}
-                value = D.evaluate(E.parse(p.formula, E.Scope((), (), values, ()), E.NUM))
-                text = p.formula
-                if not math.isfinite(value):
-                    self.error(p.loc, f"param {name!r} = {p.formula} = {value} is not a finite number")
-                    continue
-            new = replace(p, value=value, dimension=dim, text=text,
-                          formula="" if name in self.overridden_formulas else p.formula)
-            if not self.in_range(new, value):
-                self.error(p.loc, f"param {name!r} = {p.formula} = {value:g} is outside its range {range_text(p)}"
-                                  f" (SI units)")
-                continue
-            out[name] = new
-        return out
-
-    def formula_tree(self, name, p, out, colours):
-        node = self.formula_nodes[name]
-        placeholders = {**{n: 0.0 for n in out}, **{c: float(v) for c, v in colours.items()}}
-        try:
-            tree = E.parse(p.formula, E.Scope((), (), placeholders, ()), E.NUM)
-        except E.ExprError as exc:
-            word = re.match(r"[A-Za-z/]+", p.formula[exc.offset:])
-            hint = ("; a formula's numbers have no units: give the quantity a param of its own "
-                    f"('margin: 2 {word.group()}') and use that" if word and word.group() in UNITS else
-                    "; a derived param uses numbers, other params and colours")
-            if exc.message.startswith("unknown name"):
-                bad = re.match(r"[A-Za-z_][A-Za-z0-9_]*", p.formula[exc.offset:])
-                word = bad.group() if bad else p.formula
-                known = [n for n in (*out, *colours) if n != name]
-                self.error(_expr_loc(node, exc.offset),
-                           f"param {name!r}: expected a number with an optional unit, like '0.01 m/s', or a formula "
-                           f"of other params and colours, but {word!r} is neither; "
-                           + did_you_mean(word, known, "params and colours"))
-                return None
-            self.error(_expr_loc(node, exc.offset), f"param {name!r}: {exc.message}{hint}")
-            return None
-        bad = D.not_constant(tree)
-        if bad is not None:
-            what = E.to_text(bad)
-            self.error(node.loc, f"param {name!r} = {p.formula}: {what!r} changes while the robot runs, but a param "
-                                 "is fixed when the machine loads; use the expression in a guard or a drive instead")
-            return None
-        if name in D.dependencies(tree):
-            self.error(node.loc, f"param {name!r} is derived from itself")
-            return None
-        return tree
+        return D.resolve(self, out, getattr(self, "colour_values", {}))
 
     @staticmethod
     def in_range(p: ParamSpec, value: float) -> bool:
