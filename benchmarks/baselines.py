@@ -11,10 +11,10 @@ import math
 
 from transitions import Machine
 
-BLUE, RED, GREEN, FLOOR, UNKNOWN = 0, 1, 2, 3, -1
+BLUE, RED, FLOOR, UNKNOWN = 0, 1, 2, -1
 
 
-def classify_table(colours=(862, 730, 672, 1023), tolerance=50.0):
+def classify_table(colours=(862, 730, 1023), tolerance=50.0):  # square_track's colours, in its order
     table = []
     for raw in range(1024):
         best, best_d = UNKNOWN, None
@@ -99,7 +99,7 @@ class PlainController:
             if L == RED or R == RED:
                 dest = "advance"
         elif s == "advance":
-            if max(abs(x - self.lane_end[0]), abs(y - self.lane_end[1])) >= p["advance"]:
+            if math.hypot(x - self.lane_end[0], y - self.lane_end[1]) >= p["advance"]:
                 dest, self.turn_start = "turn", pose
         elif s == "turn":
             if math.cos(yaw - self.turn_start[2]) <= self.cos_stop:
@@ -166,9 +166,9 @@ class PlainController:
             s = dest
         if s == "forward":
             self.lane_end = pose
-        return s, *self.drive(s, raw_left, raw_right, yaw)
+        return s, *self.drive(s, raw_left, raw_right, yaw, t)
 
-    def drive(self, s, raw_left, raw_right, yaw):
+    def drive(self, s, raw_left, raw_right, yaw, t):
         p = self.p
         if s in ("seek", "forward", "advance"):
             return p["cruise_speed"], 0.0
@@ -179,7 +179,8 @@ class PlainController:
         if s == "back_up":
             return -p["exit_speed"], 0.0
         if s == "align":
-            return p["align_creep"], clamp(p["align_gain"] * (raw_left - raw_right), -p["align_rate"],
+            falling = 1.0 + max(0.0, t - self.entered_t - p["align_hold"]) / p["align_settle"]
+            return p["align_creep"], clamp(p["align_gain"] * (raw_left - raw_right) / falling, -p["align_rate"],
                                            p["align_rate"])
         if s == "fallback_ccw":
             return 0.0, p["turn_rate"]
@@ -262,7 +263,7 @@ class TransitionsModel:
     def any_red(self): return self.L == RED or self.R == RED
     def any_blue(self): return self.L == BLUE or self.R == BLUE
     def advanced(self):
-        return max(abs(self.x - self.lane_end[0]), abs(self.y - self.lane_end[1])) >= self.p["advance"]
+        return math.hypot(self.x - self.lane_end[0], self.y - self.lane_end[1]) >= self.p["advance"]
     def turned_enough(self): return math.cos(self.yaw - self.turn_start[2]) <= self.cos_stop
     def blue_at_start(self): return self.kis <= 1 and (self.L == BLUE or self.R == BLUE)
     def left_floor(self): return self.L == FLOOR
@@ -322,4 +323,4 @@ class TransitionsModel:
         s = self.state
         if s == "forward":
             self.lane_end = self.pose
-        return s, *PlainController.drive(self, s, raw_left, raw_right, yaw)
+        return s, *PlainController.drive(self, s, raw_left, raw_right, yaw, t)

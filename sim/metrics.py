@@ -27,7 +27,7 @@ import numpy as np
 from .centreline import wrap_progress
 from .track import Track
 
-CHUNK = 50  # ticks fed to the judge at a time; runs stop on chunk boundaries
+CHUNK = 100  # ticks fed to the judge at a time (10 s at 10 Hz); runs stop on chunk boundaries
 
 
 @dataclass
