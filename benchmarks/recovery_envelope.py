@@ -12,7 +12,6 @@ import argparse
 import math
 import os
 import sys
-from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
@@ -56,10 +55,11 @@ def main(argv=None):
              "10 cm of the track (seeded), any heading, Enki-like robot. Recovered = the robot's centre back on "
              "the track within 60 s, then never more than 10 s with both sensors on the floor.", "",
              "| where the robot starts | starts | square_track recovers | lost_robot recovers |", "|---|---|---|---|"]
+    from sim.workers import pool_map
     res = {}
-    with ProcessPoolExecutor(args.jobs) as ex:
-        for m in ("square_track.yaml", "lost_robot.yaml"):
-            res[m] = list(ex.map(one, [(m, s, i, args.track) for i, s in enumerate(starts)], chunksize=20))
+    for m in ("square_track.yaml", "lost_robot.yaml"):
+        res[m] = []
+        pool_map(one, [(m, s, i, args.track) for i, s in enumerate(starts)], args.jobs, res[m].append, chunksize=20)
     for g in sorted(set(groups)):
         idx = [i for i, gg in enumerate(groups) if gg == g]
         cells = [f"{100 * np.mean([res[m][i] for i in idx]):.2f} %" for m in res]

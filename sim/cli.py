@@ -7,6 +7,8 @@ import math
 import os
 import sys
 
+from thymio_fsm.cliargs import EXIT_CHECK_FAILED, EXIT_USAGE, atomic_write, number, output_file, write_via_temp
+
 
 def parse_start(text: str) -> tuple[float, float, float]:
     """'x,y,yaw' in metres and radians; yaw may end in 'deg'."""
@@ -23,26 +25,20 @@ def parse_start(text: str) -> tuple[float, float, float]:
     return x, y, yaw
 
 
-def positive(kind):
-    def conv(text):
-        try:
-            v = kind(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
-        if not v > 0:
-            raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
-        return v
-    return conv
+# What one run may hold: the trace keeps ~0.4 kB a tick, and the noise blocks 256 ticks of draws.
+MAX_RUN_BYTES = 2 * 1024 ** 3
+TRACE_BYTES_PER_TICK = 400
 
 
-def non_negative(text):
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}") from None
-    if not v >= 0:
-        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}")
-    return v
+def positive(kind, high=None):
+    """A positive finite number (or whole number), at most ``high``."""
+    return number(0, high, integer=kind is int, open_low=True, what="a positive number")
+
+
+def run_bytes(ticks: float, control_rate: float, physics_dt: float = 0.01) -> float:
+    """Memory a single run will hold: its trace and its blocks of random draws."""
+    n_sub = max(1, round(1.0 / control_rate / physics_dt))
+    return ticks * TRACE_BYTES_PER_TICK + 256 * (2 * n_sub + 2) * 8 * 4
 
 
 def add_world_options(p) -> None:
@@ -50,10 +46,12 @@ def add_world_options(p) -> None:
     p.add_argument("--robot", default="thymio2",
                    help="built-in robot profile or profile YAML (default: thymio2, Enki-like; "
                         "thymio2_point: CoppeliaSim-like point sensors, no reading noise)")
-    p.add_argument("--noise", type=non_negative, default=1.0, help="multiply the profile's noise (default 1)")
-    p.add_argument("--motor-lag", type=int, default=0, choices=range(0, 6), metavar="TICKS",
-                   help="control ticks between a command and its effect (default 0)")
-    p.add_argument("--control-rate", type=positive(float), default=10.0, help="Hz (default 10)")
+    p.add_argument("--noise", type=number(0, 10, what="a noise scale"), default=1.0,
+                   help="multiply the profile's noise, 0..10 (default 1)")
+    p.add_argument("--motor-lag", type=number(0, 5, integer=True, what="a number of ticks"), default=0,
+                   metavar="TICKS", help="control ticks between a command and its effect, 0..5 (default 0)")
+    p.add_argument("--control-rate", type=number(0.5, 1000, what="a rate in Hz"), default=10.0,
+                   help="Hz, 0.5..1000 (default 10)")
 
 
 def config_from(args):
@@ -98,6 +96,13 @@ def cmd_run(args) -> int:
     laps = args.laps if args.laps is not None else (10 if track.can_count_laps else None)
     if args.max_time is None:
         args.max_time = default_max_time(track, laps)
+    ticks = args.max_time * args.control_rate
+    need = run_bytes(ticks, args.control_rate)
+    if need > MAX_RUN_BYTES:
+        print(f"thymio-fsm: error: this run could hold {ticks:,.0f} ticks ({need / 1024 ** 3:.1f} GiB), more than "
+              f"{MAX_RUN_BYTES / 1024 ** 3:.0f} GiB; lower --max-time ({args.max_time:g} s) or --control-rate "
+              f"({args.control_rate:g} Hz)", file=sys.stderr)
+        return EXIT_USAGE
     for warning in check_floor(ctrl.spec, track, robot):
         print(f"thymio-fsm: warning: {warning}", file=sys.stderr)
     bar = None
@@ -115,12 +120,12 @@ def cmd_run(args) -> int:
     finally:
         if bar is not None:
             bar.close()
+    if args.trace:  # the trace first: a plot that fails must not lose it
+        from .traceio import write_trace
+        write_via_temp(args.trace, lambda tmp: write_trace(run.trace, tmp))
     if args.plot:
         from .plot import plot_run
-        plot_run(run, args.plot)
-    if args.trace:
-        from .traceio import write_trace
-        write_trace(run.trace, args.trace)
+        write_via_temp(args.plot, lambda tmp: plot_run(run, tmp))
     if args.json:
         print(json.dumps(run.summary))
         return 0
@@ -155,17 +160,20 @@ def register_run(sub) -> None:
                        "Simulate one robot running MACHINE until --laps laps or --max-time seconds.")
     p.add_argument("machine", metavar="MACHINE")
     add_world_options(p)
-    p.add_argument("--laps", type=positive(int), default=None,
+    p.add_argument("--laps", type=positive(int, 100_000), default=None,
                    help="stop after this many laps (default 10; none on a track that cannot count laps)")
-    p.add_argument("--max-time", type=positive(float), default=None,
+    p.add_argument("--max-time", type=positive(float, 1e7), default=None,
                    help="simulated seconds before giving up (default: 40 s per metre of track a lap, at least "
                         "150 s, plus 300 s; 600 s without laps)")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--seed", type=number(0, 2 ** 63 - 1, integer=True, what="a seed"), default=0,
+                   help="random seed, a whole number >= 0 (default 0)")
     p.add_argument("--start", type=parse_start, default=None, metavar="X,Y,YAW",
                    help="start pose in metres and radians (or e.g. 90deg); write --start=-0.9,0.2,3.14 when x is negative; default: the track's")
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a machine param (repeatable)")
-    p.add_argument("--plot", metavar="PNG", help="draw the trajectory over the track")
-    p.add_argument("--trace", metavar="CSV", help="write every tick: t, true pose, odometry, readings, state, command")
+    p.add_argument("--plot", metavar="PNG", type=output_file(".png", ".svg", ".pdf", what="plot"),
+                   help="draw the trajectory over the track (.png, .svg or .pdf)")
+    p.add_argument("--trace", metavar="CSV", type=output_file(".csv", what="trace"),
+                   help="write every tick: t, true pose, odometry, readings, state, command")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.set_defaults(func=cmd_run)
 
@@ -224,10 +232,8 @@ def cmd_calibrate(args) -> int:
             params["lane_width"] = f"{track.width:g} m"
         text = C.machine_file(args.machine, args.out or "calibrated.yaml", block, params)
     if args.out:
-        tmp = args.out + ".tmp"
-        with open(tmp, "w") as fh:
+        with atomic_write(args.out) as fh:
             fh.write(text)
-        os.replace(tmp, args.out)
         print(f"wrote {args.out}")
     print(text, end="")
     return 0
@@ -244,10 +250,12 @@ def register_calibrate(sub) -> None:
     p.add_argument("--thymio", action="store_true", help="measure on a real Thymio II (tdmclient)")
     p.add_argument("--colours", help="with --thymio: the colour names to measure, like blue,red,floor")
     p.add_argument("--robot", default="thymio2", help="robot profile (default thymio2)")
-    p.add_argument("--samples", type=positive(int), default=200, help="readings a colour (default 200)")
-    p.add_argument("--seed", type=int, default=0, help="random seed for --track (default 0)")
+    p.add_argument("--samples", type=positive(int, 100_000), default=200, help="readings a colour (default 200)")
+    p.add_argument("--seed", type=number(0, 2 ** 63 - 1, integer=True, what="a seed"), default=0,
+                   help="random seed for --track (default 0)")
     p.add_argument("--machine", help="write a machine that extends this one with the measured colours")
-    p.add_argument("--out", help="write the block (or the machine) to this file")
+    p.add_argument("--out", type=output_file(".yaml", ".yml", what="machine file"),
+                   help="write the block (or the machine) to this file")
     p.set_defaults(func=cmd_calibrate)
 
 
@@ -268,7 +276,7 @@ def cmd_track(args) -> int:
     print(f"default start: ({track.start[0]:.3f}, {track.start[1]:.3f}, {math.degrees(track.start[2]):.1f} deg)")
     if args.preview:
         from .plot import plot_track
-        plot_track(track, args.preview)
+        write_via_temp(args.preview, lambda tmp: plot_track(track, tmp))
         print(f"preview: {args.preview}")
     return 0
 
@@ -278,7 +286,8 @@ def register_track(sub) -> None:
                        "Load a track (built-in name or YAML) and print its colours, centre-line, judged "
                        "stretches and default start (docs/tracks.md).")
     p.add_argument("track", metavar="TRACK")
-    p.add_argument("--preview", metavar="PNG", help="draw the track, its judged bands and its start")
+    p.add_argument("--preview", metavar="PNG", type=output_file(".png", ".svg", ".pdf", what="preview"),
+                   help="draw the track, its judged bands and its start")
     p.set_defaults(func=cmd_track)
 
 
@@ -290,49 +299,81 @@ def cmd_stress(args) -> int:
     from . import stress, stress_report
     from .stress_cases import ALL
 
-    os.makedirs(args.out, exist_ok=True)
     raw = os.path.join(args.out, "stress.json")
     if args.replot:  # re-render stress.md and stress.png from the measurements of the last run
-        with open(raw) as fh:
-            saved = json.load(fh)
+        saved = read_stress_json(raw)
         results, wall = saved["results"], saved["wall_s"]
         args.runs, args.laps, args.jobs = saved["runs"], saved["laps"], saved["jobs"]
         args.track = saved.get("track", "square")
     else:
+        os.makedirs(args.out, exist_ok=True)
+        if not os.access(args.out, os.W_OK):
+            raise OSError(13, "folder is not writable", args.out)
         for warning in stress.check_worlds(ALL, args.track):
             print(f"thymio-fsm: warning: {warning}", file=sys.stderr)
         t0 = time.perf_counter()
         results = stress.run_all(args.runs, args.laps, args.jobs, ALL, progress=not args.json and sys.stderr.isatty(),
                                  track=args.track)
         wall = time.perf_counter() - t0
-        with open(raw, "w") as fh:
+        with atomic_write(raw) as fh:
             json.dump({"runs": args.runs, "laps": args.laps, "jobs": args.jobs, "track": args.track, "wall_s": wall,
                        "results": results}, fh)
     table = stress_report.rows(results)
     command = (f"thymio-fsm stress --runs {args.runs} --laps {args.laps} --jobs {args.jobs}"
                + (f" --track {args.track}" if args.track != "square" else "") + f" --out {args.out}")
     machine = f"{platform.machine()} {os.cpu_count()}-core, Python {platform.python_version()}"
-    stress_report.write_md(results, table, os.path.join(args.out, "stress.md"), command, args.runs, args.laps,
-                           wall, machine)
-    stress_report.write_png(results, os.path.join(args.out, "stress.png"))
+    write_via_temp(os.path.join(args.out, "stress.md"), lambda tmp: stress_report.write_md(
+        results, table, tmp, command, args.runs, args.laps, wall, machine))
+    write_via_temp(os.path.join(args.out, "stress.png"), lambda tmp: stress_report.write_png(results, tmp))
     if args.json:
         print(json.dumps(table))
     else:
         print(stress_report.table_text(table, list(results)))
         print(f"\n{wall:.0f} s; wrote {os.path.join(args.out, 'stress.md')} and {os.path.join(args.out, 'stress.png')}")
-    return 0
+    failed = [r["case"] for r in table for p in results if not r[p]["pass"]]
+    return EXIT_CHECK_FAILED if failed else 0
+
+
+def read_stress_json(path: str) -> dict:
+    """The measurements a stress run saved, checked enough to re-render them."""
+    from thymio_fsm.errors import DefinitionError, Location, Problem
+
+    def fail(message):
+        raise DefinitionError([Problem(Location(path, 1, 1), message)])
+    if not os.path.exists(path):
+        fail("no stress.json here: run 'thymio-fsm stress' with this --out first, then --replot re-renders it")
+    try:
+        with open(path, encoding="utf-8") as fh:
+            saved = json.load(fh)
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        fail(f"not the JSON a stress run writes: {exc}")
+    need = {"runs": int, "laps": int, "jobs": int, "wall_s": (int, float), "results": dict}
+    if not isinstance(saved, dict):
+        fail("not the JSON a stress run writes: expected an object")
+    for key, kind in need.items():
+        if not isinstance(saved.get(key), kind):
+            fail(f"key {key!r} is missing or not a {getattr(kind, '__name__', 'number')}: this is not a stress run's "
+                 "stress.json (run 'thymio-fsm stress' again)")
+    from .stress_cases import ALL
+    for profile, cases in saved["results"].items():
+        missing = [c.key for c in ALL if c.key not in cases] if isinstance(cases, dict) else ["all"]
+        if missing:
+            fail(f"profile {profile!r} lacks case {missing[0]!r}: made by another version; run 'thymio-fsm stress' "
+                 "again")
+    return saved
 
 
 def register_stress(sub) -> None:
     p = sub.add_parser("stress", help="reproduce the report's stress tests, and go beyond them", description=
                        "Run every case of the report's stress tests (and ours) over R seeds under two sensor "
                        "profiles; print the table; write DIR/stress.md and DIR/stress.png.")
-    p.add_argument("--runs", type=positive(int), default=20, help="seeds per case (default 20)")
-    p.add_argument("--laps", type=positive(int), default=20, help="laps per run (default 20)")
-    p.add_argument("--jobs", type=positive(int), default=os.cpu_count() or 1, help="worker processes")
+    p.add_argument("--runs", type=positive(int, 10_000), default=20, help="seeds per case (default 20)")
+    p.add_argument("--laps", type=positive(int, 10_000), default=20, help="laps per run (default 20)")
+    p.add_argument("--jobs", type=positive(int, 256), default=os.cpu_count() or 1, help="worker processes")
     p.add_argument("--track", default="square",
                    help="lane track for the square_track cases (default square; the line cases keep their paths)")
-    p.add_argument("--out", default="docs", help="folder for stress.md and stress.png (default docs)")
+    p.add_argument("--out", default="stress", help="folder for stress.json, .md and .png (default ./stress; "
+                                                  "the committed results were made with --out docs)")
     p.add_argument("--json", action="store_true", help="print the rows as JSON")
     p.add_argument("--replot", action="store_true", help="re-render DIR/stress.md and .png from DIR/stress.json")
     p.set_defaults(func=cmd_stress)

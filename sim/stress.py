@@ -3,11 +3,11 @@ from __future__ import annotations
 
 import math
 import os
-from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
 from .stress_cases import ALL, Case, starts_on
+from .workers import pool_map
 
 MACHINES_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "machines")
 # The two sensor profiles stress.md puts side by side (see sim/robots/):
@@ -243,14 +243,14 @@ def run_all(runs: int, laps: int, jobs: int = 1, cases=None, profiles=tuple(PROF
             results[r["profile"]][r["case"]].append(r)
         if bar is not None:
             bar.update(1)
-    if jobs > 1:
-        with ProcessPoolExecutor(jobs) as ex:
-            for out in ex.map(fn, tasks):
-                collect(out)
-    else:
-        for t in tasks:
-            collect(fn(t))
-    if bar is not None:
-        bar.close()
+    try:
+        if jobs > 1:
+            pool_map(fn, tasks, jobs, collect)
+        else:
+            for t in tasks:
+                collect(fn(t))
+    finally:
+        if bar is not None:
+            bar.close()
     return {p: {c.key: measure(c, sorted(results[p][c.key], key=lambda r: r["index"])) for c in cases}
             for p in profiles}

@@ -6,7 +6,7 @@
 from __future__ import annotations
 
 from .controller import Controller
-from .errors import DefinitionError, Location, ObservationError, Problem, ThymioFSMError
+from .errors import DefinitionError, Location, ObservationError, Problem, ThymioFSMError, UsageError
 from .loader import load_spec, loads_spec
 from .runtime import Command, Observation, TraceEntry
 from .spec import MachineSpec
@@ -24,7 +24,7 @@ def _controller(spec: MachineSpec, backend: str, trace: bool):
     if backend == "numpy":
         from .backend_numpy import NumpyController
         return NumpyController(spec, trace=trace)
-    raise ValueError(f"unknown backend {backend!r}; backends are: {', '.join(BACKENDS)}")
+    raise UsageError(f"unknown backend {backend!r}; backends are: {', '.join(BACKENDS)}")
 
 
 def load(path, overrides: dict | None = None, *, backend: str = "transitions", trace: bool = False):
@@ -35,6 +35,8 @@ def load(path, overrides: dict | None = None, *, backend: str = "transitions", t
 def load_batch(path, n: int, overrides: dict | None = None):
     """N controllers of one machine ticked together (numpy backend); overrides may be per-robot arrays."""
     from .backend_numpy import BatchController
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise UsageError(f"load_batch takes the number of robots, a whole number >= 1, got {n!r}")
     return BatchController(load_spec(path), n, overrides)
 
 
@@ -46,4 +48,4 @@ def loads(text: str, path: str = "<string>", overrides: dict | None = None, *,
 
 __all__ = ["load", "load_batch", "loads", "load_spec", "loads_spec", "Controller", "Observation", "Command",
            "TraceEntry", "MachineSpec", "DefinitionError", "ObservationError", "ThymioFSMError",
-           "Problem", "Location", "BACKENDS"]
+           "Problem", "Location", "UsageError", "BACKENDS"]

@@ -9,16 +9,22 @@ import argparse
 import sys
 
 from . import expr as E
-from .errors import DefinitionError, ThymioFSMError
+from .cliargs import EXIT_CHECK_FAILED, EXIT_OK, EXIT_USAGE, number
+from .errors import DefinitionError, ThymioFSMError, UsageError
+
+EXIT_CODES = """exit codes:
+  0  ok
+  1  a check failed: validate found an error, replay found a different decision, a stress claim failed
+  2  usage or input error: a bad option, a file that cannot be read, an invalid machine, track or trace"""
 
 
 def parse_sets(items) -> dict:
-    """``['exit_speed=0.1', 'turn_angle=100 deg']`` -> dict; exits with a message on a malformed item."""
+    """``['exit_speed=0.1', 'turn_angle=100 deg']`` -> dict; a malformed item is a UsageError."""
     out = {}
     for item in items or ():
         name, sep, value = item.partition("=")
         if not sep or not name.strip() or not value.strip():
-            raise SystemExit(f"thymio-fsm: error: --set takes NAME=VALUE (like exit_speed=0.1), got {item!r}")
+            raise UsageError(f"--set takes NAME=VALUE (like exit_speed=0.1), got {item!r}")
         out[name.strip()] = value.strip()
     return out
 
@@ -35,7 +41,7 @@ def cmd_validate(args) -> int:
             spec = _load_spec(path, None)
         except DefinitionError as exc:
             print(str(exc), file=sys.stderr)
-            status = 1
+            status = EXIT_CHECK_FAILED
             continue
         for w in spec.warnings:
             print(str(w), file=sys.stderr)
@@ -95,24 +101,39 @@ def cmd_replay(args) -> int:
     from .replay import describe, replay
     from .traces import read_trace
 
-    ticks = read_trace(args.trace)
+    ticks = read_trace(args.trace, sensors=None)
     ctrl = load(args.machine, parse_sets(args.set))
+    missing = [s for s in ctrl.spec.sensors if s not in ticks[0].ground]
+    if missing:
+        raise DefinitionError([_trace_problem(args.trace, f"the trace has no ground_{missing[0]} column, which machine "
+                                                          f"{ctrl.spec.name!r} reads (sensors "
+                                                          f"{', '.join(ctrl.spec.sensors)})")])
     recorded_spec = load_spec(args.recorded_with) if args.recorded_with else None
     diffs = replay(ctrl, ticks)
     if not diffs:
         print(f"{args.machine}: the same decisions as recorded on all {len(ticks)} ticks")
-        return 0
+        return EXIT_OK
     print(f"{args.machine}: {len(diffs)} of {len(ticks)} ticks decide differently from the recording; "
           f"the first at tick {diffs[0].tick} (t={diffs[0].t:.2f} s)")
-    for d in diffs[:args.limit]:
+    # after the first divergence the recorded motion no longer answers the new decisions (open loop),
+    # so later differences are mostly its consequences: shown only with --all
+    shown = diffs if args.all else diffs[:1]
+    for d in shown[:args.limit]:
         print(describe(d, ctrl.spec, recorded_spec))
-    if len(diffs) > args.limit:
-        print(f"... {len(diffs) - args.limit} more (--limit to see them)")
-    return 1
+    hidden = len(diffs) - min(len(shown), args.limit)
+    if hidden:
+        print(f"... {hidden} more ({'--limit' if args.all else '--all'} to see them)")
+    return EXIT_CHECK_FAILED
+
+
+def _trace_problem(path, message):
+    from .errors import Location, Problem
+    return Problem(Location(path, 1, 1), message)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="thymio-fsm", description="YAML state machines for ground-sensor robots.")
+    parser = argparse.ArgumentParser(prog="thymio-fsm", description="YAML state machines for ground-sensor robots.",
+                                     epilog=EXIT_CODES, formatter_class=argparse.RawDescriptionHelpFormatter)
     from . import __version__
     parser.add_argument("--version", action="version", version=f"thymio-fsm {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
@@ -148,7 +169,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("trace", metavar="TRACE.csv")
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a param (repeatable)")
     p.add_argument("--recorded-with", metavar="FILE", help="the machine that made the recording, to show its guards")
-    p.add_argument("--limit", type=int, default=20, help="differences to print (default 20)")
+    p.add_argument("--all", action="store_true", help="every difference, not just the first (open loop: later "
+                                                      "ones are mostly consequences of the first)")
+    p.add_argument("--limit", type=number(1, 10**6, integer=True), default=20,
+                   help="with --all: differences to print (default 20)")
     p.set_defaults(func=cmd_replay)
 
     _plugins(sub)
@@ -168,23 +192,42 @@ def _plugins(sub) -> None:
 
 
 def main(argv=None) -> int:
+    """Run one command; the exit code follows EXIT_CODES, whatever the command and its input."""
     parser = build_parser()
-    args = parser.parse_args(argv)
     try:
-        return int(args.func(args) or 0)
+        args = parser.parse_args(argv)
+        return int(args.func(args) or EXIT_OK)
+    except SystemExit as exc:  # argparse: usage errors are 2, --help and --version 0
+        return exc.code if isinstance(exc.code, int) else EXIT_USAGE
+    except BrokenPipeError:  # output piped into head or less and closed early: end quietly
+        _quiet_stdout()
+        return EXIT_OK
     except DefinitionError as exc:
         print(str(exc), file=sys.stderr)
-        return 1
-    except (ThymioFSMError, OSError) as exc:
-        print(f"thymio-fsm: error: {exc}", file=sys.stderr)
-        return 1
-    except BrokenPipeError:  # output piped into head or less and closed early
-        import os
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return 0
+        return EXIT_USAGE
+    except (ThymioFSMError, OSError, UnicodeError) as exc:
+        text = f"{exc.filename}: {exc.strerror}" if isinstance(exc, OSError) and exc.filename and exc.strerror \
+            else str(exc)
+        print(f"thymio-fsm: error: {text}", file=sys.stderr)
+        return EXIT_USAGE
+    except MemoryError:
+        print("thymio-fsm: error: out of memory; ask for a smaller run", file=sys.stderr)
+        return EXIT_USAGE
     except KeyboardInterrupt:
         print("thymio-fsm: interrupted", file=sys.stderr)
         return 130
+    except Exception as exc:  # a bug: say so in one line rather than a traceback a user cannot act on
+        print(f"thymio-fsm: internal error: {type(exc).__name__}: {exc} (a bug in thymio-fsm; please report it "
+              "with the command line)", file=sys.stderr)
+        return EXIT_USAGE
+
+
+def _quiet_stdout() -> None:
+    import os
+    try:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    except OSError:
+        pass
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -195,6 +195,11 @@ class BaseController:
         raises DefinitionError and the old machine keeps running, untouched.
         """
         from .loader import load_spec
+        if not isinstance(source, MachineSpec):
+            if source is None or isinstance(source, (int, float, bool, bytes)):
+                from .errors import UsageError
+                raise UsageError(f"reload takes a machine file path or a MachineSpec, got {source!r} "
+                                 f"({type(source).__name__})")
         spec = source if isinstance(source, MachineSpec) else load_spec(source, overrides)
         where = Location(spec.path, 1, 1)
         if spec.sensors != self.spec.sensors:

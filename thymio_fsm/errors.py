@@ -55,6 +55,11 @@ class DefinitionError(ThymioFSMError, ValueError):
         return (type(self), (self.problems,))
 
 
+class UsageError(ThymioFSMError, TypeError, ValueError):
+    """An API function or a command was called with arguments of the wrong kind; the message says
+    what was given and what it takes."""
+
+
 class ObservationError(ThymioFSMError, ValueError):
     """An observation handed to ``Controller.step`` is missing a field or holds an impossible value."""
 

@@ -6,13 +6,15 @@ DefinitionError, so a user fixes a document in one pass.
 from __future__ import annotations
 
 import math
+import numbers
 import os
 import re
+from collections.abc import Mapping
 from dataclasses import replace
 
 from . import derived as D
 from . import expr as E
-from .errors import DefinitionError, Location, Problem, did_you_mean
+from .errors import DefinitionError, Location, Problem, UsageError, did_you_mean
 from .spec import Action, Debounce, MachineSpec, ParamSpec, StateSpec, TransitionSpec
 from .units import UnitError, parse_quantity
 from .validate import validate
@@ -654,14 +656,48 @@ def _with_warnings(spec: MachineSpec, warnings) -> MachineSpec:
     return replace(spec, warnings=tuple(sorted(warnings, key=lambda p: (p.loc.line, p.loc.col))))
 
 
+def check_path(path, what: str = "path") -> str:
+    """A file path as a str, or UsageError saying what was given."""
+    if isinstance(path, bytes) or not isinstance(path, (str, os.PathLike)):
+        raise UsageError(f"{what} must be a file path (str or os.PathLike), got {path!r} ({type(path).__name__})")
+    text = os.fspath(path)
+    if not isinstance(text, str) or not text:
+        raise UsageError(f"{what} must be a non-empty file path, got {path!r}")
+    return text
+
+
+def check_overrides(overrides) -> dict | None:
+    """``{name: value}`` with str names and number or str values, or UsageError with the way out."""
+    if overrides is None:
+        return None
+    if not isinstance(overrides, Mapping):
+        hint = " (parse 'name=value' text with thymio_fsm.cli.parse_sets)" if isinstance(overrides, str) else ""
+        raise UsageError(f"overrides must be a mapping of param names to values, like {{'exit_speed': 0.02}}, "
+                         f"got {overrides!r} ({type(overrides).__name__}){hint}")
+    for name, value in overrides.items():
+        if not isinstance(name, str):
+            raise UsageError(f"override names must be param names (str), got {name!r} ({type(name).__name__})")
+        if not isinstance(value, (numbers.Real, str)):  # a bool is reported at the param, by the loader
+            raise UsageError(f"override {name!r} must be a number or a quantity like '0.02 m/s', got {value!r} "
+                             f"({type(value).__name__})")
+    return dict(overrides)
+
+
 def load_spec(path, overrides: dict | None = None) -> MachineSpec:
     """Read a machine file (and what it extends) into a checked MachineSpec, or raise DefinitionError."""
-    path = os.fspath(path)
+    path = check_path(path, "the machine path")
+    overrides = check_overrides(overrides)
     problems: list[Problem] = []
     return _finish(read_document(path, problems), path, overrides, problems)
 
 
 def loads_spec(text: str, path: str = "<string>", overrides: dict | None = None) -> MachineSpec:
     """Like load_spec, from text; ``extends`` paths are relative to the current directory."""
+    if not isinstance(text, (str, bytes)):
+        raise UsageError(f"loads_spec takes the YAML text (str), got {type(text).__name__}; to read a file, use "
+                         "load_spec(path)")
+    if not isinstance(path, str):
+        raise UsageError(f"path (the name used in messages) must be a str, got {path!r}")
+    overrides = check_overrides(overrides)
     problems: list[Problem] = []
     return _finish(read_text(text, path, problems), path, overrides, problems)

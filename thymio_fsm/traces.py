@@ -27,35 +27,68 @@ class RecordedTick:
     w: float
 
 
-def read_trace(path: str) -> list[RecordedTick]:
-    """Read a trace CSV; a malformed file is a DefinitionError naming the row and column."""
+
+
+def read_trace(path: str, sensors=None) -> list[RecordedTick]:
+    """Read a trace CSV; a malformed file is a DefinitionError naming the row and column.
+
+    Checked: UTF-8 text, the required columns and at least one ground_<sensor>, a number in every
+    numeric field (finite), readings in 0..1023, time that never goes backwards, and at least one row.
+    """
+    def fail(line, col, message):
+        raise DefinitionError([Problem(Location(path, line, col), message)])
+
     out = []
-    with open(path, newline="") as fh:
+    try:
+        fh = open(path, newline="", encoding="utf-8")
+    except OSError as exc:
+        fail(1, 1, f"cannot read trace: {exc.strerror or exc}")
+    with fh:
         reader = csv.reader(fh)
+        line = 1
         try:
-            head = next(reader)
-        except StopIteration:
-            raise DefinitionError([Problem(Location(path, 1, 1), "empty trace: expected a header row")]) from None
-        missing = [c for c in REQUIRED if c not in head]
-        if missing:
-            raise DefinitionError([Problem(Location(path, 1, 1), f"trace header lacks {', '.join(missing)}; "
-                                                                 f"expected columns {', '.join(REQUIRED)} and ground_*")])
-        col = {h: i for i, h in enumerate(head)}
-        sensors = [h[len("ground_"):] for h in head if h.startswith("ground_")]
-        for line, row in enumerate(reader, start=2):
-            if len(out) >= MAX_ROWS:
-                break
-            if len(row) != len(head):
-                raise DefinitionError([Problem(Location(path, line, 1), f"{len(row)} fields, expected {len(head)}")])
             try:
-                nums = {k: float(row[col[k]]) for k in ("t", "odom_x", "odom_y", "odom_yaw", "v", "w")}
-                ground = {s: float(row[col[f"ground_{s}"]]) for s in sensors}
-            except ValueError as exc:
-                raise DefinitionError([Problem(Location(path, line, 1), f"not a number: {exc}")]) from None
-            if not all(math.isfinite(v) for v in nums.values()):
-                raise DefinitionError([Problem(Location(path, line, 1), "non-finite value")])
-            out.append(RecordedTick(nums["t"], (nums["odom_x"], nums["odom_y"], nums["odom_yaw"]), ground,
-                                    row[col["state"]], row[col["fired"]] or None, nums["v"], nums["w"]))
+                head = next(reader)
+            except StopIteration:
+                fail(1, 1, "empty trace: expected a header row like t,odom_x,odom_y,odom_yaw,ground_left,...")
+            missing = [c for c in REQUIRED if c not in head]
+            ground = [h for h in head if h.startswith("ground_")]
+            if missing or not ground:
+                what = ", ".join(missing + ([] if ground else ["a ground_<sensor> column"]))
+                fail(1, 1, f"trace header lacks {what}; expected columns {', '.join(REQUIRED)} and ground_*")
+            col = {h: i for i, h in enumerate(head)}
+            names = [h[len("ground_"):] for h in ground]
+            last_t = -math.inf
+            for line, row in enumerate(reader, start=2):
+                if len(out) >= MAX_ROWS:
+                    break
+                if len(row) != len(head):
+                    fail(line, 1, f"{len(row)} fields, expected {len(head)} (as the header has)")
+                nums = {}
+                for key in ("t", "odom_x", "odom_y", "odom_yaw", "v", "w", *ground):
+                    cell = row[col[key]]
+                    try:
+                        nums[key] = float(cell)
+                    except ValueError:
+                        fail(line, col[key] + 1, f"column {key}: expected a number, got {cell[:40]!r}")
+                    if not math.isfinite(nums[key]):
+                        fail(line, col[key] + 1, f"column {key}: expected a finite number, got {cell[:40]!r}")
+                for key in ground:
+                    if not 0 <= nums[key] <= 1023:
+                        fail(line, col[key] + 1, f"column {key}: a reading is 0..1023, got {row[col[key]][:40]!r}")
+                if nums["t"] < last_t:
+                    fail(line, col["t"] + 1, f"time goes backwards: t={nums['t']:g} after t={last_t:g}; rows must "
+                                             "be in time order")
+                last_t = nums["t"]
+                out.append(RecordedTick(nums["t"], (nums["odom_x"], nums["odom_y"], nums["odom_yaw"]),
+                                        {s: nums[f"ground_{s}"] for s in names}, row[col["state"]],
+                                        row[col["fired"]] or None, nums["v"], nums["w"]))
+        except UnicodeDecodeError as exc:
+            fail(line + 1, 1, f"not UTF-8 text (byte {exc.start} of a line): a trace is a CSV text file")
+        except csv.Error as exc:
+            fail(reader.line_num, 1, f"not a readable CSV here: {exc}")
+    if not out:
+        fail(1, 1, "the trace has a header but no rows: there is nothing to replay")
     return out
 
 

@@ -1,0 +1,60 @@
+"""Worker processes that always end with their run: on success, failure, Ctrl-C, SIGTERM or SIGKILL.
+
+A stress (or sweep) run fans its batches out to worker processes. If the run fails or is
+interrupted, its workers are terminated before the error goes on; if the run's process is killed
+outright, each worker notices within half a second that its parent is gone and exits.
+"""
+from __future__ import annotations
+
+import os
+import signal
+import threading
+import time
+from concurrent.futures import ProcessPoolExecutor
+
+PARENT_CHECK_S = 0.5
+
+
+def _watch_parent(parent: int) -> None:
+    def watch():
+        while True:
+            time.sleep(PARENT_CHECK_S)
+            if os.getppid() != parent:  # re-parented: the run that started us is gone
+                os._exit(1)
+    threading.Thread(target=watch, daemon=True, name="watch-parent").start()
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the run, which ends the workers
+
+
+def _terminate(ex: ProcessPoolExecutor) -> None:
+    procs = list((getattr(ex, "_processes", None) or {}).values())
+    ex.shutdown(wait=False, cancel_futures=True)
+    for p in procs:
+        if p.is_alive():
+            p.terminate()
+    for p in procs:
+        p.join(2.0)
+        if p.is_alive():
+            p.kill()
+
+
+def pool_map(fn, tasks, jobs: int, on_result, chunksize: int = 1) -> None:
+    """``on_result(fn(task))`` for every task, in order, over ``jobs`` processes."""
+    ex = ProcessPoolExecutor(jobs, initializer=_watch_parent, initargs=(os.getpid(),))
+    previous = signal.getsignal(signal.SIGTERM)
+
+    def on_term(signum, frame):
+        raise SystemExit(128 + signum)
+    in_main = threading.current_thread() is threading.main_thread()
+    if in_main:
+        signal.signal(signal.SIGTERM, on_term)
+    try:
+        for out in ex.map(fn, tasks, chunksize=chunksize):
+            on_result(out)
+    except BaseException:
+        _terminate(ex)
+        raise
+    else:
+        ex.shutdown()
+    finally:
+        if in_main:
+            signal.signal(signal.SIGTERM, previous)
