@@ -1,6 +1,6 @@
 """Speed of the controller and the simulator, beside hand-written baselines, in one run.
 
-    python benchmarks/bench.py            # prints the table and writes docs/benchmarks.md
+    python benchmarks/bench.py --out docs/benchmarks.md   # prints the table and writes it
     python benchmarks/bench.py --quick    # fewer ticks, for a smoke run
 
 Every figure is a ratio against a baseline timed in the same process, minutes apart at most:
@@ -221,7 +221,8 @@ def machine_facts() -> str:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="20,000 ticks instead of 200,000")
-    ap.add_argument("--out", default=os.path.join(ROOT, "docs", "benchmarks.md"))
+    ap.add_argument("--out", default="benchmarks.md",
+                    help="where to write the table (default ./benchmarks.md; docs/benchmarks.md was made with --out)")
     args = ap.parse_args(argv)
     n = 20_000 if args.quick else 200_000
     repeats = 3 if args.quick else 5

@@ -1,6 +1,6 @@
 """Where square_track and lost_robot recover: start poses swept over the track and the floor near it.
 
-    python benchmarks/recovery_envelope.py [--starts 2000] [--track square] [--out docs/recovery.md]
+    python benchmarks/recovery_envelope.py --starts 2000 --out docs/recovery.md [--track square]
 
 "Recovers" is the property of tests/test_prop_sim.py: the robot's centre back on the track within
 60 s, and never more than 10 s with both sensors on the floor after that. Starts are drawn from a
@@ -41,7 +41,8 @@ def main(argv=None):
     ap.add_argument("--starts", type=int, default=2000)
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--track", default="square", help="any track (default square)")
-    ap.add_argument("--out", default=os.path.join(ROOT, "docs", "recovery.md"))
+    ap.add_argument("--out", default="recovery.md",
+                    help="where to write the table (default ./recovery.md; docs/recovery.md was made with --out)")
     args = ap.parse_args(argv)
     from sim.places import sample_starts
     from sim.track import load_track

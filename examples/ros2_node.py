@@ -23,7 +23,8 @@ from sensor_msgs.msg import Range
 from std_msgs.msg import Int16
 
 import thymio_fsm
-from thymio_fsm import DefinitionError, Observation, ObservationError
+from thymio_fsm import DefinitionError
+from thymio_fsm.adapters.ros2 import Ros2Logic
 
 
 def yaw_of(q) -> float:
@@ -31,48 +32,43 @@ def yaw_of(q) -> float:
 
 
 class FsmNode(Node):
+    """rclpy wiring around thymio_fsm.adapters.ros2.Ros2Logic, which holds everything testable:
+    the watchdog (zero cmd_vel when ground or odometry go stale for 3 periods), saturation that
+    keeps the curvature, and the stop on a bad observation."""
+
     def __init__(self, machine: str):
         super().__init__("thymio_fsm")
         self.declare_parameter("rate", 10.0)
         self.declare_parameter("ground_type", "range")  # or "int16"
         self.declare_parameter("ground_min", 0.0)  # Range.range that means a reading of 0
         self.declare_parameter("ground_max", 1.0)  # Range.range that means a reading of 1023
-        self.ctrl = thymio_fsm.load(machine)
-        self.readings: dict[str, float] = {}
-        self.pose = None
+        self.declare_parameter("stale_periods", 3)
+        rate = self.get_parameter("rate").value
+        self.logic = Ros2Logic(thymio_fsm.load(machine), 1.0 / rate, self.get_parameter("ground_min").value,
+                               self.get_parameter("ground_max").value, self.get_parameter("stale_periods").value,
+                               log=lambda m: self.get_logger().warning(m))
         kind = self.get_parameter("ground_type").value
-        for name in self.ctrl.spec.sensors:
+        for name in self.logic.ctrl.spec.sensors:
             if kind == "int16":
-                self.create_subscription(Int16, f"ground/{name}", lambda m, n=name: self._raw(n, m.data), 10)
+                self.create_subscription(Int16, f"ground/{name}",
+                                         lambda m, n=name: self.logic.on_raw(n, m.data, self.now()), 10)
             else:
-                self.create_subscription(Range, f"ground/{name}", lambda m, n=name: self._range(n, m.range), 10)
+                self.create_subscription(Range, f"ground/{name}",
+                                         lambda m, n=name: self.logic.on_range(n, m.range, self.now()), 10)
         self.create_subscription(Odometry, "odom", self._odom, 10)
         self.cmd = self.create_publisher(Twist, "cmd_vel", 10)
-        self.create_timer(1.0 / self.get_parameter("rate").value, self._tick)
+        self.create_timer(1.0 / rate, self._tick)
 
-    def _raw(self, name, value):
-        self.readings[name] = float(value)
-
-    def _range(self, name, value):
-        lo, hi = self.get_parameter("ground_min").value, self.get_parameter("ground_max").value
-        self.readings[name] = min(1023.0, max(0.0, 1023.0 * (value - lo) / (hi - lo)))
+    def now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
 
     def _odom(self, msg):
         p = msg.pose.pose
-        self.pose = (p.position.x, p.position.y, yaw_of(p.orientation))
+        self.logic.on_odom(p.position.x, p.position.y, yaw_of(p.orientation), self.now())
 
     def _tick(self):
-        if self.pose is None or len(self.readings) < len(self.ctrl.spec.sensors):
-            return  # nothing to decide on yet; the robot stays as it is (stopped at start)
-        t = self.get_clock().now().nanoseconds * 1e-9
-        try:
-            cmd = self.ctrl.step(Observation(t, dict(self.readings), self.pose))
-        except ObservationError as exc:
-            self.get_logger().error(str(exc))
-            self.stop()
-            return
         out = Twist()
-        out.linear.x, out.angular.z = cmd.v, cmd.w
+        out.linear.x, out.angular.z = self.logic.tick(self.now())
         self.cmd.publish(out)
 
     def stop(self):

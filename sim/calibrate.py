@@ -104,8 +104,8 @@ def from_trace(path: str, track=None, robot=None) -> dict:
         raise DefinitionError([Problem(Location(path, line, 1), msg)])
     try:
         fh = open(path, newline="", encoding="utf-8")
-    except OSError as exc:
-        raise DefinitionError([Problem(Location(path, 1, 1), f"cannot read trace: {exc.strerror or exc}")]) from None
+    except (OSError, ValueError) as exc:
+        raise DefinitionError([Problem(Location(path, 1, 1), f"cannot read trace: {getattr(exc, 'strerror', None) or exc}")]) from None
     with fh:
         reader = csv.reader(fh)
         try:

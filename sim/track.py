@@ -99,9 +99,10 @@ def load_track(name_or_path: str) -> Track:
             kind_node = root.get("kind")
             kind = kind_node.value if isinstance(kind_node, YScalar) else None
             if kind not in KINDS:
+                got = f"got {describe(kind_node)}; " + did_you_mean(str(kind), KINDS, "kinds") \
+                    if kind_node is not None else "but this file has no 'kind:' (is it a machine, not a track?)"
                 reader.err(kind_node.loc if kind_node is not None else root.loc,
-                           f"a track needs 'kind:' one of {', '.join(KINDS)}, got {describe(kind_node)}; "
-                           + did_you_mean(str(kind), KINDS, "kinds"))
+                           f"a track needs 'kind:' one of {', '.join(KINDS)}, {got}")
             else:
                 track = KINDS[kind].build(reader)
     errors = [p for p in problems if p.severity == "error"]

@@ -57,9 +57,12 @@ class _Ns:
 
 
 class FakeNode:
-    """The part of tdmclient's node the adapter uses: node.v.<...>, wait_for_variables, flush."""
+    """The part of tdmclient's node the adapter uses: node.v.<...>, wait_for_variables, flush, and the
+    variables-changed events that say the robot's data is fresh (``stream()``, once a period, until
+    ``silent_from`` periods have passed)."""
 
-    def __init__(self, ground=(862, 862), speed=300, fail_after=None, fail_read=False):
+    def __init__(self, ground=(862, 862), speed=300, fail_after=None, fail_read=False, silent_from=None,
+                 back_at=None):
         self.v = _Ns()
         self.v.prox = _Ns()
         self.v.prox.ground = _Ns()
@@ -74,9 +77,26 @@ class FakeNode:
         self.watched = None
         self.fail_after = fail_after
         self.fail_read = fail_read
+        self.listeners = []
+        self.periods = 0
+        self.silent_from, self.back_at = silent_from, back_at
+
+    def add_variables_changed_listener(self, fn):
+        self.listeners.append(fn)
+
+    def stream(self):
+        """One period of the robot's event stream: fresh readings and wheel speeds, unless silent."""
+        self.periods += 1
+        silent = self.silent_from is not None and self.periods >= self.silent_from and \
+            (self.back_at is None or self.periods < self.back_at)
+        if not silent:
+            for fn in self.listeners:
+                fn(self, {"prox.ground.delta": list(self.v.prox.ground.delta),
+                          "motor.left.speed": self.v.motor.left.speed, "motor.right.speed": self.v.motor.right.speed})
 
     async def wait_for_variables(self, names):
         self.watched = set(names)
+        self.stream()
 
     def flush(self):
         if self.fail_after is not None and len(self.flushed) >= self.fail_after:
@@ -86,14 +106,17 @@ class FakeNode:
 
 
 class FakeClient:
-    def __init__(self, interrupt_after=None):
+    def __init__(self, interrupt_after=None, node=None):
         self.sleeps = 0
         self.interrupt_after = interrupt_after
+        self.node = node
 
     async def sleep(self, dt):
         self.sleeps += 1
         if self.interrupt_after is not None and self.sleeps >= self.interrupt_after:
             raise KeyboardInterrupt
+        if self.node is not None:
+            self.node.stream()
 
 
 def clock():
@@ -108,7 +131,7 @@ def clock():
 def test_thymio_loop_reads_drives_and_stops_at_the_end():
     node = FakeNode()
     link = thymio.ThymioLink(thymio_fsm.load(SQUARE), clock=clock())
-    asyncio.run(link.run(FakeClient(), node, max_ticks=5))
+    asyncio.run(link.run(FakeClient(node=node), node, max_ticks=5))
     assert node.watched == set(thymio.VARIABLES)
     assert node.flushed[:5] == [(301, 301)] * 5, "forward on blue at the cruise speed"
     assert node.flushed[-1] == (0, 0), "stopped at the end"
@@ -118,7 +141,7 @@ def test_thymio_loop_reads_drives_and_stops_at_the_end():
 @pytest.mark.parametrize("how", ["ctrl-c", "exception", "lost-connection"])
 def test_thymio_loop_stops_the_motors_on_every_way_out(how):
     node = FakeNode(fail_after=2 if how == "lost-connection" else None)
-    client = FakeClient(interrupt_after=3 if how == "ctrl-c" else None)
+    client = FakeClient(interrupt_after=3 if how == "ctrl-c" else None, node=node)
     ctrl = thymio_fsm.load(SQUARE)
     if how == "exception":
         node.v.prox.ground.delta = [862, float("nan")]  # a broken reading: ObservationError

@@ -24,7 +24,7 @@ def _controller(spec: MachineSpec, backend: str, trace: bool):
     if backend == "numpy":
         from .backend_numpy import NumpyController
         return NumpyController(spec, trace=trace)
-    raise UsageError(f"unknown backend {backend!r}; backends are: {', '.join(BACKENDS)}")
+    raise UsageError(f"unknown backend: got {backend!r}; backends are: {', '.join(BACKENDS)}")
 
 
 def load(path, overrides: dict | None = None, *, backend: str = "transitions", trace: bool = False):

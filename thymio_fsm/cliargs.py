@@ -43,7 +43,7 @@ def number(low: float | None = None, high: float | None = None, *, integer: bool
 def output_file(*suffixes: str, what: str = "file"):
     """An argparse type: a path to write later, checked now: its suffix and that its folder exists."""
     def parse(text: str):
-        if not text or text.endswith(os.sep):
+        if not text or text.endswith(os.sep) or "\x00" in text:
             raise argparse.ArgumentTypeError(f"expected a {what} path, got {text!r}")
         ext = os.path.splitext(text)[1].lower()
         if suffixes and ext not in suffixes:

@@ -37,16 +37,24 @@ TRANSITION_KEYS = ("to", "when", "for", "do", "description")
 ALWAYS_KEYS = TRANSITION_KEYS + ("except",)
 
 
-def read_document(path: str, problems: list[Problem], _chain: tuple = ()) -> YMap | None:
-    """Read ``path`` and everything it ``extends``, merged into one located tree."""
+def read_document(path: str, problems: list[Problem], _chain: tuple = (), _by: Location | None = None,
+                  _top: Location | None = None) -> YMap | None:
+    """Read ``path`` and everything it ``extends``, merged into one located tree.
+
+    ``_by`` is the ``extends:`` that asked for this file, ``_top`` the one in the file that was
+    given: a cycle is reported where it closes, a chain too deep in the given file, the one to
+    change, never in a base it names.
+    """
     origin = Location(path, 1, 1)
     real = os.path.realpath(path)
     if real in _chain:
-        problems.append(Problem(origin, "'extends' forms a cycle: "
+        problems.append(Problem(_by or origin, "'extends' forms a cycle: "
                                 + " -> ".join(os.path.basename(p) for p in (*_chain, real))))
         return None
     if len(_chain) >= MAX_EXTENDS_DEPTH:
-        problems.append(Problem(origin, f"'extends' chains deeper than {MAX_EXTENDS_DEPTH} files"))
+        problems.append(Problem(_top or _by or origin, f"'extends' chains deeper than {MAX_EXTENDS_DEPTH} files ("
+                                               + " -> ".join(os.path.basename(p) for p in (*_chain, real))
+                                               + "); extend a file nearer the base"))
         return None
     try:
         with open(path, "rb") as fh:
@@ -54,14 +62,14 @@ def read_document(path: str, problems: list[Problem], _chain: tuple = ()) -> YMa
     except OSError as exc:
         problems.append(Problem(origin, f"cannot read machine file: {exc.strerror or exc}"))
         return None
-    return _resolve_extends(read_yaml(data, path, problems), path, problems, (*_chain, real))
+    return _resolve_extends(read_yaml(data, path, problems), path, problems, (*_chain, real), _top)
 
 
 def read_text(text: str, path: str, problems: list[Problem]) -> YMap | None:
     return _resolve_extends(read_yaml(text, path, problems), path, problems, ())
 
 
-def _resolve_extends(root, path, problems, chain):
+def _resolve_extends(root, path, problems, chain, top=None):
     if root is None:
         return None
     if not isinstance(root, YMap):
@@ -84,7 +92,7 @@ def _resolve_extends(root, path, problems, chain):
                                 + did_you_mean(os.path.basename(ext.value), near, "machines there")))
         return None
     before = len(problems)
-    base = read_document(base_path, problems, chain)
+    base = read_document(base_path, problems, chain, ext.loc, top or ext.loc)
     if base is None or len(problems) > before and any(p.severity == "error" for p in problems[before:]):
         if base is None and len(problems) == before:  # pragma: no cover - defensive
             problems.append(Problem(ext.loc, f"cannot use {ext.value!r} as a base"))
@@ -663,6 +671,8 @@ def check_path(path, what: str = "path") -> str:
     text = os.fspath(path)
     if not isinstance(text, str) or not text:
         raise UsageError(f"{what} must be a non-empty file path, got {path!r}")
+    if "\x00" in text:
+        raise UsageError(f"{what} holds a NUL character, which no file name can: got {text!r}")
     return text
 
 

@@ -41,8 +41,8 @@ def read_trace(path: str, sensors=None) -> list[RecordedTick]:
     out = []
     try:
         fh = open(path, newline="", encoding="utf-8")
-    except OSError as exc:
-        fail(1, 1, f"cannot read trace: {exc.strerror or exc}")
+    except (OSError, ValueError) as exc:  # ValueError: a NUL in the path
+        fail(1, 1, f"cannot read trace: {getattr(exc, 'strerror', None) or exc}")
     with fh:
         reader = csv.reader(fh)
         line = 1

@@ -56,4 +56,72 @@ def validate(spec: MachineSpec) -> list[Problem]:
                                    f"{earlier.label} (line {earlier.loc.line}) is checked first and holds "
                                    "whenever this one does", "warning"))
                     break
+        if st.terminal and st.transitions:
+            problems.append(Problem(st.loc, f"state {name!r} is marked 'terminal: true' but has transitions: a "
+                                            "terminal state is one the machine stops in; drop 'terminal' or its "
+                                            "transitions", "warning"))
+    problems.extend(_traps(spec))
+    return problems
+
+
+def _traps(spec: MachineSpec) -> list[Problem]:
+    """Sets of states that can never be left: strongly connected, no transition out, none terminal.
+
+    A robot behaviour runs for ever, so its main loop is such a set by design (square_track's
+    lanes and corners): the largest one is taken as the main loop and not warned about. Every
+    other closed set is a trap the robot can fall into and never leave (a <-> b beside the main
+    loop). A single state with no way out is the dead-end warning above.
+    """
+    graph = {s: {tr.dest for tr in spec.transitions_from(s)} for s in spec.states}
+    index, low, stack, on_stack, out = {}, {}, [], set(), []
+    counter = [0]
+
+    def strongconnect(v):  # Tarjan's algorithm, iterative over each node's successors
+        work = [(v, iter(sorted(graph[v])))]
+        index[v] = low[v] = counter[0]
+        counter[0] += 1
+        stack.append(v)
+        on_stack.add(v)
+        while work:
+            node, it = work[-1]
+            for w in it:
+                if w not in index:
+                    index[w] = low[w] = counter[0]
+                    counter[0] += 1
+                    stack.append(w)
+                    on_stack.add(w)
+                    work.append((w, iter(sorted(graph[w]))))
+                    break
+                if w in on_stack:
+                    low[node] = min(low[node], index[w])
+            else:
+                work.pop()
+                if work:
+                    low[work[-1][0]] = min(low[work[-1][0]], low[node])
+                if low[node] == index[node]:
+                    comp = []
+                    while True:
+                        w = stack.pop()
+                        on_stack.discard(w)
+                        comp.append(w)
+                        if w == node:
+                            break
+                    out.append(comp)
+
+    for v in spec.states:
+        if v not in index:
+            strongconnect(v)
+    problems = []
+    order = list(spec.states)
+    closed = [c for c in out if len(c) >= 2 and all(graph[s] <= set(c) for s in c)]
+    main = max(closed, key=lambda c: (len(c), -min(order.index(s) for s in c)), default=None)
+    for comp in closed:
+        if comp is not main and not any(spec.states[s].terminal for s in comp):
+            names = sorted(comp, key=order.index)
+            first = spec.states[names[0]]
+            problems.append(Problem(first.loc, f"states {', '.join(repr(n) for n in names)} can never be left: "
+                                               "every transition from them leads back among them, away from the "
+                                               f"machine's main loop ({', '.join(sorted(main, key=order.index)[:3])}"
+                                               "...); add a way out, or mark one 'terminal: true' if the machine "
+                                               "is meant to stay", "warning"))
     return problems

@@ -14,12 +14,15 @@ velocities. The simulation is stepped in lock-step with the controller; both whe
 from __future__ import annotations
 
 import math
+import time
 
 from ..runtime import Observation
 from .odometry import Odometry
+from .safety import STALE_PERIODS, Watchdog, saturate
 
 WHEEL_RADIUS = 0.022  # m (ros-aseba URDF)
 WHEEL_BASE = 0.094  # m
+MAX_WHEEL_SPEED = 0.166  # m/s, the Thymio's: a faster command slows both wheels by one factor
 
 
 def vision_intensity(sim, handle) -> float:
@@ -43,7 +46,9 @@ def mps_to_joint_speed(v: float, wheel_radius: float = WHEEL_RADIUS) -> float:
 
 class CoppeliaLink:
     def __init__(self, ctrl, sim, *, left_motor, right_motor, ground_sensors, wheel_radius: float = WHEEL_RADIUS,
-                 wheel_base: float = WHEEL_BASE, read_ground=None, steps_per_tick: int = 1):
+                 wheel_base: float = WHEEL_BASE, read_ground=None, steps_per_tick: int = 1,
+                 max_wheel_speed: float = MAX_WHEEL_SPEED, period: float = 0.1, stale_periods: int = STALE_PERIODS,
+                 say=None):
         if len(ground_sensors) != len(ctrl.spec.sensors):
             raise ValueError(f"machine reads {len(ctrl.spec.sensors)} ground sensors, {len(ground_sensors)} given")
         self.ctrl, self.sim = ctrl, sim
@@ -53,6 +58,10 @@ class CoppeliaLink:
         self.steps_per_tick = steps_per_tick
         self.odometry = Odometry(wheel_base)
         self.ticks = 0
+        self.max_wheel_speed = max_wheel_speed
+        # simulation time that does not move on means nothing fresh is coming (a paused or lost simulator)
+        self.watchdog = Watchdog(period, ("simulation",), stale_periods, on_stale=say, on_fresh=say)
+        self._wall = time.monotonic
 
     def _set(self, left: float, right: float) -> None:
         self.sim.setJointTargetVelocity(self.left_motor, mps_to_joint_speed(left, self.wheel_radius))
@@ -69,17 +78,28 @@ class CoppeliaLink:
         sim = self.sim
         try:
             last = sim.getSimulationTime()
+            seen = None
             while True:
                 now = sim.getSimulationTime()
                 if (seconds is not None and now >= seconds) or (max_ticks is not None and self.ticks >= max_ticks):
                     break
+                wall = self._wall()
+                if seen is None or now > seen:
+                    self.watchdog.fresh("simulation", wall)
+                    seen = now
+                if self.watchdog.stale(wall) is not None:
+                    self._set(0.0, 0.0)
+                    self.ticks += 1
+                    for _ in range(self.steps_per_tick):
+                        client.step()
+                    continue
                 left = joint_speed_to_mps(sim.getJointVelocity(self.left_motor), self.wheel_radius)
                 right = joint_speed_to_mps(sim.getJointVelocity(self.right_motor), self.wheel_radius)
                 pose = self.odometry.update(left, right, now - last)
                 last = now
                 ground = [self.read_ground(h) for h in self.ground_sensors]
                 cmd = self.ctrl.step(Observation(now, ground, pose))
-                self._set(*cmd.wheel_speeds(self.wheel_base))
+                self._set(*saturate(*cmd.wheel_speeds(self.wheel_base), self.max_wheel_speed))
                 self.ticks += 1
                 for _ in range(self.steps_per_tick):
                     client.step()

@@ -15,6 +15,7 @@ import time
 
 from ..runtime import Command, Observation
 from .odometry import Odometry
+from .safety import STALE_PERIODS, Watchdog, saturate
 
 SPEED_PER_UNIT = 0.000332  # m/s per motor unit: 500 -> 16.6 cm/s (THYMIO.md; calibrate on the robot)
 WHEEL_BASE = 0.094  # m
@@ -34,17 +35,19 @@ def mps_to_target(speed: float, scale: float = SPEED_PER_UNIT, limit: int = TARG
     return int(max(-limit, min(limit, round(speed / scale))))
 
 
-def targets(cmd: Command, wheel_base: float = WHEEL_BASE, scale: float = SPEED_PER_UNIT) -> tuple[int, int]:
-    """(left, right) motor targets for a controller command."""
-    left, right = cmd.wheel_speeds(wheel_base)
-    return mps_to_target(left, scale), mps_to_target(right, scale)
+def targets(cmd: Command, wheel_base: float = WHEEL_BASE, scale: float = SPEED_PER_UNIT,
+            limit: int = TARGET_LIMIT) -> tuple[int, int]:
+    """(left, right) motor targets for a controller command; a wheel past the limit slows both
+    by the same factor, keeping the curvature (thymio_fsm/adapters/safety.py)."""
+    left, right = saturate(*cmd.wheel_speeds(wheel_base), limit * scale)
+    return mps_to_target(left, scale, limit), mps_to_target(right, scale, limit)
 
 
 class ThymioLink:
     """One control loop between a controller and a tdmclient node (or anything with its interface)."""
 
     def __init__(self, ctrl, *, period: float = 0.1, wheel_base: float = WHEEL_BASE, scale: float = SPEED_PER_UNIT,
-                 ground: str = "delta", clock=time.monotonic):
+                 ground: str = "delta", clock=time.monotonic, stale_periods: int = STALE_PERIODS, say=None):
         if ground not in ("delta", "reflected"):
             raise ValueError("ground must be 'delta' or 'reflected'")
         self.ctrl, self.period, self.wheel_base, self.scale = ctrl, period, wheel_base, scale
@@ -52,6 +55,15 @@ class ThymioLink:
         self.odometry = Odometry(wheel_base)
         self.clock = clock
         self.ticks = 0
+        # the node's variables-changed events say when readings and wheel speeds are fresh
+        self.watchdog = Watchdog(period, ("ground", "odometry"), stale_periods, on_stale=say, on_fresh=say)
+        self._arrived: set = set()  # what came in since the last tick: fresh as of that tick
+
+    def _on_variables(self, node, variables) -> None:
+        if self.ground_var in variables:
+            self._arrived.add("ground")
+        if "motor.left.speed" in variables or "motor.right.speed" in variables:
+            self._arrived.add("odometry")
 
     def _read(self, node):
         g = list(getattr(node.v.prox.ground, self.ground_var.rsplit(".", 1)[1]))
@@ -75,6 +87,7 @@ class ThymioLink:
     async def run(self, client, node, max_ticks: int | None = None) -> None:
         """The loop; returns after max_ticks, or raises. The motors are stopped in every case."""
         try:
+            node.add_variables_changed_listener(self._on_variables)
             await node.wait_for_variables({self.ground_var, "motor.left.speed", "motor.right.speed"})
             t0 = last = self.clock()
             while max_ticks is None or self.ticks < max_ticks:
@@ -82,8 +95,14 @@ class ThymioLink:
                 ground, left, right = self._read(node)
                 pose = self.odometry.update(left, right, now - last)
                 last = now
-                cmd = self.ctrl.step(Observation(now - t0, ground, pose))
-                self._write(node, *targets(cmd, self.wheel_base, self.scale))
+                for name in self._arrived:
+                    self.watchdog.fresh(name, now)
+                self._arrived.clear()
+                if self.watchdog.stale(now) is not None:
+                    self._write(node, 0, 0)  # stale data: never drive on it
+                else:
+                    cmd = self.ctrl.step(Observation(now - t0, ground, pose))
+                    self._write(node, *targets(cmd, self.wheel_base, self.scale))
                 self.ticks += 1
                 await client.sleep(self.period)
         finally:
@@ -115,8 +134,8 @@ def calibrate_on_robot(colours, samples: int, ask) -> dict:  # pragma: no cover 
     try:
         from tdmclient import ClientAsync
     except ImportError:
-        raise SystemExit("thymio-fsm: error: calibrating a Thymio needs tdmclient: pip install 'thymio_fsm[thymio]'") \
-            from None
+        from ..errors import ThymioFSMError
+        raise ThymioFSMError("calibrating a Thymio needs tdmclient: pip install 'thymio_fsm[thymio]'") from None
     result = {}
     with ClientAsync() as client:
         async def program():
@@ -128,12 +147,12 @@ def calibrate_on_robot(colours, samples: int, ask) -> dict:  # pragma: no cover 
 
 def run_on_robot(ctrl, period: float = 0.1, **link_options) -> None:  # pragma: no cover - needs a robot
     """Connect to the Thymio Device Manager, lock the first robot, run until Ctrl-C."""
+    link = ThymioLink(ctrl, period=period, **link_options)  # arguments checked before tdmclient is imported
     try:
         from tdmclient import ClientAsync
     except ImportError:
-        raise SystemExit("thymio-fsm: error: the Thymio adapter needs tdmclient: pip install 'thymio_fsm[thymio]'") \
-            from None
-    link = ThymioLink(ctrl, period=period, **link_options)
+        from ..errors import ThymioFSMError
+        raise ThymioFSMError("the Thymio adapter needs tdmclient: pip install 'thymio_fsm[thymio]'") from None
     with ClientAsync() as client:
         async def program():
             with await client.lock() as node:
@@ -145,20 +164,29 @@ def run_on_robot(ctrl, period: float = 0.1, **link_options) -> None:  # pragma: 
 
 
 def register(sub) -> None:
+    from ..cliargs import number
     p = sub.add_parser("thymio", help="run a machine on a real Thymio II (tdmclient)", description=
                        "Drive a Thymio II through the Thymio Device Manager until Ctrl-C; the motors are "
                        "stopped on every way out. Needs the [thymio] extra.")
     p.add_argument("machine", metavar="MACHINE")
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a param (repeatable)")
-    p.add_argument("--period", type=float, default=0.1, help="control period in s (default 0.1)")
-    p.add_argument("--speed-per-unit", type=float, default=SPEED_PER_UNIT, help="m/s per motor unit")
-    p.add_argument("--wheel-base", type=float, default=WHEEL_BASE, help="m (default 0.094)")
+    p.add_argument("--period", type=number(0.01, 10, what="a period in s"), default=0.1,
+                   help="control period in s (default 0.1)")
+    p.add_argument("--speed-per-unit", type=number(1e-5, 1e-2, what="m/s per unit"), default=SPEED_PER_UNIT,
+                   help="m/s per motor unit")
+    p.add_argument("--wheel-base", type=number(0.01, 1, what="a length in m"), default=WHEEL_BASE,
+                   help="m (default 0.094)")
     p.add_argument("--ground", choices=("delta", "reflected"), default="delta")
+    p.add_argument("--stale-periods", type=number(1, 100, integer=True), default=STALE_PERIODS,
+                   help="stop the motors when no fresh reading or wheel speed has come for this many periods "
+                        f"(default {STALE_PERIODS})")
 
     def go(args):
         from .. import load
         from ..cli import parse_sets
+        import sys
         ctrl = load(args.machine, parse_sets(args.set))
-        run_on_robot(ctrl, args.period, wheel_base=args.wheel_base, scale=args.speed_per_unit, ground=args.ground)
+        run_on_robot(ctrl, args.period, wheel_base=args.wheel_base, scale=args.speed_per_unit, ground=args.ground,
+                     stale_periods=args.stale_periods, say=lambda m: print(f"thymio-fsm: {m}", file=sys.stderr))
         return 0
     p.set_defaults(func=go)

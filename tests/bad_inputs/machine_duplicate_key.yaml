@@ -1,0 +1,3 @@
+states:
+  s: {terminal: true}
+  s: {terminal: true}

@@ -1,0 +1,3 @@
+states:
+  s:
+    transitions: [{to: s, when: left == rde}]

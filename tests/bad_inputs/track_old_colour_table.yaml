@@ -1,0 +1,2 @@
+kind: square
+colours: {'#0000ff': 862}

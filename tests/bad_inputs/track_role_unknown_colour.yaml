@@ -1,0 +1,2 @@
+kind: square
+roles: {lane: cyan}

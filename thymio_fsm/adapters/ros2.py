@@ -1,0 +1,57 @@
+"""The logic of the ROS 2 node (examples/ros2_node.py), without rclpy, so it can be tested anywhere.
+
+Callbacks feed readings and odometry in with the time they arrived; ``tick(now)`` gives the
+(v, w) to publish on cmd_vel: the machine's command, saturated to the wheels' limit, or (0, 0)
+while nothing has arrived yet, when the watchdog finds the data stale, or on a bad observation.
+"""
+from __future__ import annotations
+
+from ..errors import ObservationError
+from ..runtime import Observation
+from .safety import STALE_PERIODS, Watchdog, saturate_twist
+
+MAX_WHEEL_SPEED = 0.166  # m/s, the Thymio's (motor target 500)
+WHEEL_BASE = 0.094
+
+
+class Ros2Logic:
+    def __init__(self, ctrl, period: float = 0.1, ground_min: float = 0.0, ground_max: float = 1.0,
+                 stale_periods: int = STALE_PERIODS, wheel_base: float = WHEEL_BASE,
+                 max_wheel_speed: float = MAX_WHEEL_SPEED, log=None):
+        if not ground_max > ground_min:
+            raise ValueError(f"ground_max ({ground_max}) must be above ground_min ({ground_min})")
+        self.ctrl, self.period = ctrl, period
+        self.ground_min, self.ground_max = ground_min, ground_max
+        self.wheel_base, self.max_wheel_speed = wheel_base, max_wheel_speed
+        self.log = log or (lambda message: None)
+        self.readings: dict[str, float] = {}
+        self.pose = None
+        self.watchdog = Watchdog(period, ("ground", "odometry"), stale_periods, on_stale=self.log, on_fresh=self.log)
+
+    def on_raw(self, name: str, value: float, now: float) -> None:
+        self.readings[name] = float(value)
+        self._ground_fresh(now)
+
+    def on_range(self, name: str, value: float, now: float) -> None:
+        lo, hi = self.ground_min, self.ground_max
+        self.readings[name] = min(1023.0, max(0.0, 1023.0 * (value - lo) / (hi - lo)))
+        self._ground_fresh(now)
+
+    def _ground_fresh(self, now):
+        if all(s in self.readings for s in self.ctrl.spec.sensors):
+            self.watchdog.fresh("ground", now)
+
+    def on_odom(self, x: float, y: float, yaw: float, now: float) -> None:
+        self.pose = (x, y, yaw)
+        self.watchdog.fresh("odometry", now)
+
+    def tick(self, now: float) -> tuple[float, float]:
+        if self.watchdog.stale(now) is not None or self.pose is None or \
+                len(self.readings) < len(self.ctrl.spec.sensors):
+            return 0.0, 0.0
+        try:
+            cmd = self.ctrl.step(Observation(now, dict(self.readings), self.pose))
+        except ObservationError as exc:
+            self.log(f"{exc}: robot stopped")
+            return 0.0, 0.0
+        return saturate_twist(cmd.v, cmd.w, self.wheel_base, self.max_wheel_speed)
