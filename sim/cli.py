@@ -28,6 +28,7 @@ def parse_start(text: str) -> tuple[float, float, float]:
 # What one run may hold: the trace keeps ~0.4 kB a tick, and the noise blocks 256 ticks of draws.
 MAX_RUN_BYTES = 2 * 1024 ** 3
 TRACE_BYTES_PER_TICK = 400
+BATCH_BYTES_PER_ROBOT = 100_000  # a batch robot's blocks of 256 ticks of draws, and their copies
 
 
 def positive(kind, high=None):
@@ -306,6 +307,14 @@ def cmd_stress(args) -> int:
         args.runs, args.laps, args.jobs = saved["runs"], saved["laps"], saved["jobs"]
         args.track = saved.get("track", "square")
     else:
+        biggest = max(sum(1 for c in ALL if c.machine == m and c.track == tr) for m, tr in
+                      {(c.machine, c.track) for c in ALL}) * args.runs
+        need = biggest * BATCH_BYTES_PER_ROBOT
+        if need > MAX_RUN_BYTES:
+            print(f"thymio-fsm: error: --runs {args.runs} puts {biggest:,} robots in one batch (~{need / 1024 ** 3:.1f} "
+                  f"GiB), more than {MAX_RUN_BYTES / 1024 ** 3:.0f} GiB; use at most "
+                  f"{args.runs * MAX_RUN_BYTES // need} runs", file=sys.stderr)
+            return EXIT_USAGE
         os.makedirs(args.out, exist_ok=True)
         if not os.access(args.out, os.W_OK):
             raise OSError(13, "folder is not writable", args.out)

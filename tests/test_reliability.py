@@ -86,6 +86,12 @@ def test_bad_run_options_are_refused_before_any_work(args, fragment, capsys):
     assert time.perf_counter() - start < 5, "refused before simulating"
 
 
+def test_a_stress_run_too_big_for_memory_is_refused_with_the_numbers(tmp_path, capsys):
+    code, out, err = cli(["stress", "--runs", "5000", "--out", str(tmp_path)], capsys)
+    assert code == 2 and "robots in one batch" in err and "use at most" in err
+    assert not os.listdir(tmp_path), "refused before writing anything"
+
+
 def test_a_failing_plot_loses_neither_the_trace_nor_leaves_a_half_file(tmp_path, capsys, monkeypatch):
     import sim.plot
 
