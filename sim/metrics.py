@@ -164,6 +164,15 @@ def judge_trace(track: Track, t, x, y, yaw) -> list[LapResult]:
     return judge.laps[0]
 
 
+# Transitions into 'forward' that are not a corner exit: the start-up and recovery states.
+NOT_CORNER_EXITS = ("seek", "out_of_bounds", "search", "look_around")
+
+
+def is_corner_exit(label: str) -> bool:
+    """Whether a fired transition is the robot leaving a corner for a lane (the stress statistics)."""
+    return label.endswith("->forward") and not label.startswith(NOT_CORNER_EXITS)
+
+
 def longest_streak(flags) -> int:
     best = cur = 0
     for f in flags:

@@ -7,6 +7,7 @@ import os
 import numpy as np
 
 from .stress_cases import ALL, Case, starts_on
+from .metrics import is_corner_exit
 from .workers import pool_map
 
 MACHINES_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "machines")
@@ -71,7 +72,7 @@ def corner_stats(trace, turn_angle: float) -> dict:
             over.append(math.degrees(trace.odom[i, 2] - trace.odom[start, 2] - turn_angle))
             over_true.append(math.degrees(trace.yaw[i] - trace.yaw[start] - turn_angle))
             start = None
-        elif f.endswith("->forward") and not f.startswith(("seek", "out_of_bounds", "search")):
+        elif is_corner_exit(f):
             yaw = trace.yaw[i]
             err.append(abs(math.degrees((yaw + math.pi / 4) % (math.pi / 2) - math.pi / 4)))
     return {"overshoot": over, "overshoot_true": over_true, "exit_error": err}

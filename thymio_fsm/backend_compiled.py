@@ -81,8 +81,9 @@ def generate(spec: MachineSpec) -> tuple[str, list[str], list[str], dict]:
         L.append(f"    {'if' if first else 'elif'} s == {index[name]}:  # {name}")
         first = False
         for tr, slot, k in rows:
-            fire = [f"f = {k}"] + [ln.strip() for ln in _snaps(spec.states[name].on_exit, "")] \
-                + [ln.strip() for ln in _snaps(tr.actions, "")]
+            # the order transitions itself uses: the transition's 'do' (its 'before'), then on_exit, then on_enter
+            fire = [f"f = {k}"] + [ln.strip() for ln in _snaps(tr.actions, "")] \
+                + [ln.strip() for ln in _snaps(spec.states[name].on_exit, "")]
             ind = "        "
             if slot is None:
                 L.append(f"{ind}if f < 0 and ({_expr(tr.guard)}):")

@@ -16,7 +16,7 @@ import numpy as np
 from . import codegen
 from . import expr as E
 from .controller import BaseController, colour_table
-from .errors import ThymioFSMError
+from .errors import ObservationError, ThymioFSMError
 from .runtime import Command, Observation, TraceEntry
 from .spec import MachineSpec
 
@@ -217,8 +217,9 @@ def generate(spec: MachineSpec) -> tuple[str, list[str], dict]:
             L.append("        if ok.any():")
             L.append("            who = ix[ok]")
             L.append(f"            fired[who] = {j}; left &= ~ok")
-            L += snaps(spec.states[name].on_exit, "who", "            ")
+            # the order transitions itself uses: the transition's 'do' (its 'before'), then on_exit, then on_enter
             L += snaps(tr.actions, "who", "            ")
+            L += snaps(spec.states[name].on_exit, "who", "            ")
             d = index[tr.dest]
             L.append(f"            si[who] = {d}; self.entered_t[who] = t; self.entered_tick[who] = ticks")
             L += [f"            HELD[{s_}, who] = np.nan" for s_ in slots_of.get(d, [])]
@@ -304,16 +305,46 @@ class BatchController:
     def state_names(self) -> list[str]:
         return [self.names[i] for i in self.si]
 
-    def step(self, t: float, ground, pose):
-        ground = np.asarray(ground, dtype=float)
-        pose = np.asarray(pose, dtype=float)
-        if ground.shape != (self.n, len(self.spec.sensors)) or pose.shape != (self.n, 3):
-            raise ValueError(f"expected ground of shape ({self.n}, {len(self.spec.sensors)}) and pose of shape "
-                             f"({self.n}, 3), got {ground.shape} and {pose.shape}")
-        if not (np.isfinite(pose).all() and ((ground >= 0) & (ground <= 1023)).all() and math.isfinite(t)):
-            raise ThymioFSMError("a batch observation has a reading outside 0..1023 or a non-finite pose")
+    def _check(self, t, ground, pose):
+        """The batch's observation as arrays, and the robots whose row is bad; ObservationError names
+        the field (and the robots) unless the machine says 'on_bad_input: stop'."""
+        try:
+            t = float(t)
+        except (TypeError, ValueError):
+            raise ObservationError("t", f"expected a time in seconds, got {t!r}") from None
+        if not math.isfinite(t):
+            raise ObservationError("t", f"must be finite, got {t}")
         if self._started and t < self.t:
-            raise ThymioFSMError(f"time went backwards from {self.t} to {t}")
+            raise ObservationError("t", f"went backwards from {self.t} to {t}")
+        try:
+            ground = np.asarray(ground, dtype=float)
+            pose = np.asarray(pose, dtype=float)
+        except (TypeError, ValueError):
+            raise ObservationError("ground", "expected arrays of numbers: ground (robots, sensors), pose (robots, 3)") \
+                from None
+        if ground.shape != (self.n, len(self.spec.sensors)):
+            raise ObservationError("ground", f"expected shape ({self.n}, {len(self.spec.sensors)}) for "
+                                             f"{', '.join(self.spec.sensors)}, got {ground.shape}")
+        if pose.shape != (self.n, 3):
+            raise ObservationError("pose", f"expected shape ({self.n}, 3) for x, y, yaw, got {pose.shape}")
+        bad_ground = ~((ground >= 0) & (ground <= 1023)).all(axis=1)
+        bad_pose = ~np.isfinite(pose).all(axis=1)
+        bad = bad_ground | bad_pose
+        if bad.any() and self.spec.on_bad_input != "stop":
+            field = "ground" if bad_ground.any() else "pose"
+            which = np.flatnonzero(bad_ground if bad_ground.any() else bad_pose)
+            raise ObservationError(field, f"robots {which.tolist()[:10]}: "
+                                          + ("a reading outside 0..1023 or NaN" if field == "ground"
+                                             else "a non-finite pose"))
+        return t, np.where(bad[:, None], 0.0, ground), np.where(bad[:, None], 0.0, pose), bad
+
+    def step(self, t: float, ground, pose):
+        t, ground, pose, bad_input = self._check(t, ground, pose)
+        if bad_input.any():  # on_bad_input: stop: those robots stop and keep their state; the rest tick on
+            keep = (self.si.copy(), self.entered_t.copy(), self.entered_tick.copy(), self.held.copy(),
+                    self.snap.copy())
+            for i in np.flatnonzero(bad_input):
+                self.faults.append((int(i), "bad observation: a reading outside 0..1023 or a non-finite pose"))
         self.dt = t - self.t if self._started else 0.0
         self.t = t
         self.x, self.y, self.yaw = pose[:, 0], pose[:, 1], pose[:, 2]
@@ -343,6 +374,14 @@ class BatchController:
             w[bad] = 0.0
         np.clip(v, -self._lim[0], self._lim[0], out=v)
         np.clip(w, -self._lim[1], self._lim[1], out=w)
+        if bad_input.any():
+            si, et, ek, held, snap = keep
+            self.si[bad_input], self.entered_t[bad_input], self.entered_tick[bad_input] = \
+                si[bad_input], et[bad_input], ek[bad_input]
+            self.held[:, bad_input], self.snap[:, :, bad_input] = held[:, bad_input], snap[:, :, bad_input]
+            self.fired[bad_input] = -1
+            v[bad_input] = 0.0
+            w[bad_input] = 0.0
         return v, w
 
 
@@ -368,6 +407,29 @@ class NumpyController(BaseController):
 
     def _entered(self) -> None:  # the batch keeps its own timers; BaseController._start calls this
         pass
+
+    def _rebuild(self, spec: MachineSpec) -> None:
+        old = self.batch
+        BaseController.__init__(self, spec, trace=self.trace is not None)
+        self.batch = BatchController(spec, 1)
+        self.batch.t, self.batch.ticks, self.batch._started = old.t, old.ticks, old._started
+        self._old_timers = (old.entered_t.copy(), old.entered_tick.copy())
+
+    def _set_state(self, state: str) -> None:
+        self.batch.si[0] = self.batch.names.index(state)
+
+    def reload(self, source, overrides=None) -> str:
+        old_state = self.state
+        trace, coverage, faults = self.trace, self.coverage, self.faults
+        self.snap = [list(map(float, self.batch.snap[i, :, 0])) for i in range(len(self.spec.snapshots))]
+        state = super().reload(source, overrides)
+        self.trace, self.coverage, self.faults = trace, coverage, faults
+        b = self.batch
+        b.entered_t[:], b.entered_tick[:] = self._old_timers
+        if state != old_state:
+            b.entered_t[0], b.entered_tick[0] = self.t, b.ticks
+        b.snap[:, :, 0] = np.array(self.snap).reshape(len(self.spec.snapshots), 4) if self.spec.snapshots else 0.0
+        return state
 
     def _count(self, b) -> str | None:
         f = int(b.fired[0])

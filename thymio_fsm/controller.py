@@ -72,7 +72,8 @@ class BaseController:
         g = obs.ground
         pose = obs.pose
         t = obs.t
-        if (type(g) is tuple or type(g) is list) and len(g) == self._n_sensors and len(pose) == 3:
+        if (type(g) is tuple or type(g) is list) and len(g) == self._n_sensors and \
+                (type(pose) is tuple or type(pose) is list) and len(pose) == 3:
             for v in g:
                 tv = type(v)
                 if not ((tv is int or tv is float) and 0.0 <= v <= 1023.0):
@@ -102,6 +103,10 @@ class BaseController:
         ground = obs.ground
         raw = []
         by_name = hasattr(ground, "keys")
+        if not by_name and (isinstance(ground, (str, bytes)) or not hasattr(ground, "__len__")
+                            or not hasattr(ground, "__getitem__")):
+            raise ObservationError("ground", f"expected the readings of {', '.join(self._sensors)} as a sequence or "
+                                             f"a mapping by sensor name, got {ground!r}")
         if not by_name and len(ground) != self._n_sensors:
             raise ObservationError("ground", f"expected {self._n_sensors} readings "
                                              f"({', '.join(self._sensors)}), got {len(ground)}")
@@ -119,9 +124,11 @@ class BaseController:
                 raise ObservationError(field, f"expected a reading 0..1023, got {value}")
             raw.append(value)
         try:
+            if isinstance(obs.pose, (str, bytes)):
+                raise TypeError
             x, y, yaw = (float(v) for v in obs.pose)
         except (TypeError, ValueError):
-            raise ObservationError("pose", f"expected (x, y, yaw), got {obs.pose!r}") from None
+            raise ObservationError("pose", f"expected (x, y, yaw) in metres and radians, got {obs.pose!r}") from None
         for name, v in (("pose.x", x), ("pose.y", y), ("pose.yaw", yaw)):
             if not math.isfinite(v):
                 raise ObservationError(name, f"must be finite, got {v}")

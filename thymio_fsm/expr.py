@@ -460,8 +460,13 @@ class _Parser:
 def parse(text, scope: Scope, want: str | None = None):
     """Parse and type-check ``text``; ``want`` is NUM or BOOL when the place demands one."""
     if isinstance(text, bool):
+        if want == NUM:
+            raise ExprError(0, f"expected a number (m/s or rad/s) but got {str(text).lower()}, a condition; a motor "
+                               "would take it as full speed")
         return Bool(text)
     if isinstance(text, (int, float)):
+        if want == BOOL:
+            raise ExprError(0, f"a guard must be a condition (like left == red or true), but {text!r} is a number")
         if not math.isfinite(float(text)):
             raise ExprError(0, f"expected a finite number, got {text!r}")
         return Num(float(text))

@@ -102,10 +102,21 @@ def _resolve_extends(root, path, problems, chain, top=None):
     return merge(base, YMap(items, root.loc), problems)
 
 
-def merge(base: YMap, child: YMap, problems: list[Problem]) -> YMap:
-    """Child keys win; mappings merge key by key; ``null`` removes an inherited key; lists are replaced."""
+def merge(base: YMap, child: YMap, problems: list[Problem], where: tuple = ()) -> YMap:
+    """Child keys win; mappings merge key by key; ``null`` removes an inherited key; lists are replaced.
+
+    A param the base bounds (``{value: ..., min: ..., max: ...}``) keeps its bounds when the child
+    gives only a new value: the bounds document what the behaviour tolerates, and a variant of a
+    few lines should not drop them unawares. A child that restates the map replaces them.
+    """
     out = dict(base.items)
     for key, (kloc, value) in child.items.items():
+        if where == ("params",) and isinstance(value, YScalar) and value.value is not None and key in out \
+                and isinstance(out[key][1], YMap) and "value" in out[key][1].items:
+            bounded = dict(out[key][1].items)
+            bounded["value"] = (kloc, value)
+            out[key] = (kloc, YMap(bounded, out[key][1].loc))
+            continue
         if isinstance(value, YScalar) and value.value is None:
             if key in out:
                 del out[key]
@@ -113,7 +124,7 @@ def merge(base: YMap, child: YMap, problems: list[Problem]) -> YMap:
                 problems.append(Problem(kloc, f"'{key}: null' removes an inherited key, but the base has no "
                                               f"{key!r}; " + did_you_mean(key, out, "inherited keys here")))
         elif isinstance(value, YMap) and key in out and isinstance(out[key][1], YMap):
-            out[key] = (kloc, merge(out[key][1], value, problems))
+            out[key] = (kloc, merge(out[key][1], value, problems, (*where, key)))
         else:
             out[key] = (kloc, value)
     return YMap(out, child.loc if child.loc else base.loc)

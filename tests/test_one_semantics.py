@@ -1,0 +1,132 @@
+"""Issue 11, the drift between backends found so far, each fixed once and checked on every backend."""
+from __future__ import annotations
+
+import math
+import textwrap
+
+import numpy as np
+import pytest
+
+import thymio_fsm
+from thymio_fsm import DefinitionError, Observation, ObservationError
+from tests.conftest import MACHINES
+
+SQUARE = str(MACHINES / "square_track.yaml")
+BACKENDS = thymio_fsm.BACKENDS
+
+
+@pytest.mark.parametrize("text, line_col, fragment", [
+    ("states: {s: {transitions: [{to: s, when: 0.5}]}}", (1, 42), "a guard must be a condition"),
+    ("states: {s: {transitions: [{to: s, when: 1}]}}", (1, 42), "a guard must be a condition"),
+    ("states: {s: {drive: {v: true, w: false}, terminal: true}}", (1, 25), "full speed"),
+])
+def test_guards_are_conditions_and_drives_are_numbers(text, line_col, fragment):
+    with pytest.raises(DefinitionError) as info:
+        thymio_fsm.loads_spec(text)
+    p = next(p for p in info.value.problems if fragment in p.message)
+    assert (p.loc.line, p.loc.col) == line_col
+
+
+BAD = [Observation(0.0, None, (0.0, 0.0, 0.0)), Observation(0.0, 862, (0.0, 0.0, 0.0)),
+       Observation(0.0, (862, 862), None), Observation(0.0, "862,862", (0.0, 0.0, 0.0)),
+       Observation(0.0, (862, 862), "0,0,0"), Observation(math.nan, (862, 862), (0.0, 0.0, 0.0))]
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("obs", BAD, ids=["ground-none", "ground-scalar", "pose-none", "ground-str", "pose-str",
+                                          "t-nan"])
+def test_a_malformed_observation_is_an_observation_error_on_every_backend(backend, obs, tmp_path):
+    with pytest.raises(ObservationError) as info:
+        thymio_fsm.load(SQUARE, backend=backend).step(obs)
+    assert info.value.field in ("ground", "pose", "t")
+    stop = tmp_path / "stop.yaml"
+    stop.write_text(f"extends: {SQUARE}\non_bad_input: stop\n")
+    cmd = thymio_fsm.load(stop, backend=backend).step(obs)
+    assert (cmd.v, cmd.w) == (0.0, 0.0) and cmd.fault and info.value.field in cmd.fault
+
+
+def test_the_batch_names_the_field_and_stops_only_the_bad_robots(tmp_path):
+    batch = thymio_fsm.load_batch(SQUARE, 3)
+    ground = np.array([[862, 862], [862, 2000], [862, 862]])
+    with pytest.raises(ObservationError, match=r"robots \[1\]") as info:
+        batch.step(0.0, ground, np.zeros((3, 3)))
+    assert info.value.field == "ground"
+    batch.step(1.0, np.full((3, 2), 862), np.zeros((3, 3)))
+    with pytest.raises(ObservationError, match="went backwards"):
+        batch.step(0.5, np.full((3, 2), 862), np.zeros((3, 3)))
+    stop = tmp_path / "stop.yaml"
+    stop.write_text(f"extends: {SQUARE}\non_bad_input: stop\n")
+    batch = thymio_fsm.load_batch(stop, 3)
+    v, w = batch.step(0.0, ground, np.zeros((3, 3)))
+    assert v[1] == 0.0 and w[1] == 0.0 and v[0] > 0 and v[2] > 0
+    assert batch.state_names() == ["forward", "look_around", "forward"], "the bad robot keeps its state"
+    assert batch.faults and batch.faults[0][0] == 1
+
+
+def drive(ctrl, ticks, start=0):
+    out = []
+    for k in range(start, start + ticks):
+        left = 730 if 20 <= k < 40 else 862
+        out.append(ctrl.step(Observation(0.1 * k, (left, 862), (0.01 * k, 0.0, 0.0))))
+    return out
+
+
+def test_reload_works_on_every_backend_and_they_agree_after_it():
+    runs = {}
+    for backend in BACKENDS:
+        ctrl = thymio_fsm.load(SQUARE, backend=backend)
+        before = drive(ctrl, 30)
+        state = ctrl.reload(str(MACHINES / "fast_exit.yaml"))
+        runs[backend] = (state, [(c.state, c.fired, c.v, c.w) for c in before + drive(ctrl, 40, start=30)])
+    ref = runs["transitions"]
+    for backend, got in runs.items():
+        assert got[0] == ref[0], backend
+        assert got[1] == ref[1], backend
+
+
+def test_a_bounded_param_keeps_its_bounds_in_a_variant(tmp_path):
+    child = tmp_path / "child.yaml"
+    child.write_text(f"extends: {SQUARE}\nparams:\n  exit_speed: 0.02 m/s\n")
+    spec = thymio_fsm.load_spec(child)
+    assert spec.params["exit_speed"].value == 0.02 and spec.params["exit_speed"].high == pytest.approx(0.166)
+    with pytest.raises(DefinitionError, match="documented range"):
+        thymio_fsm.load_spec(child, overrides={"exit_speed": 5})
+    restated = tmp_path / "restated.yaml"
+    restated.write_text(f"extends: {SQUARE}\nparams:\n  exit_speed: {{value: 0.5 m/s, max: 1 m/s}}\n")
+    assert thymio_fsm.load_spec(restated).params["exit_speed"].high == 1.0
+
+
+def test_one_action_order_on_every_backend():
+    """do, then on_exit, then on_enter: the order transitions runs before, exit and enter callbacks in."""
+    from thymio_fsm.backend_compiled import generate
+    from thymio_fsm.backend_numpy import BatchController
+    spec = thymio_fsm.loads_spec(textwrap.dedent("""
+        snapshots: [by_do, by_exit]
+        states:
+          a:
+            on_exit: [snapshot by_exit]
+            transitions: [{to: b, when: left == red, do: [snapshot by_do]}]
+          b:
+            transitions: [{to: a, when: left == blue}]
+            drive: {v: by_do.x + by_exit.x, w: 0}
+        """))
+    compiled = generate(spec)[0]
+    assert compiled.index("snap[0] = ") < compiled.index("snap[1] = "), "compiled: do before on_exit"
+    numpy_src = BatchController(spec, 1).source
+    assert numpy_src.index("SNAP[0]") < numpy_src.index("SNAP[1]"), "numpy: do before on_exit"
+    ctrl = thymio_fsm.Controller(spec)
+    trig = ctrl.machine.get_transitions("tick", "a", "b")[0]
+    assert trig.before and ctrl.machine.get_state("a").on_exit, "transitions runs before, then exit"
+
+
+def test_batch_and_single_count_the_same_corner_exits():
+    from sim.batch import simulate_batch
+    from sim.robot import load_robot
+    from sim.run import simulate
+    from sim.stress import corner_stats
+    from sim.track import load_track
+    track, robot = load_track("square"), load_robot("thymio2")
+    spec = thymio_fsm.load_spec(SQUARE)
+    one = simulate(thymio_fsm.Controller(spec), track, robot, seed=3, laps=2, max_time=400)
+    batch = simulate_batch(spec, track, robot, seeds=[3], laps=2, max_time=400)
+    assert corner_stats(one.trace, math.pi / 2)["exit_error"] == pytest.approx(batch.exit_error[0])
