@@ -130,3 +130,27 @@ def test_batch_and_single_count_the_same_corner_exits():
     one = simulate(thymio_fsm.Controller(spec), track, robot, seed=3, laps=2, max_time=400)
     batch = simulate_batch(spec, track, robot, seeds=[3], laps=2, max_time=400)
     assert corner_stats(one.trace, math.pi / 2)["exit_error"] == pytest.approx(batch.exit_error[0])
+
+
+def test_one_function_table_feeds_the_parser_the_translators_the_strategies_and_the_docs():
+    from thymio_fsm import expr as E
+    from thymio_fsm import functions as F
+    from thymio_fsm import testing
+    from tests.conftest import ROOT
+    assert set(E.FUNCTIONS) == set(F.TABLE) | set(F.SPECIAL)
+    assert set().union(*testing._BY_ARITY.values()) == set(F.TABLE), "every function is fuzzed"
+    doc = (ROOT / "docs" / "language.md").read_text()
+    for name in (*F.TABLE, *F.SPECIAL):
+        assert f"`{name}(" in doc, f"docs/language.md does not list {name}()"
+    import thymio_fsm.codegen as C
+    import thymio_fsm.backend_numpy as N
+    for name in F.TABLE:
+        assert C.HELPERS[F.helper(name)] is F.TABLE[name].scalar and N.NP_HELPERS[F.helper(name)] is F.TABLE[name].vector
+
+
+def test_a_function_without_a_numpy_form_fails_loudly(monkeypatch):
+    from thymio_fsm import functions as F
+    broken = F.TABLE["cos"]._replace(vector=lambda a: a * 0.0 + 7.0)
+    monkeypatch.setitem(F.TABLE, "cos", broken)
+    with pytest.raises(RuntimeError, match="'cos': the numpy form gives"):
+        F._check_table()

@@ -67,6 +67,7 @@ REF_FUNCS = {
     "cos": safe(math.cos), "sin": safe(math.sin), "abs": abs, "sqrt": lambda a: math.sqrt(a) if a >= 0 else math.nan,
     "wrap_angle": ref_wrap, "deg": lambda a: a * (math.pi / 180.0), "atan2": math.atan2,
     "min": lambda a, b: nan_or(min, a, b), "max": lambda a, b: nan_or(max, a, b), "hypot": math.hypot,
+    "clamp": lambda v, lo, hi: nan_or(min, nan_or(max, v, lo), hi),
 }
 
 
@@ -101,9 +102,8 @@ def ev(tree, c):
         return REF_FUNCS[tree[1]](ev(tree[2], c))
     if k == "call2":
         return REF_FUNCS[tree[1]](ev(tree[2], c), ev(tree[3], c))
-    if k == "clamp":
-        v, lo, hi = (ev(t, c) for t in tree[1:])
-        return REF_FUNCS["min"](REF_FUNCS["max"](v, lo), hi)
+    if k == "call3":
+        return REF_FUNCS[tree[1]](*(ev(t, c) for t in tree[2:]))
     if k == "cmp":
         a, b = ev(tree[2], c), ev(tree[3], c)
         return {"==": a == b, "!=": a != b, "<": a < b, "<=": a <= b, ">": a > b, ">=": a >= b}[tree[1]]

@@ -14,26 +14,12 @@ import math
 import numpy as np
 
 from . import codegen
+from . import functions as F
 from . import expr as E
 from .controller import BaseController, colour_table
 from .errors import ObservationError, ThymioFSMError
 from .runtime import Command, Observation, TraceEntry
 from .spec import MachineSpec
-
-_TWO_PI = 2.0 * math.pi
-
-
-def _wrap(a):
-    a = np.asarray(a, dtype=float)
-    r = np.fmod(a + math.pi, _TWO_PI)
-    r = np.where(r <= 0.0, r + _TWO_PI, r) - math.pi
-    return np.where(np.isfinite(a), r, np.nan)
-
-
-def _sqrt(a):
-    a = np.asarray(a, dtype=float)
-    return np.sqrt(np.where(a < 0, np.nan, a))
-
 
 def _take(value, ix):
     """A per-robot param's values for the robots ``ix``; a shared param stays a scalar."""
@@ -47,11 +33,9 @@ def _b(value, like):
     return np.broadcast_to(value, like.shape)
 
 
-NP_HELPERS = {"_b": _b, "_take": _take, "_div": np.divide, "_mod": np.fmod, "_cos": np.cos, "_sin": np.sin, "_sqrt": _sqrt, "_wrap": _wrap,
-              "_min": np.minimum, "_max": np.maximum, "_atan2": np.arctan2, "_hypot": np.hypot, "_abs": np.abs,
-              "_and": np.logical_and, "_or": np.logical_or, "_not": np.logical_not}
-_FN = {"cos": "_cos", "sin": "_sin", "sqrt": "_sqrt", "wrap_angle": "_wrap", "min": "_min", "max": "_max",
-       "atan2": "_atan2", "hypot": "_hypot", "abs": "_abs"}
+# the operators' array forms, and every function of the one table (thymio_fsm/functions.py)
+NP_HELPERS = {"_b": _b, "_take": _take, "_div": np.divide, "_mod": np.fmod, "_hypot": np.hypot, "_wrap": F.wrap_np,
+              "_and": np.logical_and, "_or": np.logical_or, "_not": np.logical_not, **F.VECTOR_HELPERS}
 _OPS = {"+": ast.Add, "-": ast.Sub, "*": ast.Mult}
 _CMPS = {"==": ast.Eq, "!=": ast.NotEq, "<": ast.Lt, "<=": ast.LtE, ">": ast.Gt, ">=": ast.GtE}
 _VARS = {"x": "x", "y": "y", "yaw": "yaw", "t": "t", "dt": "dt", "time_in_state": "tis", "ticks_in_state": "kis"}
@@ -94,12 +78,7 @@ def to_numpy(node, param_names: dict) -> ast.expr:
             return _call("_hypot", ast.BinOp(_n("x"), ast.Sub(), _sub(s, 0)), ast.BinOp(_n("y"), ast.Sub(), _sub(s, 1)))
         return _call("_wrap", ast.BinOp(_n("yaw"), ast.Sub(), _sub(s, 2)))
     if isinstance(node, E.Call):
-        args = [t(a) for a in node.args]
-        if node.func == "deg":
-            return ast.BinOp(args[0], ast.Mult(), ast.Constant(math.pi / 180.0))
-        if node.func == "clamp":
-            return _call("_min", _call("_max", args[0], args[1]), args[2])
-        return _call(_FN[node.func], *args)
+        return _call(F.helper(node.func), *(t(a) for a in node.args))
     if isinstance(node, E.Neg):
         return ast.UnaryOp(op=ast.USub(), operand=t(node.operand))
     if isinstance(node, E.Arith):

@@ -11,12 +11,7 @@ import ast
 import math
 
 from . import expr as E
-
-# Total versions of the maths functions: an impossible value gives NaN (as IEEE and numpy
-# do), never an exception in the middle of a control tick. NaN then fails every comparison,
-# and a NaN drive command is caught by the controller as a fault.
-_NAN = float("nan")
-
+from . import functions as F
 
 def _div(a, b):
     try:
@@ -34,55 +29,9 @@ def _mod(a, b):
         return _NAN
 
 
-def _cos(a):
-    try:
-        return math.cos(a)
-    except ValueError:
-        return _NAN
-
-
-def _sin(a):
-    try:
-        return math.sin(a)
-    except ValueError:
-        return _NAN
-
-
-def _sqrt(a):
-    return math.sqrt(a) if a >= 0 else (_NAN if a == a and a < 0 else a)
-
-
-def _wrap(a):
-    """Angle in (-pi, pi]."""
-    if a != a or a in (math.inf, -math.inf):
-        return _NAN
-    r = math.fmod(a + math.pi, 2.0 * math.pi)
-    if r <= 0.0:
-        r += 2.0 * math.pi
-    return r - math.pi
-
-
-def _min(a, b):
-    return a if (a <= b or a != a) else b
-
-
-def _max(a, b):
-    return a if (a >= b or a != a) else b
-
-
-def _clamp(v, lo, hi):
-    return _min(_max(v, lo), hi)
-
-
-_DEG = math.pi / 180.0
-
-HELPERS = {
-    "_div": _div, "_mod": _mod, "_cos": _cos, "_sin": _sin, "_sqrt": _sqrt, "_wrap": _wrap,
-    "_min": _min, "_max": _max, "_clamp": _clamp, "_atan2": math.atan2, "_hypot": math.hypot,
-    "_abs": abs,
-}
-_FUNC = {"cos": "_cos", "sin": "_sin", "sqrt": "_sqrt", "wrap_angle": "_wrap", "min": "_min",
-         "max": "_max", "clamp": "_clamp", "atan2": "_atan2", "hypot": "_hypot", "abs": "_abs"}
+_NAN = float("nan")
+# the operators' total forms, and every function of the one table (thymio_fsm/functions.py)
+HELPERS = {"_div": _div, "_mod": _mod, "_hypot": math.hypot, "_wrap": F.wrap, **F.SCALAR_HELPERS}
 _CMP = {"==": ast.Eq, "!=": ast.NotEq, "<": ast.Lt, "<=": ast.LtE, ">": ast.Gt, ">=": ast.GtE}
 _ARITH = {"+": ast.Add, "-": ast.Sub, "*": ast.Mult}
 # controller attribute for each variable (see Controller: these are plain attributes)
@@ -151,10 +100,7 @@ def to_py(node, local: bool = False) -> ast.expr:
                          ast.BinOp(_attr(c, "y"), ast.Sub(), _sub(snap, 1)))
         return _call("_wrap", ast.BinOp(_attr(c, "yaw"), ast.Sub(), _sub(snap, 2)))
     if isinstance(node, E.Call):
-        args = [to_py(a) for a in node.args]
-        if node.func == "deg":
-            return ast.BinOp(args[0], ast.Mult(), ast.Constant(_DEG))
-        return _call(_FUNC[node.func], *args)
+        return _call(F.helper(node.func), *(to_py(a) for a in node.args))
     if isinstance(node, E.Neg):
         return ast.UnaryOp(op=ast.USub(), operand=to_py(node.operand))
     if isinstance(node, E.Arith):

@@ -13,6 +13,7 @@ import re
 from dataclasses import replace
 
 from . import expr as E
+from . import functions as F
 
 LENGTH, SPEED, ANGLE, ANGULAR, TIME, TICKS, READING = (
     "length", "speed", "angle", "angular_speed", "time", "ticks", "reading")
@@ -66,23 +67,17 @@ def dimension(node, dims: dict):
                              "(length, speed, angle, angular speed, time, reading)")
     if isinstance(node, E.Call):
         args = [dimension(a, dims) for a in node.args]
-        if node.func in _SAME:
+        rule = F.TABLE[node.func].dims
+        if rule == "same":
             if len(set(args)) > 1:
                 raise DimensionError(f"{node.func}() needs arguments of one dimension, got "
                                      + ", ".join(_name(a) for a in args))
             return args[0]
-        if node.func in ("cos", "sin", "wrap_angle", "deg"):
+        if rule == "of_angle":
             if args[0] not in (None, ANGLE):
                 raise DimensionError(f"{node.func}() takes an angle, got {_name(args[0])}")
-            return ANGLE if node.func == "wrap_angle" else None
-        if node.func == "atan2":
-            return ANGLE
-        if node.func == "hypot":
-            if args[0] != args[1]:
-                raise DimensionError(f"hypot() needs two of one dimension, got {_name(args[0])} and {_name(args[1])}")
-            return args[0]
-        if node.func == "sqrt":
             return None
+        return ANGLE if rule == "to_angle" else None
     raise DimensionError("a param's formula may use only numbers, params, colours, arithmetic and functions")
 
 

@@ -12,29 +12,20 @@ import math
 import re
 from dataclasses import dataclass
 
+from . import functions as _F
 from .errors import did_you_mean
 
 MAX_LENGTH = 2000
 MAX_DEPTH = 40
 
-NUM, BOOL, COLOUR, SNAPSHOT, SENSOR = "number", "condition", "colour", "snapshot", "sensor"
+NUM, BOOL, COLOUR = "number", "condition", "colour"
+SNAPSHOT, SENSOR = _F.SNAPSHOT, _F.SENSOR
 
-# name -> (argument types, result type). SENSOR arguments take a sensor name, SNAPSHOT a snapshot name.
+# name -> (argument types, result type), from the one function table (thymio_fsm/functions.py).
+# SENSOR arguments take a sensor name, SNAPSHOT a snapshot name.
 FUNCTIONS: dict[str, tuple[tuple[str, ...], str]] = {
-    "cos": ((NUM,), NUM),
-    "sin": ((NUM,), NUM),
-    "atan2": ((NUM, NUM), NUM),
-    "abs": ((NUM,), NUM),
-    "min": ((NUM, NUM), NUM),
-    "max": ((NUM, NUM), NUM),
-    "clamp": ((NUM, NUM, NUM), NUM),
-    "hypot": ((NUM, NUM), NUM),
-    "sqrt": ((NUM,), NUM),
-    "wrap_angle": ((NUM,), NUM),
-    "deg": ((NUM,), NUM),
-    "dist": ((SNAPSHOT,), NUM),
-    "turned": ((SNAPSHOT,), NUM),
-    "raw": ((SENSOR,), NUM),
+    **{f.name: (f.args, NUM) for f in _F.TABLE.values()},
+    **{f.name: (f.args, NUM) for f in _F.SPECIAL.values()},
 }
 VARIABLES = ("x", "y", "yaw", "t", "dt", "time_in_state", "ticks_in_state")
 SNAPSHOT_FIELDS = ("x", "y", "yaw", "t")

@@ -17,11 +17,14 @@ import math
 from hypothesis import strategies as st
 
 from . import expr as E
+from . import functions as F
 from .runtime import Observation
 from .spec import MachineSpec
 
-_FUNCS1 = ("cos", "sin", "abs", "sqrt", "wrap_angle", "deg")
-_FUNCS2 = ("atan2", "min", "max", "hypot")
+# every function of the one table is fuzzed, by its number of arguments (thymio_fsm/functions.py)
+_BY_ARITY = {n: tuple(f.name for f in F.TABLE.values() if len(f.args) == n) for n in (1, 2, 3)}
+if set().union(*_BY_ARITY.values()) != set(F.TABLE):  # pragma: no cover - a 4-argument function
+    raise RuntimeError("thymio_fsm.testing: a function of the table has no strategy; extend _BY_ARITY")
 _CMP = ("==", "!=", "<", "<=", ">", ">=")
 
 
@@ -50,9 +53,9 @@ def number_trees(scope, max_leaves: int = 12):
         return st.one_of(
             st.tuples(st.just("bin"), st.sampled_from(("+", "-", "*", "/", "%")), inner, inner),
             st.tuples(st.just("neg"), inner),
-            st.tuples(st.just("call"), st.sampled_from(_FUNCS1), inner),
-            st.tuples(st.just("call2"), st.sampled_from(_FUNCS2), inner, inner),
-            st.tuples(st.just("clamp"), inner, inner, inner))
+            st.tuples(st.just("call"), st.sampled_from(_BY_ARITY[1]), inner),
+            st.tuples(st.just("call2"), st.sampled_from(_BY_ARITY[2]), inner, inner),
+            st.tuples(st.just("call3"), st.sampled_from(_BY_ARITY[3]), inner, inner, inner))
     return st.recursive(st.one_of(leaves), extend, max_leaves=max_leaves)
 
 
@@ -93,8 +96,8 @@ def render(tree) -> str:
         return f"{tree[1]}({render(tree[2])})"
     if kind == "call2":
         return f"{tree[1]}({render(tree[2])}, {render(tree[3])})"
-    if kind == "clamp":
-        return f"clamp({render(tree[1])}, {render(tree[2])}, {render(tree[3])})"
+    if kind == "call3":
+        return f"{tree[1]}({render(tree[2])}, {render(tree[3])}, {render(tree[4])})"
     if kind == "cmp":
         return f"({render(tree[2])} {tree[1]} {render(tree[3])})"
     if kind == "colour":
