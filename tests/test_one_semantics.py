@@ -154,3 +154,36 @@ def test_a_function_without_a_numpy_form_fails_loudly(monkeypatch):
     monkeypatch.setitem(F.TABLE, "cos", broken)
     with pytest.raises(RuntimeError, match="'cos': the numpy form gives"):
         F._check_table()
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_every_backend_passes_the_public_conformance_suite(backend):
+    from thymio_fsm.testing import conformance
+    conformance(backend, examples=25)
+
+
+def test_an_outside_backend_registers_by_name_and_a_wrong_one_fails_conformance():
+    from thymio_fsm.controller import Controller
+    from thymio_fsm.testing import conformance
+    thymio_fsm.register_backend("shadow", "thymio_fsm.controller:Controller")
+    try:
+        assert isinstance(thymio_fsm.load(SQUARE, backend="shadow"), Controller)
+
+        class Sloppy(Controller):  # an outside backend that rounds its commands
+            def step(self, obs):
+                c = super().step(obs)
+                return c._replace(v=round(c.v, 2))
+        with pytest.raises(AssertionError, match="tick"):
+            conformance(Sloppy, examples=50, shrink=False)
+    finally:
+        thymio_fsm._REGISTRY.pop("shadow")
+    with pytest.raises(thymio_fsm.UsageError):
+        thymio_fsm.register_backend("bad", "no-colon")
+
+
+def test_an_angle_given_as_a_plain_number_is_explained_in_both_units():
+    with pytest.raises(DefinitionError) as info:
+        thymio_fsm.load_spec(SQUARE, overrides={"turn_angle": "100"})
+    assert "100 rad = 5730 deg, write 100deg for degrees; the range is 45..135 deg" in str(info.value)
+    assert thymio_fsm.load_spec(SQUARE, overrides={"turn_angle": "100deg"}).params["turn_angle"].value == \
+        pytest.approx(math.radians(100))

@@ -12,19 +12,38 @@ from .runtime import Command, Observation, TraceEntry
 from .spec import MachineSpec
 
 __version__ = "0.1.0"
-BACKENDS = ("transitions", "compiled", "numpy")
+# name -> "module:Class", imported when first asked for. A backend from another package registers
+# itself with register_backend; it is held to the reference by thymio_fsm.testing.conformance.
+_REGISTRY: dict[str, str] = {
+    "transitions": "thymio_fsm.controller:Controller",
+    "compiled": "thymio_fsm.backend_compiled:CompiledController",
+    "numpy": "thymio_fsm.backend_numpy:NumpyController",
+}
+BACKENDS = tuple(_REGISTRY)
+
+
+def register_backend(name: str, target: str) -> None:
+    """Make ``load(..., backend=name)`` use the class ``target`` ("package.module:Class")."""
+    global BACKENDS
+    if not (isinstance(name, str) and name.isidentifier()):
+        raise UsageError(f"a backend name is an identifier, got {name!r}")
+    if not (isinstance(target, str) and target.count(":") == 1 and all(target.split(":"))):
+        raise UsageError(f"a backend is registered as 'package.module:Class', got {target!r}")
+    _REGISTRY[name] = target
+    BACKENDS = tuple(_REGISTRY)
+
+
+def backend_class(name: str):
+    """The controller class registered under ``name``."""
+    import importlib
+    if name not in _REGISTRY:
+        raise UsageError(f"unknown backend: got {name!r}; backends are: {', '.join(_REGISTRY)}")
+    module, cls = _REGISTRY[name].split(":")
+    return getattr(importlib.import_module(module), cls)
 
 
 def _controller(spec: MachineSpec, backend: str, trace: bool):
-    if backend == "transitions":
-        return Controller(spec, trace=trace)
-    if backend == "compiled":
-        from .backend_compiled import CompiledController
-        return CompiledController(spec, trace=trace)
-    if backend == "numpy":
-        from .backend_numpy import NumpyController
-        return NumpyController(spec, trace=trace)
-    raise UsageError(f"unknown backend: got {backend!r}; backends are: {', '.join(BACKENDS)}")
+    return backend_class(backend)(spec, trace=trace)
 
 
 def load(path, overrides: dict | None = None, *, backend: str = "transitions", trace: bool = False):
@@ -48,4 +67,4 @@ def loads(text: str, path: str = "<string>", overrides: dict | None = None, *,
 
 __all__ = ["load", "load_batch", "loads", "load_spec", "loads_spec", "Controller", "Observation", "Command",
            "TraceEntry", "MachineSpec", "DefinitionError", "ObservationError", "ThymioFSMError",
-           "Problem", "Location", "UsageError", "BACKENDS"]
+           "Problem", "Location", "UsageError", "BACKENDS", "register_backend", "backend_class"]

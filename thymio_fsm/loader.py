@@ -404,8 +404,15 @@ class Builder:
                 self.error(p.loc, f"override {name}={raw!r}: {name!r} is {want}, not {q.dimension}")
                 continue
             if not self.in_range(p, q.value):
+                hint = ""
+                if p.dimension == "angle":  # a plain number is radians: say so in both units
+                    deg = math.degrees(q.value)
+                    hint = (f"; {q.value:g} rad = {deg:.0f} deg" + (f", write {q.value:g}deg for degrees"
+                                                                    if q.dimension is None else "")
+                            + f"; the range is {math.degrees(p.low or 0):.0f}..{math.degrees(p.high or 0):.0f} deg"
+                            if p.low is not None and p.high is not None else "")
                 self.error(p.loc, f"override {name}={raw!r} is outside {name!r}'s documented range "
-                                  f"{range_text(p)} (SI units)")
+                                  f"{range_text(p)} (SI units){hint}")
                 continue
             out[name] = ParamSpec(name, q.value, p.dimension, str(raw), p.loc, p.low, p.high, p.description)
         return self.derive(out)

@@ -240,3 +240,55 @@ class _Drawer:
 
     def __init__(self, draw):
         self.draw = draw
+
+
+# ---------------------------------------------------------------- backend conformance
+def _outcome(ctrl, obs):
+    from .errors import ThymioFSMError
+    try:
+        c = ctrl.step(obs)
+    except ThymioFSMError as exc:
+        return ("raised", type(exc).__name__)
+    return (c.state, c.fired, c.v, c.w, c.fault is not None)
+
+
+def _same(a, b, tolerance: float) -> bool:
+    if a[0] == "raised" or b[0] == "raised":
+        return a == b
+    return a[0] == b[0] and a[1] == b[1] and a[4] == b[4] and abs(a[2] - b[2]) <= tolerance \
+        and abs(a[3] - b[3]) <= tolerance
+
+
+def agrees(candidate, spec: MachineSpec, trace, tolerance: float = 1e-12) -> None:
+    """Tick the reference (transitions) backend and ``candidate`` (a controller class) through one
+    observation trace; AssertionError at the first tick where state, transition, command or fault differ."""
+    from .controller import Controller
+    ref, got = Controller(spec), candidate(spec)
+    for k, obs in enumerate(trace):
+        a, b = _outcome(ref, obs), _outcome(got, obs)
+        assert _same(a, b, tolerance), f"tick {k}: reference {a}, {getattr(candidate, '__name__', candidate)} {b}"
+        if a[0] == "raised":
+            return
+    assert ref.coverage == got.coverage, "transition counts differ"
+
+
+def conformance(backend, examples: int = 50, length: int = 80, shrink: bool = True) -> None:
+    """The backend-equivalence property as a public suite: random machines and random sensor traces,
+    ``backend`` (a registered name or a controller class) against the transitions backend. An
+    outside backend runs it in its own tests; hypothesis shrinks a failure to a small machine
+    (``shrink=False``: report the first failure as found, at once)."""
+    from hypothesis import HealthCheck, Phase, given, settings
+
+    from . import backend_class
+    from .loader import loads_spec
+    candidate = backend_class(backend) if isinstance(backend, str) else backend
+
+    phases = [Phase.explicit, Phase.generate] + ([Phase.shrink] if shrink else [])
+
+    @settings(max_examples=examples, deadline=None, database=None, suppress_health_check=[HealthCheck.too_slow],
+              phases=phases)
+    @given(st.data())
+    def run(data):
+        spec = loads_spec(data.draw(machines()))
+        agrees(candidate, spec, data.draw(sensor_traces(spec, length=length)))
+    run()
