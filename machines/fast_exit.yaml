@@ -39,6 +39,7 @@ states:
         do: [snapshot fallback_start]
   find_edge:
     description: Back slowly until a footprint is half off blue - the two then straddle the edge.
+    tags: [corner]
     drive: {v: -edge_speed, w: 0}
     transitions:
       - to: align

@@ -56,6 +56,8 @@ always:
     do: [snapshot floor_start]
     except: [look_around, seek, out_of_bounds]
 
+# tags say what a state is for (lane, corner, turn): the stress statistics find turns and corner
+# exits by them; they change nothing in the behaviour
 states:
   look_around:
     description: Start-up - turn once in place, looking for the track, before driving off to seek it.
@@ -84,6 +86,7 @@ states:
 
   forward:
     description: Report §II - both sensors on blue, drive straight; §III step 1 - keep the lane-end snapshot fresh.
+    tags: [lane]
     drive: {v: cruise_speed, w: 0}
     every_tick: [snapshot lane_end]
     transitions:
@@ -92,6 +95,7 @@ states:
 
   advance:
     description: Report §III step 1 - on red, keep going; the last blue snapshot stays behind.
+    tags: [corner]
     drive: {v: cruise_speed, w: 0}
     transitions:
       # report §III step 2: "the distance ... with respect to x or y is above 0.2 m". On its
@@ -102,6 +106,7 @@ states:
 
   turn:
     description: Report §III step 2 - turn counter-clockwise until cos(yaw - snapshot yaw) reaches cos(turn angle).
+    tags: [corner, turn]
     # The report's rule as written: full rate, checked once a tick. At 10 Hz it stops up to
     # turn_rate x period (2.9 deg) past the angle, 1.4 deg on average, always the same way; the
     # exit alignment below takes that out. machines/fast_exit.yaml lands the turn instead.
@@ -112,6 +117,7 @@ states:
 
   exit:
     description: Report §IV - creep out of the red square towards the blue lane.
+    tags: [corner]
     drive: {v: exit_speed, w: 0}
     transitions:
       # the alignment needs the sensors to meet the red-to-blue edge; if the turn ended with a
@@ -134,6 +140,7 @@ states:
 
   back_up:
     description: Departure from the report - reverse slowly until both sensors are back on red.
+    tags: [corner]
     drive: {v: -exit_speed, w: 0}
     transitions:
       # 1 s more once both read red: 1 cm of room, so the next tick's creep cannot reach blue at once
@@ -147,6 +154,7 @@ states:
 
   align:
     description: Report §IV - rotate clockwise or counter-clockwise, according to which sensor reads bluer.
+    tags: [corner]
     # Departure: the report rotates at a fixed rate until both sensors read blue. With reading
     # noise sigma 10, a 2 deg heading error moves the two readings apart by about as much as the
     # noise, and a fixed-rate rotation started by one noisy reading goes the wrong way. Here the
@@ -169,6 +177,7 @@ states:
 
   leave:
     description: Report §IV - once aligned, creep on; both sensors on blue -> forward as usual.
+    tags: [corner]
     drive: {v: exit_speed, w: 0}
     transitions:
       # departure: 'for: 2 ticks' asks for a confident both-blue; one noisy reading at the edge is not enough
@@ -187,6 +196,7 @@ states:
 
   fallback_ccw:
     description: Report §IV - the 20 degree assurance turn, counter-clockwise, then try the exit again.
+    tags: [corner]
     drive: {v: 0, w: turn_rate}
     transitions:
       - to: exit
@@ -194,6 +204,7 @@ states:
 
   fallback_cw:
     description: Report §IV - the 20 degree assurance turn, clockwise, then try the exit again.
+    tags: [corner]
     drive: {v: 0, w: -turn_rate}
     transitions:
       - to: exit

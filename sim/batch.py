@@ -17,7 +17,7 @@ from thymio_fsm.backend_numpy import BatchController
 
 from .floor import GroundSensors
 from .kinematics import arc_batch
-from .metrics import CHUNK, LapJudge, is_corner_exit
+from .metrics import CHUNK, LapJudge, corner_events
 from .robot import RobotProfile
 from .run import SimConfig, TickNoise
 from .track import Track
@@ -74,9 +74,10 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
     # corner statistics, from the transitions each robot takes
     lab = ctrl.labels
     # lookup tables over label index; index -1 (no transition) lands on the last, False, entry
-    to_turn = np.array([l.endswith("->turn") for l in lab] + [False])
-    turn_exit = np.array([l == "turn->exit" for l in lab] + [False])
-    to_lane = np.array([is_corner_exit(label) for label in lab] + [False])
+    events = corner_events(spec)
+    to_turn = np.array([events[label][0] for label in lab] + [False])
+    turn_exit = np.array([events[label][1] for label in lab] + [False])
+    to_lane = np.array([events[label][2] for label in lab] + [False])
     turn_angle = np.broadcast_to(np.asarray(ctrl.params.get("turn_angle", math.pi / 2), dtype=float), (n,))
     t0_odo, t0_true = np.zeros(n), np.zeros(n)
     over, over_true, err = [[] for _ in range(n)], [[] for _ in range(n)], [[] for _ in range(n)]

@@ -164,13 +164,21 @@ def judge_trace(track: Track, t, x, y, yaw) -> list[LapResult]:
     return judge.laps[0]
 
 
-# Transitions into 'forward' that are not a corner exit: the start-up and recovery states.
-NOT_CORNER_EXITS = ("seek", "out_of_bounds", "search", "look_around")
+def corner_events(spec) -> dict:
+    """{transition label: (turn starts, turn ends, corner exit)}, from the machine's state tags.
 
-
-def is_corner_exit(label: str) -> bool:
-    """Whether a fired transition is the robot leaving a corner for a lane (the stress statistics)."""
-    return label.endswith("->forward") and not label.startswith(NOT_CORNER_EXITS)
+    A turn starts on entering a state tagged ``turn`` from one that is not, and ends on leaving it
+    for one that is not; a corner exit goes from a state tagged ``corner`` to one tagged ``lane``.
+    A machine without tags has no corner events (the line follower).
+    """
+    def tags(name):
+        return set(spec.states[name].tags) if name in spec.states else set()
+    out = {}
+    for tr in spec.all_transitions():
+        src, dst = tags(tr.source) if tr.source else set(), tags(tr.dest)
+        out[tr.label] = ("turn" in dst and "turn" not in src, "turn" in src and "turn" not in dst,
+                         "corner" in src and "lane" in dst)
+    return out
 
 
 def longest_streak(flags) -> int:

@@ -7,7 +7,7 @@ import os
 import numpy as np
 
 from .stress_cases import ALL, Case, starts_on
-from .metrics import is_corner_exit
+from .metrics import corner_events
 from .workers import pool_map
 
 MACHINES_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "machines")
@@ -55,24 +55,26 @@ def _controller(case: Case):
     return _CACHE[key]
 
 
-def corner_stats(trace, turn_angle: float) -> dict:
-    """The two effects that decide most rows, measured on a run's corners.
+def corner_stats(trace, turn_angle: float, spec) -> dict:
+    """The two effects that decide most rows, measured on a run's corners (found by the state tags).
 
     ``overshoot``: how far each turn went past its angle (odometry), degrees.
     ``exit_error``: the true heading error when the robot leaves the corner for the lane, degrees.
     """
+    events = corner_events(spec)
     over, over_true, err = [], [], []
     start = None
     for i, f in enumerate(trace.fired):
         if f is None:
             continue
-        if f.endswith("->turn"):
+        begins, ends, exits = events[f]
+        if begins:
             start = i
-        elif f == "turn->exit" and start is not None:
+        elif ends and start is not None:
             over.append(math.degrees(trace.odom[i, 2] - trace.odom[start, 2] - turn_angle))
             over_true.append(math.degrees(trace.yaw[i] - trace.yaw[start] - turn_angle))
             start = None
-        elif is_corner_exit(f):
+        if exits:
             yaw = trace.yaw[i]
             err.append(abs(math.degrees((yaw + math.pi / 4) % (math.pi / 2) - math.pi / 4)))
     return {"overshoot": over, "overshoot_true": over_true, "exit_error": err}
@@ -90,7 +92,7 @@ def run_task(task) -> dict:
     turn_angle = ctrl.spec.params["turn_angle"].value if "turn_angle" in ctrl.spec.params else math.pi / 2
     return {"profile": profile, "case": case_key, "index": index, "start": start,
             "good": [lap.good for lap in run.laps], "sim_time": run.summary["sim_time_s"],
-            **corner_stats(run.trace, turn_angle)}
+            **corner_stats(run.trace, turn_angle, ctrl.spec)}
 
 
 CASES = {c.key: c for c in ALL}

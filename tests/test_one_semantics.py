@@ -129,7 +129,23 @@ def test_batch_and_single_count_the_same_corner_exits():
     spec = thymio_fsm.load_spec(SQUARE)
     one = simulate(thymio_fsm.Controller(spec), track, robot, seed=3, laps=2, max_time=400)
     batch = simulate_batch(spec, track, robot, seeds=[3], laps=2, max_time=400)
-    assert corner_stats(one.trace, math.pi / 2)["exit_error"] == pytest.approx(batch.exit_error[0])
+    stats = corner_stats(one.trace, math.pi / 2, spec)
+    assert stats["exit_error"] == pytest.approx(batch.exit_error[0]) and len(stats["exit_error"]) >= 8
+    assert stats["overshoot"] == pytest.approx(batch.overshoot[0]) and len(stats["overshoot"]) >= 8
+
+
+def test_corner_events_come_from_the_state_tags_not_their_names():
+    from sim.metrics import corner_events
+    spec = thymio_fsm.loads_spec(textwrap.dedent("""
+        states:
+          cruise: {tags: [lane], transitions: [{to: spin, when: left == red}]}
+          spin: {tags: [corner, turn], transitions: [{to: creep, when: turned(mark) > 1.5}]}
+          creep: {tags: [corner], transitions: [{to: cruise, when: left == blue}]}
+        snapshots: [mark]
+        """))
+    ev = corner_events(spec)
+    assert ev["cruise->spin"] == (True, False, False) and ev["spin->creep"] == (False, True, False)
+    assert ev["creep->cruise"] == (False, False, True)
 
 
 def test_one_function_table_feeds_the_parser_the_translators_the_strategies_and_the_docs():

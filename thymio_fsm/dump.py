@@ -71,6 +71,8 @@ def to_data(spec: MachineSpec) -> dict:
             d["transitions"] = [_transition(tr, False) for tr in st.transitions]
         if st.terminal:
             d["terminal"] = True
+        if st.tags:
+            d["tags"] = list(st.tags)
         states[name] = d
     data["states"] = states
     if not params:

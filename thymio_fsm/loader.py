@@ -32,7 +32,7 @@ DEFAULT_COLOURS = {"blue": 862, "red": 730, "floor": 1023}  # report §II (its g
 DEFAULT_TOLERANCE = 50.0
 TOP_KEYS = ("name", "description", "extends", "sensors", "colours", "colour_tolerance", "params",
             "snapshots", "initial", "limits", "on_bad_input", "reload_state", "always", "states")
-STATE_KEYS = ("description", "drive", "on_enter", "on_exit", "every_tick", "transitions", "terminal")
+STATE_KEYS = ("description", "drive", "on_enter", "on_exit", "every_tick", "transitions", "terminal", "tags")
 TRANSITION_KEYS = ("to", "when", "for", "do", "description")
 ALWAYS_KEYS = TRANSITION_KEYS + ("except",)
 
@@ -653,7 +653,8 @@ class Builder:
             every_tick=self.actions(node.get("every_tick"), "'every_tick'"),
             transitions=tuple(self.transitions(node.get("transitions"), name, TRANSITION_KEYS)),
             terminal=terminal, loc=kloc,
-            description=self._text(node.get("description"), "'description'"))
+            description=self._text(node.get("description"), "'description'"),
+            tags=tuple(n for n, _ in self.name_list(node.get("tags"), "tags")))
         if v is None or w is None:
             return None
         return st

@@ -68,6 +68,7 @@ class StateSpec:
     terminal: bool
     loc: Location = field(compare=False)
     description: str = ""
+    tags: tuple[str, ...] = ()  # what the state is for, for tools (lane, corner, turn): no effect on behaviour
 
 
 @dataclass(frozen=True)
