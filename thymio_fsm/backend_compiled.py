@@ -13,6 +13,7 @@ import ast
 from . import codegen
 from .controller import BaseController
 from .errors import ObservationError
+from .observe import READING_MAX, READING_MIN
 from .runtime import Command, Observation, TraceEntry
 from .spec import MachineSpec
 
@@ -31,8 +32,8 @@ def generate(spec: MachineSpec) -> tuple[str, list[str], list[str], dict]:
     index = {n: i for i, n in enumerate(names)}
     n = len(spec.sensors)
     rs = ", ".join(f"r{i}" for i in range(n)) + ("," if n == 1 else "")
-    good_reading = " and ".join(f"(type(r{i}) is int or type(r{i}) is float) and 0.0 <= r{i} <= 1023.0"
-                                for i in range(n))
+    good_reading = " and ".join(f"(type(r{i}) is int or type(r{i}) is float) and {READING_MIN!r} <= r{i} <= "
+                                f"{READING_MAX!r}" for i in range(n))
     # the common, well-formed observation is checked inline (the same checks as BaseController._read);
     # anything else goes through _read, which names the bad field
     L = ["def step(self, obs):",

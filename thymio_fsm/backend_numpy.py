@@ -17,7 +17,8 @@ from . import codegen
 from . import functions as F
 from . import expr as E
 from .controller import BaseController, colour_table
-from .errors import ObservationError, ThymioFSMError
+from .errors import ThymioFSMError
+from .observe import check_batch
 from .runtime import Command, Observation, TraceEntry
 from .spec import MachineSpec
 
@@ -285,37 +286,8 @@ class BatchController:
         return [self.names[i] for i in self.si]
 
     def _check(self, t, ground, pose):
-        """The batch's observation as arrays, and the robots whose row is bad; ObservationError names
-        the field (and the robots) unless the machine says 'on_bad_input: stop'."""
-        try:
-            t = float(t)
-        except (TypeError, ValueError):
-            raise ObservationError("t", f"expected a time in seconds, got {t!r}") from None
-        if not math.isfinite(t):
-            raise ObservationError("t", f"must be finite, got {t}")
-        if self._started and t < self.t:
-            raise ObservationError("t", f"went backwards from {self.t} to {t}")
-        try:
-            ground = np.asarray(ground, dtype=float)
-            pose = np.asarray(pose, dtype=float)
-        except (TypeError, ValueError):
-            raise ObservationError("ground", "expected arrays of numbers: ground (robots, sensors), pose (robots, 3)") \
-                from None
-        if ground.shape != (self.n, len(self.spec.sensors)):
-            raise ObservationError("ground", f"expected shape ({self.n}, {len(self.spec.sensors)}) for "
-                                             f"{', '.join(self.spec.sensors)}, got {ground.shape}")
-        if pose.shape != (self.n, 3):
-            raise ObservationError("pose", f"expected shape ({self.n}, 3) for x, y, yaw, got {pose.shape}")
-        bad_ground = ~((ground >= 0) & (ground <= 1023)).all(axis=1)
-        bad_pose = ~np.isfinite(pose).all(axis=1)
-        bad = bad_ground | bad_pose
-        if bad.any() and self.spec.on_bad_input != "stop":
-            field = "ground" if bad_ground.any() else "pose"
-            which = np.flatnonzero(bad_ground if bad_ground.any() else bad_pose)
-            raise ObservationError(field, f"robots {which.tolist()[:10]}: "
-                                          + ("a reading outside 0..1023 or NaN" if field == "ground"
-                                             else "a non-finite pose"))
-        return t, np.where(bad[:, None], 0.0, ground), np.where(bad[:, None], 0.0, pose), bad
+        return check_batch(t, ground, pose, self.n, self.spec.sensors, self.t, self._started,
+                           self.spec.on_bad_input == "stop")
 
     def step(self, t: float, ground, pose):
         t, ground, pose, bad_input = self._check(t, ground, pose)

@@ -1,12 +1,12 @@
 """The public runtime: ``Controller.step(observation) -> Command``. No I/O, no simulator."""
 from __future__ import annotations
 
-import math
 from collections import Counter
 
 from .compile import CompiledSpec, build_machine
 from .errors import DefinitionError, Location, ObservationError, Problem, ThymioFSMError
 from .runtime import Command, Observation, TraceEntry
+from .observe import READING_MAX, READING_MIN, check_ground, check_pose, check_time
 from .spec import MachineSpec
 
 UNKNOWN = -1  # classified colour of a reading that is within tolerance of no declared colour
@@ -76,7 +76,7 @@ class BaseController:
                 (type(pose) is tuple or type(pose) is list) and len(pose) == 3:
             for v in g:
                 tv = type(v)
-                if not ((tv is int or tv is float) and 0.0 <= v <= 1023.0):
+                if not ((tv is int or tv is float) and READING_MIN <= v <= READING_MAX):
                     break
             else:
                 x, y, yaw = pose
@@ -92,46 +92,10 @@ class BaseController:
         self._read_checked(obs)
 
     def _read_checked(self, obs: Observation) -> None:
-        try:
-            t = float(obs.t)
-        except (TypeError, ValueError, AttributeError):
-            raise ObservationError("t", f"expected a time in seconds, got {getattr(obs, 't', obs)!r}") from None
-        if not math.isfinite(t):
-            raise ObservationError("t", f"must be finite, got {t}")
-        if self._started and t < self.t:
-            raise ObservationError("t", f"went backwards from {self.t} to {t}")
-        ground = obs.ground
-        raw = []
-        by_name = hasattr(ground, "keys")
-        if not by_name and (isinstance(ground, (str, bytes)) or not hasattr(ground, "__len__")
-                            or not hasattr(ground, "__getitem__")):
-            raise ObservationError("ground", f"expected the readings of {', '.join(self._sensors)} as a sequence or "
-                                             f"a mapping by sensor name, got {ground!r}")
-        if not by_name and len(ground) != self._n_sensors:
-            raise ObservationError("ground", f"expected {self._n_sensors} readings "
-                                             f"({', '.join(self._sensors)}), got {len(ground)}")
-        for i, name in enumerate(self._sensors):
-            field = f"ground.{name}"
-            try:
-                value = ground[name] if by_name else ground[i]
-            except (KeyError, IndexError, TypeError):
-                raise ObservationError(field, f"missing; the machine reads sensors "
-                                              f"{', '.join(self._sensors)}") from None
-            if isinstance(value, bool) or not isinstance(value, (int, float)) and not hasattr(value, "__float__"):
-                raise ObservationError(field, f"expected a reading 0..1023, got {value!r}")
-            value = float(value)
-            if not 0.0 <= value <= 1023.0:  # NaN fails this too
-                raise ObservationError(field, f"expected a reading 0..1023, got {value}")
-            raw.append(value)
-        try:
-            if isinstance(obs.pose, (str, bytes)):
-                raise TypeError
-            x, y, yaw = (float(v) for v in obs.pose)
-        except (TypeError, ValueError):
-            raise ObservationError("pose", f"expected (x, y, yaw) in metres and radians, got {obs.pose!r}") from None
-        for name, v in (("pose.x", x), ("pose.y", y), ("pose.yaw", yaw)):
-            if not math.isfinite(v):
-                raise ObservationError(name, f"must be finite, got {v}")
+        """The full path: every rule of thymio_fsm/observe.py, naming the bad field."""
+        t = check_time(getattr(obs, "t", obs), self.t, self._started)
+        raw = check_ground(obs.ground, self._sensors)
+        x, y, yaw = check_pose(obs.pose)
         self.dt = t - self.t if self._started else 0.0
         self.t, self.x, self.y, self.yaw = t, x, y, yaw
         self.raw = raw

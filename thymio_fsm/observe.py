@@ -1,0 +1,101 @@
+"""The rules an observation must meet, and their messages: defined once, for every backend.
+
+The single-robot backends check one observation (``check_time``, ``check_ground``, ``check_pose``);
+the batch checks arrays of them with the same predicates (``readings_ok``, ``finite``), which work
+on floats and on numpy arrays alike. The fast paths of the backends test the same bounds inline
+(READING_MIN, READING_MAX) and fall back to these functions, which name the bad field.
+"""
+from __future__ import annotations
+
+import math
+
+from .errors import ObservationError
+
+READING_MIN, READING_MAX = 0.0, 1023.0  # a Thymio ground sensor's range (THYMIO.md)
+
+
+def readings_ok(v):
+    """True where a reading is in range (NaN is not); floats or arrays."""
+    return (v >= READING_MIN) & (v <= READING_MAX)
+
+
+def finite(v):
+    """True where a value is finite; floats or arrays."""
+    return v - v == 0.0
+
+
+def check_time(t, last: float, started: bool) -> float:
+    try:
+        t = float(t)
+    except (TypeError, ValueError, AttributeError):
+        raise ObservationError("t", f"expected a time in seconds, got {t!r}") from None
+    if not math.isfinite(t):
+        raise ObservationError("t", f"must be finite, got {t}")
+    if started and t < last:
+        raise ObservationError("t", f"went backwards from {last} to {t}")
+    return t
+
+
+def check_ground(ground, sensors) -> list[float]:
+    """The readings of ``sensors`` (a sequence in their order, or a mapping by name), as floats."""
+    by_name = hasattr(ground, "keys")
+    if not by_name and (isinstance(ground, (str, bytes)) or not hasattr(ground, "__len__")
+                        or not hasattr(ground, "__getitem__")):
+        raise ObservationError("ground", f"expected the readings of {', '.join(sensors)} as a sequence or "
+                                         f"a mapping by sensor name, got {ground!r}")
+    if not by_name and len(ground) != len(sensors):
+        raise ObservationError("ground", f"expected {len(sensors)} readings ({', '.join(sensors)}), got {len(ground)}")
+    raw = []
+    for i, name in enumerate(sensors):
+        field = f"ground.{name}"
+        try:
+            value = ground[name] if by_name else ground[i]
+        except (KeyError, IndexError, TypeError):
+            raise ObservationError(field, f"missing; the machine reads sensors {', '.join(sensors)}") from None
+        if isinstance(value, bool) or not isinstance(value, (int, float)) and not hasattr(value, "__float__"):
+            raise ObservationError(field, f"expected a reading 0..1023, got {value!r}")
+        value = float(value)
+        if not readings_ok(value):
+            raise ObservationError(field, f"expected a reading 0..1023, got {value}")
+        raw.append(value)
+    return raw
+
+
+def check_pose(pose) -> tuple[float, float, float]:
+    try:
+        if isinstance(pose, (str, bytes)):
+            raise TypeError
+        x, y, yaw = (float(v) for v in pose)
+    except (TypeError, ValueError):
+        raise ObservationError("pose", f"expected (x, y, yaw) in metres and radians, got {pose!r}") from None
+    for name, v in (("pose.x", x), ("pose.y", y), ("pose.yaw", yaw)):
+        if not finite(v):
+            raise ObservationError(name, f"must be finite, got {v}")
+    return x, y, yaw
+
+
+def check_batch(t, ground, pose, n: int, sensors, last: float, started: bool, stop: bool):
+    """(t, ground, pose, bad robots) of a batch observation; bad rows are zeroed when ``stop``,
+    an ObservationError naming the field and the robots otherwise."""
+    import numpy as np
+    t = check_time(t, last, started)
+    try:
+        ground = np.asarray(ground, dtype=float)
+        pose = np.asarray(pose, dtype=float)
+    except (TypeError, ValueError):
+        raise ObservationError("ground", "expected arrays of numbers: ground (robots, sensors), pose (robots, 3)") \
+            from None
+    if ground.shape != (n, len(sensors)):
+        raise ObservationError("ground", f"expected shape ({n}, {len(sensors)}) for {', '.join(sensors)}, "
+                                         f"got {ground.shape}")
+    if pose.shape != (n, 3):
+        raise ObservationError("pose", f"expected shape ({n}, 3) for x, y, yaw, got {pose.shape}")
+    bad_ground = ~readings_ok(ground).all(axis=1)
+    bad_pose = ~finite(pose).all(axis=1)
+    bad = bad_ground | bad_pose
+    if bad.any() and not stop:
+        field = "ground" if bad_ground.any() else "pose"
+        which = np.flatnonzero(bad_ground if bad_ground.any() else bad_pose)
+        raise ObservationError(field, f"robots {which.tolist()[:10]}: "
+                                      + ("a reading outside 0..1023 or NaN" if field == "ground" else "a non-finite pose"))
+    return t, np.where(bad[:, None], 0.0, ground), np.where(bad[:, None], 0.0, pose), bad
