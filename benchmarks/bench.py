@@ -247,7 +247,7 @@ def main(argv=None) -> int:
     lines = [
         "# Benchmarks",
         "",
-        f"Produced by `python benchmarks/bench.py` on {time.strftime('%Y-%m-%d')}: {machine_facts()}.",
+        f"Produced by `python benchmarks/bench.py --out {args.out}` on {time.strftime('%Y-%m-%d')}: {machine_facts()}.",
         "",
         f"## Controller tick: square_track, {n:,} recorded ticks visiting {len(visited)} states",
         "",
