@@ -10,10 +10,9 @@ import pytest
 from hypothesis import given, strategies as st
 
 import thymio_fsm
-from thymio_fsm import ThymioFSMError
 from thymio_fsm.backend_compiled import CompiledController
 from thymio_fsm.backend_numpy import BatchController, NumpyController
-from thymio_fsm.testing import machines, sensor_traces
+from thymio_fsm.testing import machines, outcome, same, sensor_traces
 from sim.robot import load_robot
 from sim.run import simulate
 from sim.strategies import start_poses
@@ -23,20 +22,6 @@ from tests.conftest import MACHINES
 
 SHIPPED = {p.name: thymio_fsm.load_spec(p) for p in sorted(MACHINES.glob("*.yaml"))}
 TRACK = load_track("square")
-
-
-def outcome(ctrl, obs):
-    try:
-        c = ctrl.step(obs)
-    except ThymioFSMError as exc:
-        return ("raised", type(exc).__name__)
-    return (c.state, c.fired, c.v, c.w, c.fault is not None)
-
-
-def same(a, b):
-    if a[0] == "raised" or b[0] == "raised":
-        return a == b
-    return a[0] == b[0] and a[1] == b[1] and a[4] == b[4] and abs(a[2] - b[2]) <= 1e-12 and abs(a[3] - b[3]) <= 1e-12
 
 
 def check(spec, trace):

@@ -243,7 +243,8 @@ class _Drawer:
 
 
 # ---------------------------------------------------------------- backend conformance
-def _outcome(ctrl, obs):
+def outcome(ctrl, obs):
+    """(state, fired, v, w, faulted) of one tick, or ('raised', error type)."""
     from .errors import ThymioFSMError
     try:
         c = ctrl.step(obs)
@@ -252,7 +253,8 @@ def _outcome(ctrl, obs):
     return (c.state, c.fired, c.v, c.w, c.fault is not None)
 
 
-def _same(a, b, tolerance: float) -> bool:
+def same(a, b, tolerance: float = 1e-12) -> bool:
+    """Whether two tick outcomes agree: the same state, transition and fault, commands within tolerance."""
     if a[0] == "raised" or b[0] == "raised":
         return a == b
     return a[0] == b[0] and a[1] == b[1] and a[4] == b[4] and abs(a[2] - b[2]) <= tolerance \
@@ -265,8 +267,8 @@ def agrees(candidate, spec: MachineSpec, trace, tolerance: float = 1e-12) -> Non
     from .controller import Controller
     ref, got = Controller(spec), candidate(spec)
     for k, obs in enumerate(trace):
-        a, b = _outcome(ref, obs), _outcome(got, obs)
-        assert _same(a, b, tolerance), f"tick {k}: reference {a}, {getattr(candidate, '__name__', candidate)} {b}"
+        a, b = outcome(ref, obs), outcome(got, obs)
+        assert same(a, b, tolerance), f"tick {k}: reference {a}, {getattr(candidate, '__name__', candidate)} {b}"
         if a[0] == "raised":
             return
     assert ref.coverage == got.coverage, "transition counts differ"
