@@ -15,6 +15,7 @@ import numpy as np
 
 from . import codegen
 from . import functions as F
+from . import translate as T
 from . import expr as E
 from .controller import BaseController, colour_table
 from .errors import ThymioFSMError
@@ -37,74 +38,12 @@ def _b(value, like):
 # the operators' array forms, and every function of the one table (thymio_fsm/functions.py)
 NP_HELPERS = {"_b": _b, "_take": _take, "_div": np.divide, "_mod": np.fmod, "_hypot": np.hypot, "_wrap": F.wrap_np,
               "_and": np.logical_and, "_or": np.logical_or, "_not": np.logical_not, **F.VECTOR_HELPERS}
-_OPS = {"+": ast.Add, "-": ast.Sub, "*": ast.Mult}
-_CMPS = {"==": ast.Eq, "!=": ast.NotEq, "<": ast.Lt, "<=": ast.LtE, ">": ast.Gt, ">=": ast.GtE}
-_VARS = {"x": "x", "y": "y", "yaw": "yaw", "t": "t", "dt": "dt", "time_in_state": "tis", "ticks_in_state": "kis"}
-
-
-def _n(name):
-    return ast.Name(id=name, ctx=ast.Load())
-
-
-def _call(fn, *args):
-    return ast.Call(func=_n(fn), args=list(args), keywords=[])
-
-
-def _sub(obj, i):
-    return ast.Subscript(value=obj, slice=ast.Constant(i), ctx=ast.Load())
+_VARS = T.LOCAL_VAR
 
 
 def to_numpy(node, param_names: dict) -> ast.expr:
-    """A checked tree as a numpy expression over the batch step's locals."""
-    t = lambda n: to_numpy(n, param_names)  # noqa: E731
-    if isinstance(node, E.Num):
-        return ast.Constant(float(node.value))
-    if isinstance(node, E.Bool):
-        return ast.Constant(bool(node.value))
-    if isinstance(node, E.Param):
-        return _n(param_names[node.name])
-    if isinstance(node, E.Var):
-        return _n(_VARS[node.name])
-    if isinstance(node, E.SensorColour):
-        return _n(f"g{node.index}")
-    if isinstance(node, E.ColourConst):
-        return ast.Constant(node.index)
-    if isinstance(node, E.SensorRaw):
-        return _n(f"r{node.index}")
-    if isinstance(node, E.Field):
-        return _sub(_sub(_n("snap"), node.index), E.SNAPSHOT_FIELDS.index(node.field))
-    if isinstance(node, E.SnapshotFn):
-        s = _sub(_n("snap"), node.index)
-        if node.func == "dist":
-            return _call("_hypot", ast.BinOp(_n("x"), ast.Sub(), _sub(s, 0)), ast.BinOp(_n("y"), ast.Sub(), _sub(s, 1)))
-        return _call("_wrap", ast.BinOp(_n("yaw"), ast.Sub(), _sub(s, 2)))
-    if isinstance(node, E.Call):
-        return _call(F.helper(node.func), *(t(a) for a in node.args))
-    if isinstance(node, E.Neg):
-        return ast.UnaryOp(op=ast.USub(), operand=t(node.operand))
-    if isinstance(node, E.Arith):
-        a, b = t(node.left), t(node.right)
-        if node.op == "/":
-            return _call("_div", a, b)
-        if node.op == "%":
-            return _call("_mod", a, b)
-        return ast.BinOp(a, _OPS[node.op](), b)
-    if isinstance(node, E.Compare):
-        vals = [t(o) for o in node.operands]
-        parts = [ast.Compare(left=vals[i], ops=[_CMPS[op]()], comparators=[vals[i + 1]])
-                 for i, op in enumerate(node.ops)]
-        out = parts[0]
-        for p in parts[1:]:
-            out = _call("_and", out, p)
-        return out
-    if isinstance(node, E.Not):
-        return _call("_not", t(node.operand))
-    if isinstance(node, E.BoolOp):
-        out = t(node.operands[0])
-        for o in node.operands[1:]:
-            out = _call("_and" if node.op == "and" else "_or", out, t(o))
-        return out
-    raise TypeError(type(node).__name__)  # pragma: no cover
+    """A checked tree as a numpy expression over the batch step's locals (thymio_fsm/translate.py)."""
+    return T.BatchLocals(param_names).visit(node)
 
 
 def _used(trees) -> set:
