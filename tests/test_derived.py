@@ -1,6 +1,7 @@
 """Derived params: a param as a formula of other params and colours, checked for type and cycles."""
 from __future__ import annotations
 
+import pathlib
 import textwrap
 
 import pytest
@@ -112,3 +113,14 @@ def test_dump_keeps_the_formula_and_loads_back_equal():
 def test_a_colour_override_must_be_a_reading():
     with pytest.raises(DefinitionError, match="colour 'red' takes a reading"):
         load(overrides={"red": "bright"})
+
+
+def test_a_formula_on_a_failed_formula_is_skipped_not_evaluated():
+    """Found by the loader-totality property (dev profile): line_follower with its 'black' colour
+    deleted made side_margin fail, and line_seen (derived from it) was evaluated on NaN: ValueError."""
+    text = (pathlib.Path(__file__).parent.parent / "machines" / "line_follower.yaml").read_text()
+    broken = text.replace("  black: 76                     # Enki's Thymio II over black paper (../shared/THYMIO.md)\n", "")
+    assert broken != text
+    with pytest.raises(DefinitionError) as info:
+        thymio_fsm.loads_spec(broken)
+    assert any("'black'" in p.message for p in info.value.problems)

@@ -147,12 +147,18 @@ def resolve(b, out: dict, colours: dict) -> dict:
                 + "; give one of them a value")
         return out
     dims = {**{n: p.dimension for n, p in out.items()}, **{c: READING for c in colours}}
+    # formulas whose problem is already reported; those derived from them are skipped, not evaluated on NaN
+    failed = {n for n, p in out.items() if p.formula and n not in trees}
     for name in names:
         p = out[name]
+        if any(dep in failed for dep in formulas[name][1]):
+            failed.add(name)
+            continue
         try:
             dim = dimension(trees[name], dims)
         except DimensionError as exc:
             b.error(p.loc, f"param {name!r} = {p.formula}: {exc}")
+            failed.add(name)
             continue
         dims[name] = dim
         for key, q in b.formula_bounds.get(name, {}).items():
@@ -162,6 +168,7 @@ def resolve(b, out: dict, colours: dict) -> dict:
             raw, q = b.overridden_formulas[name]
             if q.dimension is not None and q.dimension != dim:
                 b.error(p.loc, f"override {name}={raw!r}: {name!r} is {_name(dim)}, not {q.dimension}")
+                failed.add(name)
                 continue
             value, text = q.value, str(raw)
         else:
@@ -170,6 +177,7 @@ def resolve(b, out: dict, colours: dict) -> dict:
             text = p.formula
             if not math.isfinite(value):
                 b.error(p.loc, f"param {name!r} = {p.formula} = {value} is not a finite number")
+                failed.add(name)
                 continue
         new = replace(p, value=value, dimension=dim, text=text,
                       formula="" if name in b.overridden_formulas else p.formula)
