@@ -3,7 +3,8 @@
 - **Progress** is arc length along the track's centre-line, at the robot centre's nearest point
   (on the branch its heading follows where a path crosses itself). It is credited only between
   two ticks that are both on the track (centre within ``track.capture`` of the centre-line), so a
-  robot that leaves the track and comes back elsewhere gains nothing for the part it skipped.
+  robot that leaves the track and comes back elsewhere gains nothing for the part it skipped, and
+  neither does a jump faster than any robot drives (the projection changing branch at a crossing).
 - **A lap** starts at the first tick and ends at the first tick where progress has risen by the
   centre-line's length above its lowest value since the lap began; the next lap starts there.
 - **A good lap** (report §IV, "all 4 of the segments are crossed ... on the middle of them"): on
@@ -28,6 +29,7 @@ from .centreline import wrap_progress
 from .track import Track
 
 CHUNK = 100  # ticks fed to the judge at a time (10 s at 10 Hz); runs stop on chunk boundaries
+MAX_SPEED = 0.5  # m/s, three times a Thymio's top speed: progress faster than this is a jump, not driving
 
 
 @dataclass
@@ -57,6 +59,7 @@ class LapJudge:
         if not track.can_count_laps:
             raise ValueError(f"track {track.name!r} has no centre-line, so laps cannot be counted")
         self.line, self.capture, self.period, self.n = track.centreline, track.capture, period, n
+        self.max_step = MAX_SPEED * period + 0.02
         self.length = track.centreline.length
         st = track.stretches
         self.names = [s.name for s in st]
@@ -92,7 +95,9 @@ class LapJudge:
         idx = self.stretch_of(s)
         lat = np.abs(lat)
         ds = wrap_progress(np.diff(np.vstack([self.s_prev[None], s]), axis=0), self.length)
-        credit = on & np.vstack([self.on_prev[None], on[:-1]])
+        # a jump no robot can drive in one tick is the projection changing branch (a robot crossing a
+        # figure-8 against its travel direction): no credit, as when leaving and re-joining the track
+        credit = on & np.vstack([self.on_prev[None], on[:-1]]) & (np.abs(ds) <= self.max_step)
         ds = np.where(credit, ds, 0.0)
         P = np.cumsum(np.vstack([self.P[None], ds]), axis=0)[1:]  # sequential sums: chunking changes no bit
         R = np.minimum(self.R[None], np.minimum.accumulate(P, axis=0))

@@ -143,6 +143,16 @@ def test_driving_backwards_round_the_track_is_no_lap():
     assert laps == []
 
 
+def test_driving_the_figure_8_backwards_is_no_lap():
+    """Found by the line follower's convergence property (dev profile): a robot going round the
+    figure-8 against its travel direction was put on the other branch at the crossing by its heading,
+    and that jump of 1.7 m counted as progress: it 'completed' a lap every 37 s."""
+    track = load_track("figure8")
+    t, x, y, h = follow(track, 3)
+    laps = judge_trace(track, t, x[::-1], y[::-1], h[::-1] + math.pi)
+    assert laps == []
+
+
 def test_a_robot_that_leaves_the_track_and_comes_back_gains_no_progress_for_the_skip():
     track = load_track("square")
     t, x, y, h = follow(track, 3)
