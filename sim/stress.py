@@ -40,11 +40,15 @@ def case_track(case: Case, lane_track: str) -> str:
     return lane_track if case.track == "square" else case.track
 
 
-def case_starts(case: Case, track, n: int) -> list:
+def case_start(case: Case, track, index: int):
+    """Run ``index``'s start pose: the track's own, or one of the case's starts (drawn once per track)."""
     if not case.starts:
-        return [track.start] * n
-    pool = starts_on(track, case.starts)
-    return [pool[i % len(pool)] for i in range(n)]
+        return track.start
+    key = ("starts", track.name, case.starts)
+    if key not in _CACHE:
+        _CACHE[key] = starts_on(track, case.starts)
+    pool = _CACHE[key]
+    return pool[index % len(pool)]
 
 
 def _controller(case: Case):
@@ -86,7 +90,7 @@ def run_task(task) -> dict:
     case = CASES[case_key]
     track, robot = _world(profile, case_track(case, lane_track))
     ctrl = _controller(case)
-    start = case_starts(case, track, index + 1)[index] if case.starts else None
+    start = case_start(case, track, index) if case.starts else None
     run = simulate(ctrl, track, robot, seed=index, start=start, laps=laps,
                    max_time=laps * LAP_TIME_BUDGET + GIVE_UP_AFTER, give_up_after=GIVE_UP_AFTER)
     turn_angle = ctrl.spec.params["turn_angle"].value if "turn_angle" in ctrl.spec.params else math.pi / 2
@@ -108,7 +112,7 @@ def run_group(task) -> list[dict]:
     spec = thymio_fsm.load_spec(os.path.join(MACHINES_DIR, machine))
     keys = sorted({k for case_key, _ in members for k in CASES[case_key].overrides})
     overrides = {k: [CASES[c].overrides.get(k, spec.params[k].value) for c, _ in members] for k in keys}
-    starts = [case_starts(CASES[c], track, i + 1)[i] for c, i in members]
+    starts = [case_start(CASES[c], track, i) for c, i in members]
     run = simulate_batch(spec, track, robot, seeds=[i for _, i in members], starts=starts, overrides=overrides,
                          laps=laps, max_time=laps * LAP_TIME_BUDGET + GIVE_UP_AFTER, give_up_after=GIVE_UP_AFTER)
     return [{"profile": profile, "case": c, "index": i, "start": starts[r], "good": run.good[r],
