@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from thymio_fsm.backend_numpy import BatchController
+from thymio_fsm.backends.numpy import BatchController
 
 from .floor import GroundSensors
 from .kinematics import arc_batch

@@ -4,7 +4,7 @@ from __future__ import annotations
 import os
 
 from thymio_fsm.errors import DefinitionError, Location, Problem, did_you_mean
-from thymio_fsm.yamlio import read_yaml
+from thymio_fsm.lang.yamlio import read_yaml
 
 MAX_BYTES = 256 * 1024  # a track or robot file is a page of YAML; an image track's pixels are in its PNG
 

@@ -13,8 +13,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from thymio_fsm.errors import DefinitionError, Location, Problem, did_you_mean
-from thymio_fsm.units import UnitError, parse_quantity
-from thymio_fsm.yamlio import YMap, YScalar, YSeq, describe
+from thymio_fsm.lang.units import UnitError, parse_quantity
+from thymio_fsm.lang.yamlio import YMap, YScalar, YSeq, describe
 
 from .centreline import Centreline
 

@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from thymio_fsm.yamlio import YMap, YScalar, YSeq, describe
+from thymio_fsm.lang.yamlio import YMap, YScalar, YSeq, describe
 
 from .centreline import Centreline, polyline_from_segments
 from .track import MAX_PIXELS, Stretch, Track, TrackReader

@@ -7,7 +7,7 @@ import yaml
 
 import thymio_fsm
 from thymio_fsm.cli import main
-from thymio_fsm.schema import machine_schema
+from thymio_fsm.lang.schema import machine_schema
 from tests.conftest import MACHINES
 
 SHIPPED = sorted(MACHINES.glob("*.yaml"))

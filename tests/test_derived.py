@@ -8,7 +8,7 @@ import pytest
 
 import thymio_fsm
 from thymio_fsm import DefinitionError
-from thymio_fsm.dump import dump as dumps
+from thymio_fsm.lang.dump import dump as dumps
 
 
 def doc(params: str) -> str:

@@ -98,8 +98,8 @@ def test_a_bounded_param_keeps_its_bounds_in_a_variant(tmp_path):
 
 def test_one_action_order_on_every_backend():
     """do, then on_exit, then on_enter: the order transitions runs before, exit and enter callbacks in."""
-    from thymio_fsm.backend_compiled import generate
-    from thymio_fsm.backend_numpy import BatchController
+    from thymio_fsm.backends.compiled import source_of
+    from thymio_fsm.backends.numpy import BatchController
     spec = thymio_fsm.loads_spec(textwrap.dedent("""
         snapshots: [by_do, by_exit]
         states:
@@ -110,7 +110,7 @@ def test_one_action_order_on_every_backend():
             transitions: [{to: a, when: left == blue}]
             drive: {v: by_do.x + by_exit.x, w: 0}
         """))
-    compiled = generate(spec)[0]
+    compiled = source_of(spec)
     assert compiled.index("snap[0] = ") < compiled.index("snap[1] = "), "compiled: do before on_exit"
     numpy_src = BatchController(spec, 1).source
     assert numpy_src.index("SNAP[0]") < numpy_src.index("SNAP[1]"), "numpy: do before on_exit"
@@ -149,8 +149,8 @@ def test_corner_events_come_from_the_state_tags_not_their_names():
 
 
 def test_one_function_table_feeds_the_parser_the_translators_the_strategies_and_the_docs():
-    from thymio_fsm import expr as E
-    from thymio_fsm import functions as F
+    from thymio_fsm.lang import expr as E
+    from thymio_fsm.lang import functions as F
     from thymio_fsm import testing
     from tests.conftest import ROOT
     assert set(E.FUNCTIONS) == set(F.TABLE) | set(F.SPECIAL)
@@ -158,14 +158,14 @@ def test_one_function_table_feeds_the_parser_the_translators_the_strategies_and_
     doc = (ROOT / "docs" / "language.md").read_text()
     for name in (*F.TABLE, *F.SPECIAL):
         assert f"`{name}(" in doc, f"docs/language.md does not list {name}()"
-    import thymio_fsm.codegen as C
-    import thymio_fsm.backend_numpy as N
+    import thymio_fsm.backends.codegen as C
+    import thymio_fsm.backends.numpy as N
     for name in F.TABLE:
         assert C.HELPERS[F.helper(name)] is F.TABLE[name].scalar and N.NP_HELPERS[F.helper(name)] is F.TABLE[name].vector
 
 
 def test_a_function_without_a_numpy_form_fails_loudly(monkeypatch):
-    from thymio_fsm import functions as F
+    from thymio_fsm.lang import functions as F
     broken = F.TABLE["cos"]._replace(vector=lambda a: a * 0.0 + 7.0)
     monkeypatch.setitem(F.TABLE, "cos", broken)
     with pytest.raises(RuntimeError, match="'cos': the numpy form gives"):
@@ -179,9 +179,9 @@ def test_every_backend_passes_the_public_conformance_suite(backend):
 
 
 def test_an_outside_backend_registers_by_name_and_a_wrong_one_fails_conformance():
-    from thymio_fsm.controller import Controller
+    from thymio_fsm.backends.transitions import Controller
     from thymio_fsm.testing import conformance
-    thymio_fsm.register_backend("shadow", "thymio_fsm.controller:Controller")
+    thymio_fsm.register_backend("shadow", "thymio_fsm.backends.transitions:Controller")
     try:
         assert isinstance(thymio_fsm.load(SQUARE, backend="shadow"), Controller)
 

@@ -10,8 +10,8 @@ import pytest
 from hypothesis import given, strategies as st
 
 import thymio_fsm
-from thymio_fsm.backend_compiled import CompiledController
-from thymio_fsm.backend_numpy import BatchController, NumpyController
+from thymio_fsm.backends.compiled import CompiledController
+from thymio_fsm.backends.numpy import BatchController, NumpyController
 from thymio_fsm.testing import machines, outcome, same, sensor_traces
 from sim.robot import load_robot
 from sim.run import simulate

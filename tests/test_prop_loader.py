@@ -7,7 +7,7 @@ from hypothesis import example, given
 
 import thymio_fsm
 from thymio_fsm import DefinitionError
-from thymio_fsm.dump import dump
+from thymio_fsm.lang.dump import dump
 from thymio_fsm.testing import documents, machines
 from tests.budget import budget
 from tests.conftest import MACHINES

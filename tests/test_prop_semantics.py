@@ -2,7 +2,7 @@
 
 The interpreter below walks the MachineSpec itself, with its own expression evaluator over the
 checked trees, its own colour classification and its own debounce bookkeeping: it shares no code
-with codegen.py, compile.py, controller.py or transitions.
+with thymio_fsm.backends (codegen, plan, the transitions backend) or transitions.
 """
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from hypothesis import given, strategies as st
 
 import thymio_fsm
 from thymio_fsm import ThymioFSMError
-from thymio_fsm import expr as E
+from thymio_fsm.lang import expr as E
 from thymio_fsm.testing import machines, sensor_traces
 from tests.budget import budget
 from tests.conftest import MACHINES

@@ -5,19 +5,19 @@
 """
 from __future__ import annotations
 
-from .controller import Controller
+from .backends.transitions import Controller
 from .errors import DefinitionError, Location, ObservationError, Problem, ThymioFSMError, UsageError
-from .loader import load_spec, loads_spec
+from .lang.loader import load_spec, loads_spec
+from .lang.spec import MachineSpec
 from .runtime import Command, Observation, TraceEntry
-from .spec import MachineSpec
 
 __version__ = "0.1.0"
 # name -> "module:Class", imported when first asked for. A backend from another package registers
 # itself with register_backend; it is held to the reference by thymio_fsm.testing.conformance.
 _REGISTRY: dict[str, str] = {
-    "transitions": "thymio_fsm.controller:Controller",
-    "compiled": "thymio_fsm.backend_compiled:CompiledController",
-    "numpy": "thymio_fsm.backend_numpy:NumpyController",
+    "transitions": "thymio_fsm.backends.transitions:Controller",
+    "compiled": "thymio_fsm.backends.compiled:CompiledController",
+    "numpy": "thymio_fsm.backends.numpy:NumpyController",
 }
 BACKENDS = tuple(_REGISTRY)
 
@@ -53,7 +53,7 @@ def load(path, overrides: dict | None = None, *, backend: str = "transitions", t
 
 def load_batch(path, n: int, overrides: dict | None = None):
     """N controllers of one machine ticked together (numpy backend); overrides may be per-robot arrays."""
-    from .backend_numpy import BatchController
+    from .backends.numpy import BatchController
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
         raise UsageError(f"load_batch takes the number of robots, a whole number >= 1, got {n!r}")
     return BatchController(load_spec(path), n, overrides)

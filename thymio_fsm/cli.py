@@ -8,7 +8,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from . import expr as E
+from .lang import expr as E
 from .cliargs import EXIT_CHECK_FAILED, EXIT_OK, EXIT_USAGE, number
 from .errors import DefinitionError, ThymioFSMError, UsageError
 
@@ -30,7 +30,7 @@ def parse_sets(items) -> dict:
 
 
 def _load_spec(path, sets):
-    from .loader import load_spec
+    from .lang.loader import load_spec
     return load_spec(path, parse_sets(sets))
 
 
@@ -52,7 +52,7 @@ def cmd_validate(args) -> int:
 
 
 def cmd_show(args) -> int:
-    from . import codegen
+    from .backends import codegen
 
     spec = _load_spec(args.file, args.set)
     print(f"machine {spec.name}  ({spec.path})")
@@ -79,9 +79,9 @@ def cmd_show(args) -> int:
             if args.source:
                 print(f"           python: {codegen.source(tr.guard)}")
     if args.source:
-        from .backend_compiled import generate
+        from .backends.compiled import source_of
         print("\n# backend='compiled': the whole tick as generated Python\n")
-        print(generate(spec)[0])
+        print(source_of(spec))
     for w in spec.warnings:
         print(str(w), file=sys.stderr)
     return 0
@@ -97,7 +97,7 @@ def cmd_diagram(args) -> int:
 
 def cmd_replay(args) -> int:
     from . import load
-    from .loader import load_spec
+    from .lang.loader import load_spec
     from .replay import describe, replay
     from .traces import read_trace
 

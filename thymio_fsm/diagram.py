@@ -1,8 +1,8 @@
 """A machine as a Mermaid or Graphviz dot diagram: text only, nothing to install."""
 from __future__ import annotations
 
-from . import expr as E
-from .spec import MachineSpec
+from .lang import expr as E
+from .lang.spec import MachineSpec
 
 
 def _label(tr) -> str:

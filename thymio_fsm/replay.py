@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from . import expr as E
+from .lang import expr as E
 from .runtime import Observation
 from .traces import RecordedTick
 

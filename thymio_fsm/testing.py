@@ -16,12 +16,12 @@ import math
 
 from hypothesis import strategies as st
 
-from . import expr as E
-from . import functions as F
+from .lang import expr as E
+from .lang import functions as F
 from .runtime import Observation
-from .spec import MachineSpec
+from .lang.spec import MachineSpec
 
-# every function of the one table is fuzzed, by its number of arguments (thymio_fsm/functions.py)
+# every function of the one table is fuzzed, by its number of arguments (thymio_fsm/lang/functions.py)
 _BY_ARITY = {n: tuple(f.name for f in F.TABLE.values() if len(f.args) == n) for n in (1, 2, 3)}
 if set().union(*_BY_ARITY.values()) != set(F.TABLE):  # pragma: no cover - a 4-argument function
     raise RuntimeError("thymio_fsm.testing: a function of the table has no strategy; extend _BY_ARITY")
@@ -264,7 +264,7 @@ def same(a, b, tolerance: float = 1e-12) -> bool:
 def agrees(candidate, spec: MachineSpec, trace, tolerance: float = 1e-12) -> None:
     """Tick the reference (transitions) backend and ``candidate`` (a controller class) through one
     observation trace; AssertionError at the first tick where state, transition, command or fault differ."""
-    from .controller import Controller
+    from .backends.transitions import Controller
     ref, got = Controller(spec), candidate(spec)
     for k, obs in enumerate(trace):
         a, b = outcome(ref, obs), outcome(got, obs)
@@ -282,7 +282,7 @@ def conformance(backend, examples: int = 50, length: int = 80, shrink: bool = Tr
     from hypothesis import HealthCheck, Phase, given, settings
 
     from . import backend_class
-    from .loader import loads_spec
+    from .lang.loader import loads_spec
     candidate = backend_class(backend) if isinstance(backend, str) else backend
 
     phases = [Phase.explicit, Phase.generate] + ([Phase.shrink] if shrink else [])

@@ -10,7 +10,7 @@ from __future__ import annotations
 import ast
 import math
 
-from . import functions as F
+from ..lang import functions as F
 from . import translate as T
 
 
@@ -31,40 +31,17 @@ def _mod(a, b):
 
 
 _NAN = float("nan")
-# the operators' total forms, and every function of the one table (thymio_fsm/functions.py)
+# the operators' total forms, and every function of the one table (thymio_fsm/lang/functions.py)
 HELPERS = {"_div": _div, "_mod": _mod, "_hypot": math.hypot, "_wrap": F.wrap, **F.SCALAR_HELPERS}
 
 
 def to_py(node, local: bool = False) -> ast.expr:
-    """Translate one checked tree into a Python expression (thymio_fsm/translate.py).
+    """Translate one checked tree into a Python expression (thymio_fsm/backends/translate.py).
 
     By default it reads the controller ``c`` (``c.x``, ``c.colour[0]``, ``c.snap[1][2]``); with
     ``local=True`` it reads the locals of the compiled backend's step (``x``, ``g0``, ``snap[1][2]``).
     """
     return (T.StepLocals() if local else T.ControllerAttrs()).visit(node)
-
-
-def transition_plan(spec):
-    """What a generated backend needs to lay out a machine's transitions, in firing order.
-
-    Returns (labels, slots_of, plan): every transition's label by number; the debounce slots each
-    state index owns (reset on entering it); and per state, (name, [(transition, slot or None,
-    label number), ...]). Slots and numbers are the same in every backend that uses this.
-    """
-    index = {n: i for i, n in enumerate(spec.states)}
-    labels, slots_of, plan, n_slots = [], {}, [], 0
-    for name in spec.states:
-        rows = []
-        for tr in spec.transitions_from(name):
-            slot = None
-            if tr.debounce is not None:
-                slot = n_slots
-                n_slots += 1
-                slots_of.setdefault(index[name], []).append(slot)
-            labels.append(tr.label)
-            rows.append((tr, slot, len(labels) - 1))
-        plan.append((name, rows))
-    return labels, slots_of, plan
 
 
 def source(node) -> str:

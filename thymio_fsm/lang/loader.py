@@ -14,7 +14,7 @@ from dataclasses import replace
 
 from . import derived as D
 from . import expr as E
-from .errors import DefinitionError, Location, Problem, UsageError, did_you_mean
+from ..errors import DefinitionError, Location, Problem, UsageError, did_you_mean
 from .spec import Action, Debounce, MachineSpec, ParamSpec, StateSpec, TransitionSpec
 from .units import UnitError, parse_quantity
 from .validate import validate
@@ -418,7 +418,7 @@ class Builder:
         return self.derive(out)
 
     def derive(self, out: dict) -> dict:
-        """Evaluate the derived params in dependency order (thymio_fsm/derived.py)."""
+        """Evaluate the derived params in dependency order (thymio_fsm/lang/derived.py)."""
         return D.resolve(self, out, getattr(self, "colour_values", {}))
 
     @staticmethod

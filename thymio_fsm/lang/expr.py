@@ -13,7 +13,7 @@ import re
 from dataclasses import dataclass
 
 from . import functions as _F
-from .errors import did_you_mean
+from ..errors import did_you_mean
 
 MAX_LENGTH = 2000
 MAX_DEPTH = 40
@@ -21,7 +21,7 @@ MAX_DEPTH = 40
 NUM, BOOL, COLOUR = "number", "condition", "colour"
 SNAPSHOT, SENSOR = _F.SNAPSHOT, _F.SENSOR
 
-# name -> (argument types, result type), from the one function table (thymio_fsm/functions.py).
+# name -> (argument types, result type), from the one function table (thymio_fsm/lang/functions.py).
 # SENSOR arguments take a sensor name, SNAPSHOT a snapshot name.
 FUNCTIONS: dict[str, tuple[tuple[str, ...], str]] = {
     **{f.name: (f.args, NUM) for f in _F.TABLE.values()},

@@ -94,7 +94,7 @@ def not_constant(tree):
 
 
 def evaluate(tree) -> float:
-    from .codegen import function
+    from ..backends.codegen import function
     return float(function(tree, "param")(None))
 
 
@@ -190,7 +190,7 @@ def resolve(b, out: dict, colours: dict) -> dict:
 
 def _tree(b, name, p, out, colours):
     """The checked tree of one formula, or None with the problem reported."""
-    from .errors import did_you_mean
+    from ..errors import did_you_mean
     from .loader import _expr_loc as expr_loc
     from .units import UNITS
     node = b.formula_nodes[name]

@@ -62,7 +62,7 @@ def parse_quantity(text) -> Quantity:
     if unit is None:
         return Quantity(value, None)
     if unit not in UNITS:
-        from .errors import did_you_mean
+        from ..errors import did_you_mean
         raise UnitError(f"unknown unit {unit!r}; " + did_you_mean(unit, UNITS, "units"))
     dim, factor = UNITS[unit]
     return Quantity(value * factor, dim)

@@ -1,9 +1,9 @@
-"""The one expression translator: a checked tree (thymio_fsm/expr.py) -> a Python ``ast`` expression.
+"""The one expression translator: a checked tree (thymio_fsm/lang/expr.py) -> a Python ``ast`` expression.
 
 One walker, a ``visit_<Node>`` method per node kind, for every target. A target differs only in
 its leaves (where a variable, a sensor, a param or a snapshot is read from) and in whether it is
 vectorised (numpy arrays: comparisons and and/or/not as element-wise calls). The functions are
-called by their helper names from the one table (thymio_fsm/functions.py); each backend binds
+called by their helper names from the one table (thymio_fsm/lang/functions.py); each backend binds
 those names to the table's scalar or numpy forms. Nothing here ever sees YAML text.
 """
 from __future__ import annotations
@@ -11,8 +11,8 @@ from __future__ import annotations
 import ast
 import math
 
-from . import expr as E
-from . import functions as F
+from ..lang import expr as E
+from ..lang import functions as F
 
 FIELD_INDEX = {name: i for i, name in enumerate(E.SNAPSHOT_FIELDS)}
 _CMP = {"==": ast.Eq, "!=": ast.NotEq, "<": ast.Lt, "<=": ast.LtE, ">": ast.Gt, ">=": ast.GtE}

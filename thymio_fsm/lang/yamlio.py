@@ -12,7 +12,7 @@ from typing import Union
 
 import yaml
 
-from .errors import Location, Problem
+from ..errors import Location, Problem
 
 MAX_DOCUMENT_BYTES = 256 * 1024
 MAX_NODES = 20_000  # after alias expansion: bounds what a billion-laughs document can cost

@@ -26,7 +26,7 @@ class Function(NamedTuple):
     scalar: Callable  # one robot: floats in, a float out
     vector: Callable  # many robots: numpy arrays (or floats) in, an array out
     doc: str
-    dims: str  # how units flow through it (thymio_fsm/derived.py): same, of_angle, to_angle, plain
+    dims: str  # how units flow through it (thymio_fsm/lang/derived.py): same, of_angle, to_angle, plain
 
 
 class Special(NamedTuple):
@@ -136,18 +136,18 @@ def _check_table() -> None:
     """Every function has a scalar and a numpy form that agree on a few values: fail at import otherwise."""
     clash = set(TABLE) & set(SPECIAL)
     if clash:
-        raise RuntimeError(f"thymio_fsm.functions: {sorted(clash)} are both functions and specials")
+        raise RuntimeError(f"thymio_fsm.lang.functions: {sorted(clash)} are both functions and specials")
     probe = (0.3, -1.2, 2.0)
     for f in TABLE.values():
         if not (callable(f.scalar) and callable(f.vector)) or not all(a == NUM for a in f.args) or not f.doc \
                 or f.dims not in DIM_RULES:
-            raise RuntimeError(f"thymio_fsm.functions: {f.name!r} needs a scalar form, a numpy form, number "
+            raise RuntimeError(f"thymio_fsm.lang.functions: {f.name!r} needs a scalar form, a numpy form, number "
                                f"arguments, a doc line and a unit rule (one of {', '.join(DIM_RULES)})")
         args = probe[:len(f.args)]
         got = np.asarray(f.vector(*(np.array([a, a]) for a in args)), dtype=float)
         want = float(f.scalar(*args))
         if got.shape != (2,) or not np.allclose(got, want, rtol=0, atol=1e-12):
-            raise RuntimeError(f"thymio_fsm.functions: {f.name!r}: the numpy form gives {got}, the scalar {want}")
+            raise RuntimeError(f"thymio_fsm.lang.functions: {f.name!r}: the numpy form gives {got}, the scalar {want}")
 
 
 _check_table()

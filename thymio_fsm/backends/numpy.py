@@ -1,10 +1,9 @@
-"""backend="numpy": N controllers of one machine ticked at once over arrays.
+"""backend="numpy": the tick plan for N robots of one machine at once, over arrays.
 
 States, snapshots, timers and debounce counters are arrays over robots; params may differ per
-robot. Each tick is generated straight-line numpy code (built like backend_compiled's, from the
-checked trees only). Transitions are taken state by state on masks of the robots that were in
-that state when the tick began, in the machine's order, so every robot follows exactly the
-scalar semantics; tests/test_prop_backends.py checks it against the transitions backend.
+robot. Each tick is generated straight-line numpy code, emitted from the plan's checked trees
+like the compiled backend's (thymio_fsm/backends/plan.py). The conformance suite
+(thymio_fsm.testing.conformance) holds every robot to the transitions backend.
 """
 from __future__ import annotations
 
@@ -13,15 +12,16 @@ import math
 
 import numpy as np
 
-from . import codegen
-from . import functions as F
+from ..errors import ThymioFSMError
+from ..lang import expr as E
+from ..lang import functions as F
+from ..lang.spec import MachineSpec
+from ..observe import check_batch
+from ..runtime import Command, Observation
 from . import translate as T
-from . import expr as E
-from .controller import BaseController, colour_table
-from .errors import ThymioFSMError
-from .observe import check_batch
-from .runtime import Command, Observation, TraceEntry
-from .spec import MachineSpec
+from .base import Backend
+from .plan import TickPlan, lower
+
 
 def _take(value, ix):
     """A per-robot param's values for the robots ``ix``; a shared param stays a scalar."""
@@ -35,14 +35,14 @@ def _b(value, like):
     return np.broadcast_to(value, like.shape)
 
 
-# the operators' array forms, and every function of the one table (thymio_fsm/functions.py)
+# the operators' array forms, and every function of the one table (thymio_fsm/lang/functions.py)
 NP_HELPERS = {"_b": _b, "_take": _take, "_div": np.divide, "_mod": np.fmod, "_hypot": np.hypot, "_wrap": F.wrap_np,
               "_and": np.logical_and, "_or": np.logical_or, "_not": np.logical_not, **F.VECTOR_HELPERS}
 _VARS = T.LOCAL_VAR
 
 
 def to_numpy(node, param_names: dict) -> ast.expr:
-    """A checked tree as a numpy expression over the batch step's locals (thymio_fsm/translate.py)."""
+    """A checked tree as a numpy expression over the batch step's locals (thymio_fsm/backends/translate.py)."""
     return T.BatchLocals(param_names).visit(node)
 
 
@@ -66,16 +66,16 @@ def _used(trees) -> set:
     return names
 
 
-def generate(spec: MachineSpec) -> tuple[str, list[str], dict]:
-    """Source of ``tick(self, t)`` for a batch, the transition labels, and debounce slots per state.
+def generate(plan: TickPlan) -> str:
+    """Source of ``tick(self, t)`` for a batch: the plan's steps 3-5 over arrays of robots.
 
     Each state's block works on the robots in that state only: it gathers the arrays its guards
     read (``x = X[ix]``), decides on those, and scatters the outcome back. The work per tick is
     then about one guard list per robot, not every guard of every state for every robot.
+    Transitions are taken on masks of the robots that were in that state when the tick began, so
+    every robot follows the scalar semantics exactly.
     """
-    names = list(spec.states)
-    index = {n: i for i, n in enumerate(names)}
-    pnames = {p: f"P{i}" for i, p in enumerate(spec.params)}
+    pnames = {p: f"P{i}" for i, p in enumerate(plan.spec.params)}
 
     def ex(tree):
         return ast.unparse(ast.fix_missing_locations(to_numpy(tree, pnames)))
@@ -98,12 +98,10 @@ def generate(spec: MachineSpec) -> tuple[str, list[str], dict]:
                 out.append(f"{ind}{name} = F{name}[ix]")
         return out
 
-    labels, slots_of, plan = codegen.transition_plan(spec)
+    def snaps(indices, who, ind):
+        return [f"{ind}SNAP[{i}][:, {who}] = POSE4[:, {who}]" for i in indices]
 
-    def snaps(actions, who, ind):
-        return [f"{ind}SNAP[{a.index}][:, {who}] = POSE4[:, {who}]" for a in actions]
-
-    n_s = len(spec.sensors)
+    n_s = len(plan.spec.sensors)
     L = ["def tick(self, t):",
          "    Fx = self.x; Fy = self.y; Fyaw = self.yaw; dt = self.dt; ticks = self.ticks",
          "    " + "; ".join(f"Fr{i} = self.raw[{i}]; Fg{i} = self.colour[{i}]" for i in range(n_s)),
@@ -111,56 +109,49 @@ def generate(spec: MachineSpec) -> tuple[str, list[str], dict]:
          "    SNAP = self.snap; HELD = self.held; si = self.si; fired = self.fired; POSE4 = self.pose4",
          "    fired[:] = -1",
          "    s0 = si.copy(); counts = np.bincount(s0, minlength=NSTATES)"]
-    for name, rows in plan:
-        if not rows:
+    for st in plan.states:  # plan step 3
+        if not st.rows:
             continue
-        k = index[name]
-        L.append(f"    if counts[{k}]:  # {name}")
-        L.append(f"        ix = np.flatnonzero(s0 == {k})")
-        L += gather([tr.guard for tr, _, _ in rows], "        ")
+        L.append(f"    if counts[{st.index}]:  # {st.name}")
+        L.append(f"        ix = np.flatnonzero(s0 == {st.index})")
+        L += gather([row.guard for row in st.rows], "        ")
         L.append("        left = np.ones(ix.size, dtype=bool)  # not yet fired")
-        for tr, slot, j in rows:
-            L.append(f"        c = _b({ex(tr.guard)}, left)")
-            if slot is None:
+        for row in st.rows:
+            L.append(f"        c = _b({ex(row.guard)}, left)")
+            wait = row.wait
+            if wait is None:
                 L.append("        ok = left & c")
-            elif tr.debounce.unit == "ticks":
-                L.append(f"        h = HELD[{slot}, ix]")
-                L.append("        h = np.where(left & c, np.where(np.isnan(h), 0.0, h) + 1.0, np.where(left, np.nan, h))")
-                L.append(f"        HELD[{slot}, ix] = h")
-                L.append(f"        ok = left & c & (h >= {int(tr.debounce.amount)})")
             else:
-                L.append(f"        h = HELD[{slot}, ix]")
-                L.append("        h = np.where(left & c, np.where(np.isnan(h), t, h), np.where(left, np.nan, h))")
-                L.append(f"        HELD[{slot}, ix] = h")
-                L.append(f"        ok = left & c & (t - h >= {tr.debounce.amount - 1e-9!r})")
+                start = "np.where(np.isnan(h), 0.0, h) + 1.0" if wait.unit == "ticks" else "np.where(np.isnan(h), t, h)"
+                held = "h" if wait.unit == "ticks" else "t - h"
+                L += [f"        h = HELD[{wait.slot}, ix]",
+                      f"        h = np.where(left & c, {start}, np.where(left, np.nan, h))",
+                      f"        HELD[{wait.slot}, ix] = h",
+                      f"        ok = left & c & ({held} >= {wait.need!r})"]
+            effects, dest = plan.fires(st, row)
             L.append("        if ok.any():")
             L.append("            who = ix[ok]")
-            L.append(f"            fired[who] = {j}; left &= ~ok")
-            # the order transitions itself uses: the transition's 'do' (its 'before'), then on_exit, then on_enter
-            L += snaps(tr.actions, "who", "            ")
-            L += snaps(spec.states[name].on_exit, "who", "            ")
-            d = index[tr.dest]
-            L.append(f"            si[who] = {d}; self.entered_t[who] = t; self.entered_tick[who] = ticks")
-            L += [f"            HELD[{s_}, who] = np.nan" for s_ in slots_of.get(d, [])]
-            L += snaps(spec.states[tr.dest].on_enter, "who", "            ")
+            L.append(f"            fired[who] = {row.number}; left &= ~ok")
+            L += snaps(effects, "who", "            ")
+            L.append(f"            si[who] = {dest}; self.entered_t[who] = t; self.entered_tick[who] = ticks")
+            L += [f"            HELD[{k}, who] = np.nan" for k in plan.states[dest].slots]
+            L += snaps(plan.states[dest].entry, "who", "            ")
     L += ["    counts = np.bincount(si, minlength=NSTATES)"]
-    for name, st in spec.states.items():
+    for st in plan.states:  # plan step 4
         if st.every_tick:
-            k = index[name]
-            L.append(f"    if counts[{k}]:")
-            L.append(f"        ix = np.flatnonzero(si == {k})")
+            L.append(f"    if counts[{st.index}]:")
+            L.append(f"        ix = np.flatnonzero(si == {st.index})")
             L += snaps(st.every_tick, "ix", "        ")
     L.append("    v = self.v; w = self.w")
-    for name, st in spec.states.items():
-        k = index[name]
-        L.append(f"    if counts[{k}]:  # {name}")
-        L.append(f"        ix = np.flatnonzero(si == {k})")
+    for st in plan.states:  # plan step 5
+        L.append(f"    if counts[{st.index}]:  # {st.name}")
+        L.append(f"        ix = np.flatnonzero(si == {st.index})")
         L += gather([st.v, st.w], "        ")
         L.append("        one = np.ones(ix.size, dtype=bool)")
         L.append(f"        v[ix] = _b({ex(st.v)}, one)")
         L.append(f"        w[ix] = _b({ex(st.w)}, one)")
     L.append("    return v, w")
-    return "\n".join(L) + "\n", labels, slots_of
+    return "\n".join(L) + "\n"
 
 
 def _param_arrays(spec: MachineSpec, n: int, overrides) -> dict:
@@ -171,7 +162,7 @@ def _param_arrays(spec: MachineSpec, n: int, overrides) -> dict:
     out = {}
     for name, value in overrides.items():
         if name not in base:
-            from .errors import did_you_mean
+            from ..errors import did_you_mean
             raise ValueError(f"unknown param {name!r}; " + did_you_mean(name, base, "params"))
         arr = np.broadcast_to(np.asarray(value, dtype=float), (n,)).copy()
         p = spec.params[name]
@@ -192,20 +183,21 @@ class BatchController:
     took this tick (-1: none).
     """
 
-    def __init__(self, spec: MachineSpec, n: int, overrides=None):
+    def __init__(self, spec: MachineSpec, n: int, overrides=None, *, plan: TickPlan | None = None):
         if n < 1:
             raise ValueError("a batch needs at least one robot")
-        self.spec, self.n = spec, n
-        self.source, self.labels, self._slots_of = generate(spec)
-        self.names = list(spec.states)
+        plan = plan or lower(spec)
+        self.spec, self.n, self.plan = spec, n, plan
+        self.source = generate(plan)
+        self.labels = plan.labels
+        self.names = list(plan.names)
         self.params = _param_arrays(spec, n, overrides)
-        ns = {"np": np, **NP_HELPERS, "NSTATES": len(spec.states)}
+        ns = {"np": np, **NP_HELPERS, "NSTATES": len(plan.states)}
         exec(compile(self.source, f"<thymio_fsm numpy {spec.name}>", "exec"), ns)  # noqa: S102 - generated
         self._tick = ns["tick"]
-        self._table = np.array(colour_table(spec), dtype=np.int64)
-        self._lim = (spec.limits["v"], spec.limits["w"])
-        n_slots = sum(len(v) for v in self._slots_of.values())
-        self.held = np.full((n_slots, n), np.nan)
+        self._table = np.array(plan.colour_table, dtype=np.int64)
+        self._lim = plan.limits
+        self.held = np.full((plan.n_slots, n), np.nan)
         self.snap = np.zeros((len(spec.snapshots), 4, n))
         self.v, self.w = np.zeros(n), np.zeros(n)
         self.fired = np.full(n, -1, dtype=np.int64)
@@ -213,7 +205,7 @@ class BatchController:
         self.reset()
 
     def reset(self) -> None:
-        self.si = np.full(self.n, self.names.index(self.spec.initial), dtype=np.int64)
+        self.si = np.full(self.n, self.plan.initial, dtype=np.int64)
         self.entered_t = np.zeros(self.n)
         self.entered_tick = np.zeros(self.n, dtype=np.int64)
         self.held[:] = np.nan
@@ -242,14 +234,11 @@ class BatchController:
         self.raw = [ground[:, i] for i in range(ground.shape[1])]
         self.colour = [self._table[(g + 0.5).astype(np.int64)] for g in self.raw]
         self.ticks += 1
-        if not self._started:
+        if not self._started:  # plan step 2: every snapshot (entry ones too) starts at the first pose
             self._started = True
             self.snap[:] = self.pose4[None, :, :]
             self.entered_t[:] = t
             self.entered_tick[:] = self.ticks
-            init = self.spec.states[self.spec.initial]
-            for a in init.on_enter:
-                self.snap[a.index] = self.pose4
         with np.errstate(all="ignore"):
             v, w = self._tick(self, t)
             bad = ~(np.isfinite(v) & np.isfinite(w))
@@ -275,59 +264,66 @@ class BatchController:
         return v, w
 
 
-class NumpyController(BaseController):
-    """One robot through the numpy backend, with the Controller API: for tests and small embeddings."""
+class NumpyController(Backend):
+    """One robot through the numpy backend, with the Controller API: for tests and small embeddings.
+
+    Its memory (state, snapshots, state clocks, debounce counters) lives in a batch of one.
+    """
 
     backend = "numpy"
+    machine = None
 
-    def __init__(self, spec: MachineSpec, *, trace: bool = False):
-        super().__init__(spec, trace=trace)
-        self.batch = BatchController(spec, 1)
-        self.machine = None
-        self._on_enter_initial = None
-        self.reset()
+    def _build(self, plan: TickPlan) -> None:
+        batch = BatchController(plan.spec, 1, plan=plan)
+        old = getattr(self, "batch", None)
+        if old is not None:  # a reload: the clock runs on
+            batch.t, batch.ticks, batch._started = old.t, old.ticks, old._started
+        self.batch = batch
 
     @property
     def state(self) -> str:
         return self.batch.names[int(self.batch.si[0])]
 
+    def _state_index(self) -> int:
+        return int(self.batch.si[0])
+
+    def _set_state(self, index: int) -> None:
+        self.batch.si[0] = index
+
     def reset(self) -> None:
         self.batch.reset()
-        self._reset_fields()
+        super().reset()
 
-    def _entered(self) -> None:  # the batch keeps its own timers; BaseController._start calls this
-        pass
+    # the base's view of the memory, kept in the batch
+    @property
+    def snap(self):
+        return [list(map(float, self.batch.snap[i, :, 0])) for i in range(self.batch.snap.shape[0])]
 
-    def _rebuild(self, spec: MachineSpec) -> None:
-        old = self.batch
-        BaseController.__init__(self, spec, trace=self.trace is not None)
-        self.batch = BatchController(spec, 1)
-        self.batch.t, self.batch.ticks, self.batch._started = old.t, old.ticks, old._started
-        self._old_timers = (old.entered_t.copy(), old.entered_tick.copy())
+    @snap.setter
+    def snap(self, value):
+        for i, pose in enumerate(value):
+            self.batch.snap[i, :, 0] = pose
 
-    def _set_state(self, state: str) -> None:
-        self.batch.si[0] = self.batch.names.index(state)
+    @property
+    def _entered_t(self):
+        return float(self.batch.entered_t[0])
 
-    def reload(self, source, overrides=None) -> str:
-        old_state = self.state
-        trace, coverage, faults = self.trace, self.coverage, self.faults
-        self.snap = [list(map(float, self.batch.snap[i, :, 0])) for i in range(len(self.spec.snapshots))]
-        state = super().reload(source, overrides)
-        self.trace, self.coverage, self.faults = trace, coverage, faults
-        b = self.batch
-        b.entered_t[:], b.entered_tick[:] = self._old_timers
-        if state != old_state:
-            b.entered_t[0], b.entered_tick[0] = self.t, b.ticks
-        b.snap[:, :, 0] = np.array(self.snap).reshape(len(self.spec.snapshots), 4) if self.spec.snapshots else 0.0
-        return state
+    @_entered_t.setter
+    def _entered_t(self, value):
+        self.batch.entered_t[0] = value
 
-    def _count(self, b) -> str | None:
-        f = int(b.fired[0])
-        fired = b.labels[f] if f >= 0 else None
-        if fired:
-            self.coverage[fired] += 1
-        self.fired = fired
-        return fired
+    @property
+    def _entered_tick(self):
+        return int(self.batch.entered_tick[0])
+
+    @_entered_tick.setter
+    def _entered_tick(self, value):
+        self.batch.entered_tick[0] = value
+
+    def _entered(self) -> None:
+        super()._entered()
+        for k in self.plan.states[self._state_index()].slots:
+            self.batch.held[k, 0] = np.nan
 
     def step(self, obs: Observation) -> Command:
         stopped = self._take(obs)
@@ -339,14 +335,18 @@ class NumpyController(BaseController):
         try:
             v, w = b.step(self.t, np.array([self.raw], dtype=float), np.array([[self.x, self.y, self.yaw]]))
         except ThymioFSMError:
-            self._count(b)
-            return self._non_finite(self.state, math.nan, math.nan)
-        state = self.state
-        fired = self._count(b)
-        if len(b.faults) > before:
+            v = w = np.array([math.nan])
+        self.ticks = b.ticks
+        self.time_in_state = self.t - float(b.entered_t[0])
+        self.ticks_in_state = b.ticks - int(b.entered_tick[0])
+        f = int(b.fired[0])
+        fired = self.fired = b.labels[f] if f >= 0 else None
+        if fired:
+            self.coverage[fired] += 1
+        if len(b.faults) > before:  # the batch stopped it: a non-finite drive, reported as the other backends do
             b.faults.pop()
-            return self._stop(f"state {state!r} computed a non-finite command")
-        v, w = float(v[0]), float(w[0])
-        if self.trace is not None:
-            self.trace.append(TraceEntry(self.t, state, fired, v, w))
-        return Command(v, w, state, fired)
+            v = w = np.array([math.nan])
+        return self._finish(self.state, fired, float(v[0]), float(w[0]))
+
+
+__all__ = ["BatchController", "NumpyController", "generate"]

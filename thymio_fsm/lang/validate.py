@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 from . import expr as E
-from .errors import Problem
+from ..errors import Problem
 from .spec import MachineSpec
 
 

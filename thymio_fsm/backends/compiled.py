@@ -1,0 +1,165 @@
+"""backend="compiled": the tick plan as one straight-line Python ``step`` function.
+
+The generated source is built from the plan's checked trees (codegen.to_py with locals) and
+from this module's own skeleton: its only names are ours, its only constants numbers, indices
+and the machine's state and transition names as string literals (validated identifiers). It
+emits the plan's steps in the plan's order (thymio_fsm/backends/plan.py); the conformance suite
+(thymio_fsm.testing.conformance) holds it to the transitions backend. Read it with
+``thymio-fsm show --source``.
+"""
+from __future__ import annotations
+
+import ast
+
+from ..errors import ObservationError
+from ..lang.spec import MachineSpec
+from ..observe import READING_MAX, READING_MIN
+from ..runtime import Command, Observation, TraceEntry
+from . import codegen
+from .base import Backend
+from .plan import TickPlan, lower
+
+
+def _expr(tree) -> str:
+    return ast.unparse(ast.fix_missing_locations(codegen.to_py(tree, local=True)))
+
+
+def _snaps(indices, indent: str) -> list[str]:
+    return [f"{indent}snap[{i}] = [x, y, yaw, t]" for i in indices]
+
+
+def _wait(row, ind: str) -> list[str]:
+    """Lines setting ``ok``: whether a debounced row's guard has held long enough (plan.Wait)."""
+    k, need = row.wait.slot, row.wait.need
+    L = [f"{ind}if f < 0:", f"{ind}    if {_expr(row.guard)}:"]
+    if row.wait.unit == "ticks":
+        L += [f"{ind}        held[{k}] = (held[{k}] or 0) + 1", f"{ind}        ok = held[{k}] >= {need!r}"]
+    else:
+        L += [f"{ind}        if held[{k}] is None:", f"{ind}            held[{k}] = t",
+              f"{ind}        ok = t - held[{k}] >= {need!r}"]
+    return L + [f"{ind}    else:", f"{ind}        held[{k}] = None", f"{ind}        ok = False",
+                f"{ind}if f < 0 and ok:"]
+
+
+def generate(plan: TickPlan) -> str:
+    """The source of ``step(self, obs)`` for one machine's tick plan."""
+    n = len(plan.spec.sensors)
+    rs = ", ".join(f"r{i}" for i in range(n)) + ("," if n == 1 else "")
+    good_reading = " and ".join(f"(type(r{i}) is int or type(r{i}) is float) and {READING_MIN!r} <= r{i} <= "
+                                f"{READING_MAX!r}" for i in range(n))
+    # plan step 1. The common, well-formed observation is checked inline (the same checks as
+    # Backend._read's fast path); anything else goes through _read, which names the bad field.
+    L = ["def step(self, obs):",
+         "    g = obs.ground; pose = obs.pose; t = obs.t; ok = False",
+         f"    if (type(g) is tuple or type(g) is list) and len(g) == {n} and type(pose) is tuple and len(pose) == 3 \\",
+         "            and (type(t) is float or type(t) is int) and t - t == 0.0 and (t >= self.t or not self._started):",
+         f"        {rs} = g",
+         "        x, y, yaw = pose",
+         f"        if {good_reading} and type(x) is float and type(y) is float and type(yaw) is float \\",
+         "                and x - x == 0.0 and y - y == 0.0 and yaw - yaw == 0.0:",
+         "            dt = t - self.t if self._started else 0.0",
+         "            " + "; ".join(f"g{i} = TABLE[int(r{i} + 0.5)]" for i in range(n)),
+         "            self.t = t; self.x = x; self.y = y; self.yaw = yaw; self.dt = dt; self.raw = g",
+         "            self.colour = (" + ", ".join(f"g{i}" for i in range(n)) + ("," if n == 1 else "") + ")",
+         "            ok = True",
+         "    if not ok:",
+         "        try:",
+         "            self._read(obs)",
+         "        except ObservationError as exc:",
+         "            if self.spec.on_bad_input == 'stop':",
+         "                return self._stop(str(exc))",
+         "            raise",
+         "        t = self.t; x = self.x; y = self.y; yaw = self.yaw; dt = self.dt",
+         "        " + "; ".join(f"g{i} = self.colour[{i}]; r{i} = self.raw[{i}]" for i in range(n)),
+         "    ticks = self.ticks = self.ticks + 1",
+         "    if not self._started:  # plan step 2",
+         "        self._start()",
+         "    snap = self.snap; held = self.held",
+         "    tis = t - self._entered_t; kis = ticks - self._entered_tick",
+         "    s = self._si",
+         "    f = -1"]
+    first = True
+    for st in plan.states:  # plan step 3: the rows of the current state, in order
+        if not st.rows:
+            continue
+        L.append(f"    {'if' if first else 'elif'} s == {st.index}:  # {st.name}")
+        first = False
+        ind = "        "
+        for row in st.rows:
+            if row.wait is None:
+                L.append(f"{ind}if f < 0 and ({_expr(row.guard)}):")
+            else:
+                L += _wait(row, ind)
+            effects, dest = plan.fires(st, row)
+            to = plan.states[dest]
+            L += [f"{ind}    f = {row.number}"] + _snaps(effects, ind + "    ")
+            L += [f"{ind}    s = {dest}", f"{ind}    self._entered_t = t; self._entered_tick = ticks; tis = 0.0; kis = 0"]
+            L += [f"{ind}    held[{k}] = None" for k in to.slots] + _snaps(to.entry, ind + "    ")
+    L.append("    self._si = s")
+    every = [st for st in plan.states if st.every_tick]  # plan step 4
+    for j, st in enumerate(every):
+        L.append(f"    {'if' if j == 0 else 'elif'} s == {st.index}:")
+        L += _snaps(st.every_tick, "        ")
+    for j, st in enumerate(plan.states):  # plan step 5
+        L.append(f"    {'if' if j == 0 else 'elif'} s == {st.index}:  # {st.name}")
+        L.append(f"        v = {_expr(st.v)}")
+        L.append(f"        w = {_expr(st.w)}")
+    L += ["    self.time_in_state = tis; self.ticks_in_state = kis",
+          "    state = NAMES[s]",
+          "    fired = None",
+          "    if f >= 0:  # counted even if the new state's drive turns out to be a fault: it did fire",
+          "        fired = LABELS[f]",
+          "        self.coverage[fired] += 1",
+          "    self.fired = fired",
+          "    if v - v != 0.0 or w - w != 0.0:",
+          "        return self._finish(state, fired, v, w)",
+          "    if v > LIM_V: v = LIM_V",
+          "    elif v < -LIM_V: v = -LIM_V",
+          "    if w > LIM_W: w = LIM_W",
+          "    elif w < -LIM_W: w = -LIM_W",
+          "    if self.trace is not None:",
+          "        self.trace.append(TraceEntry(t, state, fired, v, w))",
+          "    return NEW(Command, (v, w, state, fired, None))"]
+    return "\n".join(L) + "\n"
+
+
+class CompiledController(Backend):
+    """The same behaviour as Controller, as generated straight-line Python: no transitions Machine."""
+
+    backend = "compiled"
+    machine = None  # the transitions Machine exists only in the transitions backend
+
+    def _build(self, plan: TickPlan) -> None:
+        source = generate(plan)
+        namespace = {"__builtins__": {}, **codegen.HELPERS, "NAMES": plan.names, "LABELS": plan.labels,
+                     "LIM_V": plan.limits[0], "LIM_W": plan.limits[1], "Command": Command,
+                     "TraceEntry": TraceEntry, "ObservationError": ObservationError, "str": str, "type": type,
+                     "int": int, "float": float, "tuple": tuple, "list": list, "len": len,
+                     "TABLE": plan.colour_table, "NEW": tuple.__new__}
+        code = compile(source, f"<thymio_fsm compiled {plan.spec.name}>", "exec")
+        exec(code, namespace)  # noqa: S102 - source generated above from checked trees; no user text
+        self.source = source
+        self._step = namespace["step"]
+        self._names = plan.names
+
+    @property
+    def state(self) -> str:
+        return self._names[self._si]
+
+    def _state_index(self) -> int:
+        return self._si
+
+    def _set_state(self, index: int) -> None:
+        self._si = index
+
+    def step(self, obs: Observation) -> Command:
+        """Advance one control tick and return what the motors should do until the next one."""
+        return self._step(self, obs)
+
+
+def source_of(spec: MachineSpec) -> str:
+    """The generated ``step`` of a machine, for reading (``thymio-fsm show --source``)."""
+    return generate(lower(spec))
+
+
+__all__ = ["CompiledController", "generate", "source_of"]

@@ -1,0 +1,128 @@
+"""backend="transitions": the tick plan as a real ``transitions.Machine`` whose model is the Controller.
+
+Each plan row becomes one ``tick`` transition: its guard (debounced where the row waits) is the
+condition, its ``do`` snapshots the ``before`` callbacks; a state's ``exit`` and ``entry``
+snapshots are the state's own callbacks, so transitions itself runs them in the plan's order.
+Conditions and callbacks are compiled callables, never strings, so transitions' name
+resolution (which can import modules) is never asked to look anything up.
+"""
+from __future__ import annotations
+
+import functools
+import logging
+
+from transitions import Machine, State
+
+from ..runtime import Command, Observation
+from . import codegen
+from .base import Backend
+from .plan import Row, TickPlan
+
+# transitions logs several debug lines per trigger; with no handler configured the calls
+# still cost time, so its logger stays above DEBUG unless the user turns it on.
+logging.getLogger("transitions.core").setLevel(logging.WARNING)
+
+
+def take_snapshots(indices: tuple[int, ...]):
+    """``f(ctrl)`` copying the current odometry pose into each snapshot (report §III 'deepcopies')."""
+    def take(c):
+        snap = c.snap
+        for i in indices:
+            snap[i] = [c.x, c.y, c.yaw, c.t]
+    return take
+
+
+def _condition(ctrl, guard, row: Row):
+    """The row's condition: its guard, or its guard held for ``wait`` ticks or seconds (plan.Wait)."""
+    wait = row.wait
+    if wait is None:
+        return functools.partial(guard, ctrl)
+    slot, need = wait.slot, wait.need
+    if wait.unit == "ticks":
+        def cond():
+            held = ctrl.held
+            if guard(ctrl):
+                held[slot] = (held[slot] or 0) + 1
+                return held[slot] >= need
+            held[slot] = None
+            return False
+    else:
+        def cond():
+            held = ctrl.held
+            if guard(ctrl):
+                if held[slot] is None:
+                    held[slot] = ctrl.t
+                return ctrl.t - held[slot] >= need
+            held[slot] = None
+            return False
+    return cond
+
+
+class Controller(Backend):
+    """One robot's behaviour, ticked once per control step: the reference backend.
+
+    ``ctrl.machine`` is the underlying ``transitions.Machine`` (this object is its model), so
+    transitions' own callbacks and extensions can be attached to it.
+    """
+
+    backend = "transitions"
+
+    def _build(self, plan: TickPlan) -> None:
+        # every callable first: a failure here leaves a running machine as it was
+        drive = [(codegen.function(s.v, f"{s.name}.v"), codegen.function(s.w, f"{s.name}.w")) for s in plan.states]
+        guards = [[codegen.function(r.guard, r.label) for r in s.rows] for s in plan.states]
+        for name in [n for n in vars(self) if n == "tick" or n.startswith("is_")]:
+            delattr(self, name)  # a previous machine's bindings on this model
+        states = []
+        for s in plan.states:
+            on_enter = [self._entered] + ([functools.partial(take_snapshots(s.entry), self)] if s.entry else [])
+            on_exit = [functools.partial(take_snapshots(s.exit), self)] if s.exit else []
+            states.append(State(s.name, on_enter=on_enter, on_exit=on_exit))
+        machine = Machine(model=self, states=states, initial=plan.states[plan.initial].name, auto_transitions=False,
+                          send_event=False, ignore_invalid_triggers=True, model_override=False)
+        for s, gs in zip(plan.states, guards):
+            for row, guard in zip(s.rows, gs):
+                before = [functools.partial(self._fire, row.label)]
+                if row.do:
+                    before.append(functools.partial(take_snapshots(row.do), self))
+                machine.add_transition("tick", source=s.name, dest=plan.states[row.dest].name,
+                                       conditions=[_condition(self, guard, row)], before=before)
+        self.machine = machine
+        self._drive = drive
+        self._every_tick = [take_snapshots(s.every_tick) if s.every_tick else None for s in plan.states]
+        self._has_rows = [bool(s.rows) for s in plan.states]
+        self._index = {s.name: s.index for s in plan.states}
+
+    def _state_index(self) -> int:
+        return self._index[self.state]
+
+    def _set_state(self, index: int) -> None:
+        self.machine.set_state(self.plan.states[index].name, model=self)
+
+    def _fire(self, label: str) -> None:
+        self.fired = label
+        self.coverage[label] += 1
+
+    def step(self, obs: Observation) -> Command:
+        """Advance one control tick and return what the motors should do until the next one."""
+        stopped = self._take(obs)
+        if stopped is not None:
+            return stopped
+        self.ticks += 1
+        if not self._started:
+            self._start()
+        self.time_in_state = self.t - self._entered_t
+        self.ticks_in_state = self.ticks - self._entered_tick
+        self.fired = None
+        i = self._index[self.state]
+        if self._has_rows[i]:
+            self.tick()  # the transitions trigger: the first row whose condition holds fires
+            i = self._index[self.state]
+        every = self._every_tick[i]
+        if every is not None:
+            every(self)
+        fv, fw = self._drive[i]
+        return self._finish(self.state, self.fired, fv(self), fw(self))
+
+
+__all__ = ["Controller"]
