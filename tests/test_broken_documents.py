@@ -98,7 +98,7 @@ CASES = [
     ("comprehension", guard('"[x for x in y]"'), 11, G + 1, "subscripts and lists"),
     ("generator", guard("any(x for x in y)"), 11, G, "unknown function 'any'"),
     ("attribute-on-variable", guard("x.real > 0"), 11, G + 1, "only allowed on a snapshot"),
-    ("attribute-on-call", guard("cos(x).real > 0"), 11, G + 6, "only allowed on a snapshot"),
+    ("attribute-on-call", guard("cos(yaw).real > 0"), 11, G + 8, "only allowed on a snapshot"),
     ("bad-snapshot-field", guard("mark.z > 0"), 11, G + 5, "fields x, y, yaw, t"),
     ("subscript", guard("mark[0] > 0"), 11, G + 4, "subscripts"),
     ("unknown-call", guard("open(mark) > 0"), 11, G, "cannot be called"),

@@ -52,7 +52,7 @@ def test_overrides_reach_every_derived_param():
 
 def test_a_derived_param_may_itself_be_overridden_with_its_dimension():
     assert load(overrides={"advance": "0.3 m"}).params["advance"].value == 0.3
-    with pytest.raises(DefinitionError, match="'advance' is a length, not speed"):
+    with pytest.raises(DefinitionError, match=r"'advance' is a length \(m\), not a speed"):
         load(overrides={"advance": "0.3 m/s"})
 
 
@@ -92,7 +92,7 @@ def test_bounds_apply_to_the_derived_value():
     assert load(params).params["advance"].low == 0.05
     with pytest.raises(DefinitionError, match="outside its range"):
         load(params, overrides={"lane_width": "0.5 m"})
-    with pytest.raises(DefinitionError, match="max is speed, but its formula gives a length"):
+    with pytest.raises(DefinitionError, match=r"max is a speed \(m/s\), but its formula gives a length"):
         load(params.replace("max: 0.25 m", "max: 0.25 m/s"))
 
 

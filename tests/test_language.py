@@ -39,7 +39,7 @@ def test_params_with_units_are_converted_to_si():
         params: {a: 0.01 m/s, b: 20 deg, c: 0.3 rad, d: 5 cm, e: 300 ms, f: 2}
         states:
           s:
-            drive: {v: a + d + e + f, w: b + c}
+            drive: {v: a + d / e * f, w: (b + c) / e}
             terminal: true
         """))
     p = {k: v.value for k, v in spec.params.items()}
@@ -106,10 +106,11 @@ def test_nearest_colour_wins_when_tolerances_overlap():
 
 def test_snapshots_copy_the_pose_and_expose_fields():
     ctrl = thymio_fsm.loads(doc("""
+        params: {per_s: 1 s}   # the drive shows a length and an angle: a drive takes m/s and rad/s
         snapshots: [mark]
         states:
           s:
-            drive: {v: dist(mark), w: turned(mark)}
+            drive: {v: dist(mark) / per_s, w: turned(mark) / per_s}
             transitions: [{to: s, when: left == red, do: [snapshot mark]}]
         """))
     ctrl.step(obs(0, pose=(1.0, 2.0, 0.5)))  # snapshots start at the first pose
@@ -156,12 +157,13 @@ def test_always_transitions_come_first_and_respect_exceptions():
 
 def test_time_and_ticks_in_state():
     ctrl = thymio_fsm.loads(doc("""
+        params: {per_s: 1 s}   # the drive shows a time and a count: a drive takes m/s and rad/s
         states:
           a:
-            drive: {v: time_in_state, w: ticks_in_state}
+            drive: {v: time_in_state / per_s, w: ticks_in_state / per_s}
             transitions: [{to: b, when: ticks_in_state >= 2}]
           b:
-            drive: {v: time_in_state, w: ticks_in_state}
+            drive: {v: time_in_state / per_s, w: ticks_in_state / per_s}
             transitions: [{to: a, when: time_in_state >= 0.5}]
         """))
     cmds = [ctrl.step(obs(k * 0.25)) for k in range(6)]
@@ -212,8 +214,9 @@ def test_extends_cycle_is_reported(machine_file):
      states: {s: {drive: {v: p}, terminal: true}}
      """, "param 'q' is never used"),
     ("""
+     params: {per_s: 1 s}
      snapshots: [m]
-     states: {s: {drive: {v: dist(m)}, terminal: true}}
+     states: {s: {drive: {v: dist(m) / per_s}, terminal: true}}
      """, "snapshot 'm' is never taken"),
     ("""
      states:

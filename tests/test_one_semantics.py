@@ -101,6 +101,7 @@ def test_one_action_order_on_every_backend():
     from thymio_fsm.backends.compiled import source_of
     from thymio_fsm.backends.numpy import BatchController
     spec = thymio_fsm.loads_spec(textwrap.dedent("""
+        params: {per_s: 1 s}
         snapshots: [by_do, by_exit]
         states:
           a:
@@ -108,7 +109,7 @@ def test_one_action_order_on_every_backend():
             transitions: [{to: b, when: left == red, do: [snapshot by_do]}]
           b:
             transitions: [{to: a, when: left == blue}]
-            drive: {v: by_do.x + by_exit.x, w: 0}
+            drive: {v: (by_do.x + by_exit.x) / per_s, w: 0}
         """))
     compiled = source_of(spec)
     assert compiled.index("snap[0] = ") < compiled.index("snap[1] = "), "compiled: do before on_exit"
@@ -154,7 +155,7 @@ def test_one_function_table_feeds_the_parser_the_translators_the_strategies_and_
     from thymio_fsm import testing
     from tests.conftest import ROOT
     assert set(E.FUNCTIONS) == set(F.TABLE) | set(F.SPECIAL)
-    assert set().union(*testing._BY_ARITY.values()) == set(F.TABLE), "every function is fuzzed"
+    assert {(f.dims, len(f.args)) for f in F.TABLE.values()} <= testing._DRAWN, "every function is fuzzed"
     doc = (ROOT / "docs" / "language.md").read_text()
     for name in (*F.TABLE, *F.SPECIAL):
         assert f"`{name}(" in doc, f"docs/language.md does not list {name}()"

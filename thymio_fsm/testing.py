@@ -16,15 +16,18 @@ import math
 
 from hypothesis import strategies as st
 
+from .lang import dims as Dims
 from .lang import expr as E
 from .lang import functions as F
 from .runtime import Observation
 from .lang.spec import MachineSpec
 
-# every function of the one table is fuzzed, by its number of arguments (thymio_fsm/lang/functions.py)
-_BY_ARITY = {n: tuple(f.name for f in F.TABLE.values() if len(f.args) == n) for n in (1, 2, 3)}
-if set().union(*_BY_ARITY.values()) != set(F.TABLE):  # pragma: no cover - a 4-argument function
-    raise RuntimeError("thymio_fsm.testing: a function of the table has no strategy; extend _BY_ARITY")
+# every function of the one table is fuzzed: number_trees draws each (unit rule, arity) below
+_DRAWN = {("same", 1), ("same", 2), ("same", 3), ("of_angle", 1), ("sqrt", 1), ("plain", 1), ("to_angle", 2),
+          ("angle", 1), ("degrees", 1)}
+_UNDRAWN = [f.name for f in F.TABLE.values() if (f.dims, len(f.args)) not in _DRAWN]
+if _UNDRAWN:  # pragma: no cover - a function of a new shape
+    raise RuntimeError(f"thymio_fsm.testing: no strategy draws {_UNDRAWN}; extend number_trees and _DRAWN")
 _CMP = ("==", "!=", "<", "<=", ">", ">=")
 
 
@@ -32,38 +35,146 @@ def _scope_of(spec_or_scope) -> E.Scope:
     if isinstance(spec_or_scope, E.Scope):
         return spec_or_scope
     s = spec_or_scope
-    return E.Scope(s.sensors, tuple(s.colours), {k: p.value for k, p in s.params.items()}, s.snapshots)
+    return E.Scope(s.sensors, tuple(s.colours), {k: p.value for k, p in s.params.items()}, s.snapshots,
+                   {k: p.dimension for k, p in s.params.items()})
 
 
-def number_trees(scope, max_leaves: int = 12):
-    """Tuple trees of type number: ('num', 1.5), ('var', 'x'), ('bin', '+', a, b), ('call', 'cos', a) ..."""
-    scope = _scope_of(scope)
-    leaves = [st.floats(-100, 100, allow_nan=False).map(lambda v: ("num", round(v, 3))),
-              st.sampled_from(E.VARIABLES).map(lambda n: ("var", n))]
-    if scope.params:
-        leaves.append(st.sampled_from(sorted(scope.params)).map(lambda n: ("param", n)))
-    if scope.sensors:
-        leaves.append(st.sampled_from(scope.sensors).map(lambda n: ("raw", n)))
+ANY = "any"
+# the dimensions trees are drawn in (thymio_fsm/lang/dims.py); a tree is well-dimensioned by construction
+DIMENSIONS = (None, Dims.LENGTH, Dims.ANGLE, Dims.TIME, Dims.SPEED, Dims.ANGULAR, Dims.READING)
+_SPECIAL_DIM = {"dist": Dims.LENGTH, "turned": Dims.ANGLE}
+
+
+def _leaves(scope, dim):
+    """The leaves of dimension ``dim`` a scope offers; a plain number fits every dimension."""
+    out = [st.floats(-100, 100, allow_nan=False).map(lambda v: ("num", round(v, 3)))]
+    names = [n for n in E.VARIABLES if E.VARIABLE_DIMS[n] == dim]
+    if names:
+        out.append(st.sampled_from(names).map(lambda n: ("var", n)))
+    params = sorted(n for n in scope.params if (scope.dims or {}).get(n) == dim)
+    if params:
+        out.append(st.sampled_from(params).map(lambda n: ("param", n)))
+    if dim == Dims.READING and scope.sensors:
+        out.append(st.sampled_from(scope.sensors).map(lambda n: ("raw", n)))
     if scope.snapshots:
         snaps = st.sampled_from(scope.snapshots)
-        leaves.append(st.tuples(snaps, st.sampled_from(E.SNAPSHOT_FIELDS)).map(lambda p: ("field", *p)))
-        leaves.append(st.tuples(st.sampled_from(("dist", "turned")), snaps).map(lambda p: ("snapfn", *p)))
+        fields = [f for f in E.SNAPSHOT_FIELDS if E.FIELD_DIMS[f] == dim]
+        if fields:
+            out.append(st.tuples(snaps, st.sampled_from(fields)).map(lambda p: ("field", *p)))
+        fns = [f for f, d in _SPECIAL_DIM.items() if d == dim]
+        if fns:
+            out.append(st.tuples(st.sampled_from(fns), snaps).map(lambda p: ("snapfn", *p)))
+    return out
 
-    def extend(inner):
-        return st.one_of(
-            st.tuples(st.just("bin"), st.sampled_from(("+", "-", "*", "/", "%")), inner, inner),
-            st.tuples(st.just("neg"), inner),
-            st.tuples(st.just("call"), st.sampled_from(_BY_ARITY[1]), inner),
-            st.tuples(st.just("call2"), st.sampled_from(_BY_ARITY[2]), inner, inner),
-            st.tuples(st.just("call3"), st.sampled_from(_BY_ARITY[3]), inner, inner, inner))
-    return st.recursive(st.one_of(leaves), extend, max_leaves=max_leaves)
+
+# the products the strategies draw, with factors strictly of their dimension (leaves that are not
+# numbers: a plain number as the length of "length / time" would make it 1 / time)
+_PRODUCTS = {Dims.SPEED: [("/", Dims.LENGTH, Dims.TIME)], Dims.ANGULAR: [("/", Dims.ANGLE, Dims.TIME)],
+             Dims.LENGTH: [("*", Dims.SPEED, Dims.TIME)], Dims.ANGLE: [("*", Dims.ANGULAR, Dims.TIME)]}
+
+
+def _by_rule(rule, arity):
+    return tuple(f.name for f in F.TABLE.values() if f.dims == rule and len(f.args) == arity)
+
+
+def number_trees(scope, max_leaves: int = 12, dim=ANY):
+    """Tuple trees of type number and of one dimension (``ANY``: each draw picks one of DIMENSIONS):
+    ('num', 1.5), ('var', 'x'), ('bin', '+', a, b), ('call', 'cos', a) ... Every tree type-checks."""
+    scope = _scope_of(scope)
+    depth = max(1, int(math.log2(max(2, max_leaves))))
+    cache: dict = {}
+
+    def typed(d, k):
+        if (d, k) in cache:
+            return cache[(d, k)]
+        leaves = st.one_of(_leaves(scope, d))
+        if k == 0:
+            cache[(d, k)] = leaves
+            return leaves
+        sub = typed(d, k - 1)
+        plain = typed(None, k - 1)
+        ways = [leaves,
+                st.tuples(st.just("bin"), st.sampled_from(("+", "-", "%")), sub, sub),
+                st.tuples(st.just("bin"), st.just("*"), sub, plain),
+                st.tuples(st.just("bin"), st.just("*"), plain, sub),
+                st.tuples(st.just("bin"), st.just("/"), sub, plain),
+                st.tuples(st.just("neg"), sub)]
+        for arity, kind in ((1, "call"), (2, "call2"), (3, "call3")):
+            names = _by_rule("same", arity)
+            if names:
+                ways.append(st.tuples(st.just(kind), st.sampled_from(names), *([sub] * arity)))
+        if d is None:
+            angle = typed(Dims.ANGLE, k - 1)
+            ways.append(st.tuples(st.just("call"), st.sampled_from(_by_rule("of_angle", 1)), st.one_of(angle, plain)))
+            ways.append(st.tuples(st.just("call"), st.sampled_from(_by_rule("sqrt", 1) + _by_rule("plain", 1)),
+                                  plain))
+            # a ratio of one dimension is plain: both sides strictly of it (a tree drawn for a
+            # dimension may come out plain, and 1 / length is not), so leaves that are not numbers
+            for o in DIMENSIONS[1:]:
+                strict = _leaves(scope, o)[1:]
+                if strict:
+                    ways.append(st.tuples(st.just("bin"), st.just("/"), st.one_of(strict), st.one_of(strict)))
+        for op, a, b in _PRODUCTS.get(d, ()):  # a speed as a length over a time, and so on
+            sa, sb = _leaves(scope, a)[1:], _leaves(scope, b)[1:]
+            if sa and sb:
+                ways.append(st.tuples(st.just("bin"), st.just(op), st.one_of(sa), st.one_of(sb)))
+        if d == Dims.ANGLE:
+            length = typed(Dims.LENGTH, k - 1)
+            ways.append(st.tuples(st.just("call2"), st.sampled_from(_by_rule("to_angle", 2)), length, length))
+            ways.append(st.tuples(st.just("call"), st.sampled_from(_by_rule("angle", 1)), sub))
+            ways.append(st.tuples(st.just("call"), st.sampled_from(_by_rule("degrees", 1)), plain))
+        cache[(d, k)] = st.one_of(ways)
+        return cache[(d, k)]
+
+    if dim is ANY:
+        return st.sampled_from(DIMENSIONS).flatmap(lambda d: typed(d, depth))
+    return typed(dim, depth)
+
+
+# values each bounded tree lies in (functions.TABLE/SPECIAL bounds), so that comparisons drawn are not
+# ones the parser rejects as the same on every tick
+def _bounds(tree):
+    kind = tree[0]
+    if kind == "snapfn":
+        return F.SPECIAL[tree[1]].bounds
+    if kind == "raw":
+        return F.SPECIAL["raw"].bounds
+    if kind.startswith("call"):
+        return F.TABLE[tree[1]].bounds
+    if kind == "neg":
+        inner = _bounds(tree[1])
+        return inner and (-inner[1], -inner[0])
+    return None
+
+
+def _constant(tree, scope):
+    if tree[0] == "num":
+        return tree[1]
+    if tree[0] == "param":
+        return scope.params[tree[1]]
+    if tree[0] == "neg":
+        inner = _constant(tree[1], scope)
+        return None if inner is None else -inner
+    return None
+
+
+def _always_the_same(a, b, scope) -> bool:
+    for x, y in ((a, b), (b, a)):
+        bounds, value = _bounds(x), _constant(y, scope)
+        if bounds is not None and value is not None and not bounds[0] <= value <= bounds[1]:
+            return True
+    return False
 
 
 def condition_trees(scope, max_leaves: int = 12):
     """Tuple trees of type condition: comparisons, colour tests, and/or/not, true/false."""
     scope = _scope_of(scope)
-    nums = number_trees(scope, max_leaves=max(2, max_leaves // 2))
-    leaves = [st.tuples(st.just("cmp"), st.sampled_from(_CMP), nums, nums), st.booleans().map(lambda b: ("bool", b))]
+    k = max(2, max_leaves // 2)
+    pairs = st.sampled_from(DIMENSIONS).flatmap(
+        lambda d: st.tuples(number_trees(scope, k, d), number_trees(scope, k, d))).filter(
+        lambda p: not _always_the_same(p[0], p[1], scope))
+    leaves = [st.tuples(st.just("cmp"), st.sampled_from(_CMP), pairs).map(lambda t: ("cmp", t[1], *t[2])),
+              st.booleans().map(lambda b: ("bool", b))]
     if scope.sensors and scope.colours:
         leaves.append(st.tuples(st.just("colour"), st.sampled_from(("==", "!=")), st.sampled_from(scope.sensors),
                                 st.sampled_from(scope.colours)))
@@ -155,11 +266,12 @@ def sensor_traces(spec: MachineSpec, length: int = 60, dt: float = 0.1):
 
 # ---------------------------------------------------------------- documents
 _SCOPE = E.Scope(("left", "right"), ("blue", "red", "floor"), {"p0": 0.1, "p1": 0.5, "p2": 2.0},
-                 ("s0", "s1"))
+                 ("s0", "s1"), {"p0": Dims.SPEED, "p1": Dims.ANGULAR, "p2": None})
 
 
 # built once: constructing recursive strategies is far dearer than drawing from them
-_NUM4 = number_trees(_SCOPE, 4)
+_V4 = st.one_of(number_trees(_SCOPE, 4, Dims.SPEED), number_trees(_SCOPE, 4, None))
+_W4 = st.one_of(number_trees(_SCOPE, 4, Dims.ANGULAR), number_trees(_SCOPE, 4, None))
 _COND4 = condition_trees(_SCOPE, 4)
 _COND6 = condition_trees(_SCOPE, 6)
 
@@ -179,7 +291,7 @@ def machines(draw, max_states: int = 5):
     lines.append("states:")
     for i, name in enumerate(names):
         lines.append(f"  {name}:")
-        lines.append(f"    drive: {{v: \"{render(draw(_NUM4))}\", w: \"{render(draw(_NUM4))}\"}}")
+        lines.append(f"    drive: {{v: \"{render(draw(_V4))}\", w: \"{render(draw(_W4))}\"}}")
         if draw(st.booleans()):
             lines.append(f"    every_tick: [snapshot {draw(st.sampled_from(('s0', 's1')))}]")
         dests = [names[(i + 1) % n]] + draw(st.lists(st.sampled_from(names), max_size=2))

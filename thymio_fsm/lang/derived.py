@@ -12,73 +12,11 @@ import math
 import re
 from dataclasses import replace
 
+from . import dims as Dims
 from . import expr as E
-from . import functions as F
-
-LENGTH, SPEED, ANGLE, ANGULAR, TIME, TICKS, READING = (
-    "length", "speed", "angle", "angular_speed", "time", "ticks", "reading")
-
-# (left, op, right) -> result; None is a plain number
-_PRODUCTS = {
-    (SPEED, "*", TIME): LENGTH, (TIME, "*", SPEED): LENGTH,
-    (ANGULAR, "*", TIME): ANGLE, (TIME, "*", ANGULAR): ANGLE,
-    (LENGTH, "/", TIME): SPEED, (ANGLE, "/", TIME): ANGULAR,
-    (LENGTH, "/", SPEED): TIME, (ANGLE, "/", ANGULAR): TIME,
-}
-_SAME = ("min", "max", "clamp", "abs")
-
-
-class DimensionError(Exception):
-    pass
-
 
 def _name(dim) -> str:
-    return {None: "a plain number", READING: "a reading"}.get(dim, f"a {str(dim).replace('_', ' ')}")
-
-
-def dimension(node, dims: dict):
-    """The dimension of a constant tree, given each param's (``dims``); raise DimensionError."""
-    if isinstance(node, E.Num):
-        return None
-    if isinstance(node, E.Param):
-        return dims.get(node.name)
-    if isinstance(node, E.Neg):
-        return dimension(node.operand, dims)
-    if isinstance(node, E.Arith):
-        a, b = dimension(node.left, dims), dimension(node.right, dims)
-        if node.op in "+-%":
-            # readings are counts: a plain number can move one ('blue + 50')
-            if a == b or (READING in (a, b) and None in (a, b)):
-                return a if a is not None else b
-            raise DimensionError(f"cannot {'add' if node.op == '+' else 'subtract' if node.op == '-' else 'take'} "
-                                 f"{_name(b)} {'to' if node.op == '+' else 'from'} {_name(a)}"
-                                 if node.op != "%" else f"'%' needs the same dimension on both sides, "
-                                 f"got {_name(a)} and {_name(b)}")
-        if b is None or (b == READING and node.op in "*/" and a != READING):
-            return a  # a reading is a count: a gain per count keeps its dimension
-        if (a is None or a == READING) and node.op == "*":
-            return b
-        if a == b and node.op == "/":
-            return None
-        key = (a, node.op, b)
-        if key in _PRODUCTS:
-            return _PRODUCTS[key]
-        raise DimensionError(f"{_name(a)} {node.op} {_name(b)} has no dimension the language knows "
-                             "(length, speed, angle, angular speed, time, reading)")
-    if isinstance(node, E.Call):
-        args = [dimension(a, dims) for a in node.args]
-        rule = F.TABLE[node.func].dims
-        if rule == "same":
-            if len(set(args)) > 1:
-                raise DimensionError(f"{node.func}() needs arguments of one dimension, got "
-                                     + ", ".join(_name(a) for a in args))
-            return args[0]
-        if rule == "of_angle":
-            if args[0] not in (None, ANGLE):
-                raise DimensionError(f"{node.func}() takes an angle, got {_name(args[0])}")
-            return None
-        return ANGLE if rule == "to_angle" else None
-    raise DimensionError("a param's formula may use only numbers, params, colours, arithmetic and functions")
+    return Dims.name(dim)
 
 
 def dependencies(tree) -> list[str]:
@@ -130,6 +68,7 @@ def resolve(b, out: dict, colours: dict) -> dict:
     ``b`` is the loader's Builder: it holds the formulas' YAML nodes and bounds, the overrides of
     derived params, and takes the problems found (each at the formula's place).
     """
+    from .loader import _expr_loc as expr_loc
     from .loader import range_text
     trees, deps = {}, {}
     for name, p in out.items():
@@ -146,7 +85,8 @@ def resolve(b, out: dict, colours: dict) -> dict:
         b.error(out[cycle[0]].loc, "params derive from each other in a cycle: " + " -> ".join(cycle)
                 + "; give one of them a value")
         return out
-    dims = {**{n: p.dimension for n, p in out.items()}, **{c: READING for c in colours}}
+    dims = {**{n: p.dimension for n, p in out.items()}, **{c: Dims.READING for c in colours}}
+    placeholders = {**{n: 0.0 for n in out}, **{c: float(v) for c, v in colours.items()}}
     # formulas whose problem is already reported; those derived from them are skipped, not evaluated on NaN
     failed = {n for n, p in out.items() if p.formula and n not in trees}
     for name in names:
@@ -154,26 +94,26 @@ def resolve(b, out: dict, colours: dict) -> dict:
         if any(dep in failed for dep in formulas[name][1]):
             failed.add(name)
             continue
-        try:
-            dim = dimension(trees[name], dims)
-        except DimensionError as exc:
-            b.error(p.loc, f"param {name!r} = {p.formula}: {exc}")
+        try:  # the parser checks dimensions once those of what the formula uses are known
+            _, dim = E.parse_typed(p.formula, E.Scope((), (), placeholders, (), dims), E.NUM)
+        except E.ExprError as exc:
+            b.error(expr_loc(b.formula_nodes[name], exc.offset), f"param {name!r} = {p.formula}: {exc.message}")
             failed.add(name)
             continue
         dims[name] = dim
         for key, q in b.formula_bounds.get(name, {}).items():
-            if q.dimension not in (None, dim) and not (dim == READING and q.dimension is None):
-                b.error(p.loc, f"param {name!r} {key} is {q.dimension}, but its formula gives {_name(dim)}")
+            if q.dimension not in (None, dim) and not (dim == Dims.READING and q.dimension is None):
+                b.error(p.loc, f"param {name!r} {key} is {_name(q.dimension)}, but its formula gives {_name(dim)}")
         if name in b.overridden_formulas:
             raw, q = b.overridden_formulas[name]
             if q.dimension is not None and q.dimension != dim:
-                b.error(p.loc, f"override {name}={raw!r}: {name!r} is {_name(dim)}, not {q.dimension}")
+                b.error(p.loc, f"override {name}={raw!r}: {name!r} is {_name(dim)}, not {_name(q.dimension)}")
                 failed.add(name)
                 continue
             value, text = q.value, str(raw)
         else:
             values = {**{n: q.value for n, q in out.items()}, **{c: float(v) for c, v in colours.items()}}
-            value = evaluate(E.parse(p.formula, E.Scope((), (), values, ()), E.NUM))
+            value = evaluate(E.parse(p.formula, E.Scope((), (), values, (), dims), E.NUM))
             text = p.formula
             if not math.isfinite(value):
                 b.error(p.loc, f"param {name!r} = {p.formula} = {value} is not a finite number")

@@ -12,13 +12,15 @@ import math
 import re
 from dataclasses import dataclass
 
-from . import functions as _F
 from ..errors import did_you_mean
+from . import dims as D
+from . import functions as _F
 
 MAX_LENGTH = 2000
 MAX_DEPTH = 40
 
-NUM, BOOL, COLOUR = "number", "condition", "colour"
+from .tree import (BOOL, COLOUR, NUM, Arith, Bool, BoolOp, Call, ColourConst, Compare, Field, Neg, Not, Num,  # noqa: F401
+                   Param, SensorColour, SensorRaw, SnapshotFn, Var, children, to_text, walk)
 SNAPSHOT, SENSOR = _F.SNAPSHOT, _F.SENSOR
 
 # name -> (argument types, result type), from the one function table (thymio_fsm/lang/functions.py).
@@ -29,6 +31,10 @@ FUNCTIONS: dict[str, tuple[tuple[str, ...], str]] = {
 }
 VARIABLES = ("x", "y", "yaw", "t", "dt", "time_in_state", "ticks_in_state")
 SNAPSHOT_FIELDS = ("x", "y", "yaw", "t")
+# the dimension of every name the language gives (thymio_fsm/lang/dims.py)
+VARIABLE_DIMS = {"x": D.LENGTH, "y": D.LENGTH, "yaw": D.ANGLE, "t": D.TIME, "dt": D.TIME, "time_in_state": D.TIME,
+                 "ticks_in_state": D.TICKS}
+FIELD_DIMS = {"x": D.LENGTH, "y": D.LENGTH, "yaw": D.ANGLE, "t": D.TIME}
 KEYWORDS = ("and", "or", "not", "true", "false")
 
 
@@ -41,110 +47,6 @@ class ExprError(Exception):
         super().__init__(message)
 
 
-# ---------------------------------------------------------------- typed tree
-@dataclass(frozen=True)
-class Num:
-    value: float
-    type = NUM
-
-
-@dataclass(frozen=True)
-class Bool:
-    value: bool
-    type = BOOL
-
-
-@dataclass(frozen=True)
-class Var:  # x, y, yaw, t, dt, time_in_state, ticks_in_state
-    name: str
-    type = NUM
-
-
-@dataclass(frozen=True)
-class Param:  # substituted by its value at compile time; the name is kept for messages and dumps
-    name: str
-    value: float
-    type = NUM
-
-
-@dataclass(frozen=True)
-class SensorColour:  # a sensor's classified colour this tick
-    sensor: str
-    index: int
-    type = COLOUR
-
-
-@dataclass(frozen=True)
-class ColourConst:
-    name: str
-    index: int
-    type = COLOUR
-
-
-@dataclass(frozen=True)
-class Field:  # lane_end.yaw
-    snapshot: str
-    index: int
-    field: str
-    type = NUM
-
-
-@dataclass(frozen=True)
-class Call:
-    func: str
-    args: tuple
-    type = NUM
-
-
-@dataclass(frozen=True)
-class SensorRaw:  # raw(left)
-    sensor: str
-    index: int
-    type = NUM
-
-
-@dataclass(frozen=True)
-class SnapshotFn:  # dist(s), turned(s)
-    func: str
-    snapshot: str
-    index: int
-    type = NUM
-
-
-@dataclass(frozen=True)
-class Neg:
-    operand: object
-    type = NUM
-
-
-@dataclass(frozen=True)
-class Arith:
-    op: str  # + - * / %
-    left: object
-    right: object
-    type = NUM
-
-
-@dataclass(frozen=True)
-class Compare:
-    ops: tuple  # of '==', '!=', '<', '<=', '>', '>='
-    operands: tuple
-    type = BOOL
-
-
-@dataclass(frozen=True)
-class Not:
-    operand: object
-    type = BOOL
-
-
-@dataclass(frozen=True)
-class BoolOp:
-    op: str  # 'and' / 'or'
-    operands: tuple
-    type = BOOL
-
-
 @dataclass(frozen=True)
 class Scope:
     """The names an expression may use, and what each one is."""
@@ -153,6 +55,7 @@ class Scope:
     colours: tuple[str, ...]
     params: dict  # name -> value
     snapshots: tuple[str, ...]
+    dims: dict | None = None  # param name -> dimension (thymio_fsm/lang/dims.py); a param not in it is plain
 
     def kind_of(self, name: str):
         if name in self.sensors:
@@ -237,6 +140,14 @@ class _Parser:
         self.toks = _tokenize(text)
         self.i = 0
         self.depth = 0
+        self.info: dict[int, tuple] = {}  # id(node) -> (dimension, (low, high) of its values or None)
+
+    def typed(self, node, dim, bounds=None):
+        self.info[id(node)] = (dim, bounds)
+        return node
+
+    def dim(self, node):
+        return self.info.get(id(node), (None, None))[0]
 
     def peek(self) -> _Tok:
         return self.toks[self.i]
@@ -306,7 +217,36 @@ class _Parser:
                     if node.type != NUM:
                         raise ExprError(pos, f"{op_tok.text!r} needs numbers but this is a {node.type}"
                                         + ("; use raw(sensor) for its reading" if node.type == COLOUR else ""))
+            if a.type == NUM:
+                self.compare_dims(a, b, op_tok)
         return Compare(tuple(ops), tuple(operands))
+
+    def compare_dims(self, a, b, op_tok):
+        """One dimension on both sides, and not a comparison that can never change."""
+        try:
+            D.unify(self.dim(a), self.dim(b), f"comparing with {op_tok.text!r}")
+        except D.DimensionError:
+            raise ExprError(op_tok.pos, D.mismatch(op_tok.text, self.dim(a), self.dim(b), to_text(a), to_text(b))) \
+                from None
+        for bounded, other in ((a, b), (b, a)):
+            bounds = self.info.get(id(bounded), (None, None))[1]
+            value = _constant(other)
+            if bounds is None or value is None or value != value or bounds[0] <= value <= bounds[1]:
+                continue  # (NaN: a param whose own problem is already reported)
+            lo, hi = (f"{v:.4g}" for v in bounds)
+            shown = to_text(other) if _param_of(other) is None else f"{to_text(other)} = {value:g}"
+            msg = (f"{to_text(bounded)} lies in [{lo}, {hi}], so comparing it with {shown} "
+                   "gives the same answer on every tick")
+            if self.dim(bounded) == D.ANGLE:
+                both = f"{value:g} rad = {math.degrees(value):.0f} deg"
+                param = _param_of(other)
+                if param is None:
+                    msg += f"; a plain number next to an angle is in radians ({both}): for degrees write " \
+                           f"deg({abs(value):g})"
+                else:
+                    msg += f"; param {param!r} is {both}: if degrees were meant, write it '{abs(value):g} deg' " \
+                           f"(--set {param}={abs(value):g}deg)"
+            raise ExprError(op_tok.pos, msg)
 
     def binary(self, op, left, lpos, right, rpos, op_pos):
         if op in ("and", "or"):
@@ -320,7 +260,15 @@ class _Parser:
         for node, pos in ((left, lpos), (right, rpos)):
             if node.type != NUM:
                 raise ExprError(pos, f"{op!r} needs numbers but this is a {node.type}")
-        return Arith(op, left, right)
+        a, b = self.dim(left), self.dim(right)
+        try:
+            if op in "+-%":
+                dim = D.unify(a, b, {"+": "'+'", "-": "'-'", "%": "'%'"}[op])
+            else:
+                dim = D.multiply(a, b) if op == "*" else D.divide(a, b)
+        except D.DimensionError:
+            raise ExprError(op_pos, D.mismatch(op, a, b, to_text(left), to_text(right))) from None
+        return self.typed(Arith(op, left, right), dim)
 
     def prefix(self):
         tok = self.next()
@@ -328,18 +276,21 @@ class _Parser:
             value = float(tok.text)
             if not math.isfinite(value):
                 raise ExprError(tok.pos, f"number {tok.text} is too large (it would be infinite)")
-            return Num(value), tok.pos
+            return self.typed(Num(value), None), tok.pos
         if tok.kind == "op" and tok.text == "(":
             if self.peek().text == ")":
                 raise ExprError(tok.pos, "empty parentheses: tuples and calls of expressions are not allowed")
             node, _ = self.expression(0)
             self.expect(")")
-            return self.postfix_check(node, tok.pos), tok.pos
+            return self.postfix_check(node, tok.pos), tok.pos  # keeps the inner node's dimension
         if tok.kind == "op" and tok.text in ("-", "+"):
             operand, pos = self.expression(7)
             if operand.type != NUM:
                 raise ExprError(pos, f"unary {tok.text!r} needs a number but this is a {operand.type}")
-            return (Neg(operand) if tok.text == "-" else operand), tok.pos
+            if tok.text == "+":
+                return operand, tok.pos
+            dim, bounds = self.info.get(id(operand), (None, None))
+            return self.typed(Neg(operand), dim, bounds and (-bounds[1], -bounds[0])), tok.pos
         if tok.kind == "name" and tok.text == "not":
             operand, pos = self.expression(3)
             if operand.type != BOOL:
@@ -376,9 +327,9 @@ class _Parser:
         if kind == COLOUR:
             return ColourConst(name, self.scope.colours.index(name))
         if kind == "param":
-            return Param(name, float(self.scope.params[name]))
+            return self.typed(Param(name, float(self.scope.params[name])), (self.scope.dims or {}).get(name))
         if kind == "variable":
-            return Var(name)
+            return self.typed(Var(name), VARIABLE_DIMS[name])
         if kind == SNAPSHOT:
             raise ExprError(tok.pos, f"snapshot {name!r} is a pose, not a number; use one of its fields "
                                      f"({', '.join(f'{name}.{f}' for f in SNAPSHOT_FIELDS)}) or dist({name}) "
@@ -400,7 +351,7 @@ class _Parser:
         if attr.kind != "name" or attr.text not in SNAPSHOT_FIELDS:
             raise ExprError(attr.pos, f"a snapshot has fields {', '.join(SNAPSHOT_FIELDS)}; "
                                       f"found {attr.text!r}")
-        node = Field(name, self.scope.snapshots.index(name), attr.text)
+        node = self.typed(Field(name, self.scope.snapshots.index(name), attr.text), FIELD_DIMS[attr.text])
         return self.postfix_check(node, tok.pos)
 
     def call(self, tok: _Tok):
@@ -430,7 +381,38 @@ class _Parser:
             node = SensorRaw(args[0], self.scope.sensors.index(args[0]))
         else:
             node = Call(name, tuple(args))
+        if name in _F.SPECIAL:
+            self.typed(node, _F.SPECIAL[name].dim, _F.SPECIAL[name].bounds)
+        else:
+            self.typed(node, self.call_dim(_F.TABLE[name], args, tok.pos), _F.TABLE[name].bounds)
         return self.postfix_check(node, tok.pos)
+
+    def call_dim(self, f, args, pos):
+        """The dimension of a call of table function ``f``, by its unit rule (functions.DIM_RULES)."""
+        dims = [self.dim(a) for a in args]
+        where = f"{f.name}()"
+        try:
+            if f.dims in ("same", "to_angle"):
+                one = dims[0]
+                for d in dims[1:]:
+                    one = D.unify(one, d, where)
+                return one if f.dims == "same" else D.ANGLE
+        except D.DimensionError as exc:
+            raise ExprError(pos, f"{exc}: " + ", ".join(f"{to_text(a)} is {D.name(d)}" for a, d in zip(args, dims))) \
+                from None
+        if f.dims in ("of_angle", "angle"):
+            if dims[0] not in (None, D.ANGLE):
+                raise ExprError(pos, f"{where} takes an angle, but {to_text(args[0])} is {D.name(dims[0])}")
+            return None if f.dims == "of_angle" else D.ANGLE
+        if f.dims == "sqrt":
+            try:
+                return D.root(dims[0])
+            except D.DimensionError as exc:
+                raise ExprError(pos, f"{exc}: {to_text(args[0])}") from None
+        if dims[0] is not None and not (f.dims == "plain" and dims[0] in D.COUNTS):
+            what = "a plain number of degrees" if f.dims == "degrees" else "plain numbers"
+            raise ExprError(pos, f"{where} takes {what}, but {to_text(args[0])} is {D.name(dims[0])}")
+        return D.ANGLE if f.dims == "degrees" else None
 
     def argument(self, func, k, arg_types):
         want = arg_types[k] if k < len(arg_types) else NUM
@@ -448,97 +430,53 @@ class _Parser:
         return node
 
 
+def _constant(node):
+    """The value of a constant operand (a number, a param, or minus one), else None."""
+    if isinstance(node, (Num, Param)):
+        return node.value
+    if isinstance(node, Neg):
+        inner = _constant(node.operand)
+        return None if inner is None else -inner
+    return None
+
+
+def _param_of(node) -> str | None:
+    """The param a constant operand is (or is minus), or None."""
+    if isinstance(node, Param):
+        return node.name
+    return _param_of(node.operand) if isinstance(node, Neg) else None
+
+
 def parse(text, scope: Scope, want: str | None = None):
     """Parse and type-check ``text``; ``want`` is NUM or BOOL when the place demands one."""
+    return parse_typed(text, scope, want)[0]
+
+
+def parse_typed(text, scope: Scope, want: str | None = None):
+    """(tree, dimension) of ``text`` (thymio_fsm/lang/dims.py; None for a plain number or a condition)."""
     if isinstance(text, bool):
         if want == NUM:
             raise ExprError(0, f"expected a number (m/s or rad/s) but got {str(text).lower()}, a condition; a motor "
                                "would take it as full speed")
-        return Bool(text)
+        return Bool(text), None
     if isinstance(text, (int, float)):
         if want == BOOL:
             raise ExprError(0, f"a guard must be a condition (like left == red or true), but {text!r} is a number")
         if not math.isfinite(float(text)):
             raise ExprError(0, f"expected a finite number, got {text!r}")
-        return Num(float(text))
+        return Num(float(text)), None
     if not isinstance(text, str):
         raise ExprError(0, f"expected an expression, got a {type(text).__name__}")
     if len(text) > MAX_LENGTH:
         raise ExprError(0, f"expression longer than {MAX_LENGTH} characters")
     if not text.strip():
         raise ExprError(0, "empty expression")
-    node = _Parser(text, scope).parse()
+    parser = _Parser(text, scope)
+    node = parser.parse()
     if want is not None and node.type != want:
         if want == BOOL:
             raise ExprError(0, f"a guard must be a condition (like left == red or dist(lane_end) > 0.2), "
                                f"but this is a {node.type}")
         raise ExprError(0, f"expected a number (m/s or rad/s) but this is a {node.type}")
-    return node
-
-
-def walk(node):
-    """Every node of a tree, depth first."""
-    yield node
-    for child in children(node):
-        yield from walk(child)
-
-
-def children(node):
-    if isinstance(node, (Call,)):
-        return node.args
-    if isinstance(node, (Neg, Not)):
-        return (node.operand,)
-    if isinstance(node, Arith):
-        return (node.left, node.right)
-    if isinstance(node, (Compare, BoolOp)):
-        return node.operands
-    return ()
-
-
-_PREC = {"or": 1, "and": 2, "not": 3, "cmp": 4, "+": 5, "-": 5, "*": 6, "/": 6, "%": 6, "neg": 7, "atom": 9}
-
-
-def to_text(node, parent_prec: int = 0) -> str:
-    """Canonical text of a tree: parses back to an equal tree (used by dump and diagrams)."""
-    def wrap(s, prec):
-        return f"({s})" if prec < parent_prec else s
-
-    if isinstance(node, Num):
-        v = node.value
-        text = str(int(v)) if v.is_integer() and abs(v) < 1e15 else repr(v)
-        return text if v >= 0 else f"({text})"
-    if isinstance(node, Bool):
-        return "true" if node.value else "false"
-    if isinstance(node, Var):
-        return node.name
-    if isinstance(node, Param):
-        return node.name
-    if isinstance(node, SensorColour):
-        return node.sensor
-    if isinstance(node, ColourConst):
-        return node.name
-    if isinstance(node, Field):
-        return f"{node.snapshot}.{node.field}"
-    if isinstance(node, SnapshotFn):
-        return f"{node.func}({node.snapshot})"
-    if isinstance(node, SensorRaw):
-        return f"raw({node.sensor})"
-    if isinstance(node, Call):
-        return f"{node.func}({', '.join(to_text(a) for a in node.args)})"
-    if isinstance(node, Neg):
-        return wrap("-" + to_text(node.operand, _PREC["neg"]), _PREC["neg"])
-    if isinstance(node, Not):
-        return wrap("not " + to_text(node.operand, _PREC["not"]), _PREC["not"])
-    if isinstance(node, Arith):
-        p = _PREC[node.op]
-        return wrap(f"{to_text(node.left, p)} {node.op} {to_text(node.right, p + 1)}", p)
-    if isinstance(node, Compare):
-        p = _PREC["cmp"]
-        parts = [to_text(node.operands[0], p + 1)]
-        for op, operand in zip(node.ops, node.operands[1:]):
-            parts.append(f"{op} {to_text(operand, p + 1)}")
-        return wrap(" ".join(parts), p)
-    if isinstance(node, BoolOp):
-        p = _PREC[node.op]
-        return wrap(f" {node.op} ".join(to_text(o, p + 1) for o in node.operands), p)
-    raise TypeError(node)  # pragma: no cover
+    dim = parser.dim(node) if node.type == NUM else None
+    return node, dim

@@ -26,7 +26,9 @@ class Function(NamedTuple):
     scalar: Callable  # one robot: floats in, a float out
     vector: Callable  # many robots: numpy arrays (or floats) in, an array out
     doc: str
-    dims: str  # how units flow through it (thymio_fsm/lang/derived.py): same, of_angle, to_angle, plain
+    dims: str  # how units flow through it (DIM_RULES; checked by the parser, thymio_fsm/lang/dims.py)
+    bounds: tuple | None = None  # (low, high) of every result, where the function has one: a comparison
+    #                              with a constant outside it can never change (the parser says so)
 
 
 class Special(NamedTuple):
@@ -35,6 +37,8 @@ class Special(NamedTuple):
     name: str
     args: tuple
     doc: str
+    dim: str | None  # the dimension of the result
+    bounds: tuple | None = None
 
 
 # ---------------------------------------------------------------- scalar forms
@@ -96,30 +100,36 @@ def _clamp_np(v, lo, hi):
 
 
 TABLE: dict[str, Function] = {f.name: f for f in (
-    Function("cos", (NUM,), _cos, np.cos, "cosine of an angle in radians", "of_angle"),
-    Function("sin", (NUM,), _sin, np.sin, "sine of an angle in radians", "of_angle"),
-    Function("atan2", (NUM, NUM), math.atan2, np.arctan2, "atan2(y, x): the angle of a vector, in (-pi, pi]", "to_angle"),
+    Function("cos", (NUM,), _cos, np.cos, "cosine of an angle in radians", "of_angle", (-1.0, 1.0)),
+    Function("sin", (NUM,), _sin, np.sin, "sine of an angle in radians", "of_angle", (-1.0, 1.0)),
+    Function("atan2", (NUM, NUM), math.atan2, np.arctan2, "atan2(y, x): the angle of a vector, in (-pi, pi]", "to_angle",
+             (-math.pi, math.pi)),
     Function("abs", (NUM,), abs, np.abs, "absolute value", "same"),
     Function("min", (NUM, NUM), _min, np.minimum, "the smaller of two numbers (NaN if either is)", "same"),
     Function("max", (NUM, NUM), _max, np.maximum, "the larger of two numbers (NaN if either is)", "same"),
     Function("clamp", (NUM, NUM, NUM), _clamp, _clamp_np, "clamp(v, lo, hi): v limited to [lo, hi]", "same"),
     Function("hypot", (NUM, NUM), math.hypot, np.hypot, "hypot(a, b): the length of a vector", "same"),
-    Function("sqrt", (NUM,), _sqrt, _sqrt_np, "square root (NaN below 0)", "plain"),
-    Function("wrap_angle", (NUM,), wrap, wrap_np, "an angle folded into (-pi, pi]", "to_angle"),
-    Function("deg", (NUM,), lambda a: a * DEG, lambda a: a * DEG, "degrees to radians: deg(20)", "to_angle"),
+    Function("sqrt", (NUM,), _sqrt, _sqrt_np, "square root (NaN below 0)", "sqrt"),
+    Function("wrap_angle", (NUM,), wrap, wrap_np, "an angle folded into (-pi, pi]", "angle", (-math.pi, math.pi)),
+    Function("deg", (NUM,), lambda a: a * DEG, lambda a: a * DEG, "degrees to radians: deg(20)", "degrees"),
 )}
 SPECIAL: dict[str, Special] = {f.name: f for f in (
-    Special("dist", (SNAPSHOT,), "dist(s): distance from snapshot s's position to the robot's, metres"),
-    Special("turned", (SNAPSHOT,), "turned(s): the heading change since snapshot s, in (-pi, pi]"),
-    Special("raw", (SENSOR,), "raw(left): a sensor's reading, 0..1023"),
+    Special("dist", (SNAPSHOT,), "dist(s): distance from snapshot s's position to the robot's, metres", "length",
+            (0.0, math.inf)),
+    Special("turned", (SNAPSHOT,), "turned(s): the heading change since snapshot s, in (-pi, pi]", "angle",
+            (-math.pi, math.pi)),
+    Special("raw", (SENSOR,), "raw(left): a sensor's reading, 0..1023", "reading", (0.0, 1023.0)),
 )}
 
 
 DIM_RULES = {
     "same": "its arguments share one dimension, and so does the result",
-    "of_angle": "takes an angle (or a plain number), gives a plain number",
-    "to_angle": "gives an angle",
-    "plain": "gives a plain number",
+    "of_angle": "takes an angle (or a plain number, in radians), gives a plain number",
+    "to_angle": "its arguments share one dimension; gives an angle",
+    "angle": "takes an angle (or a plain number, in radians), gives an angle",
+    "degrees": "takes a plain number of degrees, gives an angle",
+    "sqrt": "halves every power of its argument's dimension (sqrt of a length times a length is a length)",
+    "plain": "takes plain numbers, gives a plain number",
 }
 
 

@@ -13,6 +13,7 @@ from collections.abc import Mapping
 from dataclasses import replace
 
 from . import derived as D
+from . import dims as Dims
 from . import expr as E
 from ..errors import DefinitionError, Location, Problem, UsageError, did_you_mean
 from .spec import Action, Debounce, MachineSpec, ParamSpec, StateSpec, TransitionSpec
@@ -253,7 +254,7 @@ class Builder:
                     self.error(r.loc, f"{n!r} is both a {seen[n]} and a {kind}; names must be unique")
                 seen.setdefault(n, kind)
         self.scope = E.Scope(tuple(sensors), tuple(colours), {k: p.value for k, p in params.items()},
-                             tuple(snapshots))
+                             tuple(snapshots), {k: p.dimension for k, p in params.items()})
 
         on_bad = r.get("on_bad_input")
         on_bad_input = "raise"
@@ -518,16 +519,23 @@ class Builder:
             return None
         return name
 
-    def expression(self, node, want, what):
+    def expression(self, node, want, what, place=None):
+        """The checked tree of an expression; ``place`` is the dimension a drive must have."""
         if node is None:
             return None
         if not isinstance(node, YScalar) or node.value is None:
             self.error(node.loc, f"{what} must be an expression, got {describe(node)}")
             return None
         try:
-            tree = E.parse(node.value, self.scope, want)
+            tree, dim = E.parse_typed(node.value, self.scope, want)
         except E.ExprError as exc:
             self.error(_expr_loc(node, exc.offset), f"{what}: {exc.message}")
+            return None
+        if place is not None and not Dims.accepts(place, dim):
+            other = "v" if place == Dims.ANGULAR else "w"
+            self.error(_expr_loc(node, 0), f"{what}: {E.to_text(tree)} is {Dims.name(dim)}, but {what} takes "
+                       f"{Dims.name(place)}; is it meant for '{other}', or should its param be in "
+                       f"{'rad/s or deg/s' if place == Dims.ANGULAR else 'm/s'}?")
             return None
         for sub in E.walk(tree):
             if isinstance(sub, E.Param):
@@ -641,8 +649,8 @@ class Builder:
                                       f"got {describe(drive)}")
             else:
                 self.check_keys(drive, ("v", "w"), f"the drive of state {name!r}")
-                v = self.expression(drive.get("v"), E.NUM, "drive 'v'") if drive.get("v") is not None else v
-                w = self.expression(drive.get("w"), E.NUM, "drive 'w'") if drive.get("w") is not None else w
+                v = self.expression(drive.get("v"), E.NUM, "drive 'v'", Dims.SPEED) if drive.get("v") is not None else v
+                w = self.expression(drive.get("w"), E.NUM, "drive 'w'", Dims.ANGULAR) if drive.get("w") is not None else w
         terminal = False
         if node.get("terminal") is not None:
             terminal = bool(self.scalar(node.get("terminal"), bool, "'terminal'"))
