@@ -16,10 +16,10 @@ import numpy as np
 from thymio_fsm.backends.numpy import BatchController
 
 from .floor import GroundSensors
-from .kinematics import arc_batch
+from .kinematics import arc_batch, physics_steps_batch, wheel_speeds_batch
 from .metrics import CHUNK, LapJudge, corner_events
 from .robot import RobotProfile
-from .run import SimConfig, TickNoise
+from .run import SimConfig, TickNoise, sensor_order
 from .track import Track
 
 
@@ -40,13 +40,8 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
     seeds = [int(s) for s in seeds]
     n = len(seeds)
     ctrl = BatchController(spec, n, overrides)
-    names = [s.name for s in robot.sensors]
-    order = [names.index(s) for s in spec.sensors]
+    order = sensor_order(ctrl, robot)
     gs = GroundSensors(track, robot, config.noise)
-    flat = np.ascontiguousarray(gs.image).reshape(-1)
-    rows, cols = gs.image.shape
-    x0, y0 = track.origin
-    inv = 1.0 / track.resolution
     st = np.asarray(starts if starts is not None else [track.start] * n, dtype=float).reshape(n, 3)
     x, y, yaw = st[:, 0].copy(), st[:, 1].copy(), st[:, 2].copy()
     ox, oy, oyaw = x.copy(), y.copy(), yaw.copy()
@@ -81,7 +76,6 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
     turn_angle = np.broadcast_to(np.asarray(ctrl.params.get("turn_angle", math.pi / 2), dtype=float), (n,))
     t0_odo, t0_true = np.zeros(n), np.zeros(n)
     over, over_true, err = [[] for _ in range(n)], [[] for _ in range(n)], [[] for _ in range(n)]
-    offsets = [(s.x, s.y) for s in robot.sensors]
     max_ticks = int(math.ceil(max_time * config.control_rate))
     reading = None
     wall0 = time.perf_counter()
@@ -95,17 +89,7 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
                 U[:, :, i] = u
         g_row, u = G[k % B], U[k % B]
         if k % sample_every == 0 or reading is None:
-            c, s_ = np.cos(yaw), np.sin(yaw)
-            vals = []
-            for j, (bx, by) in enumerate(offsets):
-                fj = (x + c * bx - s_ * by - x0) * inv
-                fi = (y + s_ * bx + c * by - y0) * inv
-                inside = (fi >= 0.0) & (fi < rows) & (fj >= 0.0) & (fj < cols)
-                idx = np.where(inside, fi, 0).astype(np.int64) * cols + np.where(inside, fj, 0).astype(np.int64)
-                v = np.where(inside, flat[idx], track.floor_value).astype(float)
-                if gs.noise:
-                    v = v + gs.noise * g_row[j]
-                vals.append(np.clip(np.floor(v + 0.5), 0, 1023))
+            vals = gs.read_batch(x, y, yaw, g_row)
             reading = np.stack([vals[i] for i in order], axis=1)
         v, w = ctrl.step(t, reading, np.stack([ox, oy, oyaw], axis=1))
         live = ~done
@@ -133,30 +117,12 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
                 done |= finished
                 if done.all():
                     break
-        half = 0.5 * base * w
-        left = np.clip(v - half, -limit, limit)
-        right = np.clip(v + half, -limit, limit)
+        left, right = wheel_speeds_batch(v, w, base, limit)
         if config.motor_lag:
             pending.append((left, right))
             left, right = pending.pop(0)
         ox, oy, oyaw = arc_batch(ox, oy, oyaw, left, right, base, period)
-        # all physics steps of the tick at once, on (steps, robots) arrays; cumulative sums over rows
-        # that start with the current pose add up in the same order as sim/run.py's loop does
-        tl = left * (1.0 + wn * u[0::2])
-        tr = right * (1.0 + wn * u[1::2])
-        vv = 0.5 * (tl + tr)
-        dth = (tr - tl) / base * sub_dt
-        yaws = np.cumsum(np.vstack([yaw[None, :], dth]), axis=0)
-        sy, cy = np.sin(yaws), np.cos(yaws)
-        straight = (dth > -1e-9) & (dth < 1e-9)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            r = vv * sub_dt / dth
-        mid = yaws[:-1] + 0.5 * dth
-        dx = np.where(straight, vv * sub_dt * np.cos(mid), r * (sy[1:] - sy[:-1]))
-        dy = np.where(straight, vv * sub_dt * np.sin(mid), -(r * (cy[1:] - cy[:-1])))
-        x = np.cumsum(np.vstack([x[None, :], dx]), axis=0)[-1]
-        y = np.cumsum(np.vstack([y[None, :], dy]), axis=0)[-1]
-        yaw = yaws[-1]
+        x, y, yaw = physics_steps_batch(x, y, yaw, left, right, u, wn, base, sub_dt)
     if judge is not None and not done.all():
         rows = k % CHUNK + 1
         if rows < CHUNK:

@@ -72,6 +72,24 @@ class GroundSensors:
                 out.append(self._floor)
         return out
 
+    def read_batch(self, x, y, yaw, gauss) -> list:
+        """``read`` over arrays of robots: one (robots,) array of readings per sensor, in the robot's
+        order. ``gauss[i]`` is sensor i's draws, one per robot. The same numbers as ``read``."""
+        c, s = np.cos(yaw), np.sin(yaw)
+        flat = np.asarray(self._flat)
+        rows, cols = self._rows, self._cols
+        out = []
+        for i, (bx, by) in enumerate(self.offsets):
+            fj = (x + c * bx - s * by - self._x0) * self._inv_res
+            fi = (y + s * bx + c * by - self._y0) * self._inv_res
+            inside = (fi >= 0.0) & (fi < rows) & (fj >= 0.0) & (fj < cols)
+            idx = np.where(inside, fi, 0).astype(np.int64) * cols + np.where(inside, fj, 0).astype(np.int64)
+            v = np.where(inside, flat[idx], self._floor).astype(float)
+            if self.noise:
+                v = v + self.noise * gauss[i]
+            out.append(np.clip(np.floor(v + 0.5), 0, 1023))
+        return out
+
     def read(self, x: float, y: float, yaw: float, gauss) -> tuple[int, ...]:
         """Readings as the robot reports them: ints in 0..1023. ``gauss[i]`` is sensor i's N(0, 1) draw."""
         noise = self.noise

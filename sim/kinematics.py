@@ -1,7 +1,13 @@
-"""Differential-drive kinematics as small pure functions: pose, wheel speeds, dt -> pose."""
+"""Differential-drive kinematics as small pure functions: pose, wheel speeds, dt -> pose.
+
+Each rule is here once, in a scalar form (one robot, sim/run.py) and an array form (N robots,
+sim/batch.py) that add up the same numbers in the same order, so a robot of a batch follows the
+single simulator's trajectory bit for bit (tests/test_batch.py).
+"""
 from __future__ import annotations
 
 import math
+from math import cos, sin
 
 import numpy as np
 
@@ -19,6 +25,12 @@ def wheel_speeds(v: float, w: float, wheel_base: float, limit: float) -> tuple[f
     elif right < -limit:
         right = -limit
     return left, right
+
+
+def wheel_speeds_batch(v, w, wheel_base: float, limit: float):
+    """``wheel_speeds`` over arrays of robots."""
+    half = 0.5 * wheel_base * w
+    return np.clip(v - half, -limit, limit), np.clip(v + half, -limit, limit)
 
 
 def arc(x: float, y: float, yaw: float, left: float, right: float, wheel_base: float, dt: float):
@@ -47,6 +59,53 @@ def arc_batch(x, y, yaw, left, right, wheel_base, dt):
     nx = np.where(straight, x + v * dt * np.cos(mid), x + r * (np.sin(yaw2) - np.sin(yaw)))
     ny = np.where(straight, y + v * dt * np.sin(mid), y - r * (np.cos(yaw2) - np.cos(yaw)))
     return nx, ny, yaw2
+
+
+def physics_steps(x: float, y: float, yaw: float, left: float, right: float, u, wheel_noise: float,
+                  wheel_base: float, sub_dt: float):
+    """The true pose after one control tick of physics steps: each step's wheel speeds get their
+    own uniform slip (``u``: two draws per step, left then right) and drive one exact arc."""
+    s0, c0 = sin(yaw), cos(yaw)
+    for i in range(0, len(u), 2):
+        tl = left * (1.0 + wheel_noise * u[i])
+        tr = right * (1.0 + wheel_noise * u[i + 1])
+        v = 0.5 * (tl + tr)
+        dth = (tr - tl) / wheel_base * sub_dt
+        if -1e-9 < dth < 1e-9:
+            mid = yaw + 0.5 * dth
+            x += v * sub_dt * cos(mid)
+            y += v * sub_dt * sin(mid)
+            yaw += dth
+            s0, c0 = sin(yaw), cos(yaw)
+        else:
+            r = v * sub_dt / dth
+            yaw += dth
+            s1, c1 = sin(yaw), cos(yaw)
+            x += r * (s1 - s0)
+            y -= r * (c1 - c0)
+            s0, c0 = s1, c1
+    return x, y, yaw
+
+
+def physics_steps_batch(x, y, yaw, left, right, u, wheel_noise: float, wheel_base: float, sub_dt: float):
+    """``physics_steps`` over arrays of robots: ``u`` is (2 * steps, robots). All steps at once, on
+    (steps, robots) arrays; cumulative sums over rows that start with the current pose add up in
+    the same order as the scalar loop does."""
+    tl = left * (1.0 + wheel_noise * u[0::2])
+    tr = right * (1.0 + wheel_noise * u[1::2])
+    vv = 0.5 * (tl + tr)
+    dth = (tr - tl) / wheel_base * sub_dt
+    yaws = np.cumsum(np.vstack([yaw[None, :], dth]), axis=0)
+    sy, cy = np.sin(yaws), np.cos(yaws)
+    straight = (dth > -1e-9) & (dth < 1e-9)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = vv * sub_dt / dth
+    mid = yaws[:-1] + 0.5 * dth
+    dx = np.where(straight, vv * sub_dt * np.cos(mid), r * (sy[1:] - sy[:-1]))
+    dy = np.where(straight, vv * sub_dt * np.sin(mid), -(r * (cy[1:] - cy[:-1])))
+    x = np.cumsum(np.vstack([x[None, :], dx]), axis=0)[-1]
+    y = np.cumsum(np.vstack([y[None, :], dy]), axis=0)[-1]
+    return x, y, yaws[-1]
 
 
 def body_to_world(x: float, y: float, yaw: float, bx: float, by: float) -> tuple[float, float]:

@@ -8,13 +8,12 @@ from __future__ import annotations
 
 import math
 import time
-from math import cos, sin
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from .floor import GroundSensors
-from .kinematics import arc, wheel_speeds
+from .kinematics import arc, physics_steps, wheel_speeds
 from .metrics import CHUNK, LapJudge, summarize
 from .robot import RobotProfile
 from .track import Track
@@ -173,26 +172,8 @@ def simulate(ctrl, track: Track, robot: RobotProfile, *, seed: int = 0, start=No
                 ml = tl * (1.0 + odo_noise * o_row[2 * i])
                 mr = tr * (1.0 + odo_noise * o_row[2 * i + 1])
                 ox, oy, oyaw = arc(ox, oy, oyaw, ml, mr, base, sub_dt)
-        else:  # the hot path: arc() inlined over the physics steps (sim/batch.py does the same sums)
-            s0, c0 = sin(yaw), cos(yaw)
-            for i in range(0, 2 * n_sub, 2):
-                tl = left * (1.0 + wheel_noise * u[i])
-                tr = right * (1.0 + wheel_noise * u[i + 1])
-                v = 0.5 * (tl + tr)
-                dth = (tr - tl) / base * sub_dt
-                if -1e-9 < dth < 1e-9:
-                    mid = yaw + 0.5 * dth
-                    x += v * sub_dt * cos(mid)
-                    y += v * sub_dt * sin(mid)
-                    yaw += dth
-                    s0, c0 = sin(yaw), cos(yaw)
-                else:
-                    r = v * sub_dt / dth
-                    yaw += dth
-                    s1, c1 = sin(yaw), cos(yaw)
-                    x += r * (s1 - s0)
-                    y -= r * (c1 - c0)
-                    s0, c0 = s1, c1
+        else:
+            x, y, yaw = physics_steps(x, y, yaw, left, right, u, wheel_noise, base, sub_dt)
     wall = time.perf_counter() - wall0
     trace = Trace(np.array(T), np.array(X), np.array(Y), np.array(YAW), np.array(OD), np.array(RD, dtype=np.int16),
                   ST, FI, np.array(V), np.array(W), tuple(ctrl.spec.sensors))

@@ -67,6 +67,7 @@ class Backend:
         self._colour_names = list(plan.spec.colours)
         self._lim_v, self._lim_w = plan.limits
         self.held = [None] * plan.n_slots
+        self._slots = [s.slots for s in plan.states]  # the debounce counters each state clears on entry
 
     def reset(self) -> None:
         """Back to the initial state, as if never ticked; coverage counts are kept."""
@@ -108,7 +109,12 @@ class Backend:
                 if (type(t) is float or type(t) is int) and type(x) is float and type(y) is float \
                         and type(yaw) is float and t - t == 0.0 and x - x == 0.0 and y - y == 0.0 \
                         and yaw - yaw == 0.0 and (t >= self.t or not self._started):
-                    self._store(t, x, y, yaw, g)
+                    # _store, inlined: this is most of every tick's observation cost
+                    self.dt = t - self.t if self._started else 0.0
+                    self.t, self.x, self.y, self.yaw = t, x, y, yaw
+                    self.raw = g
+                    table = self._table
+                    self.colour = [table[int(r + 0.5)] for r in g]
                     return
         t = check_time(getattr(obs, "t", obs), self.t, self._started)
         raw = check_ground(obs.ground, self._sensors)
@@ -138,8 +144,9 @@ class Backend:
         self._entered_tick = self.ticks
         self.time_in_state = 0.0
         self.ticks_in_state = 0
-        for i in self.plan.states[self._state_index()].slots:
-            self.held[i] = None
+        held = self.held
+        for i in self._slots[self._state_index()]:
+            held[i] = None
 
     def _start(self) -> None:
         """First tick: snapshots start at the first pose, and the initial state is entered."""

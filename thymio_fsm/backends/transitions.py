@@ -114,15 +114,18 @@ class Controller(Backend):
         self.time_in_state = self.t - self._entered_t
         self.ticks_in_state = self.ticks - self._entered_tick
         self.fired = None
-        i = self._index[self.state]
+        state = self.state
+        i = self._index[state]
         if self._has_rows[i]:
             self.tick()  # the transitions trigger: the first row whose condition holds fires
-            i = self._index[self.state]
+            if self.fired is not None:
+                state = self.state
+                i = self._index[state]
         every = self._every_tick[i]
         if every is not None:
             every(self)
         fv, fw = self._drive[i]
-        return self._finish(self.state, self.fired, fv(self), fw(self))
+        return self._finish(state, self.fired, fv(self), fw(self))
 
 
 __all__ = ["Controller"]
