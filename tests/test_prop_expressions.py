@@ -64,7 +64,7 @@ def safe(f):
 
 
 REF_FUNCS = {
-    "cos": safe(math.cos), "sin": safe(math.sin), "abs": abs, "sqrt": lambda a: math.sqrt(a) if a >= 0 else math.nan,
+    "cos": safe(math.cos), "sin": safe(math.sin), "tan": safe(math.tan), "abs": abs, "sqrt": lambda a: math.sqrt(a) if a >= 0 else math.nan,
     "wrap_angle": ref_wrap, "deg": lambda a: a * (math.pi / 180.0), "atan2": math.atan2,
     "min": lambda a, b: nan_or(min, a, b), "max": lambda a, b: nan_or(max, a, b), "hypot": math.hypot,
     "clamp": lambda v, lo, hi: nan_or(min, nan_or(max, v, lo), hi),

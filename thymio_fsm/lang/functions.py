@@ -49,6 +49,13 @@ def _cos(a):
         return _NAN
 
 
+def _tan(a):
+    try:
+        return math.tan(a)
+    except ValueError:  # tan(inf)
+        return math.nan
+
+
 def _sin(a):
     try:
         return math.sin(a)
@@ -102,6 +109,7 @@ def _clamp_np(v, lo, hi):
 TABLE: dict[str, Function] = {f.name: f for f in (
     Function("cos", (NUM,), _cos, np.cos, "cosine of an angle in radians", "of_angle", (-1.0, 1.0)),
     Function("sin", (NUM,), _sin, np.sin, "sine of an angle in radians", "of_angle", (-1.0, 1.0)),
+    Function("tan", (NUM,), _tan, np.tan, "tangent of an angle in radians", "of_angle"),
     Function("atan2", (NUM, NUM), math.atan2, np.arctan2, "atan2(y, x): the angle of a vector, in (-pi, pi]", "to_angle",
              (-math.pi, math.pi)),
     Function("abs", (NUM,), abs, np.abs, "absolute value", "same"),
