@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../thymio_fsm/schema/machine.schema.json
+# yaml-language-server: $schema=../thymio_fsm/lang/schema/machine.schema.json
 # Beyond the report (§VI test 1 says 0.1 m/s exits "cannot be solved" with a Thymio): leave the
 # red square at 0.1 m/s and still align, with the Thymio's two sensors at 10 Hz. Two changes:
 #   1. land the turn: the last tick turns only what is left, so the turn error the alignment

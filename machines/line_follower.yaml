@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../thymio_fsm/schema/machine.schema.json
+# yaml-language-server: $schema=../thymio_fsm/lang/schema/machine.schema.json
 #
 # The classic two-sensor Thymio line follower, beyond the report: a dark line on a light floor
 # (sim/tracks/oval.yaml, figure8.yaml), followed with the same two ground sensors. The robot

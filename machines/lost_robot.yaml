@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../thymio_fsm/schema/machine.schema.json
+# yaml-language-server: $schema=../thymio_fsm/lang/schema/machine.schema.json
 # Beyond the report (§VII: "if it senses 1023 on both sides for more than tot amount of time,
 # it starts exploring ... in search for the coloured square"). square_track turns 0.3 rad in
 # place for ever when it is far from the track, and a robot started outside the square drives

@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../thymio_fsm/schema/machine.schema.json
+# yaml-language-server: $schema=../thymio_fsm/lang/schema/machine.schema.json
 # Report §IV, "without our adjustment ideas": the exit alignment and the 20 degree fallback
 # are removed; the robot just creeps out of the red square until both sensors read blue.
 # The report saw no more than 6-7 good laps before the turn errors piled up. The §V floor

@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../thymio_fsm/schema/machine.schema.json
+# yaml-language-server: $schema=../thymio_fsm/lang/schema/machine.schema.json
 #
 # The report's square-track follower (../shared/seed, "Robotics Final Project", §II-§V):
 # a Thymio II laps a square of blue lanes with red corner squares, counter-clockwise,

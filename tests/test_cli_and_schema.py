@@ -21,7 +21,7 @@ def test_there_are_shipped_machines():
 @pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.name)
 def test_shipped_machine_matches_the_schema_and_names_it(path):
     text = path.read_text()
-    assert text.startswith("# yaml-language-server: $schema=../thymio_fsm/schema/machine.schema.json")
+    assert text.startswith("# yaml-language-server: $schema=../thymio_fsm/lang/schema/machine.schema.json")
     jsonschema.validate(yaml.safe_load(text), machine_schema())
 
 

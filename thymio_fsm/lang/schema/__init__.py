@@ -7,3 +7,4 @@ from importlib import resources
 
 def machine_schema() -> dict:
     return json.loads(resources.files(__package__).joinpath("machine.schema.json").read_text("utf-8"))
+__all__ = ["machine_schema"]
