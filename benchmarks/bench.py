@@ -167,6 +167,24 @@ def sim_speed(sim_seconds):
             "sim_only_s_per_wall_s": bare.summary["sim_time_s"] / w_bare}
 
 
+ENKI_COLOURS = {"blue": 800, "red": 650, "floor": 938}  # enki_square's readings
+
+
+def exact_speeds(sim_seconds):
+    """Simulated s per wall s on enki_square: the Enki-exact profile here, and real Enki (the C++
+    simulator, through Debian's python3-enki2) with the same machine, when it is installed."""
+    track, robot = load_track("enki_square"), load_robot("thymio2_enki")
+    ctrl = thymio_fsm.load(MACHINE, ENKI_COLOURS)
+    simulate(ctrl, track, robot, seed=0, laps=1)  # warm: the grid images cached
+    ours = simulate(ctrl, track, robot, seed=7, laps=10_000, max_time=sim_seconds).summary
+    out = {"exact": ours["sim_time_s"] / ours["wall_time_s"], "enki": None}
+    from sim.enki import available, simulate_enki
+    if available():
+        enki = simulate_enki(ctrl, track, robot, seed=7, laps=10_000, max_time=sim_seconds).summary
+        out["enki"] = enki["sim_time_s"] / enki["wall_time_s"]
+    return out
+
+
 def batch_controller_speed(segs, n: int, ticks: int) -> float:
     """Robot-ticks per second of the numpy backend alone, n robots fed recorded observations."""
     rows = [r for seg in segs for r in seg]
@@ -240,6 +258,7 @@ def main(argv=None) -> int:
     costs = tick_costs(segs, repeats)
     plain, hand_tr = costs["plain Python by hand"], costs["transitions Machine by hand"]
     sim = sim_speed(2000.0 if args.quick else 20000.0)
+    exact = exact_speeds(2000.0 if args.quick else 10000.0)
     print("numpy backend and batch simulator ...", flush=True)
     ctrl_rates = {n: batch_controller_speed(segs, n, t) for n, t in
                   ((1, 300), (100, 300), (10_000, 30 if args.quick else 100))}
@@ -267,6 +286,9 @@ def main(argv=None) -> int:
         f"| simulated s per wall s, with the controller | {sim['sim_s_per_wall_s']:,.0f} |",
         f"| simulated s per wall s, simulator alone (recorded commands replayed) | {sim['sim_only_s_per_wall_s']:,.0f} |",
         f"| share of the time in the controller | {100 * sim['controller_share']:.0f} % |",
+        f"| simulated s per wall s, Enki-exact profile (thymio2_enki, enki_square) | {exact['exact']:,.0f} |",
+        "| simulated s per wall s, real Enki, same machine and track (python3-enki2) | "
+        + (f"{exact['enki']:,.0f} |" if exact["enki"] else "not installed |"),
         "",
         "## Many robots at once",
         "",
@@ -294,6 +316,8 @@ def main(argv=None) -> int:
         f"{'yes' if bsim[10_000][0] >= 2e6 else 'no'} |",
         f"| one-robot sim ≥ 3,000 simulated s per wall s | {sim['sim_s_per_wall_s']:,.0f} | "
         f"{'yes' if sim['sim_s_per_wall_s'] >= 3000 else 'no'} |",
+        f"| one-robot sim, Enki-exact profile, ≥ 2,000 simulated s per wall s | {exact['exact']:,.0f} | "
+        f"{'yes' if exact['exact'] >= 2000 else 'no'} |",
         "",
         "Anchors (../shared/ANCHORS.md, same machine kind): plain Python by hand 0.18 µs/tick, transitions by",
         "hand 6.3 µs, sismic 43 µs, python-statemachine 85 µs; plain controller vectorised with numpy, 10,000",

@@ -50,6 +50,8 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
     sub_dt = period / n_sub
     wn = robot.wheel_noise * config.noise
     base, limit = robot.wheel_base, robot.max_wheel_speed
+    if config.walls:
+        raise NotImplementedError("the batch simulator has no walls; use sim.run.simulate for --walls")
     if robot.odometry != "commanded":
         raise NotImplementedError("the batch simulator integrates commanded odometry only; use sim.run.simulate")
     sample_every = max(1, int(round(config.control_rate / robot.sensor_rate))) if robot.sensor_rate < config.control_rate else 1
@@ -58,6 +60,8 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
     G = np.empty((B, len(robot.sensors), n))
     U = np.empty((B, 2 * n_sub, n))
     pending = [(np.zeros(n), np.zeros(n))] * config.motor_lag
+    delay = robot.actuation_delay if config.actuation_delay is None else config.actuation_delay
+    acting = (np.zeros(n), np.zeros(n))  # the wheel speeds the motors apply until a new command acts
     # laps: the judge of sim/metrics.py, fed the same chunks of ticks as sim/run.py feeds it
     judge = LapJudge(track, n, period) if track.can_count_laps else None
     if laps is not None and judge is None:
@@ -122,7 +126,8 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
             pending.append((left, right))
             left, right = pending.pop(0)
         ox, oy, oyaw = arc_batch(ox, oy, oyaw, left, right, base, period)
-        x, y, yaw = physics_steps_batch(x, y, yaw, left, right, u, wn, base, sub_dt)
+        x, y, yaw = physics_steps_batch(x, y, yaw, left, right, u, wn, base, sub_dt, acting, delay)
+        acting = (left, right)
     if judge is not None and not done.all():
         rows = k % CHUNK + 1
         if rows < CHUNK:

@@ -8,6 +8,7 @@ import os
 import sys
 
 from thymio_fsm.cliargs import EXIT_CHECK_FAILED, EXIT_USAGE, atomic_write, number, output_file, write_via_temp
+from thymio_fsm.errors import UsageError
 
 
 def parse_start(text: str) -> tuple[float, float, float]:
@@ -51,13 +52,40 @@ def add_world_options(p) -> None:
                    help="multiply the profile's noise, 0..10 (default 1)")
     p.add_argument("--motor-lag", type=number(0, 5, integer=True, what="a number of ticks"), default=0,
                    metavar="TICKS", help="control ticks between a command and its effect, 0..5 (default 0)")
+    p.add_argument("--actuation-delay", type=number(0, 100, integer=True, what="a number of physics steps"),
+                   default=None, metavar="STEPS",
+                   help="physics steps (10 ms) a new wheel command waits before it acts, 0..100 (default: the "
+                        "robot profile's; thymio2_enki: 1, as Enki)")
     p.add_argument("--control-rate", type=number(0.5, 1000, what="a rate in Hz"), default=10.0,
                    help="Hz, 0.5..1000 (default 10)")
+    p.add_argument("--walls", action="store_true",
+                   help="walls at the track's border (the raster's edge), as Enki's world has; the body stops there")
+    p.add_argument("--sim", choices=("kinematic", "enki"), default="kinematic",
+                   help="the world: this package's kinematic simulator (default), or real Enki "
+                        "(Debian's python3-enki2: apt-get install python3-enki2)")
 
 
 def config_from(args):
     from .run import SimConfig
-    return SimConfig(control_rate=args.control_rate, motor_lag=args.motor_lag, noise=args.noise)
+    return SimConfig(control_rate=args.control_rate, motor_lag=args.motor_lag, noise=args.noise,
+                     actuation_delay=args.actuation_delay, walls=args.walls)
+
+
+def simulator(args):
+    """sim.run.simulate, or sim.enki.simulate_enki for ``--sim enki`` (an error with the install line
+    where Enki is missing)."""
+    if getattr(args, "sim", "kinematic") != "enki":
+        from .run import simulate
+        return simulate
+    from .enki import EnkiMissing, import_pyenki, simulate_enki
+    try:
+        import_pyenki()
+    except EnkiMissing as exc:
+        raise UsageError(str(exc)) from None
+    if args.noise != 1.0 or args.actuation_delay is not None:
+        raise UsageError("--sim enki runs Enki's own noise and actuation: --noise and --actuation-delay are for "
+                         "the kinematic simulator")
+    return simulate_enki
 
 
 def replay_line(machine, args_like, seed, start) -> str:
@@ -80,11 +108,11 @@ def cmd_run(args) -> int:
     from thymio_fsm.cli import parse_sets
 
     from .robot import load_robot
-    from .run import simulate
     from .track import load_track
 
     from .floorcheck import check_floor
 
+    simulate = simulator(args)
     overrides = parse_sets(args.set)
     ctrl = thymio_fsm.load(args.machine, overrides)
     track = load_track(args.track)

@@ -2,9 +2,11 @@
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 
 import numpy as np
 
+from . import enki_sensor as E
 from .robot import RobotProfile
 from .track import Track
 
@@ -39,14 +41,34 @@ def blurred(track: Track, sigma: float, window: float) -> np.ndarray:
     return track._cache[key]
 
 
+def enki_images(track: Track):
+    """Enki's grid mean of the track's grey levels, per phase (sim/enki_sensor.py), once per track."""
+    key = ("enki",)
+    if key not in track._cache:
+        grey = E.quantised_grey(track.raster)  # the grey levels Enki's texture holds (sim/enki.py)
+        track._cache[key] = E.phase_images(grey, track.resolution, float(E.quantised_grey(track.floor_value)))
+    return track._cache[key]
+
+
 class GroundSensors:
     """Reads every ground sensor of a robot at a pose: footprint, Gaussian noise, rounding, clipping."""
 
     def __init__(self, track: Track, robot: RobotProfile, noise_scale: float = 1.0):
         self.track = track
         self.robot = robot
-        image = (blurred(track, robot.footprint_sigma, robot.footprint_window)
-                 if robot.footprint == "gaussian" else track.raster)
+        self.enki = robot.footprint == "enki"
+        if self.enki:  # grey levels, averaged over Enki's grid per phase; the response comes at the read
+            self._bounds, images = enki_images(track)
+            self._phases = len(self._bounds)
+            stack = np.stack([images[(py, px)].reshape(-1) for py in range(self._phases)
+                              for px in range(self._phases)])
+            self._stack = stack
+            self._flats = [memoryview(np.ascontiguousarray(row)) for row in stack]
+            image = images[(0, 0)]
+            self._floor_grey = float(E.quantised_grey(track.floor_value))
+        else:
+            image = (blurred(track, robot.footprint_sigma, robot.footprint_window)
+                     if robot.footprint == "gaussian" else track.raster)
         self.image = image
         self._rows, self._cols = image.shape
         self._flat = memoryview(np.ascontiguousarray(image).reshape(-1))  # fast scalar reads
@@ -58,6 +80,8 @@ class GroundSensors:
 
     def clean(self, x: float, y: float, yaw: float) -> list[float]:
         """Noise-free footprint values of every sensor at the pose."""
+        if self.enki:
+            return self._clean_enki(x, y, yaw)
         c, s = math.cos(yaw), math.sin(yaw)
         out = []
         rows, cols, flat = self._rows, self._cols, self._flat
@@ -72,6 +96,23 @@ class GroundSensors:
                 out.append(self._floor)
         return out
 
+    def _clean_enki(self, x: float, y: float, yaw: float) -> list[float]:
+        c, s = math.cos(yaw), math.sin(yaw)
+        out = []
+        rows, cols, bounds, n = self._rows, self._cols, self._bounds, self._phases
+        for bx, by in self.offsets:
+            fj = (x + c * bx - s * by - self._x0) * self._inv_res
+            fi = (y + s * bx + c * by - self._y0) * self._inv_res
+            if 0.0 <= fi < rows and 0.0 <= fj < cols:
+                i, j = int(fi), int(fj)
+                py = bisect_right(bounds, fi - i) - 1
+                px = bisect_right(bounds, fj - j) - 1
+                g = self._flats[py * n + px][i * cols + j]
+            else:
+                g = self._floor_grey
+            out.append(E.GAIN / (1.0 + math.exp(-E.SLOPE * (g - E.MIDDLE))) + E.OFFSET)
+        return out
+
     def read_batch(self, x, y, yaw, gauss) -> list:
         """``read`` over arrays of robots: one (robots,) array of readings per sensor, in the robot's
         order. ``gauss[i]`` is sensor i's draws, one per robot. The same numbers as ``read``."""
@@ -83,8 +124,16 @@ class GroundSensors:
             fj = (x + c * bx - s * by - self._x0) * self._inv_res
             fi = (y + s * bx + c * by - self._y0) * self._inv_res
             inside = (fi >= 0.0) & (fi < rows) & (fj >= 0.0) & (fj < cols)
-            idx = np.where(inside, fi, 0).astype(np.int64) * cols + np.where(inside, fj, 0).astype(np.int64)
-            v = np.where(inside, flat[idx], self._floor).astype(float)
+            ii, jj = np.where(inside, fi, 0).astype(np.int64), np.where(inside, fj, 0).astype(np.int64)
+            idx = ii * cols + jj
+            if self.enki:
+                bounds = np.asarray(self._bounds)
+                py = np.searchsorted(bounds, fi - ii, side="right") - 1
+                px = np.searchsorted(bounds, fj - jj, side="right") - 1
+                g = np.where(inside, self._stack[np.where(inside, py * self._phases + px, 0), idx], self._floor_grey)
+                v = E.response(g)
+            else:
+                v = np.where(inside, flat[idx], self._floor).astype(float)
             if self.noise:
                 v = v + self.noise * gauss[i]
             out.append(np.clip(np.floor(v + 0.5), 0, 1023))

@@ -13,24 +13,35 @@ class FloorMismatch(ThymioFSMError, ValueError):
     """The machine would misread the floor it is about to run on."""
 
 
+def read_as(robot, painted):
+    """What a robot's sensor reads on a uniform patch painted ``painted``: the same, for a linear
+    sensor; Enki's response of the texture's grey for ``footprint: enki`` (it reads 60..944 only)."""
+    if robot is None or robot.footprint != "enki":
+        return painted
+    from . import enki_sensor as E
+    return int(round(float(E.response(E.quantised_grey(painted)))))
+
+
 def check_floor(spec, track, robot=None) -> list[str]:
     """Raise FloorMismatch naming every misread colour; return warnings (close colours, wrong widths)."""
     problems = []
-    for name, reading in track.colours.items():
+    for name, painted in track.colours.items():
+        reading = read_as(robot, painted)
         seen = spec.classify(reading)
         if seen == name:
             continue
         machine_has = f"its {name} is {spec.colours[name]}" if name in spec.colours else f"it has no colour {name!r}"
         what = "nothing" if seen is None else f"{seen!r} ({spec.colours[seen]})"
-        problems.append(f"the floor's {name!r} reads {reading}, which machine {spec.name!r} classes as {what} "
+        how = "" if reading == painted else f" through {robot.name}'s sensor (painted {painted})"
+        problems.append(f"the floor's {name!r} reads {reading}{how}, which machine {spec.name!r} classes as {what} "
                         f"({machine_has}, tolerance {spec.colour_tolerance:g})")
     if problems:
         import os
 
         from .track import TRACKS_DIR
         ref = track.name if os.path.dirname(os.path.abspath(track.path)) == TRACKS_DIR else track.path
-        sets = " ".join(f"--set {n}={v}" for n, v in track.colours.items()
-                        if n in spec.colours and spec.colours[n] != v)
+        sets = " ".join(f"--set {n}={read_as(robot, v)}" for n, v in track.colours.items()
+                        if n in spec.colours and spec.colours[n] != read_as(robot, v))
         way = (f"give the machine this floor's colours ({sets}), or a colours: block from "
                f"'thymio-fsm calibrate --track {ref}'") if sets else \
             "name the track's colours as the machine does, or add them to the machine's colours:"

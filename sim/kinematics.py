@@ -62,9 +62,18 @@ def arc_batch(x, y, yaw, left, right, wheel_base, dt):
 
 
 def physics_steps(x: float, y: float, yaw: float, left: float, right: float, u, wheel_noise: float,
-                  wheel_base: float, sub_dt: float):
+                  wheel_base: float, sub_dt: float, before=(0.0, 0.0), delay: int = 0):
     """The true pose after one control tick of physics steps: each step's wheel speeds get their
-    own uniform slip (``u``: two draws per step, left then right) and drive one exact arc."""
+    own uniform slip (``u``: two draws per step, left then right) and drive one exact arc.
+    The first ``delay`` steps still drive the previous command, ``before`` (Enki: one step)."""
+    if delay:
+        k = min(2 * delay, len(u))
+        x, y, yaw = _arcs(x, y, yaw, before[0], before[1], u[:k], wheel_noise, wheel_base, sub_dt)
+        u = u[k:]
+    return _arcs(x, y, yaw, left, right, u, wheel_noise, wheel_base, sub_dt)
+
+
+def _arcs(x, y, yaw, left, right, u, wheel_noise, wheel_base, sub_dt):
     s0, c0 = sin(yaw), cos(yaw)
     for i in range(0, len(u), 2):
         tl = left * (1.0 + wheel_noise * u[i])
@@ -87,10 +96,17 @@ def physics_steps(x: float, y: float, yaw: float, left: float, right: float, u, 
     return x, y, yaw
 
 
-def physics_steps_batch(x, y, yaw, left, right, u, wheel_noise: float, wheel_base: float, sub_dt: float):
+def physics_steps_batch(x, y, yaw, left, right, u, wheel_noise: float, wheel_base: float, sub_dt: float,
+                        before=None, delay: int = 0):
     """``physics_steps`` over arrays of robots: ``u`` is (2 * steps, robots). All steps at once, on
     (steps, robots) arrays; cumulative sums over rows that start with the current pose add up in
     the same order as the scalar loop does."""
+    steps = u.shape[0] // 2
+    if delay:
+        left = np.vstack([np.broadcast_to(before[0], (min(delay, steps), left.size)),
+                          np.broadcast_to(left, (max(0, steps - delay), left.size))])
+        right = np.vstack([np.broadcast_to(before[1], (min(delay, steps), right.size)),
+                           np.broadcast_to(right, (max(0, steps - delay), right.size))])
     tl = left * (1.0 + wheel_noise * u[0::2])
     tr = right * (1.0 + wheel_noise * u[1::2])
     vv = 0.5 * (tl + tr)
@@ -98,11 +114,11 @@ def physics_steps_batch(x, y, yaw, left, right, u, wheel_noise: float, wheel_bas
     yaws = np.cumsum(np.vstack([yaw[None, :], dth]), axis=0)
     sy, cy = np.sin(yaws), np.cos(yaws)
     straight = (dth > -1e-9) & (dth < 1e-9)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        r = vv * sub_dt / dth
     mid = yaws[:-1] + 0.5 * dth
-    dx = np.where(straight, vv * sub_dt * np.cos(mid), r * (sy[1:] - sy[:-1]))
-    dy = np.where(straight, vv * sub_dt * np.sin(mid), -(r * (cy[1:] - cy[:-1])))
+    with np.errstate(divide="ignore", invalid="ignore"):  # r is not used where the step is straight
+        r = vv * sub_dt / dth
+        dx = np.where(straight, vv * sub_dt * np.cos(mid), r * (sy[1:] - sy[:-1]))
+        dy = np.where(straight, vv * sub_dt * np.sin(mid), -(r * (cy[1:] - cy[:-1])))
     x = np.cumsum(np.vstack([x[None, :], dx]), axis=0)[-1]
     y = np.cumsum(np.vstack([y[None, :], dy]), axis=0)[-1]
     return x, y, yaws[-1]

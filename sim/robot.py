@@ -24,7 +24,7 @@ class RobotProfile:
     wheel_base: float  # m
     max_wheel_speed: float  # m/s
     sensors: tuple[GroundSensor, ...]
-    footprint: str  # "gaussian" (Enki) or "point" (CoppeliaSim, Webots)
+    footprint: str  # "gaussian" (a linear blur), "point" (CoppeliaSim, Webots), "enki" (sim/enki_sensor.py)
     footprint_sigma: float  # m
     footprint_window: float  # m, side of the square window
     sensor_noise: float  # sigma of additive Gaussian noise on readings
@@ -34,6 +34,7 @@ class RobotProfile:
     odometry_noise: float  # for "measured": sigma of multiplicative noise on measured speeds
     outline: tuple[tuple[float, float], ...]  # body outline in m, for plots
     path: str = ""
+    actuation_delay: int = 0  # physics steps a new wheel command waits before it acts (Enki: 1)
 
     def with_(self, **changes) -> "RobotProfile":
         return replace(self, **changes)
@@ -41,7 +42,8 @@ class RobotProfile:
 
 _KEYS = {"name": None, "wheel_base": "length", "max_wheel_speed": "speed", "ground_sensors": None,
          "footprint": None, "footprint_sigma": "length", "footprint_window": "length", "sensor_noise": None,
-         "sensor_rate": None, "wheel_noise": None, "odometry": None, "odometry_noise": None, "outline": None}
+         "sensor_rate": None, "wheel_noise": None, "odometry": None, "odometry_noise": None, "outline": None,
+         "actuation_delay": None}
 
 
 def load_robot(name_or_path: str, **overrides) -> RobotProfile:
@@ -68,6 +70,17 @@ def _quantity(node, dim, what, problems, positive=True):
     return q.value
 
 
+def _steps(value, root, problems) -> int:
+    """actuation_delay: a whole number of physics steps, 0 or more."""
+    if value is None:
+        return 0
+    if value != int(value) or value < 0:
+        problems.append(Problem(root.get("actuation_delay").loc, "actuation_delay is a whole number of physics "
+                                f"steps (0, 1, 2 ...), got {value:g}"))
+        return 0
+    return int(value)
+
+
 def _build(root, path, problems) -> RobotProfile | None:
     if not isinstance(root, YMap):
         problems.append(Problem(root.loc, f"a robot profile must be a mapping, got {describe(root)}"))
@@ -80,7 +93,7 @@ def _build(root, path, problems) -> RobotProfile | None:
     for key, dim in _KEYS.items():
         node = root.get(key)
         if node is None:
-            if key not in ("outline", "odometry_noise", "name"):
+            if key not in ("outline", "odometry_noise", "name", "actuation_delay"):
                 problems.append(Problem(root.loc, f"a robot profile needs {key!r}"))
             continue
         if key in ("name", "footprint", "odometry"):
@@ -90,9 +103,9 @@ def _build(root, path, problems) -> RobotProfile | None:
         else:
             vals[key] = _quantity(node, dim, key, problems, positive=key in (
                 "wheel_base", "max_wheel_speed", "sensor_rate", "footprint_sigma", "footprint_window"))
-    if vals.get("footprint") not in ("gaussian", "point"):
+    if vals.get("footprint") not in ("gaussian", "point", "enki"):
         node = root.get("footprint")
-        problems.append(Problem(node.loc if node else root.loc, "footprint must be 'gaussian' or 'point'"))
+        problems.append(Problem(node.loc if node else root.loc, "footprint must be 'gaussian', 'point' or 'enki'"))
     if vals.get("odometry") not in ("commanded", "measured"):
         node = root.get("odometry")
         problems.append(Problem(node.loc if node else root.loc, "odometry must be 'commanded' or 'measured'"))
@@ -121,6 +134,7 @@ def _build(root, path, problems) -> RobotProfile | None:
             else:
                 problems.append(Problem(item.loc, "an outline point is [x, y]"))
         outline = tuple(pts)
+    delay = _steps(vals.get("actuation_delay"), root, problems)
     if any(p.severity == "error" for p in problems):
         return None
     return RobotProfile(
@@ -129,4 +143,5 @@ def _build(root, path, problems) -> RobotProfile | None:
         footprint=vals["footprint"], footprint_sigma=vals["footprint_sigma"],
         footprint_window=vals["footprint_window"], sensor_noise=vals["sensor_noise"],
         sensor_rate=vals["sensor_rate"], wheel_noise=vals["wheel_noise"], odometry=vals["odometry"],
-        odometry_noise=vals.get("odometry_noise") or 0.0, outline=outline, path=path)
+        odometry_noise=vals.get("odometry_noise") or 0.0, outline=outline, path=path,
+        actuation_delay=delay)

@@ -26,6 +26,8 @@ class SimConfig:
     control_rate: float = 10.0  # Hz
     physics_dt: float = 0.01  # s; wheel noise is drawn once per physics step, as in Enki
     motor_lag: int = 0  # control ticks between a command and its effect
+    actuation_delay: int | None = None  # physics steps a command waits before it acts (None: the robot profile's)
+    walls: bool = False  # walls at the border of the track's raster, as Enki's world has: the body stops there
     noise: float = 1.0  # multiplies the profile's sensor and wheel noise (0: a noiseless world)
 
 
@@ -102,6 +104,78 @@ def sensor_order(ctrl, robot: RobotProfile) -> list[int]:
     return [names.index(s) for s in ctrl.spec.sensors]
 
 
+def stop_at_walls(x: float, y: float, yaw: float, outline, extent) -> tuple[float, float]:
+    """The robot moved back inside the walls along each axis by as much as its body is past them
+    (once per control tick: Enki resolves the collision within its step, so a body at speed can
+    overlap a wall here by up to one tick's travel before it is stopped)."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    xs = [x + c * bx - s * by for bx, by in outline]
+    ys = [y + s * bx + c * by for bx, by in outline]
+    x0, x1, y0, y1 = extent
+    x += max(0.0, x0 - min(xs)) - max(0.0, max(xs) - x1)
+    y += max(0.0, y0 - min(ys)) - max(0.0, max(ys) - y1)
+    return x, y
+
+
+class KinematicWorld:
+    """This package's world: a Thymio on the track's floor, its sensors (sim/floor.py) and its
+    differential drive (sim/kinematics.py), with every draw from the run's one Generator.
+
+    The control loop (``control_loop``) asks a world four things, in this order each tick:
+    ``tick()`` (this tick's random draws), ``readings()`` (when the sensors sample), ``drive(left,
+    right)`` (one control period of physics) and ``pose()`` (the true pose, for the metrics).
+    sim/enki.py's EnkiWorld answers the same four.
+    """
+
+    def __init__(self, track: Track, robot: RobotProfile, config: SimConfig, seed: int, start):
+        self.sensors = GroundSensors(track, robot, config.noise)
+        self.x, self.y, self.yaw = start
+        period = 1.0 / config.control_rate
+        self.n_sub = max(1, int(round(period / config.physics_dt)))
+        self.sub_dt = period / self.n_sub
+        self.wheel_noise = robot.wheel_noise * config.noise
+        self.odo_noise = robot.odometry_noise * config.noise
+        self.measured = robot.odometry == "measured"  # then the world gives the odometry, too
+        self.odometry = tuple(start) if self.measured else None
+        self.noise = TickNoise(np.random.default_rng(seed), len(robot.sensors), self.n_sub, self.measured)
+        self.base = robot.wheel_base
+        self.delay = robot.actuation_delay if config.actuation_delay is None else config.actuation_delay
+        if self.measured and self.delay:
+            raise ValueError("an actuation delay is modelled with commanded odometry only")
+        self.acting = (0.0, 0.0)  # the wheel speeds the motors apply until a new command acts
+        self.walls = track.extent if config.walls else None
+        self.outline = robot.outline or ((0.08, 0.0), (-0.03, 0.055), (-0.03, -0.055))
+
+    def tick(self) -> None:
+        self._g, self._u, self._o = self.noise.tick()
+
+    def readings(self):
+        return self.sensors.read(self.x, self.y, self.yaw, self._g)
+
+    def pose(self):
+        return self.x, self.y, self.yaw
+
+    def drive(self, left: float, right: float) -> None:
+        u, base, sub_dt = self._u, self.base, self.sub_dt
+        if self.measured:  # the odometry integrates the true wheel speeds, with its own noise
+            x, y, yaw = self.x, self.y, self.yaw
+            ox, oy, oyaw = self.odometry
+            o_row, wn, on = self._o, self.wheel_noise, self.odo_noise
+            for i in range(self.n_sub):
+                tl = left * (1.0 + wn * u[2 * i])
+                tr = right * (1.0 + wn * u[2 * i + 1])
+                x, y, yaw = arc(x, y, yaw, tl, tr, base, sub_dt)
+                ox, oy, oyaw = arc(ox, oy, oyaw, tl * (1.0 + on * o_row[2 * i]), tr * (1.0 + on * o_row[2 * i + 1]),
+                                   base, sub_dt)
+            self.x, self.y, self.yaw, self.odometry = x, y, yaw, (ox, oy, oyaw)
+        else:
+            self.x, self.y, self.yaw = physics_steps(self.x, self.y, self.yaw, left, right, u, self.wheel_noise,
+                                                     base, sub_dt, self.acting, self.delay)
+            self.acting = (left, right)
+        if self.walls is not None:
+            self.x, self.y = stop_at_walls(self.x, self.y, self.yaw, self.outline, self.walls)
+
+
 def simulate(ctrl, track: Track, robot: RobotProfile, *, seed: int = 0, start=None, laps: int | None = 10,
              max_time: float = 600.0, config: SimConfig = SimConfig(), progress=None,
              give_up_after: float | None = None) -> Run:
@@ -113,25 +187,27 @@ def simulate(ctrl, track: Track, robot: RobotProfile, *, seed: int = 0, start=No
     ``give_up_after``: also stop once this many simulated seconds pass without a lap being
     completed (since the start or the last lap): a lost robot's run ends early.
     """
+    start = tuple(start if start is not None else track.start)
+    return control_loop(ctrl, KinematicWorld(track, robot, config, seed, start), track, robot, seed=seed,
+                        start=start, laps=laps, max_time=max_time, config=config, progress=progress,
+                        give_up_after=give_up_after)
+
+
+def control_loop(ctrl, world, track: Track, robot: RobotProfile, *, seed, start, laps, max_time, config,
+                 progress=None, give_up_after=None) -> Run:
+    """The control loop of one robot in a world (KinematicWorld, sim/enki.py's EnkiWorld)."""
     if laps is not None and not track.can_count_laps:
         raise ValueError(f"track {track.name!r} has no centre-line, so it cannot count laps; give it "
                          "'corners:' or 'segments:' (docs/tracks.md), or run for a time instead of laps")
-    rng = np.random.default_rng(seed)
-    sensors = GroundSensors(track, robot, config.noise)
     order = sensor_order(ctrl, robot)
     ctrl.reset()
-    x, y, yaw = start if start is not None else track.start
+    x, y, yaw = start
     ox, oy, oyaw = x, y, yaw  # odometry starts calibrated in the track frame, as the report's did
     period = 1.0 / config.control_rate
-    n_sub = max(1, int(round(period / config.physics_dt)))
-    sub_dt = period / n_sub
-    wheel_noise = robot.wheel_noise * config.noise
-    odo_noise = robot.odometry_noise * config.noise
-    measured = robot.odometry == "measured"
-    noise = TickNoise(rng, len(robot.sensors), n_sub, measured)
     base, limit = robot.wheel_base, robot.max_wheel_speed
     sample_every = max(1, int(round(config.control_rate / robot.sensor_rate))) if robot.sensor_rate < config.control_rate else 1
     pending = [(0.0, 0.0)] * config.motor_lag
+    measured = getattr(world, "odometry", None) is not None
     judge = LapJudge(track, 1, period) if track.can_count_laps else None
     fed = 0
     T, X, Y, YAW, OD, RD, ST, FI, V, W = [], [], [], [], [], [], [], [], [], []
@@ -141,20 +217,16 @@ def simulate(ctrl, track: Track, robot: RobotProfile, *, seed: int = 0, start=No
     step = ctrl.step
     for k in range(max_ticks + 1):
         t = k * period
-        g_row, u, o_row = noise.tick()
+        world.tick()
         if k % sample_every == 0 or reading is None:
-            raw = sensors.read(x, y, yaw, g_row)
+            raw = world.readings()
             reading = tuple(raw[i] for i in order)
         cmd = step(Observation(t, reading, (ox, oy, oyaw)))
         T.append(t), X.append(x), Y.append(y), YAW.append(yaw), OD.append((ox, oy, oyaw))
         RD.append(reading), ST.append(cmd.state), FI.append(cmd.fired), V.append(cmd.v), W.append(cmd.w)
         if judge is not None and k - fed == CHUNK - 1:
-            judge.feed(X[fed:], Y[fed:], YAW[fed:])
             fed = k + 1
-            done = judge.laps[0]
-            if laps is not None and len(done) >= laps:
-                break
-            if give_up_after is not None and t - (done[-1].t_end if done else 0.0) > give_up_after:
+            if judge_chunk(judge, X, Y, YAW, fed - CHUNK, t, laps, give_up_after):
                 break
         if progress is not None and k % 200 == 0:
             progress(t)
@@ -162,19 +234,29 @@ def simulate(ctrl, track: Track, robot: RobotProfile, *, seed: int = 0, start=No
         if config.motor_lag:
             pending.append((left, right))
             left, right = pending.pop(0)
-        if not measured:  # what the robot believes: its commands, one exact arc
-            ox, oy, oyaw = arc(ox, oy, oyaw, left, right, base, period)
+        world.drive(left, right)
         if measured:
-            for i in range(n_sub):
-                tl = left * (1.0 + wheel_noise * u[2 * i])
-                tr = right * (1.0 + wheel_noise * u[2 * i + 1])
-                x, y, yaw = arc(x, y, yaw, tl, tr, base, sub_dt)
-                ml = tl * (1.0 + odo_noise * o_row[2 * i])
-                mr = tr * (1.0 + odo_noise * o_row[2 * i + 1])
-                ox, oy, oyaw = arc(ox, oy, oyaw, ml, mr, base, sub_dt)
-        else:
-            x, y, yaw = physics_steps(x, y, yaw, left, right, u, wheel_noise, base, sub_dt)
-    wall = time.perf_counter() - wall0
+            ox, oy, oyaw = world.odometry
+        else:  # what the robot believes: its commands, one exact arc
+            ox, oy, oyaw = arc(ox, oy, oyaw, left, right, base, period)
+        x, y, yaw = world.pose()
+    return finish_run(ctrl, track, robot, (T, X, Y, YAW, OD, RD, ST, FI, V, W), judge, fed, laps,
+                      time.perf_counter() - wall0, seed, start, config)
+
+
+def judge_chunk(judge, X, Y, YAW, fed: int, t: float, laps, give_up_after) -> bool:
+    """Feed the lap judge the ticks since ``fed``; True when the run is over (its laps are done, or
+    no lap was completed for ``give_up_after`` seconds)."""
+    judge.feed(X[fed:], Y[fed:], YAW[fed:])
+    done = judge.laps[0]
+    if laps is not None and len(done) >= laps:
+        return True
+    return give_up_after is not None and t - (done[-1].t_end if done else 0.0) > give_up_after
+
+
+def finish_run(ctrl, track, robot, columns, judge, fed: int, laps, wall: float, seed, start, config) -> Run:
+    """The Run of a finished loop: its trace from the recorded columns, and its judged laps."""
+    T, X, Y, YAW, OD, RD, ST, FI, V, W = columns
     trace = Trace(np.array(T), np.array(X), np.array(Y), np.array(YAW), np.array(OD), np.array(RD, dtype=np.int16),
                   ST, FI, np.array(V), np.array(W), tuple(ctrl.spec.sensors))
     lap_list = []

@@ -1,4 +1,5 @@
-# Thymio II, Enki-like: the defaults of ../shared/THYMIO.md (sources cited there).
+# Thymio II, Enki-like: the defaults of ../shared/THYMIO.md (sources cited there). Its sensor is a
+# linear Gaussian blur of the floor, not Enki's response, and a command acts at once: thymio2_enki is exact.
 name: thymio2
 wheel_base: 9.4 cm                 # Enki Thymio2.cpp
 max_wheel_speed: 16.6 cm/s         # motor target 500 x 0.332 mm/s
