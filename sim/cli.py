@@ -334,6 +334,7 @@ def cmd_stress(args) -> int:
         results, wall = saved["results"], saved["wall_s"]
         args.runs, args.laps, args.jobs = saved["runs"], saved["laps"], saved["jobs"]
         args.track = saved.get("track", "square")
+        args.sim = saved.get("sim", "kinematic")
     else:
         biggest = max(sum(1 for c in ALL if c.machine == m and c.track == tr) for m, tr in
                       {(c.machine, c.track) for c in ALL}) * args.runs
@@ -349,15 +350,22 @@ def cmd_stress(args) -> int:
         for warning in stress.check_worlds(ALL, args.track):
             print(f"thymio-fsm: warning: {warning}", file=sys.stderr)
         t0 = time.perf_counter()
-        results = stress.run_all(args.runs, args.laps, args.jobs, ALL, progress=not args.json and sys.stderr.isatty(),
-                                 track=args.track)
+        if args.sim == "enki":  # Enki has its own sensor: one column, the exact profile's machines in Enki
+            simulator(args)  # the install line, where Enki is missing
+            results = stress.run_all(args.runs, args.laps, args.jobs, ALL, progress=not args.json and sys.stderr.isatty(),
+                                     track=args.track, profiles=("exact",), world="enki")
+            results = {"enki_world": results["exact"]}
+        else:
+            results = stress.run_all(args.runs, args.laps, args.jobs, ALL,
+                                     progress=not args.json and sys.stderr.isatty(), track=args.track)
         wall = time.perf_counter() - t0
         with atomic_write(raw) as fh:
             json.dump({"runs": args.runs, "laps": args.laps, "jobs": args.jobs, "track": args.track, "wall_s": wall,
-                       "results": results}, fh)
+                       "sim": args.sim, "results": results}, fh)
     table = stress_report.rows(results)
     command = (f"thymio-fsm stress --runs {args.runs} --laps {args.laps} --jobs {args.jobs}"
-               + (f" --track {args.track}" if args.track != "square" else "") + f" --out {args.out}")
+               + (f" --track {args.track}" if args.track != "square" else "")
+               + (" --sim enki" if args.sim == "enki" else "") + f" --out {args.out}")
     machine = f"{platform.machine()} {os.cpu_count()}-core, Python {platform.python_version()}"
     write_via_temp(os.path.join(args.out, "stress.md"), lambda tmp: stress_report.write_md(
         results, table, tmp, command, args.runs, args.laps, wall, machine))
@@ -413,4 +421,7 @@ def register_stress(sub) -> None:
                                                   "the committed results were made with --out docs)")
     p.add_argument("--json", action="store_true", help="print the rows as JSON")
     p.add_argument("--replot", action="store_true", help="re-render DIR/stress.md and .png from DIR/stress.json")
-    p.set_defaults(func=cmd_stress)
+    p.add_argument("--sim", choices=("kinematic", "enki"), default="kinematic",
+                   help="kinematic: the three profiles here (default); enki: every run in real Enki, one at a time "
+                        "(Debian's python3-enki2), with the exact profile's machines and tracks")
+    p.set_defaults(func=cmd_stress, noise=1.0, actuation_delay=None)

@@ -14,8 +14,6 @@ import numpy as np
 
 # the rows CI checks: where the two worlds can disagree (stress case keys, sim/stress_cases.py)
 CHECKED = ("baseline", "no_adjust", "sweep_exit_0.05", "sweep_exit_0.075", "sweep_exit_0.1")
-COLOURS = {"blue": 800, "red": 650, "floor": 938}  # enki_square's readings, given to the lane machines
-LANE_TRACK = "enki_square"  # the report's square, painted in colours Enki's sensor can read
 
 
 @dataclass(frozen=True)
@@ -38,9 +36,9 @@ def _world(track: str):
 def _spec(case_key: str):
     import thymio_fsm
 
-    from .stress import CASES, MACHINES_DIR
+    from .stress import CASES, MACHINES_DIR, case_colours
     case = CASES[case_key]
-    colours = COLOURS if case.track == "square" else {}
+    colours = case_colours(case, "square", "exact")  # the report's square in colours Enki reads
     return thymio_fsm.load_spec(f"{MACHINES_DIR}/{case.machine}", {**colours, **case.overrides})
 
 
@@ -48,9 +46,9 @@ def run_one(task: Task) -> list[bool]:
     """One run of a stress case with the exact profile, in this simulator or in Enki: its laps' flags."""
     import thymio_fsm
 
-    from .stress import CASES, GIVE_UP_AFTER, LAP_TIME_BUDGET, case_start
+    from .stress import CASES, GIVE_UP_AFTER, LAP_TIME_BUDGET, case_start, case_track
     case = CASES[task.case]
-    track, robot = _world(LANE_TRACK if case.track == "square" else case.track)
+    track, robot = _world(case_track(case, "square", "exact"))
     ctrl = thymio_fsm.Controller(_spec(task.case))
     from .run import SimConfig
     if task.world == "enki":
@@ -104,4 +102,4 @@ def table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["CHECKED", "COLOURS", "compare", "table", "run_one", "Task"]
+__all__ = ["CHECKED", "compare", "table", "run_one", "Task"]

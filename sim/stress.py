@@ -11,11 +11,15 @@ from .metrics import corner_events
 from .workers import pool_map
 
 MACHINES_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "machines")
-# The two sensor profiles stress.md puts side by side (see sim/robots/):
+# The sensor profiles stress.md puts side by side (see sim/robots/):
 PROFILES = {
     "report": "thymio2_point",  # as the report ran it in CoppeliaSim: point sensors, no reading noise
     "enki": "thymio2",          # Enki-like: Gaussian footprint, reading noise sigma 10
+    "exact": "thymio2_enki",    # Enki's own sensor and actuation (sim/enki_sensor.py), checked against Enki
 }
+# Enki's sensor reads 60..944 only, so the report's floor (1023) cannot be painted for it: the exact
+# profile runs the lane cases on the report's square in colours it reads, and the machines get them
+EXACT_SQUARE, EXACT_COLOURS = "enki_square", {"blue": 800, "red": 650, "floor": 938}
 LAP_TIME_BUDGET = 150.0  # simulated s per lap before a run is cut off (a slow-exit lap takes ~75 s)
 GIVE_UP_AFTER = 400.0  # no lap for this long: the robot is lost, stop the run
 
@@ -35,9 +39,16 @@ def _world(profile: str, track: str):
     return _CACHE[("track", track)], _CACHE[key]
 
 
-def case_track(case: Case, lane_track: str) -> str:
+def case_track(case: Case, lane_track: str, profile: str = "report") -> str:
     """The track a case runs on: the lane cases on the chosen lane track, the others on their own."""
-    return lane_track if case.track == "square" else case.track
+    if case.track != "square":
+        return case.track
+    return EXACT_SQUARE if profile == "exact" and lane_track == "square" else lane_track
+
+
+def case_colours(case: Case, lane_track: str, profile: str) -> dict:
+    """The colour overrides a case's machine gets under a profile (the exact profile's square)."""
+    return EXACT_COLOURS if profile == "exact" and case.track == "square" and lane_track == "square" else {}
 
 
 def case_start(case: Case, track, index: int):
@@ -51,11 +62,12 @@ def case_start(case: Case, track, index: int):
     return pool[index % len(pool)]
 
 
-def _controller(case: Case):
+def _controller(case: Case, colours: dict):
     import thymio_fsm
-    key = ("ctrl", case.machine, tuple(sorted(case.overrides.items())))
+    overrides = {**colours, **case.overrides}
+    key = ("ctrl", case.machine, tuple(sorted(overrides.items())))
     if key not in _CACHE:
-        _CACHE[key] = thymio_fsm.load(os.path.join(MACHINES_DIR, case.machine), overrides=case.overrides)
+        _CACHE[key] = thymio_fsm.load(os.path.join(MACHINES_DIR, case.machine), overrides=overrides)
     return _CACHE[key]
 
 
@@ -85,11 +97,14 @@ def corner_stats(trace, turn_angle: float, spec) -> dict:
 
 
 def run_task(task) -> dict:
-    from .run import simulate
-    profile, case_key, index, laps, lane_track = task
+    profile, case_key, index, laps, lane_track, world = task
+    if world == "enki":
+        from .enki import simulate_enki as simulate
+    else:
+        from .run import simulate
     case = CASES[case_key]
-    track, robot = _world(profile, case_track(case, lane_track))
-    ctrl = _controller(case)
+    track, robot = _world(profile, case_track(case, lane_track, profile))
+    ctrl = _controller(case, case_colours(case, lane_track, profile))
     start = case_start(case, track, index) if case.starts else None
     run = simulate(ctrl, track, robot, seed=index, start=start, laps=laps,
                    max_time=laps * LAP_TIME_BUDGET + GIVE_UP_AFTER, give_up_after=GIVE_UP_AFTER)
@@ -107,9 +122,9 @@ def run_group(task) -> list[dict]:
     import thymio_fsm
 
     from .batch import simulate_batch
-    profile, machine, track_name, members, laps = task
+    profile, machine, track_name, members, laps, colours = task
     track, robot = _world(profile, track_name)
-    spec = thymio_fsm.load_spec(os.path.join(MACHINES_DIR, machine))
+    spec = thymio_fsm.load_spec(os.path.join(MACHINES_DIR, machine), overrides=dict(colours))
     keys = sorted({k for case_key, _ in members for k in CASES[case_key].overrides})
     overrides = {k: [CASES[c].overrides.get(k, spec.params[k].value) for c, _ in members] for k in keys}
     starts = [case_start(CASES[c], track, i) for c, i in members]
@@ -199,6 +214,8 @@ def measure(case: Case, results: list[dict]) -> dict:
             "overshoot_max_deg": float(np.max(over)) if over else None,
             "overshoot_true_mean_deg": float(np.mean(over_true)) if over_true else None,
             "overshoot_true_sd_deg": float(np.std(over_true)) if over_true else None,
+            # the sign split the report describes (§IV: "a little less or a little more")
+            "overshoot_true_under": float(np.mean(np.asarray(over_true) < 0)) if over_true else None,
             "exit_error_mean_deg": float(np.mean(err)) if err else None,
             "exit_error_p90_deg": float(np.percentile(err, 90)) if err else None,
             "sim_time_s": sum(r["sim_time"] for r in results)}
@@ -212,33 +229,40 @@ def check_worlds(cases, lane_track: str, profiles=tuple(PROFILES)) -> list[str]:
     from .floorcheck import check_floor
     warnings = []
     for case in cases:
-        track, robot = _world(profiles[-1], case_track(case, lane_track))
-        spec = thymio_fsm.load_spec(os.path.join(MACHINES_DIR, case.machine), overrides=case.overrides)
-        for w in check_floor(spec, track, robot):
-            if w not in warnings:
-                warnings.append(w)
+        for profile in profiles:
+            track, robot = _world(profile, case_track(case, lane_track, profile))
+            overrides = {**case_colours(case, lane_track, profile), **case.overrides}
+            spec = thymio_fsm.load_spec(os.path.join(MACHINES_DIR, case.machine), overrides=overrides)
+            for w in check_floor(spec, track, robot):
+                if w not in warnings:
+                    warnings.append(w)
     return warnings
 
 
 def run_all(runs: int, laps: int, jobs: int = 1, cases=None, profiles=tuple(PROFILES), progress=True,
-            batch: bool = True, track: str = "square") -> dict:
+            batch: bool = True, track: str = "square", world: str = "kinematic") -> dict:
     """{profile: {case key: measurement}} for every case, R runs each.
 
     batch=True runs every (profile, machine file) group as one vectorised batch (sim/batch.py);
     batch=False runs each run on its own through sim/run.py. Both give the same numbers.
+    world="enki" runs every run in real Enki (sim/enki.py), one at a time.
     """
+    if world == "enki":
+        batch = False
     cases = list(cases or ALL)
     results: dict = {p: {c.key: [] for c in cases} for p in profiles}
     if batch:
         groups: dict = {}
         for p in profiles:
             for c in cases:
-                groups.setdefault((p, c.machine, case_track(c, track)), []).extend((c.key, i) for i in range(runs))
-        tasks = [(p, m, tr, members, laps) for (p, m, tr), members in groups.items()]
+                colours = tuple(sorted(case_colours(c, track, p).items()))
+                groups.setdefault((p, c.machine, case_track(c, track, p), colours), []).extend(
+                    (c.key, i) for i in range(runs))
+        tasks = [(p, m, tr, members, laps, colours) for (p, m, tr, colours), members in groups.items()]
         tasks.sort(key=lambda t: -len(t[3]))  # the biggest batches first, so the workers finish together
         fn = run_group
     else:
-        tasks = [(p, c.key, i, laps, track) for p in profiles for c in cases for i in range(runs)]
+        tasks = [(p, c.key, i, laps, track, world) for p in profiles for c in cases for i in range(runs)]
         fn = run_task
     bar = None
     if progress:

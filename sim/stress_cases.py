@@ -29,12 +29,14 @@ OUTSIDE_STARTS = (
     (-0.95, -0.4, math.radians(200)),
 )
 STARTS = {"strange": STRANGE_STARTS, "outside": OUTSIDE_STARTS}
+# the report's square, and the same square in the colours Enki's sensor reads (the exact profile's)
+REPORT_SQUARES = ("square", "enki_square")
 
 
 def starts_on(track, key: str) -> tuple:
     """The start poses of a STARTS key on a track: the report's own on its square, and on any other
     track the same kinds of place, drawn from a Generator seeded by the key (sim/places.py)."""
-    if track.name == "square":
+    if track.name in REPORT_SQUARES:
         return STARTS[key]
     import numpy as np
 

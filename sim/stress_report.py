@@ -38,6 +38,12 @@ def other_speeds(res: dict) -> dict:
             "pass": all(p[1]["estimate"] > 0.9 for p in pts), "cruise_ok": held_cruise, "turn_ok": held_turn}
 
 
+LABELS = {"report": "report profile: point sensors, no noise", "enki": "Enki-like: footprint, noise σ 10",
+          "exact": "Enki-exact: Enki's grid and response, 10 ms actuation delay",
+          "enki_world": "real Enki (--sim enki), machines as for the exact profile"}
+COLOURS = {"report": "#4c72b0", "enki": "#dd8452", "exact": "#55a868", "enki_world": "#c44e52"}
+
+
 def rows(results: dict) -> list[dict]:
     """One row per report or beyond case, both profiles, for the printed table and --json."""
     out = []
@@ -60,7 +66,7 @@ def rows(results: dict) -> list[dict]:
 
 
 def table_text(table: list[dict], profiles) -> str:
-    head = f"{'case':<58} {'report profile (point, no noise)':<36} {'Enki-like (footprint, noise 10)':<36}"
+    head = f"{'case':<58} " + " ".join(f"{LABELS.get(p, p)[:36]:<36}" for p in profiles)
     lines = [head, "-" * len(head)]
     for r in table:
         cells = [f"{r[p]['value']} {'PASS' if r[p]['pass'] else 'FAIL'}" for p in profiles]
@@ -75,14 +81,13 @@ def write_png(results: dict, path: str) -> None:
 
     cases = [c for c in REPORT + BEYOND if c.metric == "good_fraction"]
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(13, 5), dpi=110)
-    width = 0.38
-    colours = {"report": "#4c72b0", "enki": "#dd8452"}
-    labels = {"report": "report profile (point sensors, no noise)", "enki": "Enki-like (footprint, noise σ 10)"}
+    width = 0.8 / len(results)
+    colours, labels = COLOURS, LABELS
     for k, p in enumerate(results):
         est = [100 * results[p][c.key]["estimate"] for c in cases]
         lo = [100 * (results[p][c.key]["estimate"] - results[p][c.key]["low"]) for c in cases]
         hi = [100 * (results[p][c.key]["high"] - results[p][c.key]["estimate"]) for c in cases]
-        xs = [i + (k - 0.5) * width for i in range(len(cases))]
+        xs = [i + (k - (len(results) - 1) / 2) * width for i in range(len(cases))]
         ax1.bar(xs, est, width, yerr=[lo, hi], capsize=3, color=colours[p], label=labels[p])
     ax1.axhline(90, color="k", ls=":", lw=1)
     ax1.set_xticks(range(len(cases)))
@@ -121,8 +126,8 @@ def write_md(results: dict, table: list[dict], path: str, command: str, runs: in
          f"proportions (laps pooled over runs), t intervals for means over runs. A run is cut off after "
          f"{laps} laps, or when no lap is completed for 400 simulated s.", ""]
     L += ["## The report's claims and ours", "",
-          "| case | claim | source | report profile: point sensors, no noise | | Enki-like: footprint, noise σ 10 | |",
-          "|---|---|---|---|---|---|---|"]
+          "| case | claim | source | " + " | ".join(f"{LABELS.get(p, p)} | " for p in P) + "|",
+          "|---|---|---|" + "---|---|" * len(P)]
     for r in table:
         cells = " | ".join(f"{r[p]['value']} | **{'PASS' if r[p]['pass'] else 'FAIL'}**" for p in P)
         L.append(f"| {r['title']} | {r['claim']} | {r['source']} | {cells} |")
@@ -141,6 +146,8 @@ def write_md(results: dict, table: list[dict], path: str, command: str, runs: in
           "the wheel noise adds a spread to the true turn. Measured on the baseline's corners: "
           + ", ".join(f"{p} profile odometry {b[p]['overshoot_mean_deg']:.2f}° (max {b[p]['overshoot_max_deg']:.2f}°), "
                       f"true {b[p]['overshoot_true_mean_deg']:.2f}° ± {b[p]['overshoot_true_sd_deg']:.2f}°"
+                      + (f" ({100 * b[p]['overshoot_true_under']:.0f} % of the turns short of the angle)"
+                         if b[p].get("overshoot_true_under") is not None else "")
                       for p in P if b[p]["overshoot_mean_deg"] is not None)
           + f". Uncorrected, four corners add {4 * overshoot_theory(math.pi / 2):.1f}° a lap, and a lane "
           f"tolerates about {LANE_TOLERANCE_DEG:.1f}° (4.2 cm of drift by the far end of its judged stretch, "

@@ -193,3 +193,29 @@ def test_enki_stops_the_body_at_its_wall_too():
     for _ in range(60):
         world.drive(0.1, 0.1, 10, 0.01)
     assert world.pose()[0] == pytest.approx(drive_into_the_wall(True)[0], abs=0.01)
+
+
+def test_the_exact_profile_runs_the_lane_cases_on_a_square_it_can_read():
+    from sim import stress
+    base = stress.CASES["baseline"]
+    assert stress.case_track(base, "square", "exact") == "enki_square"
+    assert stress.case_colours(base, "square", "exact") == COLOURS
+    assert stress.case_track(base, "square", "report") == "square" and not stress.case_colours(base, "square", "enki")
+    # a user's own lane track is the user's: no substitution, and the floor check speaks for it
+    assert stress.case_track(base, "rectangle", "exact") == "rectangle"
+    assert stress.case_track(stress.CASES["line_oval"], "square", "exact") == "oval"
+    assert stress.check_worlds([base, stress.CASES["line_oval"]], "square") == []
+    out = stress.run_all(2, 2, cases=[base], profiles=("exact",), progress=False)
+    assert out["exact"]["baseline"]["estimate"] == 1.0
+
+
+def test_stress_with_sim_enki_without_enki_is_a_clear_error(monkeypatch, capsys, tmp_path):
+    from sim import enki
+    from thymio_fsm.cli import main
+
+    def missing():
+        raise enki.EnkiMissing(enki.INSTALL)
+    monkeypatch.setattr(enki, "import_pyenki", missing)
+    code = main(["stress", "--sim", "enki", "--runs", "1", "--laps", "1", "--out", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert code == 2 and "apt-get install python3-enki2" in err and "Traceback" not in err
