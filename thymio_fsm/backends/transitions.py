@@ -18,6 +18,7 @@ from . import codegen
 from .base import Backend
 from .plan import Row, TickPlan
 
+_new = tuple.__new__  # a Command without NamedTuple's keyword handling: this is every tick's return
 # transitions logs several debug lines per trigger; with no handler configured the calls
 # still cost time, so its logger stays above DEBUG unless the user turns it on.
 logging.getLogger("transitions.core").setLevel(logging.WARNING)
@@ -125,7 +126,11 @@ class Controller(Backend):
         if every is not None:
             every(self)
         fv, fw = self._drive[i]
-        return self._finish(state, self.fired, fv(self), fw(self))
+        v, w = fv(self), fw(self)
+        lim_v, lim_w = self._lim_v, self._lim_w
+        if -lim_v <= v <= lim_v and -lim_w <= w <= lim_w and v - v == 0.0 and w - w == 0.0 and self.trace is None:
+            return _new(Command, (v, w, state, self.fired, None))  # the common tick: nothing to clamp or record
+        return self._finish(state, self.fired, v, w)
 
 
 __all__ = ["Controller"]
