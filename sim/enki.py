@@ -12,6 +12,7 @@ has the track's margin around it.
 from __future__ import annotations
 
 import ctypes
+import glob
 import math
 import os
 import sys
@@ -41,9 +42,9 @@ def import_pyenki():
         return pyenki
     except ImportError:
         pass
+    tag = f"pyenki.cpython-{sys.version_info.major}{sys.version_info.minor}-*.so"  # built for this Python
     for folder in DEBIAN_PATHS:
-        if os.path.exists(os.path.join(folder, f"pyenki.cpython-{sys.version_info.major}{sys.version_info.minor}"
-                                               f"-{sys.implementation._multiarch}.so")):
+        if glob.glob(os.path.join(folder, tag)):
             sys.path.append(folder)  # last, so that nothing else of the system's shadows the venv's
             try:
                 import pyenki

@@ -32,24 +32,13 @@ def _world(track: str):
     return load_track(track), load_robot("thymio2_enki")
 
 
-@functools.lru_cache(maxsize=None)
-def _spec(case_key: str):
-    import thymio_fsm
-
-    from .stress import CASES, MACHINES_DIR, case_colours
-    case = CASES[case_key]
-    colours = case_colours(case, "square", "exact")  # the report's square in colours Enki reads
-    return thymio_fsm.load_spec(f"{MACHINES_DIR}/{case.machine}", {**colours, **case.overrides})
-
-
 def run_one(task: Task) -> list[bool]:
     """One run of a stress case with the exact profile, in this simulator or in Enki: its laps' flags."""
-    import thymio_fsm
-
-    from .stress import CASES, GIVE_UP_AFTER, LAP_TIME_BUDGET, case_start, case_track
+    from .stress import CASES, GIVE_UP_AFTER, LAP_TIME_BUDGET, _controller, case_colours, case_start, case_track
     case = CASES[task.case]
     track, robot = _world(case_track(case, "square", "exact"))
-    ctrl = thymio_fsm.Controller(_spec(task.case))
+    # the report's square in colours Enki reads, as the stress table's exact profile runs it
+    ctrl = _controller(case, case_colours(case, "square", "exact"))
     from .run import SimConfig
     if task.world == "enki":
         from .enki import simulate_enki as simulate

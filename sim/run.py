@@ -144,6 +144,7 @@ class KinematicWorld:
             raise ValueError("an actuation delay is modelled with commanded odometry only")
         self.acting = (0.0, 0.0)  # the wheel speeds the motors apply until a new command acts
         self.walls = track.extent if config.walls else None
+        # a profile without an outline meets walls with the Thymio's nose and back corners (thymio2.yaml)
         self.outline = robot.outline or ((0.08, 0.0), (-0.03, 0.055), (-0.03, -0.055))
 
     def tick(self) -> None:
