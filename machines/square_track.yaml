@@ -107,9 +107,11 @@ states:
   turn:
     description: Report §III step 2 - turn counter-clockwise until cos(yaw - snapshot yaw) reaches cos(turn angle).
     tags: [corner, turn]
-    # The report's rule as written: full rate, checked once a tick. At 10 Hz it stops up to
-    # turn_rate x period (2.9 deg) past the angle, 1.4 deg on average, always the same way; the
-    # exit alignment below takes that out. machines/fast_exit.yaml lands the turn instead.
+    # The report's rule as written: full rate, checked once a tick, so it stops up to turn_rate x
+    # period past the angle by odometry: 2.9 deg at 10 Hz, always the same way. On the report's ROS
+    # odometry (100 Hz, stamped: sim/robots/thymio2_point.yaml) the true stop errs by a few tenths
+    # of a degree either way (§IV). The exit alignment below takes that out; machines/fast_exit.yaml
+    # lands the turn instead.
     drive: {v: 0, w: turn_rate}
     transitions:
       - to: exit

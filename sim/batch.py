@@ -19,7 +19,7 @@ from .floor import GroundSensors
 from .kinematics import arc_batch, physics_steps_batch, wheel_speeds_batch
 from .metrics import CHUNK, LapJudge, corner_events
 from .robot import RobotProfile
-from .run import SimConfig, TickNoise, sensor_order
+from .run import SimConfig, TickNoise, for_robot, sensor_order
 from .track import Track
 
 
@@ -38,6 +38,7 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
                    max_time: float = 600.0, config: SimConfig = SimConfig(),
                    give_up_after: float | None = None) -> BatchRun:
     seeds = [int(s) for s in seeds]
+    config = for_robot(config, robot)
     n = len(seeds)
     ctrl = BatchController(spec, n, overrides)
     order = sensor_order(ctrl, robot)
@@ -55,12 +56,15 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
     if robot.odometry != "commanded":
         raise NotImplementedError("the batch simulator integrates commanded odometry only; use sim.run.simulate")
     sample_every = max(1, int(round(config.control_rate / robot.sensor_rate))) if robot.sensor_rate < config.control_rate else 1
-    streams = [TickNoise(np.random.default_rng(s), len(robot.sensors), n_sub, False) for s in seeds]
+    jitter = robot.odometry_jitter * config.noise  # the odometry's stamps (sim/run.py, thymio2_point.yaml)
+    streams = [TickNoise(np.random.default_rng(s), len(robot.sensors), n_sub, False, jitter > 0) for s in seeds]
     B = TickNoise.BLOCK
     G = np.empty((B, len(robot.sensors), n))
     U = np.empty((B, 2 * n_sub, n))
+    J = np.zeros((B, n))
+    stamp = np.zeros(n)
     pending = [(np.zeros(n), np.zeros(n))] * config.motor_lag
-    delay = robot.actuation_delay if config.actuation_delay is None else config.actuation_delay
+    delay = config.actuation_delay
     acting = (np.zeros(n), np.zeros(n))  # the wheel speeds the motors apply until a new command acts
     # laps: the judge of sim/metrics.py, fed the same chunks of ticks as sim/run.py feeds it
     judge = LapJudge(track, n, period) if track.can_count_laps else None
@@ -88,9 +92,11 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
         t = k * period
         if k % B == 0:
             for i, s in enumerate(streams):
-                g, u, _ = s.draw_block()
+                g, u, _, j = s.draw_block()
                 G[:, :, i] = g
                 U[:, :, i] = u
+                if j is not None:
+                    J[:, i] = jitter * j
         g_row, u = G[k % B], U[k % B]
         if k % sample_every == 0 or reading is None:
             vals = gs.read_batch(x, y, yaw, g_row)
@@ -125,7 +131,12 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
         if config.motor_lag:
             pending.append((left, right))
             left, right = pending.pop(0)
-        ox, oy, oyaw = arc_batch(ox, oy, oyaw, left, right, base, period)
+        if jitter > 0:
+            new = J[k % B].copy()  # a copy: the next block refills J under a view
+            ox, oy, oyaw = arc_batch(ox, oy, oyaw, left, right, base, period + new - stamp)
+            stamp = new
+        else:
+            ox, oy, oyaw = arc_batch(ox, oy, oyaw, left, right, base, period)
         x, y, yaw = physics_steps_batch(x, y, yaw, left, right, u, wn, base, sub_dt, acting, delay)
         acting = (left, right)
     if judge is not None and not done.all():

@@ -56,8 +56,8 @@ def add_world_options(p) -> None:
                    default=None, metavar="STEPS",
                    help="physics steps (10 ms) a new wheel command waits before it acts, 0..100 (default: the "
                         "robot profile's; thymio2_enki: 1, as Enki)")
-    p.add_argument("--control-rate", type=number(0.5, 1000, what="a rate in Hz"), default=10.0,
-                   help="Hz, 0.5..1000 (default 10)")
+    p.add_argument("--control-rate", type=number(0.5, 1000, what="a rate in Hz"), default=None,
+                   help="Hz, 0.5..1000 (default: the robot profile's control_rate, else 10)")
     p.add_argument("--walls", action="store_true",
                    help="walls at the track's border (the raster's edge), as Enki's world has; the body stops there")
     p.add_argument("--sim", choices=("kinematic", "enki"), default="kinematic",
@@ -125,12 +125,14 @@ def cmd_run(args) -> int:
     laps = args.laps if args.laps is not None else (10 if track.can_count_laps else None)
     if args.max_time is None:
         args.max_time = default_max_time(track, laps)
-    ticks = args.max_time * args.control_rate
-    need = run_bytes(ticks, args.control_rate)
+    from .run import for_robot
+    rate = for_robot(config_from(args), robot).control_rate
+    ticks = args.max_time * rate
+    need = run_bytes(ticks, rate)
     if need > MAX_RUN_BYTES:
         print(f"thymio-fsm: error: this run could hold {ticks:,.0f} ticks ({need / 1024 ** 3:.1f} GiB), more than "
               f"{MAX_RUN_BYTES / 1024 ** 3:.0f} GiB; lower --max-time ({args.max_time:g} s) or --control-rate "
-              f"({args.control_rate:g} Hz)", file=sys.stderr)
+              f"({rate:g} Hz)", file=sys.stderr)
         return EXIT_USAGE
     for warning in check_floor(ctrl.spec, track, robot):
         print(f"thymio-fsm: warning: {warning}", file=sys.stderr)

@@ -22,7 +22,7 @@ import numpy as np
 
 from . import enki_sensor as E
 from .robot import RobotProfile
-from .run import Run, SimConfig, control_loop
+from .run import Run, SimConfig, control_loop, for_robot
 from .track import Track
 
 # where Debian's python3-enki2 puts the module, for a venv that does not see the system's packages
@@ -112,6 +112,7 @@ class EnkiWorld:
         return px / 100.0 + self.x0, py / 100.0 + self.y0, self.robot.angle
 
     odometry = None  # the controller's odometry is integrated from its commands (sim/run.py)
+    stamp = 0.0  # its stamps are exact: Enki is stepped in lockstep with the control loop
 
     def readings(self) -> list[int]:
         return [min(1023, max(0, int(math.floor(v + 0.5)))) for v in self.robot.groundSensorValues]
@@ -138,6 +139,7 @@ def simulate_enki(ctrl, track: Track, robot: RobotProfile, *, seed: int = 0, sta
     """sim.run.simulate's contract, with Enki as the world: the robot profile gives only the
     controller's side (wheel base and limit for the odometry, the sensor order and rate)."""
     start = tuple(start if start is not None else track.start)
+    config = for_robot(config, robot)
     world = EnkiWorld(track, seed)
     world.place(*start)
     world.period(config)

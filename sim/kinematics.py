@@ -102,6 +102,8 @@ def physics_steps_batch(x, y, yaw, left, right, u, wheel_noise: float, wheel_bas
     (steps, robots) arrays; cumulative sums over rows that start with the current pose add up in
     the same order as the scalar loop does."""
     steps = u.shape[0] // 2
+    if steps == 1 and not delay:  # one step a tick (100 Hz control): the same sums, without the stacking
+        return _one_step_batch(x, y, yaw, left, right, u, wheel_noise, wheel_base, sub_dt)
     if delay:
         left = np.vstack([np.broadcast_to(before[0], (min(delay, steps), left.size)),
                           np.broadcast_to(left, (max(0, steps - delay), left.size))])
@@ -122,6 +124,22 @@ def physics_steps_batch(x, y, yaw, left, right, u, wheel_noise: float, wheel_bas
     x = np.cumsum(np.vstack([x[None, :], dx]), axis=0)[-1]
     y = np.cumsum(np.vstack([y[None, :], dy]), axis=0)[-1]
     return x, y, yaws[-1]
+
+
+def _one_step_batch(x, y, yaw, left, right, u, wheel_noise, wheel_base, sub_dt):
+    """``physics_steps_batch`` for one physics step, in the scalar loop's order of operations."""
+    tl = left * (1.0 + wheel_noise * u[0])
+    tr = right * (1.0 + wheel_noise * u[1])
+    vv = 0.5 * (tl + tr)
+    dth = (tr - tl) / wheel_base * sub_dt
+    yaw2 = yaw + dth
+    straight = (dth > -1e-9) & (dth < 1e-9)
+    mid = yaw + 0.5 * dth
+    with np.errstate(divide="ignore", invalid="ignore"):  # r is not used where the step is straight
+        r = vv * sub_dt / dth
+        dx = np.where(straight, vv * sub_dt * np.cos(mid), r * (np.sin(yaw2) - np.sin(yaw)))
+        dy = np.where(straight, vv * sub_dt * np.sin(mid), -(r * (np.cos(yaw2) - np.cos(yaw))))
+    return x + dx, y + dy, yaw2
 
 
 def body_to_world(x: float, y: float, yaw: float, bx: float, by: float) -> tuple[float, float]:

@@ -35,6 +35,8 @@ class RobotProfile:
     outline: tuple[tuple[float, float], ...]  # body outline in m, for plots
     path: str = ""
     actuation_delay: int = 0  # physics steps a new wheel command waits before it acts (Enki: 1)
+    control_rate: float | None = None  # Hz the controller is ticked at on this robot (None: the sim's 10 Hz)
+    odometry_jitter: float = 0.0  # s, sigma of the jitter on the odometry's interval stamps (thymio2_point)
 
     def with_(self, **changes) -> "RobotProfile":
         return replace(self, **changes)
@@ -43,7 +45,8 @@ class RobotProfile:
 _KEYS = {"name": None, "wheel_base": "length", "max_wheel_speed": "speed", "ground_sensors": None,
          "footprint": None, "footprint_sigma": "length", "footprint_window": "length", "sensor_noise": None,
          "sensor_rate": None, "wheel_noise": None, "odometry": None, "odometry_noise": None, "outline": None,
-         "actuation_delay": None}
+         "actuation_delay": None, "control_rate": None, "odometry_jitter": "time"}
+_OPTIONAL = ("outline", "odometry_noise", "name", "actuation_delay", "control_rate", "odometry_jitter")
 
 
 def load_robot(name_or_path: str, **overrides) -> RobotProfile:
@@ -93,7 +96,7 @@ def _build(root, path, problems) -> RobotProfile | None:
     for key, dim in _KEYS.items():
         node = root.get(key)
         if node is None:
-            if key not in ("outline", "odometry_noise", "name", "actuation_delay"):
+            if key not in _OPTIONAL:
                 problems.append(Problem(root.loc, f"a robot profile needs {key!r}"))
             continue
         if key in ("name", "footprint", "odometry"):
@@ -102,7 +105,10 @@ def _build(root, path, problems) -> RobotProfile | None:
             vals[key] = node
         else:
             vals[key] = _quantity(node, dim, key, problems, positive=key in (
-                "wheel_base", "max_wheel_speed", "sensor_rate", "footprint_sigma", "footprint_window"))
+                "wheel_base", "max_wheel_speed", "sensor_rate", "footprint_sigma", "footprint_window",
+                "control_rate"))
+            if key == "odometry_jitter" and vals[key] is not None and vals[key] < 0:
+                problems.append(Problem(node.loc, f"odometry_jitter must be 0 s or more, got {describe(node)}"))
     if vals.get("footprint") not in ("gaussian", "point", "enki"):
         node = root.get("footprint")
         problems.append(Problem(node.loc if node else root.loc, "footprint must be 'gaussian', 'point' or 'enki'"))
@@ -144,4 +150,5 @@ def _build(root, path, problems) -> RobotProfile | None:
         footprint_window=vals["footprint_window"], sensor_noise=vals["sensor_noise"],
         sensor_rate=vals["sensor_rate"], wheel_noise=vals["wheel_noise"], odometry=vals["odometry"],
         odometry_noise=vals.get("odometry_noise") or 0.0, outline=outline, path=path,
-        actuation_delay=delay)
+        actuation_delay=delay, control_rate=vals.get("control_rate"),
+        odometry_jitter=vals.get("odometry_jitter") or 0.0)

@@ -23,12 +23,26 @@ from thymio_fsm import Observation
 
 @dataclass(frozen=True)
 class SimConfig:
-    control_rate: float = 10.0  # Hz
+    control_rate: float | None = None  # Hz; None: the robot profile's, else DEFAULT_RATE
     physics_dt: float = 0.01  # s; wheel noise is drawn once per physics step, as in Enki
     motor_lag: int = 0  # control ticks between a command and its effect
     actuation_delay: int | None = None  # physics steps a command waits before it acts (None: the robot profile's)
     walls: bool = False  # walls at the border of the track's raster, as Enki's world has: the body stops there
     noise: float = 1.0  # multiplies the profile's sensor and wheel noise (0: a noiseless world)
+
+
+DEFAULT_RATE = 10.0  # Hz: the report's prox event rate, at which a ground-sensor machine is ticked
+
+
+def for_robot(config: SimConfig, robot: RobotProfile) -> SimConfig:
+    """``config`` with what it leaves to the robot profile filled in: the control rate (the
+    option, else the profile's, else 10 Hz) and the actuation delay."""
+    rate = config.control_rate or robot.control_rate or DEFAULT_RATE
+    delay = robot.actuation_delay if config.actuation_delay is None else config.actuation_delay
+    if rate == config.control_rate and delay == config.actuation_delay:
+        return config
+    from dataclasses import replace
+    return replace(config, control_rate=rate, actuation_delay=delay)
 
 
 class TickNoise:
@@ -42,26 +56,31 @@ class TickNoise:
 
     BLOCK = 256
 
-    def __init__(self, rng: np.random.Generator, sensors: int, steps: int, measured: bool):
-        self.rng, self.sensors, self.steps, self.measured = rng, sensors, steps, measured
+    def __init__(self, rng: np.random.Generator, sensors: int, steps: int, measured: bool, stamped: bool = False):
+        self.rng, self.sensors, self.steps, self.measured, self.stamped = rng, sensors, steps, measured, stamped
         self.k = self.BLOCK
 
     def draw_block(self):
+        """(g, u, o, j) for BLOCK ticks; o and j are None when the robot has no use for them, and
+        draw nothing then, so adding them changed no earlier seed's trace."""
         rng, B = self.rng, self.BLOCK
         g = rng.standard_normal((B, self.sensors))
         u = rng.uniform(-1.0, 1.0, (B, 2 * self.steps))
         o = rng.standard_normal((B, 2 * self.steps)) if self.measured else None
-        return g, u, o
+        j = rng.standard_normal(B) if self.stamped else None  # one odometry stamp per tick
+        return g, u, o, j
 
     def tick(self):
         if self.k >= self.BLOCK:
-            g, u, o = self.draw_block()
+            g, u, o, j = self.draw_block()
             self._g, self._u = g.tolist(), u.tolist()
             self._o = o.tolist() if o is not None else None
+            self._j = j.tolist() if j is not None else None
             self.k = 0
         k = self.k
         self.k += 1
-        return self._g[k], self._u[k], (self._o[k] if self._o is not None else None)
+        return self._g[k], self._u[k], (self._o[k] if self._o is not None else None), \
+            (self._j[k] if self._j is not None else 0.0)
 
 
 @dataclass
@@ -128,6 +147,7 @@ class KinematicWorld:
     """
 
     def __init__(self, track: Track, robot: RobotProfile, config: SimConfig, seed: int, start):
+        config = for_robot(config, robot)
         self.sensors = GroundSensors(track, robot, config.noise)
         self.x, self.y, self.yaw = start
         period = 1.0 / config.control_rate
@@ -137,9 +157,12 @@ class KinematicWorld:
         self.odo_noise = robot.odometry_noise * config.noise
         self.measured = robot.odometry == "measured"  # then the world gives the odometry, too
         self.odometry = tuple(start) if self.measured else None
-        self.noise = TickNoise(np.random.default_rng(seed), len(robot.sensors), self.n_sub, self.measured)
+        # the odometry's interval stamps jitter (thymio2_point.yaml): only with commanded odometry
+        self.jitter = robot.odometry_jitter * config.noise if not self.measured else 0.0
+        self.noise = TickNoise(np.random.default_rng(seed), len(robot.sensors), self.n_sub, self.measured,
+                               self.jitter > 0)
         self.base = robot.wheel_base
-        self.delay = robot.actuation_delay if config.actuation_delay is None else config.actuation_delay
+        self.delay = config.actuation_delay
         if self.measured and self.delay:
             raise ValueError("an actuation delay is modelled with commanded odometry only")
         self.acting = (0.0, 0.0)  # the wheel speeds the motors apply until a new command acts
@@ -148,7 +171,10 @@ class KinematicWorld:
         self.outline = robot.outline or ((0.08, 0.0), (-0.03, 0.055), (-0.03, -0.055))
 
     def tick(self) -> None:
-        self._g, self._u, self._o = self.noise.tick()
+        self._g, self._u, self._o, j = self.noise.tick()
+        self.stamp = self.jitter * j
+
+    stamp = 0.0  # s: this tick's odometry stamp error (the control loop times the odometry by it)
 
     def readings(self):
         return self.sensors.read(self.x, self.y, self.yaw, self._g)
@@ -189,6 +215,7 @@ def simulate(ctrl, track: Track, robot: RobotProfile, *, seed: int = 0, start=No
     completed (since the start or the last lap): a lost robot's run ends early.
     """
     start = tuple(start if start is not None else track.start)
+    config = for_robot(config, robot)
     return control_loop(ctrl, KinematicWorld(track, robot, config, seed, start), track, robot, seed=seed,
                         start=start, laps=laps, max_time=max_time, config=config, progress=progress,
                         give_up_after=give_up_after)
@@ -209,6 +236,7 @@ def control_loop(ctrl, world, track: Track, robot: RobotProfile, *, seed, start,
     sample_every = max(1, int(round(config.control_rate / robot.sensor_rate))) if robot.sensor_rate < config.control_rate else 1
     pending = [(0.0, 0.0)] * config.motor_lag
     measured = getattr(world, "odometry", None) is not None
+    stamp = 0.0  # the last odometry interval's closing stamp error (s)
     judge = LapJudge(track, 1, period) if track.can_count_laps else None
     fed = 0
     T, X, Y, YAW, OD, RD, ST, FI, V, W = [], [], [], [], [], [], [], [], [], []
@@ -238,8 +266,12 @@ def control_loop(ctrl, world, track: Track, robot: RobotProfile, *, seed, start,
         world.drive(left, right)
         if measured:
             ox, oy, oyaw = world.odometry
-        else:  # what the robot believes: its commands, one exact arc
-            ox, oy, oyaw = arc(ox, oy, oyaw, left, right, base, period)
+        else:  # what the robot believes: its commands, one exact arc over the interval its stamps give
+            # (report profile: the ROS driver times each odometry interval by its messages' stamps,
+            # so an interval is off by the difference of two stamp errors; see thymio2_point.yaml)
+            new = world.stamp
+            ox, oy, oyaw = arc(ox, oy, oyaw, left, right, base, period + new - stamp if new or stamp else period)
+            stamp = new
         x, y, yaw = world.pose()
     return finish_run(ctrl, track, robot, (T, X, Y, YAW, OD, RD, ST, FI, V, W), judge, fed, laps,
                       time.perf_counter() - wall0, seed, start, config)

@@ -185,9 +185,11 @@ def measure(case: Case, results: list[dict]) -> dict:
         lo, hi = wilson(good, laps)
         detail = f"{good}/{laps} laps"
     elif case.metric == "good_before_first_bad":
-        est, lo, hi = mean_interval(good_before_first_bad(r["good"]) for r in results)
+        counts = [good_before_first_bad(r["good"]) for r in results]
+        est, lo, hi = mean_interval(counts)
         lo = max(0.0, lo)  # a count cannot be negative
-        detail = f"mean over {runs} runs of the good laps before the first bad one"
+        # report §IV: "no more than 6/7 good quality laps": its best runs, so the max is shown too
+        detail = f"mean over {runs} runs of the good laps before the first bad one (best run {max(counts, default=0)})"
     elif case.metric == "first_good_within_2":
         k = sum(1 for r in results if any(r["good"][:2]))
         est, (lo, hi) = k / runs, wilson(k, runs)
@@ -208,7 +210,9 @@ def measure(case: Case, results: list[dict]) -> dict:
     over = [o for r in results for o in r["overshoot"]]
     over_true = [o for r in results for o in r["overshoot_true"]]
     err = [e for r in results for e in r["exit_error"]]
+    per_run = [good_before_first_bad(r["good"]) for r in results]
     return {"case": case.key, "estimate": est, "low": lo, "high": hi, "detail": detail, "runs": runs,
+            "before_first_bad": per_run,
             "laps": laps, "good_laps": good, "pass": case.passes(est),
             "overshoot_mean_deg": float(np.mean(over)) if over else None,
             "overshoot_max_deg": float(np.max(over)) if over else None,

@@ -12,6 +12,14 @@ TURN_RATE = 0.5  # rad/s, square_track's
 LANE_TOLERANCE_DEG = math.degrees(math.asin(0.25 / 6 / 0.725))  # heading error that drifts out of the band
 
 
+def timing(profile: str) -> tuple[float, float]:
+    """(control rate in Hz, odometry stamp jitter in s) of a stress profile's robot."""
+    from .robot import load_robot
+    from .stress import PROFILES
+    robot = load_robot(PROFILES[profile])
+    return robot.control_rate or 10.0, robot.odometry_jitter
+
+
 def overshoot_theory(angle: float, rate: float = TURN_RATE, period: float = SENSOR_PERIOD) -> float:
     """Degrees past ``angle`` where a turn at ``rate``, checked every ``period``, stops (odometry)."""
     step = rate * period
@@ -135,24 +143,36 @@ def write_md(results: dict, table: list[dict], path: str, command: str, runs: in
                                       for r in table if r["case"] in CASES), ""]
     L += CALIBRATION
     b = {p: results[p]["baseline"] for p in P}
+    rate, jitter = timing("report")
     L += ["## The two effects that decide most rows", "",
           "**1. The turn's stopping error.** square_track turns at a fixed rate and stops at the first "
-          "tick where cos(yaw − snapshot yaw) ≤ cos(turn angle) (report §III, as written). Checked once a "
-          "tick, the turn always ends past the angle, by at most turn rate × period = "
-          f"{math.degrees(TURN_RATE * SENSOR_PERIOD):.2f}°. The odometry integrates the commanded rate, so the "
-          "stop comes after exactly ceil(angle / (rate × period)) ticks: "
-          f"{overshoot_theory(math.pi / 2):.2f}° past 90° at 0.5 rad/s and 10 Hz, and "
-          f"{overshoot_theory(math.radians(100)):.2f}° past 100°, every time and always counter-clockwise; "
-          "the wheel noise adds a spread to the true turn. Measured on the baseline's corners: "
-          + ", ".join(f"{p} profile odometry {b[p]['overshoot_mean_deg']:.2f}° (max {b[p]['overshoot_max_deg']:.2f}°), "
-                      f"true {b[p]['overshoot_true_mean_deg']:.2f}° ± {b[p]['overshoot_true_sd_deg']:.2f}°"
-                      + (f" ({100 * b[p]['overshoot_true_under']:.0f} % of the turns short of the angle)"
-                         if b[p].get("overshoot_true_under") is not None else "")
-                      for p in P if b[p]["overshoot_mean_deg"] is not None)
-          + f". Uncorrected, four corners add {4 * overshoot_theory(math.pi / 2):.1f}° a lap, and a lane "
-          f"tolerates about {LANE_TOLERANCE_DEG:.1f}° (4.2 cm of drift by the far end of its judged stretch, "
-          "0.725 m from the corner): that is why the no-adjustment row loses the path within the first lap, "
-          "and why an exit that cannot see a 1.7° error fails a few corners later.", "",
+          "tick where cos(yaw − odometry yaw at the snapshot) ≤ cos(turn angle) (report §III, as written). "
+          "The odometry has then always turned past the angle, so a turn can end short only if the odometry "
+          "runs ahead of the truth. Under the Enki profiles the controller ticks at 10 Hz and its odometry "
+          "integrates its commands over exact periods, so the stop comes after exactly ceil(angle / (rate × "
+          f"period)) ticks: {overshoot_theory(math.pi / 2):.2f}° past 90° at 0.5 rad/s, every time and always "
+          f"counter-clockwise. The report profile ticks at its odometry's rate, {rate:g} Hz, and times each odometry "
+          f"interval by stamps with {1000 * jitter:g} ms of jitter, as the ROS Thymio driver does (thymio2_point.yaml): "
+          f"its stop is {overshoot_theory(math.pi / 2, period=1 / rate):.2f}° past the angle in odometry and errs either way "
+          "in truth. Measured on the baseline's corners:", "",
+          "| profile | control rate | odometry past the angle, mean (max) | true error, mean ± sd | short / long of the angle |",
+          "|---|---|---|---|---|"]
+    for p in P:
+        if b[p]["overshoot_mean_deg"] is None:
+            continue
+        under = b[p].get("overshoot_true_under")
+        split = f"{100 * under:.0f} % / {100 * (1 - under):.0f} %" if under is not None else "n/a"
+        L.append(f"| {p} | {timing(p)[0]:g} Hz | {b[p]['overshoot_mean_deg']:.2f}° ({b[p]['overshoot_max_deg']:.2f}°) | "
+                 f"{b[p]['overshoot_true_mean_deg']:.2f}° ± {b[p]['overshoot_true_sd_deg']:.2f}° | {split} |")
+    na = {p: results[p]["no_adjust"] for p in P}
+    L += ["", f"A lane tolerates about {LANE_TOLERANCE_DEG:.1f}° of heading error (4.2 cm of drift by the far "
+          "end of its judged stretch, 0.725 m from the corner). Uncorrected, the Enki profiles' "
+          f"{overshoot_theory(math.pi / 2):.2f}° a corner add {4 * overshoot_theory(math.pi / 2):.1f}° a lap and lose "
+          "the path within the first lap; the report profile's errors of a few tenths of a degree either way "
+          "add up as a slow walk, and the no-adjustment runs keep the path for "
+          + "; ".join(f"{p}: {na[p]['estimate']:.1f} good laps on average, {max(na[p].get('before_first_bad') or [0])} at best"
+                      for p in P) + " (report §IV: \"no more than 6/7\").", ""]
+    L += [
           "**2. The exit alignment's resolution.** At the red-to-blue edge the two sensors, "
           f"{100 * SENSOR_SPACING:.1f} cm apart, cross at points whose distance along the lane is "
           f"{100 * SENSOR_SPACING:.1f} cm × sin(heading error). Between two readings (10 Hz) the robot moves exit "
@@ -199,12 +219,14 @@ CALIBRATION = [
     "| quantity | value | why |", "|---|---|---|",
     "| lane width, corner squares | 0.25 m | the advance (§III's 0.2 m) is derived as lane_width / 2 + sensor lead = 0.197 m: the axle stops at the corner's centre |",
     "| side (corner centre to corner centre) | 1.0 m | gives 0.75 m of blue lane; not stated in the report |",
-    "| control and sensor rate | 10 Hz | the Thymio's ground sensors update at 10 Hz |",
+    "| sensor rate | 10 Hz | the Thymio's ground sensors update at 10 Hz |",
+    "| control rate | 100 Hz (report profile), 10 Hz (Enki profiles) | the report's node acts on the ROS driver's odometry messages, one per 100 Hz motor event; Enki's runs were ticked at the sensor rate |",
     "| turn rate | 0.5 rad/s | not stated; a 90° turn in ~3 s |",
     "| cruise speed | 0.1 m/s | not stated; 60 % of the Thymio's maximum |",
     "| wheel noise | uniform ±2.7 % per wheel per 10 ms step | Enki's Thymio model |",
     "| motor lag | none | the Thymio's PI loop runs at 100 Hz |",
     "| odometry | integrates the commanded wheel speeds, from the true start pose | the report's odometry frame is the scene's |",
+    "| odometry stamps (report profile) | Gaussian jitter σ 11 ms on each interval's stamps | the ROS driver times each interval by its messages' stamps; **calibrated on the no-adjustment row** (issue 14), the only number fitted to a row |",
     "| report profile | point sensors, no reading noise | CoppeliaSim's ground sensors read a single ray |",
     "| Enki-like profile | Gaussian footprint σ 0.4 cm over 2 × 2 cm, reading noise σ 10 | close to Enki's Thymio model, not exact: a linear blur, commands that act at once |",
     "",
@@ -216,6 +238,24 @@ CALIBRATION = [
     "rule (§III), without landing the turn. Both negative claims (no adjustment, exit at 0.1 m/s) come",
     "from the turn error that rule leaves. This choice was made while the exit-speed row was already",
     "in view, so that row is not a blind prediction; it is the report's rule, not a tuned value.", "",
+    "**What issue 14 changed, and why.** Round 1's report profile ticked at 10 Hz with exact odometry, so",
+    "every turn stopped 1.67° long, counter-clockwise, and the no-adjustment row lost the path within a lap",
+    "(0.05 good laps on average), where the report (§IV) says its turns erred \"a little less or a little",
+    "more\" and its best runs reached 6 or 7 good laps. A stop rule checked on odometry that tracks the truth",
+    "can only end a turn late (tests/test_turn_error.py), so the report's robot must have had odometry that",
+    "could run ahead. Its stack had it: the ROS Thymio driver (ros-aseba `thymio_driver`) integrates each",
+    "wheel-speed message over the time since the last one, taken from the messages' stamps, and publishes",
+    "odometry on every motor event (100 Hz); a node that acts in its callbacks, as the report's does",
+    "(§II: \"handled as an Event to which we subscribe\"), checks the stop at that rate. The report profile",
+    "now models both: 100 Hz control, and stamps with Gaussian jitter (one number, 11 ms, calibrated on the",
+    "no-adjustment row; a simulator that delivers the 100 Hz events in bursts per 50 ms step, as CoppeliaSim's",
+    "default step does, jitters stamps by about that much). The baseline stays above 90 %. Every other row is",
+    "a prediction again, and one of them now fails: with turn errors of a few tenths of a degree either way,",
+    "a fast exit that cannot see them still keeps most laps (exit 0.1 m/s), where the report saw at most",
+    "10 %. No timing we could justify gives both the report's 6-7 uncorrected laps and its failing fast exit",
+    "with this machine, whose alignment stops on the edge and turns in proportion to the readings'",
+    "difference; the report's rotates at a fixed rate until both sensors read blue (§IV), and its fast",
+    "exit may have failed for that reason rather than for its turn errors.", "",
     "Tuned in round 2 (issue 10), on the 2.5 x 1.2 m rectangle, not on these rows: the exit alignment holds",
     "its gain for 4 s, then lets it fall as 1 / (1 + t / 1.5 s) until 12 s, averaging the reading noise so",
     "that the rectangle's 2.25 m lanes stay in the band (5 seeds x 20 laps there: 98 % good, against 70-95 %",

@@ -9,7 +9,7 @@ import pytest
 import thymio_fsm
 from sim.batch import simulate_batch
 from sim.robot import load_robot
-from sim.run import simulate
+from sim.run import SimConfig, simulate
 from sim.track import load_track
 from tests.conftest import MACHINES
 
@@ -32,8 +32,9 @@ def test_each_robot_of_a_batch_follows_its_single_run(robot):
 def test_per_robot_params_in_one_batch():
     spec = thymio_fsm.load_spec(MACHINES / "square_track.yaml")
     speeds = np.array([0.01, 0.1])
-    batch = simulate_batch(spec, TRACK, load_robot("thymio2_point"), seeds=[0, 0], overrides={"exit_speed": speeds},
-                           laps=6, max_time=900)
+    # at 10 Hz, with exact odometry (the report profile as round 1 ran it), where a fast exit loses laps
+    batch = simulate_batch(spec, TRACK, load_robot("thymio2_point", odometry_jitter=0.0), seeds=[0, 0],
+                           overrides={"exit_speed": speeds}, laps=6, max_time=900, config=SimConfig(control_rate=10))
     assert sum(batch.good[0]) > sum(batch.good[1]), "the fast exit does worse, in the same batch"
     with pytest.raises(ValueError, match="documented range"):
         simulate_batch(spec, TRACK, load_robot("thymio2"), seeds=[0], overrides={"exit_speed": [5.0]}, laps=1)
