@@ -156,7 +156,11 @@ def cmd_run(args) -> int:
         write_via_temp(args.trace, lambda tmp: write_trace(run.trace, tmp))
     if args.plot:
         from .plot import plot_run
-        write_via_temp(args.plot, lambda tmp: plot_run(run, tmp))
+        write_via_temp(args.plot, lambda tmp: plot_run(run, tmp, machine=ctrl.spec.name, overrides=overrides,
+                                                            by_state=args.plot_states))
+    if args.html:
+        from .html import write_html
+        write_via_temp(args.html, lambda tmp: write_html(run, tmp, machine=ctrl.spec.name, overrides=overrides))
     if args.json:
         print(json.dumps(run.summary))
         return 0
@@ -203,8 +207,11 @@ def register_run(sub) -> None:
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a machine param (repeatable)")
     p.add_argument("--plot", metavar="PNG", type=output_file(".png", ".svg", ".pdf", what="plot"),
                    help="draw the trajectory over the track (.png, .svg or .pdf)")
+    p.add_argument("--plot-states", action="store_true", help="colour the plotted path by state instead of by lap")
     p.add_argument("--trace", metavar="CSV", type=output_file(".csv", what="trace"),
                    help="write every tick: t, true pose, odometry, readings, state, command")
+    p.add_argument("--html", metavar="HTML", type=output_file(".html", what="viewer page"),
+                   help="write a page that plays the run back (one file, works offline)")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.set_defaults(func=cmd_run)
 

@@ -51,6 +51,23 @@ class LapResult:
     def bad_stretches(self, track: Track) -> list[int]:
         return [k for k, (st, m) in enumerate(zip(track.stretches, self.max_offset)) if not (m <= st.tolerance)]
 
+    def worst_points(self, track: Track, x, y, yaw) -> list[tuple[int, int, float]]:
+        """(stretch, tick, |offset| m) where this lap was furthest from the centre-line in each of
+        its bad stretches: where a plot puts its cross. ``x, y, yaw``: the whole run's true pose."""
+        if self.good or not track.can_count_laps:
+            return []
+        a, b = self.tick_start, self.tick_end + 1
+        s, lat, _ = track.centreline.project(x[a:b], y[a:b], yaw[a:b])
+        s = np.mod(s, track.centreline.length)
+        out = []
+        for k in self.bad_stretches(track):
+            st = track.stretches[k]
+            inside = (s >= st.lo) & (s <= st.hi)
+            if inside.any():
+                j = int(np.flatnonzero(inside)[np.argmax(np.abs(lat[inside]))])
+                out.append((k, a + j, float(abs(lat[j]))))
+        return out
+
 
 class LapJudge:
     """Progress, laps and lap quality of N robots on one track, fed ``CHUNK`` ticks at a time."""

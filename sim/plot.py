@@ -75,39 +75,81 @@ def _save(fig, ax, path, plt):
     ax.set_ylabel("y (m)")
     ax.set_aspect("equal")
     fig.tight_layout()
-    fig.savefig(path)
+    fig.savefig(path, bbox_inches="tight")  # the legend sits outside the axes
     plt.close(fig)
 
 
-def plot_run(run, path: str, title: str | None = None) -> None:
+def view_limits(track, xs, ys, margin: float = 0.08) -> tuple[float, float, float, float]:
+    """(x0, x1, y0, y1) around the painted track and the path, not the whole raster's empty floor."""
+    r = track.raster
+    painted = np.argwhere(np.abs(r - track.floor_value) > 0.5) if "floor" in track.roles else np.empty((0, 2))
+    x0, x1, y0, y1 = track.extent
+    if len(painted):
+        (r0, c0), (r1, c1) = painted.min(axis=0), painted.max(axis=0)
+        ox, oy = track.origin
+        x0, x1 = ox + c0 * track.resolution, ox + (c1 + 1) * track.resolution
+        y0, y1 = oy + r0 * track.resolution, oy + (r1 + 1) * track.resolution
+    if len(xs):
+        x0, x1 = min(x0, float(np.min(xs))), max(x1, float(np.max(xs)))
+        y0, y1 = min(y0, float(np.min(ys))), max(y1, float(np.max(ys)))
+    return x0 - margin, x1 + margin, y0 - margin, y1 + margin
+
+
+def _crop(ax, track, xs, ys) -> None:
+    x0, x1, y0, y1 = view_limits(track, xs, ys)
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+
+
+def plot_run(run, path: str, title: str | None = None, machine: str = "", overrides: dict | None = None,
+             by_state: bool = False) -> None:
+    """The run over its track: the path coloured by lap (or by state), the judged bands, a cross
+    where each bad lap left a band, the start pose; a legend says which is which."""
+    from matplotlib.lines import Line2D
     plt = _pyplot()
     track, trace = run.track, run.trace
     fig, ax = _figure(track, plt)
     _draw_track(ax, track, plt)
-    cmap = plt.get_cmap("viridis")
-    bounds = [0] + [lap.tick_end for lap in run.laps] + [len(trace.t) - 1]
-    n_laps = max(1, len(run.laps))
-    for i in range(len(bounds) - 1):
-        a, b = bounds[i], bounds[i + 1] + 1
-        colour = cmap(i / n_laps) if i < len(run.laps) else "k"
-        ax.plot(trace.x[a:b], trace.y[a:b], lw=0.9, color=colour, alpha=0.9)
-    # bad stretches: a cross where each bad lap left the band furthest
-    for lap in run.laps:
-        if lap.good or not track.can_count_laps:
-            continue
-        a, b = lap.tick_start, lap.tick_end + 1
-        s, lat, _ = track.centreline.project(trace.x[a:b], trace.y[a:b], trace.yaw[a:b])
-        s = np.mod(s, track.centreline.length)
-        for k in lap.bad_stretches(track):
-            st = track.stretches[k]
-            inside = (s >= st.lo) & (s <= st.hi)
-            if inside.any():
-                j = np.flatnonzero(inside)[np.argmax(np.abs(lat[inside]))]
-                ax.plot(trace.x[a + j], trace.y[a + j], "x", color="crimson", ms=7, mew=2)
+    handles = []
+    if by_state:
+        states = list(dict.fromkeys(trace.state))
+        cmap = plt.get_cmap("tab10" if len(states) <= 10 else "tab20")
+        colour = {s: cmap(i % cmap.N) for i, s in enumerate(states)}
+        a = 0
+        for b in range(1, len(trace.t) + 1):
+            if b == len(trace.t) or trace.state[b] != trace.state[a]:
+                ax.plot(trace.x[a:b + 1], trace.y[a:b + 1], lw=1.0, color=colour[trace.state[a]])
+                a = b
+        handles += [Line2D([], [], color=colour[s], lw=2, label=s) for s in states]
+    else:
+        cmap = plt.get_cmap("viridis")
+        bounds = [0] + [lap.tick_end for lap in run.laps] + [len(trace.t) - 1]
+        n_laps = max(1, len(run.laps))
+        for i in range(len(bounds) - 1):
+            a, b = bounds[i], bounds[i + 1] + 1
+            colour = cmap(i / n_laps) if i < len(run.laps) else "k"
+            ax.plot(trace.x[a:b], trace.y[a:b], lw=0.9, color=colour, alpha=0.9)
+        if run.laps:
+            handles += [Line2D([], [], color=cmap(0.0), lw=2, label="path, lap 1"),
+                        Line2D([], [], color=cmap((n_laps - 1) / n_laps), lw=2, label=f"path, lap {n_laps}")]
+    crosses = 0
+    for lap in run.laps:  # bad stretches: a cross where each bad lap left the band furthest
+        for _, tick, _ in lap.worst_points(track, trace.x, trace.y, trace.yaw):
+            ax.plot(trace.x[tick], trace.y[tick], "x", color="crimson", ms=7, mew=2)
+            crosses += 1
+    if track.stretches:
+        handles.append(Line2D([], [], color="k", ls=":", lw=0.8, label="judged band (a good lap stays inside)"))
+    if crosses:
+        handles.append(Line2D([], [], color="crimson", marker="x", ls="", mew=2, label="where a bad lap left a band"))
+    handles.append(Line2D([], [], color="k", marker=">", ls="", label="start pose"))
     _draw_robot(ax, run.start, run.robot.outline if run.robot else None, plt)
     summ = run.summary
     asked = summ.get("laps_requested")
-    ax.set_title(title or f"{summ['good_laps']}/{max(summ['laps'], asked or 0)} good laps "
+    setting = ", ".join(f"{k}={v}" for k, v in (overrides or {}).items())
+    head = f"{machine or 'run'}{f' ({setting})' if setting else ''} on {track.name}"
+    ax.set_title(title or f"{head}\n{summ['good_laps']}/{max(summ['laps'], asked or 0)} good laps "
                  f"({100 * summ['good_fraction']:.0f} %), seed {run.seed}, {summ['sim_time_s']:.0f} s simulated",
                  fontsize=10)
+    _crop(ax, track, trace.x, trace.y)
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
     _save(fig, ax, path, plt)

@@ -97,7 +97,7 @@ def write_png(results: dict, path: str) -> None:
         hi = [100 * (results[p][c.key]["high"] - results[p][c.key]["estimate"]) for c in cases]
         xs = [i + (k - (len(results) - 1) / 2) * width for i in range(len(cases))]
         ax1.bar(xs, est, width, yerr=[lo, hi], capsize=3, color=colours[p], label=labels[p])
-    ax1.axhline(90, color="k", ls=":", lw=1)
+    ax1.axhline(90, color="k", ls=":", lw=1, label="90 %: the report's good-lap bar (§I)")
     ax1.set_xticks(range(len(cases)))
     ax1.set_xticklabels([c.key.replace("_", "\n") for c in cases], fontsize=8)
     ax1.set_ylabel("good-quality laps (%) with 95 % interval")
@@ -110,8 +110,8 @@ def write_png(results: dict, path: str) -> None:
             ys = [100 * results[p][f"{key}_{v:g}"]["estimate"] for v in EXIT_SPEEDS]
             name = "square_track" if group == "sweep_exit" else "fast_exit"
             ax2.plot(EXIT_SPEEDS, ys, style, color=colours[p], label=f"{name}, {p} profile")
-    ax2.axhline(90, color="k", ls=":", lw=1)
-    ax2.axvline(0.01, color="grey", lw=0.8)
+    ax2.axhline(90, color="k", ls=":", lw=1, label="90 %: the report's good-lap bar (§I)")
+    ax2.axvline(0.01, color="grey", lw=0.8, label="0.01 m/s: the report's exit speed (§IV)")
     ax2.set_xscale("log")
     ax2.set_xticks(EXIT_SPEEDS)
     ax2.set_xticklabels([f"{v:g}" for v in EXIT_SPEEDS])

@@ -9,7 +9,7 @@ import argparse
 import sys
 
 from .lang import expr as E
-from .cliargs import EXIT_CHECK_FAILED, EXIT_OK, EXIT_USAGE, number
+from .cliargs import EXIT_CHECK_FAILED, EXIT_OK, EXIT_USAGE, number, output_file
 from .errors import DefinitionError, ThymioFSMError, UsageError
 
 EXIT_CODES = """exit codes:
@@ -109,7 +109,18 @@ def cmd_replay(args) -> int:
                                                           f"{ctrl.spec.name!r} reads (sensors "
                                                           f"{', '.join(ctrl.spec.sensors)})")])
     recorded_spec = load_spec(args.recorded_with) if args.recorded_with else None
+    page = _page_writer("replay") if args.html else None
+    if args.html and page is None:
+        print("thymio-fsm: error: --html needs the simulator's viewer (the sim package, installed with this "
+              "project: pip install -e .)", file=sys.stderr)
+        return EXIT_USAGE
     diffs = replay(ctrl, ticks)
+    if page is not None:  # the page first: the printout below may be cut short by a closed pipe
+        page(args.trace, args.html, args.track, ctrl.spec.name, [
+            {"tick": d.tick, "recorded": f"{d.recorded.state} fired {d.recorded.fired or '-'} v={d.recorded.v:.4g} "
+                                         f"w={d.recorded.w:.4g}",
+             "replayed": f"{d.state} fired {d.fired or '-'} v={d.v:.4g} w={d.w:.4g}"} for d in diffs])
+        print(f"page: {args.html}")
     if not diffs:
         print(f"{args.machine}: the same decisions as recorded on all {len(ticks)} ticks")
         return EXIT_OK
@@ -173,10 +184,24 @@ def build_parser() -> argparse.ArgumentParser:
                                                       "ones are mostly consequences of the first)")
     p.add_argument("--limit", type=number(1, 10**6, integer=True), default=20,
                    help="with --all: differences to print (default 20)")
+    p.add_argument("--html", metavar="HTML", type=output_file(".html", what="viewer page"),
+                   help="write a page that plays the trace back, with both decisions side by side where they differ")
+    p.add_argument("--track", default="square", help="with --html: the track the trace was recorded on "
+                                                      "(default square)")
     p.set_defaults(func=cmd_replay)
 
     _plugins(sub)
     return parser
+
+
+def _page_writer(name: str):
+    """The page writer a plugin registers under ``thymio_fsm.pages`` (the simulator's viewer), or None:
+    the library draws nothing itself, and never imports the simulator."""
+    from importlib.metadata import entry_points
+    for ep in entry_points(group="thymio_fsm.pages"):
+        if ep.name == name:
+            return ep.load()
+    return None
 
 
 def _plugins(sub) -> None:

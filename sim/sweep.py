@@ -1,0 +1,244 @@
+"""``thymio-fsm sweep``: a grid of machine params x seeds, run in chunks on the batch simulator,
+on Dask (a LocalCluster, or any scheduler), kept chunk by chunk so that a stopped sweep resumes.
+
+A chunk is a list of (grid point, seed) pairs run as one batch. Each robot of a batch follows its
+single run bit for bit (tests/test_batch.py), so the results do not depend on the chunking nor on
+where a chunk ran: the local, synchronous and distributed schedulers give the same rows.
+"""
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from .stress import GIVE_UP_AFTER, LAP_TIME_BUDGET, good_before_first_bad, wilson
+
+MAX_POINTS = 10_000  # grid points: a typo like 0:1:1e6 must not start a million batches
+
+
+class SweepError(ValueError):
+    """A bad sweep request: the message says what was wrong and what would be right."""
+
+
+def parse_param(text: str) -> tuple[str, list[float]]:
+    """``name=a:b:n`` (n evenly spaced values from a to b) or ``name=v1,v2,...``."""
+    name, eq, values = text.partition("=")
+    name = name.strip()
+    if not eq or not name or not values.strip():
+        raise SweepError(f"--param {text!r}: expected NAME=START:STOP:COUNT or NAME=V1,V2,..., "
+                         "like exit_speed=0.005:0.1:8 or turn_rate=0.25,0.5,1")
+    try:
+        if ":" in values:
+            parts = values.split(":")
+            if len(parts) != 3:
+                raise SweepError(f"--param {text!r}: a range is START:STOP:COUNT, three numbers, got {len(parts)}")
+            a, b, n = float(parts[0]), float(parts[1]), float(parts[2])
+            if n != int(n) or n < 1:
+                raise SweepError(f"--param {text!r}: COUNT is a whole number of values, 1 or more, got {parts[2]}")
+            if int(n) > MAX_POINTS:
+                raise SweepError(f"--param {text!r}: {int(n)} values is more than {MAX_POINTS}")
+            out = [float(v) for v in np.linspace(a, b, int(n))] if n > 1 else [a]
+        else:
+            out = [float(v) for v in values.split(",")]
+    except ValueError as exc:
+        if isinstance(exc, SweepError):
+            raise
+        raise SweepError(f"--param {text!r}: the values must be numbers in SI units (0.05 for 5 cm/s), "
+                         f"as START:STOP:COUNT or V1,V2,...") from None
+    if any(not math.isfinite(v) for v in out):
+        raise SweepError(f"--param {text!r}: every value must be finite")
+    return name, out
+
+
+@dataclass(frozen=True)
+class Sweep:
+    machine: str  # path
+    params: tuple[tuple[str, tuple[float, ...]], ...]
+    runs: int
+    laps: int
+    track: str = "square"
+    robot: str = "thymio2"
+    chunk: int = 64  # robots per batch
+
+    def points(self) -> list[dict]:
+        names = [n for n, _ in self.params]
+        return [dict(zip(names, combo)) for combo in itertools.product(*(v for _, v in self.params))]
+
+    def chunks(self) -> list[dict]:
+        """The work, as chunks: each a key (for resuming) and its (point index, seed) pairs."""
+        pairs = [(p, s) for p in range(len(self.points())) for s in range(self.runs)]
+        with open(self.machine, "rb") as fh:
+            digest = hashlib.sha256(fh.read()).hexdigest()
+        out = []
+        for i in range(0, len(pairs), self.chunk):
+            members = pairs[i:i + self.chunk]
+            what = json.dumps([digest, self.params, self.laps, self.track, self.robot, members], sort_keys=True)
+            out.append({"key": hashlib.sha256(what.encode()).hexdigest()[:20], "members": members})
+        return out
+
+
+def check(sweep: Sweep) -> None:
+    """Every grid point loads: the params exist and each value is in its documented range."""
+    import thymio_fsm
+    spec = thymio_fsm.load_spec(sweep.machine)
+    for name, _ in sweep.params:
+        if name not in spec.params:
+            from thymio_fsm.errors import did_you_mean
+            raise SweepError(f"--param {name}: machine {spec.name!r} has no param {name!r}; "
+                             + did_you_mean(name, spec.params, "params"))
+    for name, values in sweep.params:
+        for v in (min(values), max(values)):
+            thymio_fsm.load_spec(sweep.machine, overrides={name: v})  # a DefinitionError says where and why
+    if len(sweep.points()) > MAX_POINTS:
+        raise SweepError(f"the grid has {len(sweep.points())} points, more than {MAX_POINTS}")
+
+
+def run_chunk(task: dict) -> list[dict]:
+    """One chunk as one batch: a row per run. Pure: the same task gives the same rows anywhere."""
+    import thymio_fsm
+
+    from .batch import simulate_batch
+    from .robot import load_robot
+    from .track import load_track
+    sweep, members = task["sweep"], task["members"]
+    points = sweep.points()
+    spec = thymio_fsm.load_spec(sweep.machine)
+    overrides = {name: [points[p][name] for p, _ in members] for name, _ in sweep.params}
+    laps = sweep.laps
+    run = simulate_batch(spec, load_track(sweep.track), load_robot(sweep.robot), seeds=[s for _, s in members],
+                         overrides=overrides, laps=laps, max_time=laps * LAP_TIME_BUDGET + GIVE_UP_AFTER,
+                         give_up_after=GIVE_UP_AFTER)
+    rows = []
+    for r, (p, seed) in enumerate(members):
+        good = run.good[r]
+        rows.append({**points[p], "point": p, "seed": seed, "laps": len(good), "good_laps": int(sum(good)),
+                     "good_fraction": (sum(good) / len(good)) if good else 0.0,
+                     "good_before_first_bad": good_before_first_bad(good), "sim_time_s": float(run.sim_time[r])})
+    return rows
+
+
+def run_sweep(sweep: Sweep, out: str, scheduler: str = "local", workers: int = 2, progress=None) -> list[dict]:
+    """Run every chunk not already kept in ``out``/chunks, keep each as it finishes, return all rows.
+
+    ``scheduler``: "local" (a Dask LocalCluster of ``workers`` processes), "synchronous" (Dask's
+    in-process scheduler), "serial" (no Dask), or a scheduler address (tcp://host:8786).
+    """
+    from thymio_fsm.cliargs import atomic_write
+    folder = os.path.join(out, "chunks")
+    os.makedirs(folder, exist_ok=True)
+    chunks = sweep.chunks()
+    todo = [c for c in chunks if not os.path.exists(os.path.join(folder, c["key"] + ".json"))]
+
+    def keep(chunk, rows):
+        with atomic_write(os.path.join(folder, chunk["key"] + ".json")) as fh:
+            json.dump(rows, fh)
+        if progress is not None:
+            progress(1)
+    if progress is not None and len(chunks) > len(todo):
+        progress(len(chunks) - len(todo))
+    tasks = [{"sweep": sweep, "members": c["members"]} for c in todo]
+    if scheduler == "serial":
+        for c, t in zip(todo, tasks):
+            keep(c, run_chunk(t))
+    elif scheduler == "synchronous":
+        import dask
+        for c, t in zip(todo, tasks):  # one compute per chunk, so that each is kept as it finishes
+            keep(c, dask.compute(dask.delayed(run_chunk)(t), scheduler="synchronous")[0])
+    elif todo:
+        from dask.distributed import Client, LocalCluster, as_completed
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None) \
+            if scheduler == "local" else None
+        try:
+            with Client(cluster if cluster is not None else scheduler) as client:
+                futures = {client.submit(run_chunk, t, pure=False): c for c, t in zip(todo, tasks)}
+                for fut in as_completed(futures):
+                    keep(futures[fut], fut.result())
+        finally:
+            if cluster is not None:
+                cluster.close()
+    rows = []
+    for c in chunks:
+        with open(os.path.join(folder, c["key"] + ".json")) as fh:
+            rows += json.load(fh)
+    return sorted(rows, key=lambda r: (r["point"], r["seed"]))
+
+
+def summarise(sweep: Sweep, rows: list[dict]) -> list[dict]:
+    """Per grid point: good laps pooled over its runs, with a 95 % Wilson interval."""
+    out = []
+    for p, point in enumerate(sweep.points()):
+        mine = [r for r in rows if r["point"] == p]
+        good, laps = sum(r["good_laps"] for r in mine), sum(r["laps"] for r in mine)
+        lo, hi = wilson(good, laps)
+        out.append({**point, "runs": len(mine), "laps": laps, "good_laps": good,
+                    "good_fraction": good / laps if laps else 0.0, "low": lo, "high": hi})
+    return out
+
+
+def write_rows(rows: list[dict], out: str) -> list[str]:
+    """runs.csv, and runs.parquet where pyarrow is installed; the paths written."""
+    import csv
+
+    from thymio_fsm.cliargs import atomic_write
+    cols = list(rows[0]) if rows else []
+    path = os.path.join(out, "runs.csv")
+    with atomic_write(path, newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=cols)
+        w.writeheader()
+        w.writerows(rows)
+    written = [path]
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+    except ImportError:
+        return written
+    pq.write_table(pa.Table.from_pylist(rows), os.path.join(out, "runs.parquet"))
+    return written + [os.path.join(out, "runs.parquet")]
+
+
+def plot(sweep: Sweep, summary: list[dict], path: str) -> bool:
+    """A line with 95 % intervals for one param, a heatmap for two; False (no plot) for more."""
+    from .plot import _pyplot
+    names = [n for n, _ in sweep.params]
+    if len(names) > 2:
+        return False
+    plt = _pyplot()
+    title = f"{os.path.basename(sweep.machine)} on {sweep.track}, {sweep.robot}: {sweep.runs} runs x {sweep.laps} laps"
+    if len(names) == 1:
+        fig, ax = plt.subplots(figsize=(7, 4), dpi=110)
+        x = [s[names[0]] for s in summary]
+        y = np.array([100 * s["good_fraction"] for s in summary])
+        lo = np.array([100 * s["low"] for s in summary])
+        hi = np.array([100 * s["high"] for s in summary])
+        ax.fill_between(x, lo, hi, alpha=0.25, label="95 % interval (Wilson, laps pooled)")
+        ax.plot(x, y, "o-", label="good laps")
+        ax.set_xlabel(names[0])
+        ax.set_ylabel("good laps (%)")
+        ax.set_ylim(-3, 103)
+        ax.legend(loc="best", fontsize=8)
+    else:
+        a, b = (dict(sweep.params)[n] for n in names)
+        grid = np.array([100 * s["good_fraction"] for s in summary]).reshape(len(a), len(b))
+        fig, ax = plt.subplots(figsize=(1.2 + 0.8 * len(b), 1.2 + 0.6 * len(a)), dpi=110)
+        im = ax.imshow(grid, origin="lower", cmap="viridis", vmin=0, vmax=100, aspect="auto")
+        ax.set_xticks(range(len(b)), [f"{v:g}" for v in b])
+        ax.set_yticks(range(len(a)), [f"{v:g}" for v in a])
+        ax.set_xlabel(names[1])
+        ax.set_ylabel(names[0])
+        for i, j in itertools.product(range(len(a)), range(len(b))):
+            ax.text(j, i, f"{grid[i, j]:.0f}", ha="center", va="center", fontsize=7,
+                    color="white" if grid[i, j] < 60 else "black")
+        fig.colorbar(im, ax=ax, label="good laps (%)")
+    ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return True
+
+
+__all__ = ["Sweep", "SweepError", "parse_param", "check", "run_chunk", "run_sweep", "summarise", "write_rows", "plot"]
