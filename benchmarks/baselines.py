@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from transitions import Machine
 
 BLUE, RED, FLOOR, UNKNOWN = 0, 1, 2, -1
@@ -324,3 +325,145 @@ class TransitionsModel:
         if s == "forward":
             self.lane_end = self.pose
         return s, *PlainController.drive(self, s, raw_left, raw_right, yaw, t)
+
+
+# ---------------------------------------------------------------- square_track vectorised by hand
+STATES = ("look_around", "seek", "forward", "advance", "turn", "exit", "back_up", "align", "leave",
+          "fallback_ccw", "fallback_cw", "out_of_bounds")
+(LOOK, SEEK, FWD, ADV, TURN, EXIT, BACK, ALIGN, LEAVE, FB_CCW, FB_CW, OOB) = range(len(STATES))
+
+
+class VectorPlain:
+    """PlainController over N robots with numpy, written by hand: the best this machine can do in
+    numpy without a compiler, the numpy backend's baseline. The same rules in the same order; each
+    rule fires only where no earlier one did (``free``)."""
+
+    def __init__(self, p: dict, n: int):
+        self.p, self.n = p, n
+        self.table = np.array(classify_table(), dtype=np.int64)
+        self.cos_stop = math.cos(p["turn_angle"])
+        self.look_time = 6.283185307179586 / p["floor_turn_rate"]
+        v = np.zeros(len(STATES))
+        v[[SEEK, FWD, ADV]] = p["cruise_speed"]
+        v[[EXIT, LEAVE]] = p["exit_speed"]
+        v[BACK] = -p["exit_speed"]
+        v[ALIGN] = p["align_creep"]
+        w = np.zeros(len(STATES))
+        w[[TURN, FB_CCW]] = p["turn_rate"]
+        w[FB_CW] = -p["turn_rate"]
+        w[[OOB, LOOK]] = p["floor_turn_rate"]
+        self.v_of, self.w_of = v, w
+        self.reset()
+
+    def reset(self):
+        n = self.n
+        self.state = np.full(n, LOOK)
+        self.started = False
+        self.ticks = 0
+        self.entered_t = np.zeros(n)
+        self.entered_tick = np.zeros(n, dtype=np.int64)
+        self.snap = {k: np.zeros((4, n)) for k in ("lane_end", "turn_start", "fallback_start", "floor_start",
+                                                   "back_start")}
+        self.held_back = np.full(n, np.nan)
+        self.held_fwd = np.zeros(n, dtype=np.int64)
+        self.held_align = np.zeros(n, dtype=np.int64)
+
+    def step(self, t, G, P):
+        """(state index, v, w) arrays for readings G (n, 2) and odometry poses P (n, 3)."""
+        p, n = self.p, self.n
+        self.ticks += 1
+        x, y, yaw = P[:, 0], P[:, 1], P[:, 2]
+        pose = np.stack([x, y, yaw, np.full(n, t)])
+        if not self.started:
+            self.started = True
+            for k in self.snap:
+                self.snap[k][:] = pose
+            self.entered_t[:] = t
+            self.entered_tick[:] = self.ticks
+        rl, rr = G[:, 0], G[:, 1]
+        L = self.table[(rl + 0.5).astype(np.int64)]
+        R = self.table[(rr + 0.5).astype(np.int64)]
+        s = self.state
+        tis, kis = t - self.entered_t, self.ticks - self.entered_tick
+        dest = np.full(n, -1)
+        snap = self.snap
+
+        def fire(mask, to, keep=None):
+            nonlocal free
+            m = mask & free
+            dest[m] = to
+            if keep is not None:
+                snap[keep][:, m] = pose[:, m]
+            free &= ~m
+            return m
+        both_floor = (L == FLOOR) & (R == FLOOR)
+        free = np.ones(n, dtype=bool)
+        fire(both_floor & (s != LOOK) & (s != SEEK) & (s != OOB), OOB, "floor_start")
+        any_red, any_blue = (L == RED) | (R == RED), (L == BLUE) | (R == BLUE)
+        start = (s == LOOK) | (s == SEEK)
+        fire(start & any_red, ADV, "lane_end")
+        fire(start & any_blue, FWD)
+        fire((s == LOOK) & (tis >= self.look_time), SEEK)
+        fire((s == FWD) & any_red, ADV)
+        le, ts, bs, fs, os_ = snap["lane_end"], snap["turn_start"], snap["back_start"], snap["fallback_start"], \
+            snap["floor_start"]
+        fire((s == ADV) & (np.hypot(x - le[0], y - le[1]) >= p["advance"]), TURN, "turn_start")
+        fire((s == TURN) & (np.cos(yaw - ts[2]) <= self.cos_stop), EXIT)
+        e = s == EXIT
+        fire(e & (kis <= 1) & any_blue, BACK, "back_start")
+        edge = ((p["edge_reading"] <= rl) & (rl <= p["blue_top"])) | ((p["edge_reading"] <= rr) & (rr <= p["blue_top"]))
+        fire(e & edge, ALIGN)
+        fire(e & (L == FLOOR), FB_CW, "fallback_start")
+        fire(e & (R == FLOOR), FB_CCW, "fallback_start")
+        b = (s == BACK) & free  # the debounce counts only where the state's own rules run
+        both_red = (L == RED) & (R == RED)
+        self.held_back[b & ~both_red] = np.nan
+        started_holding = b & both_red & np.isnan(self.held_back)
+        self.held_back[started_holding] = t
+        fire(b & both_red & (t - self.held_back >= 1.0 - 1e-9), EXIT)
+        fire(b & ((np.hypot(x - bs[0], y - bs[1]) >= p["back_up_limit"]) | (L == FLOOR) | (R == FLOOR)), LEAVE)
+        a = s == ALIGN
+        fire(a & (tis >= p["align_time"]), LEAVE)
+        fire(a & (L == FLOOR), FB_CW, "fallback_start")
+        fire(a & (R == FLOOR), FB_CCW, "fallback_start")
+        lv = (s == LEAVE) & free
+        both_blue = (L == BLUE) & (R == BLUE)
+        self.held_fwd[lv] = np.where(both_blue[lv], self.held_fwd[lv] + 1, 0)
+        fire(lv & (self.held_fwd >= 2), FWD)
+        lv2 = lv & free  # the align debounce runs only where leave->forward did not fire
+        disagree = ((L == BLUE) & (R == RED)) | ((L == RED) & (R == BLUE))
+        self.held_align[lv2] = np.where(disagree[lv2], self.held_align[lv2] + 1, 0)
+        fire(lv2 & (self.held_align >= 2), ALIGN)
+        fire(lv2 & (L == FLOOR), FB_CW, "fallback_start")
+        fire(lv2 & (R == FLOOR), FB_CCW, "fallback_start")
+        fire((s == FB_CCW) & (wrap_array(yaw - fs[2]) >= p["fallback_turn"]), EXIT)
+        fire((s == FB_CW) & (wrap_array(yaw - fs[2]) <= -p["fallback_turn"]), EXIT)
+        o = s == OOB
+        turned = wrap_array(yaw - os_[2]) >= p["floor_turn"]
+        fire(o & turned & both_floor, OOB, "floor_start")
+        fire(o & turned, FWD)
+        moved = dest >= 0
+        s = np.where(moved, dest, s)
+        self.state = s
+        self.entered_t[moved] = t
+        self.entered_tick[moved] = self.ticks
+        self.held_back[moved & (s == BACK)] = np.nan
+        ml = moved & (s == LEAVE)
+        self.held_fwd[ml] = 0
+        self.held_align[ml] = 0
+        fw = s == FWD
+        snap["lane_end"][:, fw] = pose[:, fw]
+        v, w = self.v_of[s], self.w_of[s]
+        al = s == ALIGN
+        if al.any():
+            falling = 1.0 + np.maximum(0.0, t - self.entered_t[al] - p["align_hold"]) / p["align_settle"]
+            w = w.copy()
+            w[al] = np.clip(p["align_gain"] * (rl[al] - rr[al]) / falling, -p["align_rate"], p["align_rate"])
+        return s, v, w
+
+
+def wrap_array(a):
+    """``wrap`` over an array, with the same fmod steps."""
+    r = np.fmod(a + math.pi, 2.0 * math.pi)
+    r = np.where(r <= 0.0, r + 2.0 * math.pi, r)
+    return r - math.pi

@@ -24,7 +24,7 @@ sys.path.insert(0, ROOT)
 import numpy as np  # noqa: E402
 
 import thymio_fsm  # noqa: E402
-from baselines import PlainController, TransitionsModel  # noqa: E402
+from baselines import STATES, PlainController, TransitionsModel, VectorPlain  # noqa: E402
 from sim.robot import load_robot  # noqa: E402
 from sim.run import SimConfig, simulate  # noqa: E402
 from sim.track import load_track  # noqa: E402
@@ -202,6 +202,36 @@ def batch_controller_speed(segs, n: int, ticks: int) -> float:
     return n * ticks / spent
 
 
+def vector_pair_speed(segs, n: int, ticks: int) -> tuple[float, float]:
+    """(numpy backend, square_track vectorised by hand) robot-ticks per second on the same inputs,
+    ticked alternately so both share the machine's noise; every tick's states and commands are
+    compared (outside the timing) and must agree."""
+    rows = [r for seg in segs for r in seg]
+    G = np.array([[a, b] for _, a, b, _, _, _ in rows], dtype=float)
+    P = np.array([[x, y, yaw] for _, _, _, x, y, yaw in rows])
+    offsets = np.random.default_rng(0).integers(0, len(rows), n)
+    batch = thymio_fsm.load_batch(MACHINE, n)
+    hand = VectorPlain(params(), n)
+    names = np.array(batch.names)
+    order = np.array([list(batch.names).index(s) for s in STATES])  # the hand's state index -> the backend's
+    spent = [0.0, 0.0]
+    for k in range(ticks):
+        idx = (k + offsets) % len(rows)
+        g, p = G[idx], P[idx]
+        t0 = time.perf_counter()
+        v1, w1 = batch.step(k * 0.1, g, p)
+        t1 = time.perf_counter()
+        s2, v2, w2 = hand.step(k * 0.1, g, p)
+        t2 = time.perf_counter()
+        spent[0] += t1 - t0
+        spent[1] += t2 - t1
+        if (batch.si != order[s2]).any() or not (np.array_equal(v1, v2) and np.array_equal(w1, w2)):
+            i = int(np.flatnonzero((batch.si != order[s2]) | (v1 != v2) | (w1 != w2))[0])
+            raise SystemExit(f"the hand-vectorised square_track differs from the numpy backend at tick {k}, "
+                             f"robot {i}: {STATES[s2[i]]} {v2[i]} {w2[i]} vs {names[batch.si[i]]} {v1[i]} {w1[i]}")
+    return n * ticks / spent[0], n * ticks / spent[1]
+
+
 def batch_sim_speed(n: int, sim_seconds: float) -> tuple[float, float]:
     """(robot-ticks per second, peak MiB allocated) for n robots in sim/batch.py, controller included."""
     import tracemalloc
@@ -263,6 +293,7 @@ def main(argv=None) -> int:
     ctrl_rates = {n: batch_controller_speed(segs, n, t) for n, t in
                   ((1, 300), (100, 300), (10_000, 30 if args.quick else 100))}
     bsim = {n: batch_sim_speed(n, secs) for n, secs in ((100, 20.0), (10_000, 3.0 if args.quick else 10.0))}
+    ours_vec, hand_vec = vector_pair_speed(segs, 10_000, 30 if args.quick else 100)
     lines = [
         "# Benchmarks",
         "",
@@ -297,6 +328,9 @@ def main(argv=None) -> int:
     ]
     for n, rate in ctrl_rates.items():
         lines.append(f"| numpy backend, controller only, N = {n:,} | {rate:,.0f} | {1e6 / rate:.3f} µs per robot-tick |")
+    lines.append(f"| square_track vectorised by hand with numpy (benchmarks/baselines.py), N = 10,000 | {hand_vec:,.0f} | "
+                 f"the numpy backend beside it, same inputs, every tick compared: {ours_vec:,.0f}, "
+                 f"{hand_vec / ours_vec:.2f}× the hand's cost |")
     for n, (rate, peak) in bsim.items():
         lines.append(f"| batch simulator with the controller, N = {n:,} | {rate:,.0f} | peak {peak:,.0f} MiB allocated |")
     lines += [
@@ -318,6 +352,24 @@ def main(argv=None) -> int:
         f"{'yes' if sim['sim_s_per_wall_s'] >= 3000 else 'no'} |",
         f"| one-robot sim, Enki-exact profile, ≥ 2,000 simulated s per wall s | {exact['exact']:,.0f} | "
         f"{'yes' if exact['exact'] >= 2000 else 'no'} |",
+        "",
+        "Round 2's targets (issue 12), from the same run:",
+        "",
+        "| target | measured | met |",
+        "|---|---|---|",
+        f"| numpy backend, N = 10,000, ≤ 1.2× the hand-vectorised square_track's cost | {hand_vec / ours_vec:.2f}× | "
+        f"{'yes' if hand_vec / ours_vec <= 1.2 else 'no'} |",
+        f"| numpy backend, N = 10,000, ≥ 15 M robot-ticks/s | {ours_vec / 1e6:.1f} M | {'yes' if ours_vec >= 15e6 else 'no'} |",
+        f"| batch sim with the controller, N = 10,000, ≥ 3 M robot-ticks/s | {bsim[10_000][0] / 1e6:.2f} M | "
+        f"{'yes' if bsim[10_000][0] >= 3e6 else 'no'} |",
+        f"| batch sim, N = 10,000, peak ≤ 100 MiB | {bsim[10_000][1]:,.0f} MiB | {'yes' if bsim[10_000][1] <= 100 else 'no'} |",
+        f"| one-robot sim ≥ 10,000 simulated s per wall s | {sim['sim_s_per_wall_s']:,.0f} | "
+        f"{'yes' if sim['sim_s_per_wall_s'] >= 10000 else 'no'} |",
+        f"| backend=compiled ≤ 1.5× plain Python by hand | {costs['thymio_fsm backend=compiled'] / plain:.2f}× | "
+        f"{'yes' if costs['thymio_fsm backend=compiled'] / plain <= 1.5 else 'no'} |",
+        f"| backend=transitions ≤ 1.05× the transitions Machine by hand | "
+        f"{costs['thymio_fsm backend=transitions'] / hand_tr:.2f}× | "
+        f"{'yes' if costs['thymio_fsm backend=transitions'] / hand_tr <= 1.05 else 'no'} |",
         "",
         "Anchors (../shared/ANCHORS.md, same machine kind): plain Python by hand 0.18 µs/tick, transitions by",
         "hand 6.3 µs, sismic 43 µs, python-statemachine 85 µs; plain controller vectorised with numpy, 10,000",

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import os
 
 from .stress_cases import BEYOND, CRUISE_SPEEDS, EXIT_SPEEDS, LINE_SPEEDS, REPORT, TURN_RATES
 from .stress import CASES
@@ -80,6 +81,21 @@ def table_text(table: list[dict], profiles) -> str:
         cells = [f"{r[p]['value']} {'PASS' if r[p]['pass'] else 'FAIL'}" for p in profiles]
         lines.append(f"{r['title'][:58]:<58} " + " ".join(f"{c:<36}" for c in cells))
     return "\n".join(lines)
+
+
+def enki_table(fidelity_md: str) -> list[str]:
+    """The exact profile beside real Enki on every row, from fidelity.md beside stress.md (made by
+    benchmarks/enki_fidelity.py, half an hour with Enki); nothing when there is none."""
+    if not os.path.exists(fidelity_md):
+        return []
+    with open(fidelity_md, encoding="utf-8") as fh:
+        lines = fh.read().splitlines()
+    table = [ln for ln in lines if ln.startswith("|")]
+    made = next((ln for ln in lines if ln.startswith("Produced by")), "")
+    return ["", "## The Enki-exact profile against real Enki, every row", "",
+            f"From [fidelity.md](fidelity.md) ({made[len('Produced by '):].rstrip('.') if made else 'see there'}): "
+            "the same machine, seeds and starts in this simulator's `thymio2_enki` profile and in Enki itself.", ""] \
+        + table
 
 
 def write_png(results: dict, path: str) -> None:
@@ -207,6 +223,7 @@ def write_md(results: dict, table: list[dict], path: str, command: str, runs: in
         f"{', '.join(f'{w:g}' for w in o[p]['turn_ok']) or 'none'} rad/s" for p in P) + ". A faster turn "
         "overshoots more (up to turn rate × 0.1 s a corner), and the alignment has to take it out.", ""]
     L += beyond_text(results) + [""] + line_text(results) + [""] + fail_text(table, results)
+    L += enki_table(os.path.join(os.path.dirname(os.path.abspath(path)), "fidelity.md"))
     with open(path, "w") as fh:
         fh.write("\n".join(L) + "\n")
 
@@ -251,8 +268,8 @@ CALIBRATION = [
     "no-adjustment row; a simulator that delivers the 100 Hz events in bursts per 50 ms step, as CoppeliaSim's",
     "default step does, jitters stamps by about that much). The baseline stays above 90 %. Every other row is",
     "a prediction again, and one of them now fails: with turn errors of a few tenths of a degree either way,",
-    "a fast exit that cannot see them still keeps most laps (exit 0.1 m/s), where the report saw at most",
-    "10 %. No timing we could justify gives both the report's 6-7 uncorrected laps and its failing fast exit",
+    "a fast exit that cannot see them still keeps about half its laps (exit 0.1 m/s), where the report saw at",
+    "most 10 %. No timing we could justify gives both the report's 6-7 uncorrected laps and its failing fast exit",
     "with this machine, whose alignment stops on the edge and turns in proportion to the readings'",
     "difference; the report's rotates at a fixed rate until both sensors read blue (§IV), and its fast",
     "exit may have failed for that reason rather than for its turn errors.", "",
@@ -277,14 +294,16 @@ def exit_sweep_text(results) -> list[str]:
             "is red or blue and nothing between, so the alignment learns only which sensor crossed first. When "
             "the first blue reading arrives, the leading sensor is up to exit speed × 0.1 s past the edge; if "
             "the heading error puts the other sensor less than that behind it (2.3 cm × sin error), both read "
-            "blue, the alignment sees no difference and the error stays. Uncorrected, the "
-            f"{overshoot_theory(math.pi / 2):.2f}° turn errors add up corner after corner until 2.3 cm × "
-            "sin(error) exceeds the distance moved per reading: the resolution bound in the table. A lane "
-            f"tolerates about {LANE_TOLERANCE_DEG:.1f}°, a bound crossed between 0.01 and 0.02 m/s, and the "
-            "good-lap fraction collapses once the bound passes twice that, by 0.03 m/s. The Enki footprint "
+            "blue, the alignment sees no difference and the error stays, to add to the next corner's. The "
+            "resolution bound in the table is where 2.3 cm × sin(error) equals the distance moved per reading. "
+            "Under the Enki profiles every turn adds 1.67° the same way, so an error the exit cannot see grows "
+            f"past the {LANE_TOLERANCE_DEG:.1f}° a lane tolerates within a lap; the report profile's turns err "
+            "by a few tenths of a degree either way, so its unseen errors wander and grow slowly, the exit "
+            "loses laps only where the bound is several degrees, and the curve breaks at 0.05-0.075 m/s "
+            "rather than just above the report's 0.01 m/s. The Enki footprint "
             "(σ 0.4 cm over 2 cm) blurs each edge over about a centimetre, so the raw readings of two "
             "footprints near the edge still differ in proportion to the heading error even when both read "
-            "blue, and the proportional alignment uses that: the Enki curve breaks later"
+            "blue, and the proportional alignment uses that: the Enki curves break late too"
             + (f" (between {breaks['enki'][0]:g} and {breaks['enki'][1]:g} m/s)" if "enki" in breaks and all(breaks["enki"])
                else "") + " and falls less far. fast_exit keeps both curves flat: it lands its turns, so there is "
             "no steady error to accumulate, and backs onto the edge at 0.01 m/s before aligning."]
@@ -303,7 +322,7 @@ def beyond_text(results) -> list[str]:
             "**Fast exit** (machines/fast_exit.yaml). Two sensors, 10 Hz, exit at 0.1 m/s: " + "; ".join(
                 f"{p}: {100 * fe[p]['estimate']:.0f} % good laps" for p in P) + ". It works because it removes "
             "what the slow exit was compensating for. (1) The turn is landed: the last tick turns only what is "
-            "left, so the error the alignment must find falls from 1.67° (always the same way) to the wheel "
+            "left, so the error the alignment must find falls from 1.67° (always the same way, at 10 Hz) to the wheel "
             "noise. (2) After crossing the edge at speed, the robot backs up at 0.01 m/s until one sensor "
             "leaves blue: the two sensors then straddle the edge and the alignment servo works as it does "
             "after a slow exit. The only slow motion is the last centimetre.", ""]
@@ -337,12 +356,21 @@ def fail_text(table, results) -> list[str]:
 
 # Explanations for rows that fail, from the experiments described; each names the smallest change.
 EXPLAIN = {
-    ("exit_0.1", "enki"): (
-        "Experiment: the same machine and seeds with point sensors and no reading noise, the report's "
-        "CoppeliaSim set-up (the report-profile column), gives the report's result. The difference is the "
+    ("exit_0.1", "report"): (
+        "A prediction that fails since issue 14. Experiment: the same machine and seeds under round 1's "
+        "report profile (10 Hz control, exact odometry: commit 2681e17) give 3 % [2, 5], the report's "
+        "result, because every turn then errs 1.67° the same way and an exit that cannot see the error lets "
+        "it add up within a lap. With the report's ROS odometry the turn errors are a few tenths of a degree "
+        "either way, and unseen they add up slowly (the exit-speed table). The smallest change that makes "
+        "the row pass is round 1's timing, which fails the report's own description of the no-adjustment "
+        "row (0.05 good laps instead of its best runs' 6-7): the two claims cannot both hold for this "
+        "machine's exit alignment (see 'What issue 14 changed')."),
+    "exit_0.1": (
+        "Experiment: the same machine and seeds with point sensors, no reading noise, 10 Hz control and exact "
+        "odometry (round 1's report profile, commit 2681e17) give the report's 3 %. The difference is the "
         "footprint: it blurs the edge over ~1 cm, so two footprints that both read blue still read "
         "differently in proportion to the heading error, and the proportional alignment removes part of "
         "the error even at 0.1 m/s (see the exit-speed table). Smallest change that makes the row pass: "
-        "point ground sensors on the robot (profile thymio2_point). A real Thymio, whose sensors have a "
-        "footprint, should do better at 0.1 m/s than the report found, though still far below 90 %."),
+        "point ground sensors. A real Thymio, whose sensors have a footprint, should do better at 0.1 m/s "
+        "than the report found, though still far below 90 %."),
 }

@@ -95,7 +95,7 @@ def test_a_stress_run_too_big_for_memory_is_refused_with_the_numbers(tmp_path, c
 def test_a_failing_plot_loses_neither_the_trace_nor_leaves_a_half_file(tmp_path, capsys, monkeypatch):
     import sim.plot
 
-    def broken(run, path):
+    def broken(run, path, **how):  # the CLI also says what to draw (machine, overrides, by_state)
         with open(path, "w") as fh:
             fh.write("half")
         raise OSError(28, "No space left on device", path)

@@ -13,12 +13,18 @@ RUNS, LAPS = 3, 5
 CASES = {c.key: c for c in ALL}
 
 
+LANE = ["baseline", "no_adjust", "exit_0.1", "turn_100", "strange_start", "fast_exit"]
+OUTSIDE = ["outside_square", "lost_robot"]  # starts off the track: where the robot starts, not how it turns
+
+
 @pytest.fixture(scope="module")
 def measured():
-    keys = ["baseline", "no_adjust", "exit_0.1", "turn_100", "strange_start", "outside_square", "lost_robot",
-            "fast_exit"]
-    return stress.run_all(RUNS, LAPS, jobs=2, cases=[CASES[k] for k in keys], profiles=("report", "enki"),
-                          progress=False)
+    # the outside starts run until the give-up time, and the report profile ticks at 100 Hz: they are
+    # checked here under the Enki-like profile only (the full table runs them under every profile)
+    out = stress.run_all(RUNS, LAPS, jobs=2, cases=[CASES[k] for k in LANE], profiles=("report",), progress=False)
+    out.update(stress.run_all(RUNS, LAPS, jobs=2, cases=[CASES[k] for k in LANE + OUTSIDE], profiles=("enki",),
+                              progress=False))
+    return out
 
 
 def frac(m):
@@ -57,9 +63,8 @@ def test_strange_starts_recover(measured, profile):
     assert m["estimate"] >= 2 / 3, "and most do good laps within two laps"
 
 
-@pytest.mark.parametrize("profile", ["report", "enki"])
-def test_outside_the_square_square_track_is_lost_and_lost_robot_is_not(measured, profile):
-    m = measured[profile]
+def test_outside_the_square_square_track_is_lost_and_lost_robot_is_not(measured):
+    m = measured["enki"]
     assert m["outside_square"]["laps"] == 0
     assert m["lost_robot"]["estimate"] > 0.7 and m["lost_robot"]["laps"] == RUNS * LAPS
 
