@@ -101,3 +101,13 @@ def test_bad_sweeps_are_usage_errors(tmp_path, capsys, argv, message):
     from thymio_fsm.cli import main
     assert main(["sweep", MACHINE, *argv, "--scheduler", "serial", "--out", str(tmp_path)]) == 2
     assert message in capsys.readouterr().err
+
+
+def test_parquet_holds_the_csv_rows_where_pyarrow_is_installed(tmp_path):
+    pq = pytest.importorskip("pyarrow.parquet", reason="pyarrow is not installed (the CSV is written without it)")
+    from sim.sweep import write_rows
+    rows = [{"exit_speed": 0.01, "point": 0, "seed": s, "laps": 2, "good_laps": s, "good_fraction": s / 2}
+            for s in range(3)]
+    written = write_rows(rows, str(tmp_path))
+    assert written == [str(tmp_path / "runs.csv"), str(tmp_path / "runs.parquet")]
+    assert pq.read_table(tmp_path / "runs.parquet").to_pylist() == rows

@@ -116,6 +116,9 @@ def test_run_html_from_the_command_line(tmp_path):
     out = tmp_path / "run.html"
     assert main(["run", str(MACHINES / "square_track.yaml"), "--laps", "1", "--html", str(out)]) == 0
     assert out.stat().st_size > 10_000 and "square_track on square" in out.read_text()
+    if CHROMIUM:  # the page the command wrote, driven in the browser
+        dom, log = browse(out, 50)
+        assert console_problems(log) == [] and shown(dom, "tick") == "50" and shown(dom, "state")
     assert main(["run", str(MACHINES / "square_track.yaml"), "--laps", "1", "--html", str(tmp_path / "x.htm")]) == 2
 
 
