@@ -91,11 +91,14 @@ def check(sweep: Sweep) -> None:
             from thymio_fsm.errors import did_you_mean
             raise SweepError(f"--param {name}: machine {spec.name!r} has no param {name!r}; "
                              + did_you_mean(name, spec.params, "params"))
-    for name, values in sweep.params:
-        for v in (min(values), max(values)):
-            thymio_fsm.load_spec(sweep.machine, overrides={name: v})  # a DefinitionError says where and why
     if len(sweep.points()) > MAX_POINTS:
         raise SweepError(f"the grid has {len(sweep.points())} points, more than {MAX_POINTS}")
+    # every point where that is quick (a derived param can leave its range only for some combinations),
+    # else each param's ends; a DefinitionError says where and why
+    points = sweep.points() if len(sweep.points()) <= 200 else \
+        [{name: v} for name, values in sweep.params for v in (min(values), max(values))]
+    for point in points:
+        thymio_fsm.load_spec(sweep.machine, overrides=point)
 
 
 def run_chunk(task: dict) -> list[dict]:
