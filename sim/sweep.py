@@ -157,7 +157,7 @@ def run_sweep(sweep: Sweep, out: str, scheduler: str = "local", workers: int = 2
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None) \
             if scheduler == "local" else None
         try:
-            with Client(cluster if cluster is not None else scheduler) as client:
+            with Client(cluster if cluster is not None else scheduler, timeout="15s") as client:
                 futures = {client.submit(run_chunk, t, pure=False): c for c, t in zip(todo, tasks)}
                 for fut in as_completed(futures):
                     keep(futures[fut], fut.result())

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import sys
 import time
 
@@ -28,6 +29,10 @@ def cmd_sweep(args) -> int:
         print(f"thymio-fsm: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     if args.scheduler not in ("local", "synchronous", "serial"):
+        if not re.fullmatch(r"(tcp|tls|inproc|ucx|ws|wss)://[^\s/:]+(:\d+)?|[^\s/:]+:\d+", args.scheduler):
+            print(f"thymio-fsm: error: --scheduler {args.scheduler!r}: expected local, synchronous, serial or a "
+                  "Dask scheduler address such as tcp://10.0.0.2:8786", file=sys.stderr)
+            return EXIT_USAGE
         try:
             import distributed  # noqa: F401
         except ImportError:
@@ -52,6 +57,13 @@ def cmd_sweep(args) -> int:
     t0 = time.perf_counter()
     try:
         rows = run_sweep(sweep, args.out, args.scheduler, args.workers, progress=bar.update if bar else None)
+    except (OSError, TimeoutError) as exc:
+        if args.scheduler in ("local", "synchronous", "serial"):
+            raise
+        print(f"thymio-fsm: error: cannot reach the Dask scheduler at {args.scheduler} ({exc}); start one with "
+              "'dask scheduler' and workers with 'dask worker ADDRESS', or leave --scheduler out to run here. "
+              f"Finished chunks are kept in {os.path.join(args.out, 'chunks')}", file=sys.stderr)
+        return EXIT_USAGE
     finally:
         if bar is not None:
             bar.close()

@@ -116,7 +116,8 @@ window.addEventListener("error", function (e) {
     $("state").textContent = D.states[D.state[tick]].name;
     $("x").textContent = D.x[tick].toFixed(3);
     $("y").textContent = D.y[tick].toFixed(3);
-    $("yaw").textContent = (D.yaw[tick] * 180 / Math.PI).toFixed(1);
+    const deg = D.yaw[tick] * 180 / Math.PI;  // the yaw is unwrapped (it counts whole turns); show it in [-180, 180)
+    $("yaw").textContent = ((((deg + 180) % 360) + 360) % 360 - 180).toFixed(1);
     $("v").textContent = D.v[tick].toFixed(3);
     $("w").textContent = D.w[tick].toFixed(3);
     $("scrub").value = tick;

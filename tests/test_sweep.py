@@ -96,10 +96,13 @@ def test_bad_param_specs_say_what_would_be_right(spec, message):
     (["--param", "exit_speed=0.01", "--param", "exit_speed=0.1"], "given twice"),
     ([], "give at least one --param"),
     (["--param", "exit_speed=5"], "outside 'exit_speed''s documented range"),
+    (["--param", "exit_speed=0.05", "--scheduler", "foo"], "expected local, synchronous, serial or a Dask"),
 ])
 def test_bad_sweeps_are_usage_errors(tmp_path, capsys, argv, message):
     from thymio_fsm.cli import main
-    assert main(["sweep", MACHINE, *argv, "--scheduler", "serial", "--out", str(tmp_path)]) == 2
+    if "--scheduler" not in argv:
+        argv = [*argv, "--scheduler", "serial"]
+    assert main(["sweep", MACHINE, *argv, "--out", str(tmp_path)]) == 2
     assert message in capsys.readouterr().err
 
 

@@ -59,7 +59,7 @@ def console_problems(log: str) -> list[str]:
 
 @needs_chromium
 def test_the_page_shows_the_pose_and_state_of_the_tick_it_is_sent_to(run, page):
-    k = 437
+    k = 437  # after two corners: the unwrapped yaw is past 180 deg, and the page shows it wrapped
     dom, log = browse(page, k)
     assert console_problems(log) == []
     assert re.search(r'<div id="errors">\s*</div>', dom), "the page reported an error"
@@ -67,7 +67,8 @@ def test_the_page_shows_the_pose_and_state_of_the_tick_it_is_sent_to(run, page):
     assert shown(dom, "state") == run.trace.state[k]
     assert float(shown(dom, "x")) == pytest.approx(run.trace.x[k], abs=6e-4)
     assert float(shown(dom, "y")) == pytest.approx(run.trace.y[k], abs=6e-4)
-    assert float(shown(dom, "yaw")) == pytest.approx(math.degrees(run.trace.yaw[k]), abs=0.06)
+    wrapped = (math.degrees(run.trace.yaw[k]) + 180) % 360 - 180
+    assert float(shown(dom, "yaw")) == pytest.approx(wrapped, abs=0.06) and -180 <= wrapped < 180
     assert shown(dom, "time") == f"{run.trace.t[k]:.2f}"
     rows = re.findall(r'<tr class="(good|bad)">', dom)
     assert rows == ["good" if lap.good else "bad" for lap in run.laps], "one row per lap"
