@@ -85,7 +85,15 @@ class Sweep:
 def check(sweep: Sweep) -> None:
     """Every grid point loads: the params exist and each value is in its documented range."""
     import thymio_fsm
+
+    from .robot import load_robot
+    from .track import load_track
     spec = thymio_fsm.load_spec(sweep.machine)
+    track = load_track(sweep.track)  # here, not in a worker: a bad name is the user's error, said once
+    load_robot(sweep.robot)
+    if not track.can_count_laps:
+        raise SweepError(f"track {track.name!r} cannot count laps (it has no centre-line), and a sweep counts "
+                         "good laps; give it 'corners:' or 'segments:' (docs/tracks.md)")
     for name, _ in sweep.params:
         if name not in spec.params:
             from thymio_fsm.errors import did_you_mean

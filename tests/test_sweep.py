@@ -97,6 +97,8 @@ def test_bad_param_specs_say_what_would_be_right(spec, message):
     ([], "give at least one --param"),
     (["--param", "exit_speed=5"], "outside 'exit_speed''s documented range"),
     (["--param", "exit_speed=0.05", "--scheduler", "foo"], "expected local, synchronous, serial or a Dask"),
+    (["--param", "exit_speed=0.05", "--track", "no_such_track"], "no_such_track"),
+    (["--param", "exit_speed=0.05", "--robot", "no_such_robot"], "no_such_robot"),
 ])
 def test_bad_sweeps_are_usage_errors(tmp_path, capsys, argv, message):
     from thymio_fsm.cli import main
