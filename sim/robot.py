@@ -140,6 +140,9 @@ def _build(root, path, problems) -> RobotProfile | None:
             else:
                 problems.append(Problem(item.loc, "an outline point is [x, y]"))
         outline = tuple(pts)
+    if vals.get("odometry_jitter") and vals.get("odometry") == "measured":
+        problems.append(Problem(root.get("odometry_jitter").loc, "odometry_jitter times commanded odometry's "
+                                "intervals; with 'odometry: measured' use odometry_noise instead"))
     delay = _steps(vals.get("actuation_delay"), root, problems)
     if any(p.severity == "error" for p in problems):
         return None

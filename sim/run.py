@@ -157,8 +157,8 @@ class KinematicWorld:
         self.odo_noise = robot.odometry_noise * config.noise
         self.measured = robot.odometry == "measured"  # then the world gives the odometry, too
         self.odometry = tuple(start) if self.measured else None
-        # the odometry's interval stamps jitter (thymio2_point.yaml): only with commanded odometry
-        self.jitter = robot.odometry_jitter * config.noise if not self.measured else 0.0
+        # the odometry's interval stamps jitter (thymio2_point.yaml); the profile allows it with commanded odometry only
+        self.jitter = robot.odometry_jitter * config.noise
         self.noise = TickNoise(np.random.default_rng(seed), len(robot.sensors), self.n_sub, self.measured,
                                self.jitter > 0)
         self.base = robot.wheel_base
@@ -269,8 +269,8 @@ def control_loop(ctrl, world, track: Track, robot: RobotProfile, *, seed, start,
         else:  # what the robot believes: its commands, one exact arc over the interval its stamps give
             # (report profile: the ROS driver times each odometry interval by its messages' stamps,
             # so an interval is off by the difference of two stamp errors; see thymio2_point.yaml)
-            new = world.stamp
-            ox, oy, oyaw = arc(ox, oy, oyaw, left, right, base, period + new - stamp if new or stamp else period)
+            new = world.stamp  # 0.0 without jitter, and then period + 0.0 - 0.0 is exactly period
+            ox, oy, oyaw = arc(ox, oy, oyaw, left, right, base, period + new - stamp)
             stamp = new
         x, y, yaw = world.pose()
     return finish_run(ctrl, track, robot, (T, X, Y, YAW, OD, RD, ST, FI, V, W), judge, fed, laps,

@@ -73,17 +73,18 @@ def test_batch_follows_the_single_sim_with_stamp_jitter_across_noise_blocks():
     ("odometry_jitter: -1 ms", "odometry_jitter must be 0 s or more"),
     ("odometry_jitter: 5 cm", "odometry_jitter must be a positive time"),
     ("control_rate: 0", "control_rate must be a positive number"),
+    ("odometry: measured\nodometry_jitter: 5 ms", "with 'odometry: measured' use odometry_noise instead"),
 ])
 def test_bad_timing_fields_are_clear_errors(tmp_path, text, message):
     base = (load_robot("thymio2_point").path)
     with open(base) as f:
-        lines = [ln for ln in f if not ln.startswith(("odometry_jitter", "control_rate"))]
+        lines = [ln for ln in f if not ln.startswith(("odometry_jitter", "control_rate", "odometry:"))]
     path = tmp_path / "robot.yaml"
     path.write_text("".join(lines) + text + "\n")
     with pytest.raises(DefinitionError) as info:
         load_robot(str(path))
     assert message in str(info.value)
-    assert f"robot.yaml:{len(lines) + 1}:" in str(info.value), "it says where"
+    assert f"robot.yaml:{len(lines) + text.count(chr(10)) + 1}:" in str(info.value), "it says where"
 
 
 @pytest.mark.fidelity
