@@ -25,6 +25,8 @@ import numpy as np  # noqa: E402
 
 import thymio_fsm  # noqa: E402
 from baselines import STATES, PlainController, TransitionsModel, VectorPlain  # noqa: E402
+from paths import profile_lines  # noqa: E402
+from sim import accel  # noqa: E402
 from sim.robot import load_robot  # noqa: E402
 from sim.run import SimConfig, simulate  # noqa: E402
 from sim.track import load_track  # noqa: E402
@@ -140,10 +142,10 @@ def tick_costs(segs, repeats):
     return {k: statistics.median(v) for k, v in samples.items()}
 
 
-def sim_speed(sim_seconds):
+def sim_speed(sim_seconds, backend="compiled"):
     """Simulated seconds per wall second for one robot, and the controller's share of the time."""
     track, robot = load_track("square"), load_robot("thymio2")
-    ctrl = thymio_fsm.load(MACHINE)
+    ctrl = thymio_fsm.load(MACHINE, backend=backend)
     simulate(ctrl, track, robot, seed=0, laps=1)  # warm: blurred floor cached, code paths loaded
     full = simulate(ctrl, track, robot, seed=7, laps=10_000, max_time=sim_seconds)
 
@@ -288,6 +290,7 @@ def main(argv=None) -> int:
     costs = tick_costs(segs, repeats)
     plain, hand_tr = costs["plain Python by hand"], costs["transitions Machine by hand"]
     sim = sim_speed(2000.0 if args.quick else 20000.0)
+    sim_tr = sim_speed(2000.0 if args.quick else 20000.0, "transitions")
     exact = exact_speeds(2000.0 if args.quick else 10000.0)
     print("numpy backend and batch simulator ...", flush=True)
     ctrl_rates = {n: batch_controller_speed(segs, n, t) for n, t in
@@ -312,9 +315,12 @@ def main(argv=None) -> int:
         "",
         "## Simulator: one Thymio, 10 Hz control, 10 ms physics steps, Enki-like sensors",
         "",
+        f"Physics steps {'compiled by numba (sim/accel.py, the fast extra)' if accel.enabled() else 'in Python (numba is not installed)'}.",
+        "",
         "| what | value |",
         "|---|---|",
-        f"| simulated s per wall s, with the controller | {sim['sim_s_per_wall_s']:,.0f} |",
+        f"| simulated s per wall s, with the controller (backend=compiled) | {sim['sim_s_per_wall_s']:,.0f} |",
+        f"| simulated s per wall s, with backend=transitions | {sim_tr['sim_s_per_wall_s']:,.0f} |",
         f"| simulated s per wall s, simulator alone (recorded commands replayed) | {sim['sim_only_s_per_wall_s']:,.0f} |",
         f"| share of the time in the controller | {100 * sim['controller_share']:.0f} % |",
         f"| simulated s per wall s, Enki-exact profile (thymio2_enki, enki_square) | {exact['exact']:,.0f} |",
@@ -363,7 +369,7 @@ def main(argv=None) -> int:
         f"| batch sim with the controller, N = 10,000, ≥ 3 M robot-ticks/s | {bsim[10_000][0] / 1e6:.2f} M | "
         f"{'yes' if bsim[10_000][0] >= 3e6 else 'no'} |",
         f"| batch sim, N = 10,000, peak ≤ 100 MiB | {bsim[10_000][1]:,.0f} MiB | {'yes' if bsim[10_000][1] <= 100 else 'no'} |",
-        f"| one-robot sim ≥ 10,000 simulated s per wall s | {sim['sim_s_per_wall_s']:,.0f} | "
+        f"| one-robot sim with the compiled controller ≥ 10,000 simulated s per wall s | {sim['sim_s_per_wall_s']:,.0f} | "
         f"{'yes' if sim['sim_s_per_wall_s'] >= 10000 else 'no'} |",
         f"| backend=compiled ≤ 1.5× plain Python by hand | {costs['thymio_fsm backend=compiled'] / plain:.2f}× | "
         f"{'yes' if costs['thymio_fsm backend=compiled'] / plain <= 1.5 else 'no'} |",
@@ -379,6 +385,9 @@ def main(argv=None) -> int:
         "controller.",
         "",
     ]
+    if not args.quick:
+        print("where the time goes ...", flush=True)
+        lines += profile_lines(MACHINE, sim["sim_s_per_wall_s"], bsim[10_000][0]) + [""]
     text = "\n".join(lines)
     print(text)
     if not args.quick:

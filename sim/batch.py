@@ -15,12 +15,17 @@ import numpy as np
 
 from thymio_fsm.backends.numpy import BatchController
 
+from . import accel
 from .floor import GroundSensors
 from .kinematics import arc_batch, physics_steps_batch, wheel_speeds_batch
 from .metrics import CHUNK, LapJudge, corner_events
 from .robot import RobotProfile
-from .run import SimConfig, TickNoise, for_robot, sensor_order
+from .noise import BatchNoise
+from .run import SimConfig, for_robot, sensor_order
 from .track import Track
+
+
+FEED_POINTS = 2**18  # poses the lap judge takes at a time: a bound on its temporary arrays
 
 
 @dataclass
@@ -36,7 +41,9 @@ class BatchRun:
 
 def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=None, overrides=None, laps: int | None = 10,
                    max_time: float = 600.0, config: SimConfig = SimConfig(),
-                   give_up_after: float | None = None) -> BatchRun:
+                   give_up_after: float | None = None, noise_budget: int = 32 * 2**20) -> BatchRun:
+    """Run every robot until it has done ``laps`` laps (or ``max_time``). ``noise_budget``: bytes
+    of random draws held at once (sim/noise.py's BatchNoise); it changes the speed, never a number."""
     seeds = [int(s) for s in seeds]
     config = for_robot(config, robot)
     n = len(seeds)
@@ -57,11 +64,8 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
         raise NotImplementedError("the batch simulator integrates commanded odometry only; use sim.run.simulate")
     sample_every = max(1, int(round(config.control_rate / robot.sensor_rate))) if robot.sensor_rate < config.control_rate else 1
     jitter = robot.odometry_jitter * config.noise  # the odometry's stamps (sim/run.py, thymio2_point.yaml)
-    streams = [TickNoise(np.random.default_rng(s), len(robot.sensors), n_sub, False, jitter > 0) for s in seeds]
-    B = TickNoise.BLOCK
-    G = np.empty((B, len(robot.sensors), n))
-    U = np.empty((B, 2 * n_sub, n))
-    J = np.zeros((B, n))
+    noise = BatchNoise(seeds, len(robot.sensors), n_sub, jitter > 0, noise_budget)
+    R = noise.rows
     stamp = np.zeros(n)
     pending = [(np.zeros(n), np.zeros(n))] * config.motor_lag
     delay = config.actuation_delay
@@ -70,7 +74,10 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
     judge = LapJudge(track, n, period) if track.can_count_laps else None
     if laps is not None and judge is None:
         raise ValueError(f"track {track.name!r} has no centre-line, so it cannot count laps")
-    buf = np.empty((3, CHUNK, n))
+    # the judge is fed every `feed` ticks (fewer than CHUNK for many robots, to bound its arrays; a
+    # feed's size changes no number) and asked whether runs are over every CHUNK ticks, as sim/run.py does
+    feed = max(f for f in range(1, CHUNK + 1) if CHUNK % f == 0 and (f * n <= FEED_POINTS or f == 1))
+    buf = np.empty((3, feed, n))
     done = np.zeros(n, dtype=bool)
     sim_time = np.zeros(n)
     good = [[] for _ in range(n)]
@@ -85,19 +92,16 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
     t0_odo, t0_true = np.zeros(n), np.zeros(n)
     over, over_true, err = [[] for _ in range(n)], [[] for _ in range(n)], [[] for _ in range(n)]
     max_ticks = int(math.ceil(max_time * config.control_rate))
+    physics = accel.physics_many if accel.enabled() else physics_steps_batch  # the same numbers (sim/accel.py)
     reading = None
     wall0 = time.perf_counter()
     k = 0
     for k in range(max_ticks + 1):
         t = k * period
-        if k % B == 0:
-            for i, s in enumerate(streams):
-                g, u, _, j = s.draw_block()
-                G[:, :, i] = g
-                U[:, :, i] = u
-                if j is not None:
-                    J[:, i] = jitter * j
-        g_row, u = G[k % B], U[k % B]
+        r = k % R
+        if r == 0:
+            noise.refill(k)
+        g_row, u = noise.g[:, r, :].T, noise.u[:, r, :].T  # (sensors, robots) and (2 * steps, robots) views
         if k % sample_every == 0 or reading is None:
             vals = gs.read_batch(x, y, yaw, g_row)
             reading = np.stack([vals[i] for i in order], axis=1)
@@ -113,10 +117,11 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
             for i in np.flatnonzero(to_lane[f] & live):
                 err[i].append(abs(math.degrees((yaw[i] + math.pi / 4) % (math.pi / 2) - math.pi / 4)))
         if judge is not None:
-            row = k % CHUNK
+            row = k % feed
             buf[0, row], buf[1, row], buf[2, row] = x, y, yaw
-            if row == CHUNK - 1:
+            if row == feed - 1:
                 judge.feed(buf[0], buf[1], buf[2])
+            if k % CHUNK == CHUNK - 1:
                 counts = judge.lap_counts()
                 finished = live & (counts >= laps) if laps is not None else np.zeros(n, dtype=bool)
                 if give_up_after is not None:
@@ -132,16 +137,16 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
             pending.append((left, right))
             left, right = pending.pop(0)
         if jitter > 0:
-            new = J[k % B].copy()  # a copy: the next block refills J under a view
+            new = jitter * noise.j[:, r]  # a new array: the next refill overwrites noise.j
             ox, oy, oyaw = arc_batch(ox, oy, oyaw, left, right, base, period + new - stamp)
             stamp = new
         else:
             ox, oy, oyaw = arc_batch(ox, oy, oyaw, left, right, base, period)
-        x, y, yaw = physics_steps_batch(x, y, yaw, left, right, u, wn, base, sub_dt, acting, delay)
+        x, y, yaw = physics(x, y, yaw, left, right, u, wn, base, sub_dt, acting, delay)
         acting = (left, right)
     if judge is not None and not done.all():
-        rows = k % CHUNK + 1
-        if rows < CHUNK:
+        rows = k % feed + 1
+        if rows < feed:
             judge.feed(buf[0, :rows], buf[1, :rows], buf[2, :rows])
         for i in np.flatnonzero(~done):
             good[i] = [lap.good for lap in judge.laps[i][:laps]] if laps is not None else \

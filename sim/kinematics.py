@@ -66,18 +66,20 @@ def physics_steps(x: float, y: float, yaw: float, left: float, right: float, u, 
     """The true pose after one control tick of physics steps: each step's wheel speeds get their
     own uniform slip (``u``: two draws per step, left then right) and drive one exact arc.
     The first ``delay`` steps still drive the previous command, ``before`` (Enki: one step)."""
-    if delay:
-        k = min(2 * delay, len(u))
-        x, y, yaw = _arcs(x, y, yaw, before[0], before[1], u[:k], wheel_noise, wheel_base, sub_dt)
-        u = u[k:]
-    return _arcs(x, y, yaw, left, right, u, wheel_noise, wheel_base, sub_dt)
+    return arcs(x, y, yaw, left, right, before[0], before[1], delay, u, wheel_noise, wheel_base, sub_dt)
 
 
-def _arcs(x, y, yaw, left, right, u, wheel_noise, wheel_base, sub_dt):
+def arcs(x, y, yaw, left, right, before_left, before_right, delay, u, wheel_noise, wheel_base, sub_dt):
+    """``physics_steps`` with plain arguments: the one loop that both runs in Python and is
+    compiled by numba (sim/accel.py), so the two cannot drift apart."""
     s0, c0 = sin(yaw), cos(yaw)
-    for i in range(0, len(u), 2):
-        tl = left * (1.0 + wheel_noise * u[i])
-        tr = right * (1.0 + wheel_noise * u[i + 1])
+    for i in range(len(u) // 2):
+        if i < delay:
+            lw, rw = before_left, before_right
+        else:
+            lw, rw = left, right
+        tl = lw * (1.0 + wheel_noise * u[2 * i])
+        tr = rw * (1.0 + wheel_noise * u[2 * i + 1])
         v = 0.5 * (tl + tr)
         dth = (tr - tl) / wheel_base * sub_dt
         if -1e-9 < dth < 1e-9:

@@ -12,9 +12,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import accel
 from .floor import GroundSensors
 from .kinematics import arc, physics_steps, wheel_speeds
 from .metrics import CHUNK, LapJudge, summarize
+from .noise import TickNoise
 from .robot import RobotProfile
 from .track import Track
 
@@ -43,44 +45,6 @@ def for_robot(config: SimConfig, robot: RobotProfile) -> SimConfig:
         return config
     from dataclasses import replace
     return replace(config, control_rate=rate, actuation_delay=delay)
-
-
-class TickNoise:
-    """A robot's random draws, in blocks of whole ticks from its own Generator.
-
-    Every tick takes one row of each block: a Gaussian per ground sensor, two uniforms (one per
-    wheel) per physics step, and, for measured odometry, two Gaussians per physics step. The
-    blocks are drawn in a fixed order, so the batch simulator, refilling every robot's blocks at
-    the same ticks, gets exactly the numbers this one does for the same seed.
-    """
-
-    BLOCK = 256
-
-    def __init__(self, rng: np.random.Generator, sensors: int, steps: int, measured: bool, stamped: bool = False):
-        self.rng, self.sensors, self.steps, self.measured, self.stamped = rng, sensors, steps, measured, stamped
-        self.k = self.BLOCK
-
-    def draw_block(self):
-        """(g, u, o, j) for BLOCK ticks; o and j are None when the robot has no use for them, and
-        draw nothing then, so adding them changed no earlier seed's trace."""
-        rng, B = self.rng, self.BLOCK
-        g = rng.standard_normal((B, self.sensors))
-        u = rng.uniform(-1.0, 1.0, (B, 2 * self.steps))
-        o = rng.standard_normal((B, 2 * self.steps)) if self.measured else None
-        j = rng.standard_normal(B) if self.stamped else None  # one odometry stamp per tick
-        return g, u, o, j
-
-    def tick(self):
-        if self.k >= self.BLOCK:
-            g, u, o, j = self.draw_block()
-            self._g, self._u = g.tolist(), u.tolist()
-            self._o = o.tolist() if o is not None else None
-            self._j = j.tolist() if j is not None else None
-            self.k = 0
-        k = self.k
-        self.k += 1
-        return self._g[k], self._u[k], (self._o[k] if self._o is not None else None), \
-            (self._j[k] if self._j is not None else 0.0)
 
 
 @dataclass
@@ -159,8 +123,10 @@ class KinematicWorld:
         self.odometry = tuple(start) if self.measured else None
         # the odometry's interval stamps jitter (thymio2_point.yaml); the profile allows it with commanded odometry only
         self.jitter = robot.odometry_jitter * config.noise
+        # the compiled physics steps where numba is installed (same numbers, sim/accel.py)
+        self._kernel = accel.physics_one if accel.enabled() and not self.measured else None
         self.noise = TickNoise(np.random.default_rng(seed), len(robot.sensors), self.n_sub, self.measured,
-                               self.jitter > 0)
+                               self.jitter > 0, array_u=self._kernel is not None)
         self.base = robot.wheel_base
         self.delay = config.actuation_delay
         if self.measured and self.delay:
@@ -195,6 +161,10 @@ class KinematicWorld:
                 ox, oy, oyaw = arc(ox, oy, oyaw, tl * (1.0 + on * o_row[2 * i]), tr * (1.0 + on * o_row[2 * i + 1]),
                                    base, sub_dt)
             self.x, self.y, self.yaw, self.odometry = x, y, yaw, (ox, oy, oyaw)
+        elif self._kernel is not None:
+            self.x, self.y, self.yaw = self._kernel(self.x, self.y, self.yaw, left, right, self.acting[0],
+                                                    self.acting[1], self.delay, u, self.wheel_noise, base, sub_dt)
+            self.acting = (left, right)
         else:
             self.x, self.y, self.yaw = physics_steps(self.x, self.y, self.yaw, left, right, u, self.wheel_noise,
                                                      base, sub_dt, self.acting, self.delay)

@@ -16,13 +16,16 @@ from tests.conftest import MACHINES
 TRACK = load_track("square")
 
 
-@pytest.mark.parametrize("robot", ["thymio2", "thymio2_point"])
-def test_each_robot_of_a_batch_follows_its_single_run(robot):
+@pytest.mark.parametrize("robot,budget", [("thymio2", 32 * 2**20), ("thymio2_point", 32 * 2**20),
+                                          ("thymio2", 4096)])  # 4 KiB: the draws held a tick at a time
+def test_each_robot_of_a_batch_follows_its_single_run(robot, budget, monkeypatch):
+    if budget < 2**20:  # and the lap judge fed ten ticks at a time, as for a batch of 25,000
+        monkeypatch.setattr("sim.batch.FEED_POINTS", 30)
     spec = thymio_fsm.load_spec(MACHINES / "square_track.yaml")
     starts = [TRACK.start, (0.0, 0.0, 1.0), (0.5, -0.5, math.radians(200))]
     seeds = [3, 4, 5]
     rb = load_robot(robot)
-    batch = simulate_batch(spec, TRACK, rb, seeds=seeds, starts=starts, laps=3, max_time=400)
+    batch = simulate_batch(spec, TRACK, rb, seeds=seeds, starts=starts, laps=3, max_time=400, noise_budget=budget)
     for i, (seed, start) in enumerate(zip(seeds, starts)):
         one = simulate(thymio_fsm.Controller(spec), TRACK, rb, seed=seed, start=start, laps=3, max_time=400)
         assert batch.good[i] == [lap.good for lap in one.laps], i

@@ -1,0 +1,196 @@
+"""Where the time of a tick goes, part by part, and what bounds each part (benchmarks/bench.py).
+
+Each part is timed alone, on the inputs it meets in a run, by the same calls the simulators make,
+so the parts add up to a little less than a whole tick (the rest is the loop itself). The floors
+are measured experiments: the cheapest form of a part's work on this machine, beside the part.
+"""
+from __future__ import annotations
+
+import math
+import timeit
+
+import numpy as np
+
+import thymio_fsm
+from sim import accel
+from sim.floor import GroundSensors
+from sim.kinematics import arc, arc_batch, physics_steps, physics_steps_batch, wheel_speeds
+from sim.metrics import CHUNK, LapJudge
+from sim.noise import BatchNoise, TickNoise
+from sim.robot import load_robot
+from sim.run import simulate
+from sim.track import load_track
+from thymio_fsm import Observation
+
+
+def _per_call(fn, number: int) -> float:
+    """Seconds per call, the best of three repetitions (the least disturbed by other work)."""
+    return min(timeit.repeat(fn, number=number, repeat=3)) / number
+
+
+def single_parts(machine: str) -> dict:
+    """µs per tick of each part of sim/run.py's loop for one Thymio (thymio2, 10 Hz, 10 physics steps)."""
+    track, robot = load_track("square"), load_robot("thymio2")
+    ctrl = thymio_fsm.load(machine, backend="compiled")
+    run = simulate(ctrl, track, robot, seed=7, laps=10_000, max_time=600.0)
+    tr = run.trace
+    ticks = len(tr)
+    gs = GroundSensors(track, robot, 1.0)
+    rng = np.random.default_rng(0)
+    u = rng.uniform(-1, 1, 20)
+    ul = u.tolist()
+    pose, cmd = (float(tr.x[100]), float(tr.y[100]), float(tr.yaw[100])), (float(tr.v[100]), float(tr.w[100]))
+    left, right = wheel_speeds(*cmd, robot.wheel_base, robot.max_wheel_speed)
+    obs = [Observation(float(t), tuple(int(v) for v in r), tuple(map(float, o)))
+           for t, r, o in zip(tr.t[:2000], tr.readings[:2000], tr.odom[:2000])]
+
+    def controller():  # the run's own first 2,000 observations, in order
+        ctrl.reset()
+        for o in obs:
+            ctrl.step(o)
+
+    noise = TickNoise(np.random.default_rng(1), 2, 10, False)
+    parts = {
+        "random draws (one row of the block)": _per_call(noise.tick, 100_000),
+        "ground sensors read": _per_call(lambda: gs.read(*pose, (0.3, -0.2)), 100_000),
+        "observation built": _per_call(lambda: Observation(1.0, (300, 300), pose), 100_000),
+        "controller step (backend=compiled)": _per_call(controller, 10) / len(obs),
+        "wheel speeds and odometry arc": _per_call(lambda: (wheel_speeds(*cmd, 0.095, 0.2),
+                                                           arc(*pose, left, right, 0.095, 0.1)), 100_000),
+        "physics, 10 steps, Python": _per_call(lambda: physics_steps(*pose, left, right, ul, 0.05, 0.095, 0.01),
+                                               50_000),
+    }
+    if accel.available():
+        parts["physics, 10 steps, numba kernel"] = _per_call(
+            lambda: accel.physics_one(*pose, left, right, 0.0, 0.0, 0, u, 0.05, 0.095, 0.01), 100_000)
+    judge = LapJudge(track, 1, 0.1)
+    X, Y, YAW = tr.x[:CHUNK].tolist(), tr.y[:CHUNK].tolist(), tr.yaw[:CHUNK].tolist()
+    parts["lap judge (a chunk of 100 ticks, per tick)"] = _per_call(lambda: judge.feed(X, Y, YAW), 300) / CHUNK
+    whole = run.summary["wall_time_s"] / ticks
+    return {"parts": parts, "whole": whole, "kernels": accel.enabled()}
+
+
+def batch_parts(machine: str, n: int = 10_000) -> dict:
+    """ms per tick of each part of sim/batch.py's loop for n robots, and floors beside them."""
+    track, robot = load_track("square"), load_robot("thymio2")
+    spec = thymio_fsm.load_spec(machine)
+    rng = np.random.default_rng(2)
+    x, y = rng.uniform(-0.6, 0.6, n), rng.uniform(-0.6, 0.6, n)
+    yaw = rng.uniform(-math.pi, math.pi, n)
+    left, right = rng.uniform(-0.1, 0.15, n), rng.uniform(-0.1, 0.15, n)
+    gs = GroundSensors(track, robot, 1.0)
+    noise = BatchNoise(range(n), 2, 10)
+    noise.refill(0)
+    ctrl = thymio_fsm.load_batch(machine, n)
+    ground = np.stack(gs.read_batch(x, y, yaw, noise.g[:, 0, :].T), axis=1)
+    pose = np.stack([x, y, yaw], axis=1)
+    clock = iter(range(10**9))
+    u = noise.u[:, 0, :].T
+    rows = noise.rows
+    k0 = iter(range(rows, 10**9, rows))
+
+    def refill():
+        k = next(k0)
+        noise.refill(k)
+    parts = {
+        f"random draws (a refill of {rows} ticks, per tick)": _per_call(refill, 20) / rows,
+        "ground sensors read (one gather per sensor)": _per_call(lambda: gs.read_batch(x, y, yaw, noise.g[:, 1, :].T), 50),
+        "controller step (numpy backend)": _per_call(lambda: ctrl.step(next(clock) * 0.1, ground, pose), 50),
+        "wheel speeds and odometry arcs": _per_call(lambda: arc_batch(x, y, yaw, left, right, 0.095, 0.1), 50),
+        "physics, 10 steps, numpy": _per_call(lambda: physics_steps_batch(x, y, yaw, left, right, u, 0.05, 0.095,
+                                                                         0.01), 20),
+    }
+    if accel.available():
+        parts["physics, 10 steps, numba kernel"] = _per_call(
+            lambda: accel.physics_many(x, y, yaw, left, right, u, 0.05, 0.095, 0.01), 50)
+    judge = LapJudge(track, n, 0.1)
+    feed = 25  # as sim/batch.py feeds 10,000 robots
+    xs, ys, yws = (np.broadcast_to(a, (feed, n)).copy() for a in (x, y, yaw))
+    parts["lap judge (per tick)"] = _per_call(lambda: judge.feed(xs, ys, yws), 5) / feed
+    # floors: the cheapest form of each part's work
+    a = rng.uniform(-10, 10, 10 * n)
+    out = np.empty_like(a)
+    sincos = _per_call(lambda: (np.sin(a, out=out), np.cos(a, out=out)), 20)
+    floors = {"one sine and one cosine per physics step (numpy, in place)": sincos}
+    if accel.available():
+        floors["the same in the numba kernel's loop"] = _sincos_numba(a)
+    one = np.random.default_rng(3)
+    buf = np.empty((rows, 20))
+    floors[f"one robot's uniform draws for {rows} ticks (one call), x {n:,} robots, per tick"] = \
+        _per_call(lambda: one.random(out=buf), 20_000) * n / rows
+    b = rng.uniform(size=n)
+    c = np.empty(n)
+    floors["one numpy pass over 10,000 doubles (np.add, out=)"] = _per_call(lambda: np.add(b, b, out=c), 20_000)
+    return {"parts": {k: v * 1e3 for k, v in parts.items()}, "floors": {k: v * 1e3 for k, v in floors.items()}}
+
+
+def _sincos_numba(a) -> float:
+    """Seconds for a sine and a cosine of every element in a compiled loop (libm, as the kernel calls it)."""
+    import numba
+
+    @numba.njit(error_model="numpy")
+    def loop(a):
+        acc = 0.0
+        for i in range(a.shape[0]):
+            acc += math.sin(a[i]) + math.cos(a[i])
+        return acc
+    loop(a[:10])
+    return _per_call(lambda: loop(a), 20)
+
+
+def profile_lines(machine: str, single_rate: float, batch_rate: float) -> list[str]:
+    """The "Where the time goes" section of docs/benchmarks.md: the parts, the floors, the bounds.
+    ``single_rate`` (simulated s per wall s) and ``batch_rate`` (robot-ticks per s, N = 10,000)
+    are the whole-run figures of the same bench run, for the parts to be read against."""
+    one, many = single_parts(machine), batch_parts(machine)
+    kernels = "with" if one["kernels"] else "without"
+    tick_us = 1e6 / (10.0 * single_rate)
+    lines = [
+        "## Where the time goes",
+        "",
+        f"Each part timed alone on the inputs it meets in a run, {kernels} the numba kernels installed",
+        "(benchmarks/paths.py). The parts of one path add up to less than its whole tick; the rest is",
+        "the loop itself (list appends, attribute look-ups, the sample and chunk checks).",
+        "",
+        f"One Thymio (thymio2, 10 Hz, 10 physics steps a tick): a whole tick is {tick_us:.1f} µs in the run above.",
+        "",
+        "| part | µs per tick |",
+        "|---|---|",
+    ]
+    lines += [f"| {k} | {v * 1e6:.2f} |" for k, v in one["parts"].items()]
+    batch_ms = 10_000 / batch_rate * 1e3
+    lines += [
+        "",
+        f"10,000 Thymios (sim/batch.py): a whole tick is {batch_ms:.1f} ms in the run above.",
+        "",
+        "| part | ms per tick |",
+        "|---|---|",
+    ]
+    lines += [f"| {k} | {v:.2f} |" for k, v in many["parts"].items()]
+    lines += ["", "Floors, measured the same way:", "", "| the cheapest form of the work | ms |", "|---|---|"]
+    lines += [f"| {k} | {v:.3f} |" for k, v in many["floors"].items()]
+    p, f = many["parts"], many["floors"]
+    kern = p.get("physics, 10 steps, numba kernel")
+    trig = f.get("the same in the numba kernel's loop")
+    lines += ["", "What bounds each target:", ""]
+    if kern is not None and trig is not None:
+        lines.append(f"- Batch physics: the kernel takes {kern:.2f} ms a tick for 100,000 arcs, and their sines and "
+                     f"cosines alone take {trig:.2f} ms ({100 * trig / kern:.0f} %). That alone caps the batch at "
+                     f"{10_000 / trig / 1e3:.1f} M robot-ticks/s on one core at 10 physics steps a tick; a faster "
+                     "sine would change the numbers, which the same-results rule forbids.")
+    draws = next(v for k, v in p.items() if k.startswith("random draws"))
+    floor_draw = next(v for k, v in f.items() if k.startswith("one robot's uniform"))
+    lines.append(f"- Batch noise: every robot has its own Generator (a robot of a batch is the single run of its "
+                 f"seed), so a refill is a Python call per robot and part: {draws:.2f} ms a tick, against "
+                 f"{floor_draw:.2f} ms for the uniform draws' calls alone. Held a whole block at a time it cost "
+                 "410 MB at N = 10,000; sim/noise.py holds as many ticks as fit in 32 MiB.")
+    judge = p["lap judge (per tick)"]
+    lines.append(f"- Lap judging: {judge:.2f} ms a tick, projecting every pose on the centre-line's stretches "
+                 "(sim/centreline.py); it is the same code as the single run's, which keeps laps identical.")
+    used = "physics, 10 steps, numba kernel" if kern is not None else "physics, 10 steps, numpy"
+    total = sum(v for k, v in p.items() if not k.startswith("physics")) + p[used]
+    lines.append(f"- The batch's parts add up to {total:.1f} ms a tick ({used.split(', ')[-1]} physics): "
+                 f"{10_000 / total / 1e3:.2f} M robot-ticks/s at best, against the 3 M target's 3.3 ms a tick"
+                 + (", so the target is out of reach of this design on this machine without changing the "
+                    "lap judge's and the noise's structure." if total > 3.33 else "."))
+    return lines

@@ -1,0 +1,128 @@
+"""The random draws of a run: one robot's stream (TickNoise) and a batch's many (BatchNoise).
+
+A robot's stream is fixed by its seed alone: blocks of BLOCK ticks, each block drawn as a
+Gaussian per ground sensor and tick, then two uniforms per physics step and tick, then (for
+measured odometry) two Gaussians per physics step and tick, then (with odometry jitter) a
+Gaussian per tick. A robot of a batch gets exactly the numbers a single run with its seed gets
+(tests/test_batch.py, tests/test_noise.py).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+BLOCK = 256  # ticks a block; part of every seed's stream, so changing it changes every trace
+
+
+class TickNoise:
+    """A robot's random draws, in blocks of whole ticks from its own Generator.
+
+    Every tick takes one row of each block: a Gaussian per ground sensor, two uniforms (one per
+    wheel) per physics step, and, for measured odometry, two Gaussians per physics step. The
+    blocks are drawn in a fixed order, so the batch simulator, refilling every robot's blocks at
+    the same ticks, gets exactly the numbers this one does for the same seed.
+    """
+
+    BLOCK = BLOCK
+
+    def __init__(self, rng: np.random.Generator, sensors: int, steps: int, measured: bool, stamped: bool = False,
+                 array_u: bool = False):
+        self.rng, self.sensors, self.steps, self.measured, self.stamped = rng, sensors, steps, measured, stamped
+        self.array_u = array_u  # the wheel draws as array rows, for a compiled kernel (sim/accel.py)
+        self.k = self.BLOCK
+
+    def draw_block(self):
+        """(g, u, o, j) for BLOCK ticks; o and j are None when the robot has no use for them, and
+        draw nothing then, so adding them changed no earlier seed's trace."""
+        rng, B = self.rng, self.BLOCK
+        g = rng.standard_normal((B, self.sensors))
+        u = rng.uniform(-1.0, 1.0, (B, 2 * self.steps))
+        o = rng.standard_normal((B, 2 * self.steps)) if self.measured else None
+        j = rng.standard_normal(B) if self.stamped else None  # one odometry stamp per tick
+        return g, u, o, j
+
+    def tick(self):
+        if self.k >= self.BLOCK:
+            g, u, o, j = self.draw_block()
+            self._g, self._u = g.tolist(), (u if self.array_u else u.tolist())
+            self._o = o.tolist() if o is not None else None
+            self._j = j.tolist() if j is not None else None
+            self.k = 0
+        k = self.k
+        self.k += 1
+        return self._g[k], self._u[k], (self._o[k] if self._o is not None else None), \
+            (self._j[k] if self._j is not None else 0.0)
+
+
+class BatchNoise:
+    """Every robot's TickNoise stream for a batch, held ``rows`` ticks at a time.
+
+    Holding whole blocks for 10,000 robots took 410 MB (two uniforms per physics step, ten
+    steps a tick at 10 Hz). Instead each robot keeps a cursor into each part of its block, and
+    the batch holds ``rows`` ticks of every part: a power of two that divides BLOCK, chosen so
+    the held draws fit in ``budget`` bytes. A uniform costs exactly one 64-bit output of the
+    robot's PCG64, so the cursor into the next part is found by ``advance``; a Gaussian can
+    cost more than one, so that part is drawn once (and dropped) to find where it ends.
+
+    The buffers are robot-major, one contiguous row of draws per robot: ``g`` (robots, rows,
+    sensors), ``u`` (robots, rows, 2 * steps), ``j`` (robots, rows) or None.
+    """
+
+    def __init__(self, seeds, sensors: int, steps: int, stamped: bool = False, budget: int = 32 * 2**20):
+        n = len(seeds)
+        self.sensors, self.steps, self.stamped = sensors, steps, stamped
+        per_tick = 8 * n * (sensors + 2 * steps + (1 if stamped else 0))
+        rows = BLOCK
+        while rows > 1 and rows * per_tick > budget:
+            rows //= 2
+        self.rows = rows
+        self.rngs = [np.random.default_rng(int(s)) for s in seeds]
+        self.g = np.empty((n, rows, sensors))
+        self.u = np.empty((n, rows, 2 * steps))
+        self.j = np.empty((n, rows)) if stamped else None
+        if rows < BLOCK:  # a cursor into each part of the block, per robot
+            start = np.random.SeedSequence(0)  # any: a cursor's state is set before each use
+
+            def cursor():
+                return np.random.Generator(np.random.PCG64(start))
+            self._cg = [cursor() for _ in range(n)]
+            self._cu = [cursor() for _ in range(n)]
+            self._cj = [cursor() for _ in range(n)] if stamped else None
+
+    def refill(self, k: int) -> None:
+        """Draw the rows that start at tick ``k`` (a multiple of ``rows``) for every robot."""
+        if self.rows == BLOCK:
+            self._whole_block()
+        else:
+            if k % BLOCK == 0:
+                self._open_block()
+            self._next_rows()
+        self.u *= 2.0  # uniform(-1, 1) is -1 + 2 * random(): doubling is exact, the sum rounds as numpy's
+        self.u -= 1.0
+
+    def _whole_block(self):
+        g, u, j = self.g, self.u, self.j
+        for i, rng in enumerate(self.rngs):
+            rng.standard_normal(out=g[i])
+            rng.random(out=u[i])
+            if j is not None:
+                rng.standard_normal(out=j[i])
+
+    def _open_block(self):
+        B, S, U = BLOCK, self.sensors, 2 * BLOCK * self.steps
+        for i, rng in enumerate(self.rngs):
+            bits = rng.bit_generator
+            self._cg[i].bit_generator.state = bits.state
+            rng.standard_normal(B * S)  # past the Gaussians, to where the uniforms begin
+            self._cu[i].bit_generator.state = bits.state
+            bits.advance(U)
+            if self._cj is not None:
+                self._cj[i].bit_generator.state = bits.state
+                rng.standard_normal(B)  # past the jitter draws: rng now starts the next block
+
+    def _next_rows(self):
+        g, u, j = self.g, self.u, self.j
+        for i in range(len(self.rngs)):
+            self._cg[i].standard_normal(out=g[i])
+            self._cu[i].random(out=u[i])
+            if j is not None:
+                self._cj[i].standard_normal(out=j[i])

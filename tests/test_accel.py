@@ -1,0 +1,93 @@
+"""The compiled physics kernels (sim/accel.py, numba) give the fallback's numbers to the last bit.
+
+Without numba these tests skip; the rest of the suite then runs the fallback alone, which is
+what a user without the ``fast`` extra gets.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import thymio_fsm
+from sim import accel
+from sim.batch import simulate_batch
+from sim.kinematics import physics_steps, physics_steps_batch
+from sim.robot import load_robot
+from sim.run import SimConfig, simulate
+from sim.track import load_track
+from tests.conftest import MACHINES
+
+pytestmark = pytest.mark.skipif(not accel.available(), reason="numba is not installed (the 'fast' extra)")
+
+TRACK = load_track("square")
+
+
+def cases(rng, n):
+    """Random ticks of physics, with the straight steps (equal wheels, no noise) that take the
+    other branch, one and ten steps a tick, and a one-step actuation delay."""
+    for k in range(n):
+        steps = (1, 10)[k % 2]
+        delay = (k // 2) % 2
+        left = rng.uniform(-0.2, 0.2)
+        right = left if k % 5 == 0 else rng.uniform(-0.2, 0.2)
+        noise = 0.0 if k % 5 == 0 else 0.05
+        u = rng.uniform(-1.0, 1.0, 2 * steps)
+        yield (rng.uniform(-2, 2), rng.uniform(-2, 2), rng.uniform(-10, 10), left, right, u, noise,
+               (rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2)), delay, steps)
+
+
+def test_one_robot_kernel_is_the_python_loop_bit_for_bit():
+    rng = np.random.default_rng(0)
+    n = 0
+    for x, y, yaw, left, right, u, noise, before, delay, steps in cases(rng, 2000):
+        want = physics_steps(x, y, yaw, left, right, u.tolist(), noise, 0.095, 0.1 / steps, before, delay)
+        got = accel.physics_one(x, y, yaw, left, right, before[0], before[1], delay, u, noise, 0.095, 0.1 / steps)
+        assert got == want, (x, y, yaw, left, right, delay, steps)
+        n += 1
+    assert n == 2000
+
+
+@pytest.mark.parametrize("steps,delay", [(1, 0), (10, 0), (10, 1)])
+def test_many_robot_kernel_is_the_numpy_code_bit_for_bit(steps, delay):
+    rng = np.random.default_rng(steps + delay)
+    n = 5000
+    x, y, yaw = rng.uniform(-2, 2, n), rng.uniform(-2, 2, n), rng.uniform(-10, 10, n)
+    left, right = rng.uniform(-0.2, 0.2, n), rng.uniform(-0.2, 0.2, n)
+    right[::7] = left[::7]  # straight steps where there is no noise either
+    u = rng.uniform(-1, 1, (2 * steps, n))
+    u[:, ::7] = 0.0
+    before = (rng.uniform(-0.2, 0.2, n), rng.uniform(-0.2, 0.2, n))
+    want = physics_steps_batch(x, y, yaw, left, right, u, 0.05, 0.095, 0.1 / steps, before, delay)
+    got = accel.physics_many(x, y, yaw, left, right, u, 0.05, 0.095, 0.1 / steps, before, delay)
+    for w, g in zip(want, got):
+        assert np.array_equal(w, g)
+
+
+@pytest.mark.parametrize("robot", ["thymio2", "thymio2_point", "thymio2_enki"])
+def test_a_run_is_the_same_with_and_without_the_kernels(robot):
+    rb = load_robot(robot)
+    ctrl = thymio_fsm.load(MACHINES / "square_track.yaml", backend="compiled")
+    start = (0.5, -0.5, math.radians(200))
+    with accel.pure():
+        slow = simulate(ctrl, TRACK, rb, seed=11, start=start, laps=2, max_time=120)
+    assert accel.enabled()
+    fast = simulate(ctrl, TRACK, rb, seed=11, start=start, laps=2, max_time=120)
+    for name in ("x", "y", "yaw", "odom", "readings", "v", "w"):
+        assert np.array_equal(getattr(slow.trace, name), getattr(fast.trace, name)), name
+    assert slow.trace.state == fast.trace.state
+    assert len(slow.trace) > 500
+
+
+def test_a_batch_is_the_same_with_and_without_the_kernels():
+    spec = thymio_fsm.load_spec(MACHINES / "square_track.yaml")
+    rb = load_robot("thymio2")
+    starts = [TRACK.start, (0.0, 0.0, 1.0), (0.5, -0.5, math.radians(200)), (0.0, -0.5, -math.pi / 2)]
+    kw = dict(seeds=[1, 2, 3, 4], starts=starts, laps=2, max_time=200, config=SimConfig(noise=2.0))
+    with accel.pure():
+        slow = simulate_batch(spec, TRACK, rb, **kw)
+    fast = simulate_batch(spec, TRACK, rb, **kw)
+    assert slow.good == fast.good and np.array_equal(slow.sim_time, fast.sim_time)
+    assert slow.overshoot_true == fast.overshoot_true and slow.exit_error == fast.exit_error
+    assert sum(len(o) for o in fast.overshoot_true) >= 4, "the robots turned at corners"
