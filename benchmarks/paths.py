@@ -7,6 +7,7 @@ are measured experiments: the cheapest form of a part's work on this machine, be
 from __future__ import annotations
 
 import math
+import os
 import timeit
 
 import numpy as np
@@ -21,6 +22,8 @@ from sim.robot import load_robot
 from sim.run import simulate
 from sim.track import load_track
 from thymio_fsm import Observation
+
+MACHINE_FILE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "machines", "square_track.yaml")
 
 
 def _per_call(fn, number: int) -> float:
@@ -189,8 +192,31 @@ def profile_lines(machine: str, single_rate: float, batch_rate: float) -> list[s
                  "(sim/centreline.py); it is the same code as the single run's, which keeps laps identical.")
     used = "physics, 10 steps, numba kernel" if kern is not None else "physics, 10 steps, numpy"
     total = sum(v for k, v in p.items() if not k.startswith("physics")) + p[used]
-    lines.append(f"- The batch's parts add up to {total:.1f} ms a tick ({used.split(', ')[-1]} physics): "
-                 f"{10_000 / total / 1e3:.2f} M robot-ticks/s at best, against the 3 M target's 3.3 ms a tick"
-                 + (", so the target is out of reach of this design on this machine without changing the "
-                    "lap judge's and the noise's structure." if total > 3.33 else "."))
+    big = {"physics": p[used], "noise": draws, "lap judging": judge}
+    over = [k for k, v in big.items() if v > 3.33]
+    lines.append(f"- Batch at 3 M robot-ticks/s needs 3.3 ms a tick; {', '.join(over) or 'no part'} alone "
+                 f"take{'s' if len(over) == 1 else ''} more than that here. Timed alone, the parts add up to "
+                 f"{total:.1f} ms, more than the whole tick's {batch_ms:.1f} ms (alone, each starts with cold caches), "
+                 "so read them as shares.")
+    lines += stress_bound()
     return lines
+
+
+def stress_bound() -> list[str]:
+    """The stress run's floor: its batches are small (one per profile and machine file, 20 robots
+    a case), where a tick costs the same for 1 robot as for 20, so its time is ticks x that cost."""
+    from sim.batch import simulate_batch
+    from sim.stress import ALL, PROFILES, case_track
+    track, robot = load_track("square"), load_robot("thymio2_point")
+    spec = thymio_fsm.load_spec(MACHINE_FILE)
+    simulate_batch(spec, track, robot, seeds=range(2), laps=1, max_time=1.0)
+    run = simulate_batch(spec, track, robot, seeds=range(20), laps=10**6, max_time=120.0)
+    tick_ms = run.wall_time / (run.robot_ticks // 20) * 1e3
+    alone = simulate_batch(spec, track, robot, seeds=[0], laps=10**6, max_time=120.0)
+    alone_ms = alone.wall_time / alone.robot_ticks * 1e3
+    groups = len({(p, c.machine, case_track(c, "square", p)) for p in PROFILES for c in ALL})
+    group_s = 2400 * 100 * tick_ms / 1e3  # a 20-lap group: about 2,400 simulated s (2,424 s measured 2026-12-15)
+    return [f"- Stress, `--runs 20 --laps 20 --jobs 2`: about {groups} batches of 20 to 200 robots; the report "
+            f"profile's ticks at 100 Hz (thymio2_point) cost {tick_ms:.2f} ms each for 20 robots and "
+            f"{alone_ms:.2f} ms for one: the cost is numpy's per-call overhead, not the robots. So one 20-lap batch of that profile (about 240,000 ticks) takes about "
+            f"{group_s:.0f} s alone, against 120 core-seconds for the whole 60 s target."]
