@@ -37,7 +37,6 @@ def single_parts(machine: str) -> dict:
     ctrl = thymio_fsm.load(machine, backend="compiled")
     run = simulate(ctrl, track, robot, seed=7, laps=10_000, max_time=600.0)
     tr = run.trace
-    ticks = len(tr)
     gs = GroundSensors(track, robot, 1.0)
     rng = np.random.default_rng(0)
     u = rng.uniform(-1, 1, 20)
@@ -55,7 +54,7 @@ def single_parts(machine: str) -> dict:
     noise = TickNoise(np.random.default_rng(1), 2, 10, False)
     parts = {
         "random draws (one row of the block)": _per_call(noise.tick, 100_000),
-        "ground sensors read": _per_call(lambda: gs.read(*pose, (0.3, -0.2)), 100_000),
+        "ground sensors read, Python": _per_call(lambda: gs.read(*pose, (0.3, -0.2)), 100_000),
         "observation built": _per_call(lambda: Observation(1.0, (300, 300), pose), 100_000),
         "controller step (backend=compiled)": _per_call(controller, 10) / len(obs),
         "wheel speeds and odometry arc": _per_call(lambda: (wheel_speeds(*cmd, 0.095, 0.2),
@@ -66,11 +65,15 @@ def single_parts(machine: str) -> dict:
     if accel.available():
         parts["physics, 10 steps, numba kernel"] = _per_call(
             lambda: accel.physics_one(*pose, left, right, 0.0, 0.0, 0, u, 0.05, 0.095, 0.01), 100_000)
+        g = np.array([0.3, -0.2])
+        parts["ground sensors read, numba kernel"] = _per_call(lambda: gs.read_row(*pose, g), 100_000)
     judge = LapJudge(track, 1, 0.1)
     X, Y, YAW = tr.x[:CHUNK].tolist(), tr.y[:CHUNK].tolist(), tr.yaw[:CHUNK].tolist()
     parts["lap judge (a chunk of 100 ticks, per tick)"] = _per_call(lambda: judge.feed(X, Y, YAW), 300) / CHUNK
-    whole = run.summary["wall_time_s"] / ticks
-    return {"parts": parts, "whole": whole, "kernels": accel.enabled()}
+    if accel.available():
+        with accel.pure():
+            parts["lap judge, numpy projection"] = _per_call(lambda: judge.feed(X, Y, YAW), 300) / CHUNK
+    return {"parts": parts, "kernels": accel.enabled()}
 
 
 def batch_parts(machine: str, n: int = 10_000) -> dict:
@@ -110,6 +113,9 @@ def batch_parts(machine: str, n: int = 10_000) -> dict:
     feed = 25  # as sim/batch.py feeds 10,000 robots
     xs, ys, yws = (np.broadcast_to(a, (feed, n)).copy() for a in (x, y, yaw))
     parts["lap judge (per tick)"] = _per_call(lambda: judge.feed(xs, ys, yws), 5) / feed
+    if accel.available():
+        with accel.pure():
+            parts["lap judge, numpy projection"] = _per_call(lambda: judge.feed(xs, ys, yws), 5) / feed
     # floors: the cheapest form of each part's work
     a = rng.uniform(-10, 10, 10 * n)
     out = np.empty_like(a)
@@ -188,10 +194,14 @@ def profile_lines(machine: str, single_rate: float, batch_rate: float) -> list[s
                  f"{floor_draw:.2f} ms for the uniform draws' calls alone. Held a whole block at a time it cost "
                  "410 MB at N = 10,000; sim/noise.py holds as many ticks as fit in 32 MiB.")
     judge = p["lap judge (per tick)"]
-    lines.append(f"- Lap judging: {judge:.2f} ms a tick, projecting every pose on the centre-line's stretches "
-                 "(sim/centreline.py); it is the same code as the single run's, which keeps laps identical.")
+    numpy_judge = p.get("lap judge, numpy projection")
+    lines.append(f"- Lap judging: {judge:.2f} ms a tick"
+                 + (f" ({numpy_judge:.2f} ms with the numpy projection)" if numpy_judge is not None else "")
+                 + ": projecting every pose on the centre-line (sim/centreline.py, compiled in sim/accel.py), "
+                 "then the progress sums and per-stretch maxima in numpy, the single run's code, which keeps "
+                 "laps identical.")
     used = "physics, 10 steps, numba kernel" if kern is not None else "physics, 10 steps, numpy"
-    total = sum(v for k, v in p.items() if not k.startswith("physics")) + p[used]
+    total = sum(v for k, v in p.items() if not k.startswith(("physics", "lap judge, numpy"))) + p[used]
     big = {"physics": p[used], "noise": draws, "lap judging": judge}
     over = [k for k, v in big.items() if v > 3.33]
     lines.append(f"- Batch at 3 M robot-ticks/s needs 3.3 ms a tick; {', '.join(over) or 'no part'} alone "

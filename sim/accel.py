@@ -1,18 +1,21 @@
-"""Compiled kernels for the simulator's hottest loop, the physics steps, when numba is installed.
+"""Compiled kernels for the simulator's hottest loops, when numba is installed.
 
 numba is optional (the ``fast`` extra, which ``dev`` includes). Without it, or with the
-environment variable ``THYMIO_FSM_NUMBA=0``, sim/kinematics.py's Python and numpy code runs
-instead. The one-robot kernel is sim.kinematics.arcs itself, compiled; the batch kernel
-loops it over robots. With no fast-math, both give the fallback's numbers to the last bit: tests/test_accel.py runs every path against the
-others, and the single and batch simulators stay bitwise identical whichever is in use.
+environment variable ``THYMIO_FSM_NUMBA=0``, the Python and numpy code runs instead. The kernels:
 
-The physics steps are where the time goes (docs/benchmarks.md, "Where the time goes"): at
-10 Hz control, ten arcs a tick, each with a sine and a cosine, in a Python loop for one robot or
-as a dozen passes over (steps, robots) arrays for many.
+- the physics steps: sim.kinematics.arcs itself, compiled, and a loop of it over robots;
+- the ground sensors' read for raster footprints (sim.floor.GroundSensors.read);
+- the projection of poses on a centre-line (sim.centreline.Centreline.project), for the lap judge.
+
+Each repeats its fallback's operations in the same order, with no fast-math, so both give the
+same numbers to the last bit: tests/test_accel.py runs every kernel against its fallback, and
+the single and batch simulators stay bitwise identical whichever is in use. Where the time went
+before them: docs/benchmarks.md, "Where the time goes".
 """
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 
 from .kinematics import arcs
@@ -59,14 +62,63 @@ def _physics_many(x, y, yaw, left, right, before_left, before_right, delay, draw
             wheel_noise, wheel_base, sub_dt)
 
 
+def _project(xf, yf, cy, sy, heading, px, py, dx, dy, seg_len, s_vertex, weight, s_out, lat_out, d_out):
+    """sim.centreline.Centreline.project, point by point: each point's nearest stretch (the first of
+    equal scores, as argmin), scored and measured with the same operations in the same order."""
+    for i in range(xf.shape[0]):
+        best, kb, rxb, ryb, alb, db = 0.0, -1, 0.0, 0.0, 0.0, 0.0
+        for k in range(px.shape[0]):
+            rx = xf[i] - px[k]
+            ry = yf[i] - py[k]
+            along = rx * dx[k] + ry * dy[k]
+            along = along if along > 0.0 else 0.0  # np.clip: the maximum, then the minimum
+            along = along if along < seg_len[k] else seg_len[k]
+            ex, ey = rx - along * dx[k], ry - along * dy[k]
+            dist = math.hypot(ex, ey)
+            score = dist
+            if heading:
+                agree = cy[i] * dx[k] + sy[i] * dy[k]
+                score = dist + weight * (1.0 - agree)
+            if kb < 0 or score < best:
+                best, kb, rxb, ryb, alb, db = score, k, rx, ry, along, dist
+        s_out[i] = s_vertex[kb] + alb
+        lat = -rxb * dy[kb] + ryb * dx[kb]
+        lat_out[i] = -db if lat < 0 else db
+        d_out[i] = db
+
+
+def _read(x, y, yaw, gauss, offsets, image, consts, out):
+    """sim.floor.GroundSensors.read for the raster footprints (not Enki's grid): ``consts`` is
+    (x0, y0, 1 / resolution, floor value, noise, rows, cols); readings go to ``out``."""
+    x0, y0, inv_res, floor, noise, rows, cols = consts[0], consts[1], consts[2], consts[3], consts[4], \
+        consts[5], consts[6]
+    c, s = math.cos(yaw), math.sin(yaw)
+    for i in range(offsets.shape[0]):
+        bx, by = offsets[i, 0], offsets[i, 1]
+        wx = x + c * bx - s * by
+        wy = y + s * bx + c * by
+        fj = (wx - x0) * inv_res
+        fi = (wy - y0) * inv_res
+        if 0.0 <= fi < rows and 0.0 <= fj < cols:
+            v = float(image[int(fi) * int(cols) + int(fj)])
+        else:
+            v = floor
+        if noise:
+            v += noise * gauss[i]
+        r = math.floor(v + 0.5)
+        out[i] = 0 if r < 0 else 1023 if r > 1023 else int(r)
+
+
 if numba is not None:
     # error_model="numpy": no zero-division check (a straight step never divides), as in Python's
     # branch; fastmath stays off so every sum rounds as the fallback's does
     _physics_one_jit = numba.njit(cache=True, error_model="numpy")(arcs)
     _physics_many_jit = numba.njit(cache=True, error_model="numpy")(_physics_many)
+    _project_jit = numba.njit(cache=True, error_model="numpy")(_project)
+    read_one = numba.njit(cache=True, error_model="numpy")(_read)
     physics_one = _physics_one_jit
 else:
-    _physics_one_jit = _physics_many_jit = physics_one = None
+    _physics_one_jit = _physics_many_jit = _project_jit = physics_one = read_one = None
 
 
 def physics_many(x, y, yaw, left, right, u, wheel_noise, wheel_base, sub_dt, before=None, delay: int = 0):
@@ -83,3 +135,16 @@ def physics_many(x, y, yaw, left, right, u, wheel_noise, wheel_base, sub_dt, bef
     _physics_many_jit(x, y, yaw, np.asarray(left, dtype=float), np.asarray(right, dtype=float), bl, br,
                       int(delay), u.T, float(wheel_noise), float(wheel_base), float(sub_dt), out_x, out_y, out_yaw)
     return out_x, out_y, out_yaw
+
+
+def project(line, x, y, cos_yaw, sin_yaw, weight: float):
+    """The compiled Centreline.project on flat float arrays: (s, lateral, distance). The heading
+    (its cosine and sine) is None where the caller gives none."""
+    import numpy as np
+    n = x.shape[0]
+    s_out, lat_out, d_out = np.empty(n), np.empty(n), np.empty(n)
+    heading = cos_yaw is not None
+    _project_jit(x, y, cos_yaw if heading else x, sin_yaw if heading else x, heading,  # x: unread there
+                 line.points[:, 0], line.points[:, 1], line.dirs[:, 0], line.dirs[:, 1],
+                 line.seg_len, line.s, float(weight), s_out, lat_out, d_out)
+    return s_out, lat_out, d_out

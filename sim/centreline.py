@@ -11,6 +11,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import accel
+
 # How much a heading that disagrees with the centre-line's direction counts against a candidate
 # point, in metres at 180 deg. It decides which branch a robot is on where a figure-8 crosses
 # itself (both branches are at distance ~0 there) and nowhere else: elsewhere the nearest branch
@@ -66,6 +68,9 @@ class Centreline:
         xf, yf = x.reshape(-1), y.reshape(-1)
         cy = None if yaw is None else np.cos(np.asarray(yaw, dtype=float).reshape(-1))
         sy = None if yaw is None else np.sin(np.asarray(yaw, dtype=float).reshape(-1))
+        if accel.enabled():  # the same numbers, compiled (sim/accel.py)
+            s_out, lat_out, d_out = accel.project(self, xf, yf, cy, sy, HEADING_WEIGHT)
+            return s_out.reshape(shape), lat_out.reshape(shape), d_out.reshape(shape)
         n = len(xf)
         s_out, lat_out, d_out = np.empty(n), np.empty(n), np.empty(n)
         step = max(1, _CHUNK // len(self.seg_len))

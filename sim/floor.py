@@ -6,6 +6,7 @@ from bisect import bisect_right
 
 import numpy as np
 
+from . import accel
 from . import enki_sensor as E
 from .robot import RobotProfile
 from .track import Track
@@ -77,6 +78,14 @@ class GroundSensors:
         self._floor = track.floor_value
         self.noise = robot.sensor_noise * noise_scale
         self.offsets = [(s.x, s.y) for s in robot.sensors]
+        # the compiled read (sim/accel.py) where numba is installed: raster footprints only
+        self.compiled = accel.enabled() and not self.enki
+        if self.compiled:
+            self._image = np.ascontiguousarray(image).reshape(-1)
+            self._offsets = np.array(self.offsets, dtype=float).reshape(-1, 2)
+            self._consts = np.array([self._x0, self._y0, self._inv_res, self._floor, self.noise, self._rows,
+                                     self._cols], dtype=float)
+            self._out = np.zeros(len(self.offsets), dtype=np.int64)
 
     def clean(self, x: float, y: float, yaw: float) -> list[float]:
         """Noise-free footprint values of every sensor at the pose."""
@@ -138,6 +147,11 @@ class GroundSensors:
                 v = v + self.noise * gauss[i]
             out.append(np.clip(np.floor(v + 0.5), 0, 1023))
         return out
+
+    def read_row(self, x: float, y: float, yaw: float, gauss: np.ndarray) -> tuple[int, ...]:
+        """``read`` compiled (``self.compiled``), with the draws as an array row: the same readings."""
+        accel.read_one(x, y, yaw, gauss, self._offsets, self._image, self._consts, self._out)
+        return tuple(self._out.tolist())
 
     def read(self, x: float, y: float, yaw: float, gauss) -> tuple[int, ...]:
         """Readings as the robot reports them: ints in 0..1023. ``gauss[i]`` is sensor i's N(0, 1) draw."""

@@ -25,9 +25,10 @@ class TickNoise:
     BLOCK = BLOCK
 
     def __init__(self, rng: np.random.Generator, sensors: int, steps: int, measured: bool, stamped: bool = False,
-                 array_u: bool = False):
+                 array_u: bool = False, array_g: bool = False):
         self.rng, self.sensors, self.steps, self.measured, self.stamped = rng, sensors, steps, measured, stamped
-        self.array_u = array_u  # the wheel draws as array rows, for a compiled kernel (sim/accel.py)
+        # the wheel (sensor) draws as array rows, for a compiled kernel (sim/accel.py); else lists
+        self.array_u, self.array_g = array_u, array_g
         self.k = self.BLOCK
 
     def draw_block(self):
@@ -43,7 +44,7 @@ class TickNoise:
     def tick(self):
         if self.k >= self.BLOCK:
             g, u, o, j = self.draw_block()
-            self._g, self._u = g.tolist(), (u if self.array_u else u.tolist())
+            self._g, self._u = (g if self.array_g else g.tolist()), (u if self.array_u else u.tolist())
             self._o = o.tolist() if o is not None else None
             self._j = j.tolist() if j is not None else None
             self.k = 0

@@ -125,8 +125,9 @@ class KinematicWorld:
         self.jitter = robot.odometry_jitter * config.noise
         # the compiled physics steps where numba is installed (same numbers, sim/accel.py)
         self._kernel = accel.physics_one if accel.enabled() and not self.measured else None
+        self._read = self.sensors.read_row if self.sensors.compiled else self.sensors.read
         self.noise = TickNoise(np.random.default_rng(seed), len(robot.sensors), self.n_sub, self.measured,
-                               self.jitter > 0, array_u=self._kernel is not None)
+                               self.jitter > 0, array_u=self._kernel is not None, array_g=self.sensors.compiled)
         self.base = robot.wheel_base
         self.delay = config.actuation_delay
         if self.measured and self.delay:
@@ -143,7 +144,7 @@ class KinematicWorld:
     stamp = 0.0  # s: this tick's odometry stamp error (the control loop times the odometry by it)
 
     def readings(self):
-        return self.sensors.read(self.x, self.y, self.yaw, self._g)
+        return self._read(self.x, self.y, self.yaw, self._g)
 
     def pose(self):
         return self.x, self.y, self.yaw
@@ -214,15 +215,27 @@ def control_loop(ctrl, world, track: Track, robot: RobotProfile, *, seed, start,
     wall0 = time.perf_counter()
     max_ticks = int(math.ceil(max_time * config.control_rate))
     step = ctrl.step
+    in_order = order == list(range(len(order)))  # the machine reads the robot's sensors in its order
+    lag = config.motor_lag
+    # the columns' appends, looked up once (the loop's own cost is a good part of a tick: docs/benchmarks.md)
+    aT, aX, aY, aYAW, aOD, aRD, aST, aFI, aV, aW = (c.append for c in (T, X, Y, YAW, OD, RD, ST, FI, V, W))
     for k in range(max_ticks + 1):
         t = k * period
         world.tick()
         if k % sample_every == 0 or reading is None:
             raw = world.readings()
-            reading = tuple(raw[i] for i in order)
+            reading = tuple(raw) if in_order else tuple(raw[i] for i in order)
         cmd = step(Observation(t, reading, (ox, oy, oyaw)))
-        T.append(t), X.append(x), Y.append(y), YAW.append(yaw), OD.append((ox, oy, oyaw))
-        RD.append(reading), ST.append(cmd.state), FI.append(cmd.fired), V.append(cmd.v), W.append(cmd.w)
+        aT(t)
+        aX(x)
+        aY(y)
+        aYAW(yaw)
+        aOD((ox, oy, oyaw))
+        aRD(reading)
+        aST(cmd.state)
+        aFI(cmd.fired)
+        aV(cmd.v)
+        aW(cmd.w)
         if judge is not None and k - fed == CHUNK - 1:
             fed = k + 1
             if judge_chunk(judge, X, Y, YAW, fed - CHUNK, t, laps, give_up_after):
@@ -230,7 +243,7 @@ def control_loop(ctrl, world, track: Track, robot: RobotProfile, *, seed, start,
         if progress is not None and k % 200 == 0:
             progress(t)
         left, right = wheel_speeds(cmd.v, cmd.w, base, limit)
-        if config.motor_lag:
+        if lag:
             pending.append((left, right))
             left, right = pending.pop(0)
         world.drive(left, right)

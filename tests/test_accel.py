@@ -91,3 +91,38 @@ def test_a_batch_is_the_same_with_and_without_the_kernels():
     assert slow.good == fast.good and np.array_equal(slow.sim_time, fast.sim_time)
     assert slow.overshoot_true == fast.overshoot_true and slow.exit_error == fast.exit_error
     assert sum(len(o) for o in fast.overshoot_true) >= 4, "the robots turned at corners"
+
+
+@pytest.mark.parametrize("track", ["square", "oval", "figure8"])
+def test_the_compiled_projection_is_the_numpy_one_bit_for_bit(track):
+    """Every track kind's centre-line, points on and far off it, with and without headings; and
+    the projection's vertices, where two stretches score the same and the first must win."""
+    from sim.metrics import LapJudge
+    line = LapJudge(load_track(track), 1, 0.1).line
+    rng = np.random.default_rng(len(track))
+    x, y = rng.uniform(-1.5, 1.5, 20_000), rng.uniform(-1.5, 1.5, 20_000)
+    x[:len(line.points)], y[:len(line.points)] = line.points[:, 0], line.points[:, 1]
+    yaw = rng.uniform(-10, 10, 20_000)
+    for heading in (yaw, None):
+        with accel.pure():
+            want = line.project(x, y, heading)
+        got = line.project(x, y, heading)
+        for w, g in zip(want, got):
+            assert np.array_equal(w, g)
+
+
+@pytest.mark.parametrize("robot", ["thymio2", "thymio2_point"])
+@pytest.mark.parametrize("track", ["square", "mat"])
+def test_the_compiled_sensor_read_is_the_python_one(robot, track):
+    """Poses on the floor, on its edges and off it, with noise that pushes readings past 0 and 1023."""
+    from sim.floor import GroundSensors
+    gs = GroundSensors(load_track(track), load_robot(robot), 40.0)
+    assert gs.compiled
+    rng = np.random.default_rng(5)
+    x0, y0 = gs._x0, gs._y0
+    w, h = gs._cols / gs._inv_res, gs._rows / gs._inv_res
+    for k in range(20_000):
+        x, y = rng.uniform(x0 - 0.1, x0 + w + 0.1), rng.uniform(y0 - 0.1, y0 + h + 0.1)
+        yaw = rng.uniform(-10, 10)
+        g = rng.standard_normal(len(gs.offsets)) * (3.0 if k % 3 == 0 else 1.0)
+        assert gs.read_row(x, y, yaw, g) == gs.read(x, y, yaw, g.tolist()), (x, y, yaw)
