@@ -162,9 +162,13 @@ def sim_speed(sim_seconds, backend="compiled"):
             return c
 
     cmds = [thymio_fsm.Command(v, w, s) for v, w, s in zip(full.trace.v, full.trace.w, full.trace.state)]
-    bare = simulate(Replay(ctrl.spec, cmds), track, robot, seed=7, laps=10_000, max_time=sim_seconds)
-    assert np.array_equal(bare.trace.x, full.trace.x), "the replay must retrace the same run"
-    w_full, w_bare = full.summary["wall_time_s"], bare.summary["wall_time_s"]
+    w_full, w_bare = full.summary["wall_time_s"], math.inf
+    for _ in range(3):  # alternated, the fastest of each: the machine's speed drifts within a run
+        bare = simulate(Replay(ctrl.spec, cmds), track, robot, seed=7, laps=10_000, max_time=sim_seconds)
+        assert np.array_equal(bare.trace.x, full.trace.x), "the replay must retrace the same run"
+        w_bare = min(w_bare, bare.summary["wall_time_s"])
+        again = simulate(ctrl, track, robot, seed=7, laps=10_000, max_time=sim_seconds)
+        w_full = min(w_full, again.summary["wall_time_s"])
     return {"sim_s_per_wall_s": full.summary["sim_time_s"] / w_full, "controller_share": 1 - w_bare / w_full,
             "sim_only_s_per_wall_s": bare.summary["sim_time_s"] / w_bare}
 
@@ -289,8 +293,8 @@ def main(argv=None) -> int:
     print("all implementations agree on every tick; timing ...", flush=True)
     costs = tick_costs(segs, repeats)
     plain, hand_tr = costs["plain Python by hand"], costs["transitions Machine by hand"]
-    sim = sim_speed(2000.0 if args.quick else 20000.0)
-    sim_tr = sim_speed(2000.0 if args.quick else 20000.0, "transitions")
+    sim = sim_speed(2000.0 if args.quick else 10000.0)
+    sim_tr = sim_speed(2000.0 if args.quick else 10000.0, "transitions")
     exact = exact_speeds(2000.0 if args.quick else 10000.0)
     print("numpy backend and batch simulator ...", flush=True)
     ctrl_rates = {n: batch_controller_speed(segs, n, t) for n, t in

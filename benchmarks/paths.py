@@ -117,7 +117,7 @@ def batch_parts(machine: str, n: int = 10_000) -> dict:
         with accel.pure():
             parts["lap judge, numpy projection"] = _per_call(lambda: judge.feed(xs, ys, yws), 5) / feed
     # floors: the cheapest form of each part's work
-    a = rng.uniform(-10, 10, 10 * n)
+    a = rng.uniform(-math.pi, math.pi, 10 * n)  # headings, the angles the kernel takes sines of
     out = np.empty_like(a)
     sincos = _per_call(lambda: (np.sin(a, out=out), np.cos(a, out=out)), 20)
     floors = {"one sine and one cosine per physics step (numpy, in place)": sincos}
@@ -183,10 +183,13 @@ def profile_lines(machine: str, single_rate: float, batch_rate: float) -> list[s
     trig = f.get("the same in the numba kernel's loop")
     lines += ["", "What bounds each target:", ""]
     if kern is not None and trig is not None:
-        lines.append(f"- Batch physics: the kernel takes {kern:.2f} ms a tick for 100,000 arcs, and their sines and "
-                     f"cosines alone take {trig:.2f} ms ({100 * trig / kern:.0f} %). That alone caps the batch at "
-                     f"{10_000 / trig / 1e3:.1f} M robot-ticks/s on one core at 10 physics steps a tick; a faster "
-                     "sine would change the numbers, which the same-results rule forbids.")
+        lines.append(f"- Batch physics: the kernel takes {kern:.2f} ms a tick for 100,000 arcs; their sines and "
+                     f"cosines alone, in a compiled loop over headings, take {trig:.2f} ms"
+                     + (", as much as the kernel: it is at that floor. It" if kern <= 1.25 * trig else
+                        ", the rest is the arcs' arithmetic. The floor")
+                     + f" caps the batch at {10_000 / min(kern, trig) / 1e3:.1f} M robot-ticks/s on one core at 10 "
+                     "physics steps a tick; a faster sine would change the numbers, which the same-results rule "
+                     "forbids.")
     draws = next(v for k, v in p.items() if k.startswith("random draws"))
     floor_draw = next(v for k, v in f.items() if k.startswith("one robot's uniform"))
     lines.append(f"- Batch noise: every robot has its own Generator (a robot of a batch is the single run of its "
@@ -204,10 +207,21 @@ def profile_lines(machine: str, single_rate: float, batch_rate: float) -> list[s
     total = sum(v for k, v in p.items() if not k.startswith(("physics", "lap judge, numpy"))) + p[used]
     big = {"physics": p[used], "noise": draws, "lap judging": judge}
     over = [k for k, v in big.items() if v > 3.33]
-    lines.append(f"- Batch at 3 M robot-ticks/s needs 3.3 ms a tick; {', '.join(over) or 'no part'} alone "
-                 f"take{'s' if len(over) == 1 else ''} more than that here. Timed alone, the parts add up to "
-                 f"{total:.1f} ms, more than the whole tick's {batch_ms:.1f} ms (alone, each starts with cold caches), "
-                 "so read them as shares.")
+    rest = batch_ms - total
+    lines.append(f"- Batch at 3 M robot-ticks/s needs 3.3 ms a tick; "
+                 + (f"{' and '.join(over)} {'takes' if len(over) == 1 else 'each take'} more than that alone here. "
+                    if over else "no part alone takes more than that here, but together they do. ")
+                 + f"Timed alone, the parts add up to {total:.1f} ms of the whole tick's {batch_ms:.1f} ms"
+                 + (f"; the other {rest:.1f} ms is the loop's own work (the corner statistics, the reading's "
+                    "stack, the lap buffer)." if rest > 0 else " (alone, each starts with cold caches, so read "
+                    "them as shares)."))
+    single = {k: v for k, v in one["parts"].items()
+              if not (one["kernels"] and ("Python" in k or "numpy projection" in k))}
+    ones = sum(single.values()) * 1e6
+    ctrl_us = one["parts"]["controller step (backend=compiled)"] * 1e6
+    lines.append(f"- One robot at 10,000 simulated s per wall s needs 10 µs a tick at 10 Hz; the run above took "
+                 f"{tick_us:.1f} µs, of which its parts account for {ones:.1f} µs (the compiled controller's step "
+                 f"{ctrl_us:.1f} µs, observation checks included) and the loop itself for the rest.")
     lines += stress_bound()
     return lines
 
