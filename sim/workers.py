@@ -23,6 +23,10 @@ def _watch_parent(parent: int) -> None:
                 os._exit(1)
     threading.Thread(target=watch, daemon=True, name="watch-parent").start()
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the run, which ends the workers
+    # a forked worker inherits the run's SIGTERM handler, which raises SystemExit wherever the worker
+    # is; inside a C callback (numba compiling a kernel) that is printed and ignored, and the worker
+    # goes on until it is killed. Terminated, a worker just ends.
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def _terminate(ex: ProcessPoolExecutor) -> None:

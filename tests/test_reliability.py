@@ -267,6 +267,20 @@ def test_no_stress_worker_outlives_its_run(tmp_path, sig):
         assert "Traceback" not in proc.stderr.read()
 
 
+def _sigterm_handler(_):
+    return signal.getsignal(signal.SIGTERM) == signal.SIG_DFL
+
+
+def test_a_terminated_worker_just_ends():
+    """Workers do not inherit the run's SIGTERM handler: it raised SystemExit inside whatever the
+    worker was doing, and inside numba's compiler callback that was printed as a traceback (CI,
+    a cold kernel cache) while the worker went on until it was killed."""
+    from sim.workers import pool_map
+    out = []
+    pool_map(_sigterm_handler, [0, 1, 2, 3], 2, out.append)
+    assert out == [True] * 4
+
+
 # ---------------------------------------------------------------- safety on a robot
 def test_saturation_keeps_the_curvature():
     from thymio_fsm.adapters.safety import saturate, saturate_twist
