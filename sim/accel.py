@@ -38,8 +38,36 @@ def available() -> bool:
 
 
 def enabled() -> bool:
-    """True when the simulators made from now on use the compiled kernels."""
+    """True when the simulators made from now on use the compiled kernels. The first time, every
+    kernel is compiled (or loaded from numba's cache) on a tiny input: a numba that imports but
+    cannot compile them turns the kernels off with a warning, never a traceback mid-run, and
+    worker processes forked after this inherit the compiled code."""
+    if _enabled and not _checked:
+        _check()
     return _enabled
+
+
+_checked = False
+
+
+def _check() -> None:
+    global _enabled, _checked
+    _checked = True
+    import numpy as np
+    try:
+        one = np.zeros(2)
+        physics_one(0.0, 0.0, 0.0, 0.1, 0.1, 0.0, 0.0, 0, one, 0.0, 0.1, 0.01)
+        _physics_many_jit(one, one, one, one, one, one, one, 0, np.zeros((2, 2)), 0.0, 0.1, 0.01,
+                          np.empty(2), np.empty(2), np.empty(2))
+        read_one(0.0, 0.0, 0.0, one, np.zeros((1, 2)), np.zeros(4, dtype=np.float32), np.ones(7), np.zeros(1, np.int64))
+        _project_jit(one, one, one, one, True, one, one, one, one, one, np.zeros(3), 0.0, np.empty(2), np.empty(2),
+                     np.empty(2))
+    except Exception as exc:  # noqa: BLE001 - any failure of numba's means: run the fallback
+        import warnings
+        _enabled = False
+        warnings.warn(f"numba is installed but could not compile the simulator's kernels ({type(exc).__name__}: "
+                      f"{str(exc).splitlines()[0] if str(exc) else ''}); running the Python and numpy code instead, "
+                      f"which gives the same numbers (set {ENV}=0 to skip numba)", RuntimeWarning, stacklevel=3)
 
 
 @contextlib.contextmanager

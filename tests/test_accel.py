@@ -126,3 +126,18 @@ def test_the_compiled_sensor_read_is_the_python_one(robot, track):
         yaw = rng.uniform(-10, 10)
         g = rng.standard_normal(len(gs.offsets)) * (3.0 if k % 3 == 0 else 1.0)
         assert gs.read_row(x, y, yaw, g) == gs.read(x, y, yaw, g.tolist()), (x, y, yaw)
+
+
+def test_a_numba_that_cannot_compile_falls_back_with_a_warning(monkeypatch):
+    """numba imports but its compiler fails (a numba or llvmlite that does not match this numpy):
+    the kernels are off, a warning says why and what runs instead, and nothing raises."""
+    def broken(*args):
+        raise RuntimeError("LLVM ERROR: no target")
+    monkeypatch.setattr(accel, "physics_one", broken)
+    monkeypatch.setattr(accel, "_checked", False)
+    monkeypatch.setattr(accel, "_enabled", True)
+    with pytest.warns(RuntimeWarning, match="could not compile.*RuntimeError: LLVM ERROR.*same numbers"):
+        assert accel.enabled() is False
+    run = simulate(thymio_fsm.load(MACHINES / "square_track.yaml"), TRACK, load_robot("thymio2"), seed=1, laps=1,
+                   max_time=30)
+    assert len(run.trace) == 301
