@@ -14,7 +14,7 @@ import numpy as np
 
 from . import accel
 from .floor import GroundSensors
-from .kinematics import arc, physics_steps, wheel_speeds
+from .kinematics import arc, arcs, wheel_speeds
 from .metrics import CHUNK, LapJudge, summarize
 from .noise import TickNoise
 from .robot import RobotProfile
@@ -123,11 +123,12 @@ class KinematicWorld:
         self.odometry = tuple(start) if self.measured else None
         # the odometry's interval stamps jitter (thymio2_point.yaml); the profile allows it with commanded odometry only
         self.jitter = robot.odometry_jitter * config.noise
-        # the compiled physics steps where numba is installed (same numbers, sim/accel.py)
-        self._kernel = accel.physics_one if accel.enabled() and not self.measured else None
+        # the physics steps' one loop, compiled where numba is installed (same numbers, sim/accel.py)
+        compiled = accel.enabled() and not self.measured
+        self._arcs = accel.physics_one if compiled else arcs
         self._read = self.sensors.read_row if self.sensors.compiled else self.sensors.read
         self.noise = TickNoise(np.random.default_rng(seed), len(robot.sensors), self.n_sub, self.measured,
-                               self.jitter > 0, array_u=self._kernel is not None, array_g=self.sensors.compiled)
+                               self.jitter > 0, array_u=compiled, array_g=self.sensors.compiled)
         self.base = robot.wheel_base
         self.delay = config.actuation_delay
         if self.measured and self.delay:
@@ -162,13 +163,9 @@ class KinematicWorld:
                 ox, oy, oyaw = arc(ox, oy, oyaw, tl * (1.0 + on * o_row[2 * i]), tr * (1.0 + on * o_row[2 * i + 1]),
                                    base, sub_dt)
             self.x, self.y, self.yaw, self.odometry = x, y, yaw, (ox, oy, oyaw)
-        elif self._kernel is not None:
-            self.x, self.y, self.yaw = self._kernel(self.x, self.y, self.yaw, left, right, self.acting[0],
-                                                    self.acting[1], self.delay, u, self.wheel_noise, base, sub_dt)
-            self.acting = (left, right)
         else:
-            self.x, self.y, self.yaw = physics_steps(self.x, self.y, self.yaw, left, right, u, self.wheel_noise,
-                                                     base, sub_dt, self.acting, self.delay)
+            self.x, self.y, self.yaw = self._arcs(self.x, self.y, self.yaw, left, right, self.acting[0],
+                                                  self.acting[1], self.delay, u, self.wheel_noise, base, sub_dt)
             self.acting = (left, right)
         if self.walls is not None:
             self.x, self.y = stop_at_walls(self.x, self.y, self.yaw, self.outline, self.walls)

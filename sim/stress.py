@@ -180,16 +180,16 @@ def measure(case: Case, results: list[dict]) -> dict:
     runs = len(results)
     laps = sum(len(r["good"]) for r in results)
     good = sum(sum(r["good"]) for r in results)
+    per_run = [good_before_first_bad(r["good"]) for r in results]
     if case.metric == "good_fraction":
         est = good / laps if laps else 0.0
         lo, hi = wilson(good, laps)
         detail = f"{good}/{laps} laps"
     elif case.metric == "good_before_first_bad":
-        counts = [good_before_first_bad(r["good"]) for r in results]
-        est, lo, hi = mean_interval(counts)
+        est, lo, hi = mean_interval(per_run)
         lo = max(0.0, lo)  # a count cannot be negative
         # report §IV: "no more than 6/7 good quality laps": its best runs, so the max is shown too
-        detail = f"mean over {runs} runs of the good laps before the first bad one (best run {max(counts, default=0)})"
+        detail = f"mean over {runs} runs of the good laps before the first bad one (best run {max(per_run, default=0)})"
     elif case.metric == "first_good_within_2":
         k = sum(1 for r in results if any(r["good"][:2]))
         est, (lo, hi) = k / runs, wilson(k, runs)
@@ -210,7 +210,6 @@ def measure(case: Case, results: list[dict]) -> dict:
     over = [o for r in results for o in r["overshoot"]]
     over_true = [o for r in results for o in r["overshoot_true"]]
     err = [e for r in results for e in r["exit_error"]]
-    per_run = [good_before_first_bad(r["good"]) for r in results]
     return {"case": case.key, "estimate": est, "low": lo, "high": hi, "detail": detail, "runs": runs,
             "before_first_bad": per_run,
             "laps": laps, "good_laps": good, "pass": case.passes(est),

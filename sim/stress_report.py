@@ -16,9 +16,10 @@ LANE_TOLERANCE_DEG = math.degrees(math.asin(0.25 / 6 / 0.725))  # heading error 
 def timing(profile: str) -> tuple[float, float]:
     """(control rate in Hz, odometry stamp jitter in s) of a stress profile's robot."""
     from .robot import load_robot
+    from .run import SimConfig, for_robot
     from .stress import PROFILES
     robot = load_robot(PROFILES[profile])
-    return robot.control_rate or 10.0, robot.odometry_jitter
+    return for_robot(SimConfig(), robot).control_rate, robot.odometry_jitter
 
 
 def overshoot_theory(angle: float, rate: float = TURN_RATE, period: float = SENSOR_PERIOD) -> float:
