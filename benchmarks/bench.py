@@ -142,6 +142,23 @@ def tick_costs(segs, repeats):
     return {k: statistics.median(v) for k, v in samples.items()}
 
 
+def observation_cost(segs) -> float:
+    """Seconds per tick of a single-robot backend's observation checks alone (Backend._read: types,
+    ranges, finiteness, time order, colours), on the sequence's observations: the fastest of three."""
+    ctrl = thymio_fsm.load(MACHINE)
+    obs = [[Observation(t, (a, b), (x, y, yaw)) for t, a, b, x, y, yaw in rows] for rows in segs]
+    best = math.inf
+    for _ in range(3):
+        t0 = time.perf_counter()
+        for rows in obs:
+            ctrl.reset()
+            read = ctrl._read
+            for o in rows:
+                read(o)
+        best = min(best, time.perf_counter() - t0)
+    return best / sum(len(r) for r in obs)
+
+
 def sim_speed(sim_seconds, backend="compiled"):
     """Simulated seconds per wall second for one robot, and the controller's share of the time."""
     track, robot = load_track("square"), load_robot("thymio2")
@@ -191,13 +208,14 @@ def exact_speeds(sim_seconds):
     return out
 
 
-def batch_controller_speed(segs, n: int, ticks: int) -> float:
-    """Robot-ticks per second of the numpy backend alone, n robots fed recorded observations."""
+def batch_controller_speed(segs, n: int, ticks: int, kernel: bool) -> float:
+    """Robot-ticks per second of the numpy backend alone, n robots fed recorded observations;
+    ``kernel``: with its numba loop (thymio_fsm/backends/kernel.py) or its array code."""
     rows = [r for seg in segs for r in seg]
     G = np.array([[a, b] for _, a, b, _, _, _ in rows], dtype=float)
     P = np.array([[x, y, yaw] for _, _, _, x, y, yaw in rows])
     offsets = np.random.default_rng(0).integers(0, len(rows), n)
-    batch = thymio_fsm.load_batch(MACHINE, n)
+    batch = thymio_fsm.load_batch(MACHINE, n, kernel=kernel)
     spent = 0.0
     for k in range(ticks):
         idx = (k + offsets) % len(rows)
@@ -208,34 +226,39 @@ def batch_controller_speed(segs, n: int, ticks: int) -> float:
     return n * ticks / spent
 
 
-def vector_pair_speed(segs, n: int, ticks: int) -> tuple[float, float]:
-    """(numpy backend, square_track vectorised by hand) robot-ticks per second on the same inputs,
-    ticked alternately so both share the machine's noise; every tick's states and commands are
-    compared (outside the timing) and must agree."""
+def vector_pair_speed(segs, n: int, ticks: int) -> dict:
+    """Robot-ticks per second of the numpy backend's array code, of its numba loop (when numba is
+    installed) and of square_track vectorised by hand, on the same inputs, ticked in turn so all
+    share the machine's noise; every tick's states and commands are compared (outside the timing)
+    and must agree."""
     rows = [r for seg in segs for r in seg]
     G = np.array([[a, b] for _, a, b, _, _, _ in rows], dtype=float)
     P = np.array([[x, y, yaw] for _, _, _, x, y, yaw in rows])
     offsets = np.random.default_rng(0).integers(0, len(rows), n)
-    batch = thymio_fsm.load_batch(MACHINE, n)
+    ours = {"array": thymio_fsm.load_batch(MACHINE, n, kernel=False)}
+    loop = thymio_fsm.load_batch(MACHINE, n, kernel=True)
+    if loop.kernel:
+        ours["loop"] = loop
     hand = VectorPlain(params(), n)
-    names = np.array(batch.names)
-    order = np.array([list(batch.names).index(s) for s in STATES])  # the hand's state index -> the backend's
-    spent = [0.0, 0.0]
+    names = np.array(ours["array"].names)
+    order = np.array([list(names).index(s) for s in STATES])  # the hand's state index -> the backend's
+    spent = {k: 0.0 for k in (*ours, "hand")}
     for k in range(ticks):
         idx = (k + offsets) % len(rows)
         g, p = G[idx], P[idx]
         t0 = time.perf_counter()
-        v1, w1 = batch.step(k * 0.1, g, p)
-        t1 = time.perf_counter()
         s2, v2, w2 = hand.step(k * 0.1, g, p)
-        t2 = time.perf_counter()
-        spent[0] += t1 - t0
-        spent[1] += t2 - t1
-        if (batch.si != order[s2]).any() or not (np.array_equal(v1, v2) and np.array_equal(w1, w2)):
-            i = int(np.flatnonzero((batch.si != order[s2]) | (v1 != v2) | (w1 != w2))[0])
-            raise SystemExit(f"the hand-vectorised square_track differs from the numpy backend at tick {k}, "
-                             f"robot {i}: {STATES[s2[i]]} {v2[i]} {w2[i]} vs {names[batch.si[i]]} {v1[i]} {w1[i]}")
-    return n * ticks / spent[0], n * ticks / spent[1]
+        spent["hand"] += time.perf_counter() - t0
+        for form, batch in ours.items():
+            t0 = time.perf_counter()
+            v1, w1 = batch.step(k * 0.1, g, p)
+            spent[form] += time.perf_counter() - t0
+            if (batch.si != order[s2]).any() or not (np.array_equal(v1, v2) and np.array_equal(w1, w2)):
+                i = int(np.flatnonzero((batch.si != order[s2]) | (v1 != v2) | (w1 != w2))[0])
+                raise SystemExit(f"the hand-vectorised square_track differs from the numpy backend ({form}) at tick "
+                                 f"{k}, robot {i}: {STATES[s2[i]]} {v2[i]} {w2[i]} vs {names[batch.si[i]]} {v1[i]} "
+                                 f"{w1[i]}")
+    return {k: n * ticks / v for k, v in spent.items()}
 
 
 def batch_sim_speed(n: int, sim_seconds: float) -> tuple[float, float]:
@@ -283,6 +306,11 @@ def main(argv=None) -> int:
     print(f"recording {n} ticks of closed-loop observations ...", flush=True)
     segs = record_sequence(n)
     n = sum(len(s) for s in segs)
+    # numba compiles square_track's batch loop once per process (timed here, then reused): first, so
+    # that every batch below, and backend=numpy's one robot, ticks with one form from its first tick
+    began = time.perf_counter()
+    has_loop = thymio_fsm.load_batch(MACHINE, 1, kernel=True).kernel
+    compile_s = time.perf_counter() - began
     ref = run_fsm(segs)
     visited = {s for s, _, _ in ref}
     print(f"{n} ticks, visiting {len(visited)} of {len(thymio_fsm.load_spec(MACHINE).states)} states")
@@ -292,15 +320,20 @@ def main(argv=None) -> int:
         check_same(f"backend={backend}", ref, run_fsm(segs, backend))
     print("all implementations agree on every tick; timing ...", flush=True)
     costs = tick_costs(segs, repeats)
+    checks = observation_cost(segs)
     plain, hand_tr = costs["plain Python by hand"], costs["transitions Machine by hand"]
     sim = sim_speed(2000.0 if args.quick else 10000.0)
     sim_tr = sim_speed(2000.0 if args.quick else 10000.0, "transitions")
     exact = exact_speeds(2000.0 if args.quick else 10000.0)
     print("numpy backend and batch simulator ...", flush=True)
-    ctrl_rates = {n: batch_controller_speed(segs, n, t) for n, t in
+    forms = {"array code": False, **({"numba loop": True} if has_loop else {})}
+    ctrl_rates = {(n, form): batch_controller_speed(segs, n, t, k) for form, k in forms.items() for n, t in
                   ((1, 300), (100, 300), (10_000, 30 if args.quick else 100))}
     bsim = {n: batch_sim_speed(n, secs) for n, secs in ((100, 20.0), (10_000, 3.0 if args.quick else 10.0))}
-    ours_vec, hand_vec = vector_pair_speed(segs, 10_000, 30 if args.quick else 100)
+    vec = vector_pair_speed(segs, 10_000, 30 if args.quick else 100)
+    best = "loop" if has_loop else "array"  # the form a batch ticks with once it has run a while
+    best_form = "numba loop" if has_loop else "array code"
+    ours_vec, hand_vec = vec[best], vec["hand"]
     lines = [
         "# Benchmarks",
         "",
@@ -315,6 +348,17 @@ def main(argv=None) -> int:
     ]
     for name, sec in costs.items():
         lines.append(f"| {name} | {sec * 1e6:.2f} | {sec / plain:.2f} | {sec / hand_tr:.2f} |")
+    gap_tr = costs["thymio_fsm backend=transitions"] - hand_tr
+    gap_c = costs["thymio_fsm backend=compiled"] - plain
+    lines += [
+        "",
+        "backend=numpy is one robot in a batch of one"
+        + (", ticking with the batch's numba loop (thymio_fsm/backends/kernel.py)." if has_loop else "."),
+        f"The backends take an Observation and check it (types, 0..1023, finite pose, time order) where the "
+        f"hand-written ones take six trusted floats: those checks alone (Backend._read) cost {checks * 1e6:.2f} µs a "
+        f"tick, against gaps of {gap_tr * 1e6:.2f} µs (transitions) and {gap_c * 1e6:.2f} µs (compiled) to the "
+        "hand-written ones.",
+    ]
     lines += [
         "",
         "## Simulator: one Thymio, 10 Hz control, 10 ms physics steps, Enki-like sensors",
@@ -336,11 +380,15 @@ def main(argv=None) -> int:
         "| what | robot-ticks per s | note |",
         "|---|---|---|",
     ]
-    for n, rate in ctrl_rates.items():
-        lines.append(f"| numpy backend, controller only, N = {n:,} | {rate:,.0f} | {1e6 / rate:.3f} µs per robot-tick |")
+    for (n, form), rate in ctrl_rates.items():
+        lines.append(f"| numpy backend ({form}), controller only, N = {n:,} | {rate:,.0f} | "
+                     f"{1e6 / rate:.3f} µs per robot-tick |")
+    beside = "; ".join(f"{form}: {vec[key]:,.0f}, {hand_vec / vec[key]:.2f}× the hand's cost"
+                       for form, key in (("array code", "array"), ("numba loop", "loop")) if key in vec)
     lines.append(f"| square_track vectorised by hand with numpy (benchmarks/baselines.py), N = 10,000 | {hand_vec:,.0f} | "
-                 f"the numpy backend beside it, same inputs, every tick compared: {ours_vec:,.0f}, "
-                 f"{hand_vec / ours_vec:.2f}× the hand's cost |")
+                 f"the numpy backend beside it, same inputs, every tick compared: {beside} |")
+    if has_loop:
+        lines.append(f"| compiling square_track's numba loop (once per process) | – | {compile_s:.1f} s |")
     for n, (rate, peak) in bsim.items():
         lines.append(f"| batch simulator with the controller, N = {n:,} | {rate:,.0f} | peak {peak:,.0f} MiB allocated |")
     lines += [
@@ -354,8 +402,8 @@ def main(argv=None) -> int:
         f"{'yes' if costs['thymio_fsm backend=transitions'] / hand_tr <= 1.2 else 'no'} |",
         f"| backend=compiled ≤ 2× plain Python by hand | {costs['thymio_fsm backend=compiled'] / plain:.2f}× | "
         f"{'yes' if costs['thymio_fsm backend=compiled'] / plain <= 2 else 'no'} |",
-        f"| numpy backend, N = 10,000, ≥ 10 M robot-ticks/s | {ctrl_rates[10_000] / 1e6:.1f} M | "
-        f"{'yes' if ctrl_rates[10_000] >= 1e7 else 'no'} |",
+        f"| numpy backend ({best_form}), N = 10,000, ≥ 10 M robot-ticks/s | {ctrl_rates[10_000, best_form] / 1e6:.1f} M | "
+        f"{'yes' if ctrl_rates[10_000, best_form] >= 1e7 else 'no'} |",
         f"| batch sim with the controller ≥ 2 M robot-ticks/s (N = 10,000) | {bsim[10_000][0] / 1e6:.2f} M | "
         f"{'yes' if bsim[10_000][0] >= 2e6 else 'no'} |",
         f"| one-robot sim ≥ 3,000 simulated s per wall s | {sim['sim_s_per_wall_s']:,.0f} | "
@@ -367,9 +415,11 @@ def main(argv=None) -> int:
         "",
         "| target | measured | met |",
         "|---|---|---|",
-        f"| numpy backend, N = 10,000, ≤ 1.2× the hand-vectorised square_track's cost | {hand_vec / ours_vec:.2f}× | "
-        f"{'yes' if hand_vec / ours_vec <= 1.2 else 'no'} |",
-        f"| numpy backend, N = 10,000, ≥ 15 M robot-ticks/s | {ours_vec / 1e6:.1f} M | {'yes' if ours_vec >= 15e6 else 'no'} |",
+        f"| numpy backend, N = 10,000, ≤ 1.2× the hand-vectorised square_track's cost | array code "
+        f"{hand_vec / vec['array']:.2f}×" + (f", numba loop {hand_vec / vec['loop']:.2f}×" if has_loop else "")
+        + f" | {'yes' if max(hand_vec / v for k, v in vec.items() if k != 'hand') <= 1.2 else 'no'} |",
+        f"| numpy backend ({best_form}), N = 10,000, ≥ 15 M robot-ticks/s | {ours_vec / 1e6:.1f} M | "
+        f"{'yes' if ours_vec >= 15e6 else 'no'} |",
         f"| batch sim with the controller, N = 10,000, ≥ 3 M robot-ticks/s | {bsim[10_000][0] / 1e6:.2f} M | "
         f"{'yes' if bsim[10_000][0] >= 3e6 else 'no'} |",
         f"| batch sim, N = 10,000, peak ≤ 100 MiB | {bsim[10_000][1]:,.0f} MiB | {'yes' if bsim[10_000][1] <= 100 else 'no'} |",

@@ -62,6 +62,9 @@ def single_parts(machine: str) -> dict:
         "physics, 10 steps, Python": _per_call(lambda: physics_steps(*pose, left, right, ul, 0.05, 0.095, 0.01),
                                                50_000),
     }
+    if fast.kernel:
+        parts["controller step (numpy backend, numba loop)"] = _per_call(
+            lambda: fast.step(next(clock) * 0.1, ground, pose), 50)
     if accel.available():
         parts["physics, 10 steps, numba kernel"] = _per_call(
             lambda: accel.physics_one(*pose, left, right, 0.0, 0.0, 0, u, 0.05, 0.095, 0.01), 100_000)
@@ -87,7 +90,8 @@ def batch_parts(machine: str, n: int = 10_000) -> dict:
     gs = GroundSensors(track, robot, 1.0)
     noise = BatchNoise(range(n), 2, 10)
     noise.refill(0)
-    ctrl = thymio_fsm.load_batch(machine, n)
+    ctrl = thymio_fsm.load_batch(machine, n, kernel=False)
+    fast = thymio_fsm.load_batch(machine, n, kernel=True)
     ground = np.stack(gs.read_batch(x, y, yaw, noise.g[:, 0, :].T), axis=1)
     pose = np.stack([x, y, yaw], axis=1)
     clock = iter(range(10**9))
@@ -101,11 +105,14 @@ def batch_parts(machine: str, n: int = 10_000) -> dict:
     parts = {
         f"random draws (a refill of {rows} ticks, per tick)": _per_call(refill, 20) / rows,
         "ground sensors read (one gather per sensor)": _per_call(lambda: gs.read_batch(x, y, yaw, noise.g[:, 1, :].T), 50),
-        "controller step (numpy backend)": _per_call(lambda: ctrl.step(next(clock) * 0.1, ground, pose), 50),
+        "controller step (numpy backend, array code)": _per_call(lambda: ctrl.step(next(clock) * 0.1, ground, pose), 50),
         "wheel speeds and odometry arcs": _per_call(lambda: arc_batch(x, y, yaw, left, right, 0.095, 0.1), 50),
         "physics, 10 steps, numpy": _per_call(lambda: physics_steps_batch(x, y, yaw, left, right, u, 0.05, 0.095,
                                                                          0.01), 20),
     }
+    if fast.kernel:
+        parts["controller step (numpy backend, numba loop)"] = _per_call(
+            lambda: fast.step(next(clock) * 0.1, ground, pose), 50)
     if accel.available():
         parts["physics, 10 steps, numba kernel"] = _per_call(
             lambda: accel.physics_many(x, y, yaw, left, right, u, 0.05, 0.095, 0.01), 50)
@@ -204,7 +211,9 @@ def profile_lines(machine: str, single_rate: float, batch_rate: float) -> list[s
                  "then the progress sums and per-stretch maxima in numpy, the single run's code, which keeps "
                  "laps identical.")
     used = "physics, 10 steps, numba kernel" if kern is not None else "physics, 10 steps, numpy"
-    total = sum(v for k, v in p.items() if not k.startswith(("physics", "lap judge, numpy"))) + p[used]
+    skip = ("physics", "lap judge, numpy") + (("controller step (numpy backend, array code)",)
+                                              if "controller step (numpy backend, numba loop)" in p else ())
+    total = sum(v for k, v in p.items() if not k.startswith(skip)) + p[used]
     big = {"physics": p[used], "noise": draws, "lap judging": judge}
     over = [k for k, v in big.items() if v > 3.33]
     rest = batch_ms - total

@@ -10,24 +10,19 @@ environment variable ``THYMIO_FSM_NUMBA=0``, the Python and numpy code runs inst
 Each repeats its fallback's operations in the same order, with no fast-math, so both give the
 same numbers to the last bit: tests/test_accel.py runs every kernel against its fallback, and
 the single and batch simulators stay bitwise identical whichever is in use. Where the time went
-before them: docs/benchmarks.md, "Where the time goes".
+before them: docs/benchmarks.md, "Where the time goes". The switch (numba's import,
+THYMIO_FSM_NUMBA, ``pure()``) is thymio_fsm/backends/jit.py's, shared with the numpy backend's
+batch loop (thymio_fsm/backends/kernel.py).
 """
 from __future__ import annotations
 
 import contextlib
 import math
-import os
+
+from thymio_fsm.backends import jit
+from thymio_fsm.backends.jit import ENV, numba
 
 from .kinematics import arcs
-
-ENV = "THYMIO_FSM_NUMBA"
-
-try:  # a missing or broken numba is the same as none: the fallback is always complete
-    if os.environ.get(ENV, "1") == "0":
-        raise ImportError(f"{ENV}=0")
-    import numba
-except Exception:  # noqa: BLE001 - numba's import can fail in more ways than ImportError (llvmlite)
-    numba = None
 
 _enabled = numba is not None
 
@@ -72,11 +67,13 @@ def _check() -> None:
 
 @contextlib.contextmanager
 def pure():
-    """Within the block, simulators are made with the Python and numpy code (tests compare)."""
+    """Within the block, simulators and batch controllers are made with the Python and numpy code
+    (tests compare)."""
     global _enabled
     before, _enabled = _enabled, False
     try:
-        yield
+        with jit.pure():
+            yield
     finally:
         _enabled = before
 

@@ -41,13 +41,16 @@ class BatchRun:
 
 def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=None, overrides=None, laps: int | None = 10,
                    max_time: float = 600.0, config: SimConfig = SimConfig(),
-                   give_up_after: float | None = None, noise_budget: int = 32 * 2**20) -> BatchRun:
+                   give_up_after: float | None = None, noise_budget: int = 32 * 2**20,
+                   kernel: bool | None = None) -> BatchRun:
     """Run every robot until it has done ``laps`` laps (or ``max_time``). ``noise_budget``: bytes
-    of random draws held at once (sim/noise.py's BatchNoise); it changes the speed, never a number."""
+    of random draws held at once (sim/noise.py's BatchNoise), and ``kernel``: the controller's
+    compiled loop (thymio_fsm/backends/numpy.py's BatchController); both change the speed, never
+    a number."""
     seeds = [int(s) for s in seeds]
     config = for_robot(config, robot)
     n = len(seeds)
-    ctrl = BatchController(spec, n, overrides)
+    ctrl = BatchController(spec, n, overrides, kernel=kernel)
     order = sensor_order(ctrl, robot)
     gs = GroundSensors(track, robot, config.noise)
     st = np.asarray(starts if starts is not None else [track.start] * n, dtype=float).reshape(n, 3)

@@ -87,7 +87,7 @@ def test_a_batch_is_the_same_with_and_without_the_kernels():
     kw = dict(seeds=[1, 2, 3, 4], starts=starts, laps=2, max_time=200, config=SimConfig(noise=2.0))
     with accel.pure():
         slow = simulate_batch(spec, TRACK, rb, **kw)
-    fast = simulate_batch(spec, TRACK, rb, **kw)
+    fast = simulate_batch(spec, TRACK, rb, kernel=True, **kw)  # the controller's kernel too
     assert slow.good == fast.good and np.array_equal(slow.sim_time, fast.sim_time)
     assert slow.overshoot_true == fast.overshoot_true and slow.exit_error == fast.exit_error
     assert sum(len(o) for o in fast.overshoot_true) >= 4, "the robots turned at corners"

@@ -16,8 +16,10 @@ import bench  # noqa: E402
 
 def test_the_hand_vectorised_square_track_matches_the_numpy_backend_on_every_tick():
     segs = bench.record_sequence(3000)
-    rate_backend, rate_hand = bench.vector_pair_speed(segs, 500, 400)  # raises at the first difference
-    assert rate_backend > 0 and rate_hand > 0
+    rates = bench.vector_pair_speed(segs, 500, 400)  # raises at the first difference, in either form
+    from thymio_fsm.backends import jit
+    assert set(rates) == {"array", "hand"} | ({"loop"} if jit.numba is not None else set())
+    assert all(r > 0 for r in rates.values())
 
 
 def test_the_hand_vectorised_square_track_visits_the_corner_states():

@@ -51,12 +51,13 @@ def load(path, overrides: dict | None = None, *, backend: str = "transitions", t
     return _controller(load_spec(path, overrides), backend, trace)
 
 
-def load_batch(path, n: int, overrides: dict | None = None):
-    """N controllers of one machine ticked together (numpy backend); overrides may be per-robot arrays."""
+def load_batch(path, n: int, overrides: dict | None = None, *, kernel: bool | None = None):
+    """N controllers of one machine ticked together (numpy backend); overrides may be per-robot arrays.
+    ``kernel``: the compiled loop (numba) now, never, or (None) once the batch has run a while."""
     from .backends.numpy import BatchController
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
         raise UsageError(f"load_batch takes the number of robots, a whole number >= 1, got {n!r}")
-    return BatchController(load_spec(path), n, overrides)
+    return BatchController(load_spec(path), n, overrides, kernel=kernel)
 
 
 def loads(text: str, path: str = "<string>", overrides: dict | None = None, *,

@@ -90,8 +90,11 @@ def check_batch(t, ground, pose, n: int, sensors, last: float, started: bool, st
                                          f"got {ground.shape}")
     if pose.shape != (n, 3):
         raise ObservationError("pose", f"expected shape ({n}, 3) for x, y, yaw, got {pose.shape}")
-    bad_ground = ~readings_ok(ground).all(axis=1)
-    bad_pose = ~finite(pose).all(axis=1)
+    ground_ok, pose_ok = readings_ok(ground), finite(pose)
+    if ground_ok.all() and pose_ok.all():  # the common case: one pass each, no per-robot reductions
+        return t, np.array(ground, dtype=float, order="C"), np.array(pose, dtype=float, order="C"), np.zeros(n, bool)
+    bad_ground = ~ground_ok.all(axis=1)
+    bad_pose = ~pose_ok.all(axis=1)
     bad = bad_ground | bad_pose
     if bad.any() and not stop:
         field = "ground" if bad_ground.any() else "pose"

@@ -15,7 +15,7 @@ from ..errors import ObservationError
 from ..lang.spec import MachineSpec
 from ..observe import READING_MAX, READING_MIN
 from ..runtime import Command, Observation, TraceEntry
-from . import codegen
+from . import codegen, scalar
 from .base import Backend
 from .plan import TickPlan, lower
 
@@ -24,21 +24,25 @@ def _expr(tree) -> str:
     return ast.unparse(ast.fix_missing_locations(codegen.to_py(tree, local=True)))
 
 
-def _snaps(indices, indent: str) -> list[str]:
-    return [f"{indent}snap[{i}] = [x, y, yaw, t]" for i in indices]
+class _Controller(scalar.Dialect):
+    """One robot whose memory is the controller's: ``snap`` and ``held`` lists, ``self`` clocks."""
 
+    expr = staticmethod(_expr)
 
-def _wait(row, ind: str) -> list[str]:
-    """Lines setting ``ok``: whether a debounced row's guard has held long enough (plan.Wait)."""
-    k, need = row.wait.slot, row.wait.need
-    L = [f"{ind}if f < 0:", f"{ind}    if {_expr(row.guard)}:"]
-    if row.wait.unit == "ticks":
-        L += [f"{ind}        held[{k}] = (held[{k}] or 0) + 1", f"{ind}        ok = held[{k}] >= {need!r}"]
-    else:
-        L += [f"{ind}        if held[{k}] is None:", f"{ind}            held[{k}] = t",
-              f"{ind}        ok = t - held[{k}] >= {need!r}"]
-    return L + [f"{ind}    else:", f"{ind}        held[{k}] = None", f"{ind}        ok = False",
-                f"{ind}if f < 0 and ok:"]
+    def snap(self, k):
+        return f"snap[{k}] = [x, y, yaw, t]"
+
+    def entered(self):
+        return "self._entered_t = t; self._entered_tick = ticks; tis = 0.0; kis = 0"
+
+    def clear(self, k):
+        return f"held[{k}] = None"
+
+    def held(self, wait, ind):
+        k, need = wait.slot, wait.need
+        if wait.unit == "ticks":
+            return [f"{ind}held[{k}] = (held[{k}] or 0) + 1", f"{ind}ok = held[{k}] >= {need!r}"]
+        return [f"{ind}if held[{k}] is None:", f"{ind}    held[{k}] = t", f"{ind}ok = t - held[{k}] >= {need!r}"]
 
 
 def generate(plan: TickPlan) -> str:
@@ -78,32 +82,9 @@ def generate(plan: TickPlan) -> str:
          "    tis = t - self._entered_t; kis = ticks - self._entered_tick",
          "    s = self._si",
          "    f = -1"]
-    first = True
-    for st in plan.states:  # plan step 3: the rows of the current state, in order
-        if not st.rows:
-            continue
-        L.append(f"    {'if' if first else 'elif'} s == {st.index}:  # {st.name}")
-        first = False
-        ind = "        "
-        for row in st.rows:
-            if row.wait is None:
-                L.append(f"{ind}if f < 0 and ({_expr(row.guard)}):")
-            else:
-                L += _wait(row, ind)
-            effects, dest = plan.fires(st, row)
-            to = plan.states[dest]
-            L += [f"{ind}    f = {row.number}"] + _snaps(effects, ind + "    ")
-            L += [f"{ind}    s = {dest}", f"{ind}    self._entered_t = t; self._entered_tick = ticks; tis = 0.0; kis = 0"]
-            L += [f"{ind}    held[{k}] = None" for k in to.slots] + _snaps(to.entry, ind + "    ")
-    L.append("    self._si = s")
-    every = [st for st in plan.states if st.every_tick]  # plan step 4
-    for j, st in enumerate(every):
-        L.append(f"    {'if' if j == 0 else 'elif'} s == {st.index}:")
-        L += _snaps(st.every_tick, "        ")
-    for j, st in enumerate(plan.states):  # plan step 5
-        L.append(f"    {'if' if j == 0 else 'elif'} s == {st.index}:  # {st.name}")
-        L.append(f"        v = {_expr(st.v)}")
-        L.append(f"        w = {_expr(st.w)}")
+    d = _Controller()
+    L += scalar.rows(plan, d, "    ") + ["    self._si = s"]
+    L += scalar.every_tick(plan, d, "    ") + scalar.drives(plan, d, "    ")
     L += ["    self.time_in_state = tis; self.ticks_in_state = kis",
           "    state = NAMES[s]",
           "    fired = None",

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import ast
 import math
+import time
 
 import numpy as np
 
@@ -18,6 +19,7 @@ from ..lang import functions as F
 from ..lang.spec import MachineSpec
 from ..observe import check_batch
 from ..runtime import Command, Observation
+from . import kernel as K
 from . import translate as T
 from .base import Backend
 from .plan import TickPlan, lower
@@ -181,9 +183,18 @@ class BatchController:
     ``overrides``: {param: value or (n,) array} for per-robot params. ``state_names()`` gives
     each robot's state; ``fired`` holds the index into ``labels`` of the transition each robot
     took this tick (-1: none).
+
+    ``kernel``: tick with the compiled loop of thymio_fsm/backends/kernel.py (numba, the ``fast``
+    extra), which gives the same numbers. True compiles it now; False never; None (the default)
+    starts with the array code and compiles once the batch has spent ``JIT_AFTER`` seconds in it,
+    so a short batch never waits for numba's compiler (1 to 4 s a machine) and a long one pays it
+    once (at once if this process already compiled the machine). Without numba: the array code.
     """
 
-    def __init__(self, spec: MachineSpec, n: int, overrides=None, *, plan: TickPlan | None = None):
+    JIT_AFTER = 1.0  # seconds of array ticks before compiling: about what compiling costs
+
+    def __init__(self, spec: MachineSpec, n: int, overrides=None, *, plan: TickPlan | None = None,
+                 kernel: bool | None = None):
         if n < 1:
             raise ValueError("a batch needs at least one robot")
         plan = plan or lower(spec)
@@ -202,7 +213,16 @@ class BatchController:
         self.v, self.w = np.zeros(n), np.zeros(n)
         self.fired = np.full(n, -1, dtype=np.int64)
         self.faults: list[tuple[int, str]] = []
+        self._P = np.array([np.broadcast_to(np.asarray(v, dtype=float), (n,)) for v in self.params.values()],
+                           dtype=float).reshape(len(self.params), n)
+        self._want_kernel, self._array_time = kernel, 0.0
+        self._kernel = K.build(plan) if kernel or (kernel is None and K.compiled(plan)) else None
         self.reset()
+
+    @property
+    def kernel(self) -> bool:
+        """True when the batch now ticks with the compiled loop."""
+        return self._kernel is not None
 
     def reset(self) -> None:
         self.si = np.full(self.n, self.plan.initial, dtype=np.int64)
@@ -222,7 +242,8 @@ class BatchController:
 
     def step(self, t: float, ground, pose):
         t, ground, pose, bad_input = self._check(t, ground, pose)
-        if bad_input.any():  # on_bad_input: stop: those robots stop and keep their state; the rest tick on
+        any_bad = bad_input.any()
+        if any_bad:  # on_bad_input: stop: those robots stop and keep their state; the rest tick on
             keep = (self.si.copy(), self.entered_t.copy(), self.entered_tick.copy(), self.held.copy(),
                     self.snap.copy())
             for i in np.flatnonzero(bad_input):
@@ -230,19 +251,32 @@ class BatchController:
         self.dt = t - self.t if self._started else 0.0
         self.t = t
         self.x, self.y, self.yaw = pose[:, 0], pose[:, 1], pose[:, 2]
-        self.pose4 = np.stack([self.x, self.y, self.yaw, np.full(self.n, t)])
         self.raw = [ground[:, i] for i in range(ground.shape[1])]
-        self.colour = [self._table[(g + 0.5).astype(np.int64)] for g in self.raw]
         self.ticks += 1
+        fn = self._kernel
+        if fn is None or not self._started:
+            self.pose4 = np.stack([self.x, self.y, self.yaw, np.full(self.n, t)])
         if not self._started:  # plan step 2: every snapshot (entry ones too) starts at the first pose
             self._started = True
             self.snap[:] = self.pose4[None, :, :]
             self.entered_t[:] = t
             self.entered_tick[:] = self.ticks
-        with np.errstate(all="ignore"):
-            v, w = self._tick(self, t)
+        v, w = self.v, self.w
+        if fn is not None:  # classifies, ticks and clamps in one loop; a non-finite drive stays for below
+            finite = not fn(t, self.dt, self.ticks, pose, ground, self._table, self._P, self.snap, self.held, self.si,
+                            self.entered_t, self.entered_tick, self.fired, v, w, *self._lim)
+        else:
+            began = time.perf_counter()
+            self.colour = [self._table[(g + 0.5).astype(np.int64)] for g in self.raw]
+            with np.errstate(all="ignore"):
+                v, w = self._tick(self, t)
+            finite = np.isfinite(v).all() and np.isfinite(w).all()
+            self._array_time += time.perf_counter() - began
+            if self._want_kernel is None and self._array_time >= self.JIT_AFTER:
+                self._want_kernel = False  # asked once: a failed compile has warned and keeps the arrays
+                self._kernel = K.build(self.plan)
+        if not finite:
             bad = ~(np.isfinite(v) & np.isfinite(w))
-        if bad.any():
             idx = np.flatnonzero(bad)
             if self.spec.on_bad_input != "stop":
                 raise ThymioFSMError(f"robots {idx.tolist()[:10]} computed a non-finite command "
@@ -251,9 +285,10 @@ class BatchController:
                 self.faults.append((int(i), f"state {self.names[self.si[i]]!r} computed a non-finite command"))
             v[bad] = 0.0
             w[bad] = 0.0
-        np.clip(v, -self._lim[0], self._lim[0], out=v)
-        np.clip(w, -self._lim[1], self._lim[1], out=w)
-        if bad_input.any():
+        if fn is None or not finite:
+            np.clip(v, -self._lim[0], self._lim[0], out=v)
+            np.clip(w, -self._lim[1], self._lim[1], out=w)
+        if any_bad:
             si, et, ek, held, snap = keep
             self.si[bad_input], self.entered_t[bad_input], self.entered_tick[bad_input] = \
                 si[bad_input], et[bad_input], ek[bad_input]

@@ -102,8 +102,18 @@ def _sqrt_np(a):
     return np.sqrt(np.where(a < 0, np.nan, a))
 
 
+# not np.minimum / np.maximum: which of two equal zeros they return depends on the CPU's SIMD
+# (AVX-512 gives the second); these are the scalar forms' rule, on every machine
+def _min_np(a, b):
+    return np.where((a <= b) | (a != a), a, b)
+
+
+def _max_np(a, b):
+    return np.where((a >= b) | (a != a), a, b)
+
+
 def _clamp_np(v, lo, hi):
-    return np.minimum(np.maximum(v, lo), hi)
+    return _min_np(_max_np(v, lo), hi)
 
 
 TABLE: dict[str, Function] = {f.name: f for f in (
@@ -113,8 +123,8 @@ TABLE: dict[str, Function] = {f.name: f for f in (
     Function("atan2", (NUM, NUM), math.atan2, np.arctan2, "atan2(y, x): the angle of a vector, in (-pi, pi]", "to_angle",
              (-math.pi, math.pi)),
     Function("abs", (NUM,), abs, np.abs, "absolute value", "same"),
-    Function("min", (NUM, NUM), _min, np.minimum, "the smaller of two numbers (NaN if either is)", "same"),
-    Function("max", (NUM, NUM), _max, np.maximum, "the larger of two numbers (NaN if either is)", "same"),
+    Function("min", (NUM, NUM), _min, _min_np, "the smaller of two numbers (NaN if either is)", "same"),
+    Function("max", (NUM, NUM), _max, _max_np, "the larger of two numbers (NaN if either is)", "same"),
     Function("clamp", (NUM, NUM, NUM), _clamp, _clamp_np, "clamp(v, lo, hi): v limited to [lo, hi]", "same"),
     Function("hypot", (NUM, NUM), math.hypot, np.hypot, "hypot(a, b): the length of a vector", "same"),
     Function("sqrt", (NUM,), _sqrt, _sqrt_np, "square root (NaN below 0)", "sqrt"),

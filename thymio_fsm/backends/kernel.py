@@ -1,0 +1,252 @@
+"""The numpy backend's tick as one compiled loop over robots, when numba is installed.
+
+The batch's memory (thymio_fsm/backends/numpy.py: states, snapshots, state clocks, debounce
+counters, all arrays over robots) is shared, so a BatchController can tick with either form and
+switch between them at any tick. This form is the compiled backend's step (the plan's steps
+3-5, thymio_fsm/backends/plan.py) with every robot's locals read from and written back to those
+arrays, and its numbers are the array form's to the last bit: constants are floats as in the
+array code, the helpers below repeat the array forms' operations, and there is no fast-math.
+tests/test_kernel.py holds the two forms to each other on random and shipped machines.
+
+The source is built from the plan's checked trees like the other emitters' (codegen: no user
+text, only our names, numbers and indices).
+"""
+from __future__ import annotations
+
+import ast
+import math
+
+import numpy as np
+
+from ..lang import expr as E
+from ..lang import functions as F
+from . import jit
+from . import scalar
+from . import translate as T
+from .plan import TickPlan
+
+_NAN = math.nan
+_INF = math.inf
+_PI = math.pi
+_TWO_PI = 2.0 * math.pi
+
+
+# ------------------------------------------------------------ the helpers, one per array form
+def _div(a, b):  # np.divide: IEEE division (error_model="numpy" keeps numba from raising on 0)
+    return float(a) / float(b)
+
+
+def _mod(a, b):  # np.fmod
+    a, b = float(a), float(b)
+    if b == 0.0 or a != a or b != b or a == _INF or a == -_INF:
+        return _NAN
+    return np.fmod(a, b)  # numba has no math.fmod; both are the exact C fmod
+
+
+def _hypot(a, b):
+    return math.hypot(a, b)
+
+
+def _wrap(a):  # functions.wrap_np
+    a = float(a)
+    r = np.fmod(a + _PI, _TWO_PI) if a - a == 0.0 else _NAN
+    if r <= 0.0:
+        r = r + _TWO_PI
+    return r - _PI
+
+
+def _cos(a):
+    return math.cos(a)
+
+
+def _sin(a):
+    return math.sin(a)
+
+
+def _abs(a):
+    return abs(a)
+
+
+def _min(a, b):  # functions._min_np: the first of equal values; NaN if either is
+    return a if (a <= b or a != a) else b
+
+
+def _max(a, b):  # functions._max_np
+    return a if (a >= b or a != a) else b
+
+
+def _clamp(v, lo, hi):  # functions._clamp_np: min(max(v, lo), hi), written out (a loop form calls no other)
+    m = v if (v >= lo or v != v) else lo
+    return m if (m <= hi or m != m) else hi
+
+
+def _sqrt(a):  # functions._sqrt_np
+    return math.sqrt(a) if a >= 0.0 else _NAN
+
+
+def _deg(a):
+    return a * F.DEG
+
+
+# the loop forms of the one table's functions (thymio_fsm/lang/functions.py). tan and atan2 have
+# none: numpy's array forms of them (SVML, on AVX-512 CPUs) part from libm's, the only forms numba
+# has, in the last bit (measured: 231 of 40,000 tangents, 3,104 of 40,000 atan2s), so a machine
+# that calls them keeps the array code, and so does one calling a function added to the table later
+FORMS = {"cos": _cos, "sin": _sin, "abs": _abs, "min": _min, "max": _max, "clamp": _clamp, "hypot": _hypot,
+         "sqrt": _sqrt, "wrap_angle": _wrap, "deg": _deg}
+_OPS = {"_div": _div, "_mod": _mod, "_hypot": _hypot, "_wrap": _wrap}
+
+
+class KernelLocals(T.StepLocals):
+    """One robot's locals inside the loop; numbers are floats as in BatchLocals; params and snapshot
+    fields are read where used (``P[k, i]``, ``SNAP[k, field, i]``), so a tick loads only what its
+    state's guards need."""
+
+    def __init__(self, param_names: dict):
+        self.param_names = param_names
+
+    def visit_Num(self, node):
+        return ast.Constant(float(node.value))
+
+    def param(self, node):
+        return _at("P", self.param_names[node.name])
+
+    def snapshot(self, index):  # pragma: no cover - every snapshot read is a field, below
+        raise AssertionError("the kernel reads snapshot fields, never a whole snapshot")
+
+    def visit_Field(self, node):
+        return self._field(node.index, T.FIELD_INDEX[node.field])
+
+    def visit_SnapshotFn(self, node):
+        if node.func == "dist":
+            return T.call("_hypot", ast.BinOp(self.var("x"), ast.Sub(), self._field(node.index, 0)),
+                          ast.BinOp(self.var("y"), ast.Sub(), self._field(node.index, 1)))
+        return T.call("_wrap", ast.BinOp(self.var("yaw"), ast.Sub(), self._field(node.index, 2)))
+
+    @staticmethod
+    def _field(index: int, field: int) -> ast.expr:
+        return _at("SNAP", index, field)
+
+
+def _at(array: str, *indices: int) -> ast.expr:
+    """``array[indices..., i]``: robot i's element."""
+    key = ast.Tuple(elts=[ast.Constant(k) for k in indices] + [T.name("i")], ctx=ast.Load())
+    return ast.Subscript(value=T.name(array), slice=key, ctx=ast.Load())
+
+
+class _Robot(scalar.Dialect):
+    """Robot ``i`` of the batch's arrays: SNAP (snapshots, 4, robots), HELD (slots, robots; NaN:
+    stopped), ET and EK (the state clocks)."""
+
+    def __init__(self, translator):
+        self.translator = translator
+
+    def expr(self, tree):
+        return ast.unparse(ast.fix_missing_locations(self.translator.visit(tree)))
+
+    def snap(self, k):
+        return f"SNAP[{k}, 0, i] = x; SNAP[{k}, 1, i] = y; SNAP[{k}, 2, i] = yaw; SNAP[{k}, 3, i] = t"
+
+    def entered(self):
+        return "ET[i] = t; EK[i] = ticks; tis = 0.0; kis = 0"
+
+    def clear(self, k):
+        return f"HELD[{k}, i] = NAN"
+
+    def held(self, wait, ind):  # as the array code: NaN is 0 ticks, or the first time it held
+        k, need = wait.slot, wait.need
+        if wait.unit == "ticks":
+            return [f"{ind}h = HELD[{k}, i]", f"{ind}h = (0.0 if h != h else h) + 1.0", f"{ind}HELD[{k}, i] = h",
+                    f"{ind}ok = h >= {need!r}"]
+        return [f"{ind}h = HELD[{k}, i]", f"{ind}h = t if h != h else h", f"{ind}HELD[{k}, i] = h",
+                f"{ind}ok = t - h >= {need!r}"]
+
+
+def generate(plan: TickPlan) -> str:
+    """Source of ``tick(t, dt, ticks, POSE, R, TABLE, P, SNAP, HELD, SI, ET, EK, FIRED, V, W, LIM_V, LIM_W)``.
+
+    POSE: (robots, 3) odometry poses; R: (robots, sensors) readings, classified through TABLE
+    (the plan's colour table); P: (params, robots); SNAP: (snapshots, 4, robots); HELD: (slots,
+    robots), NaN where a debounce is not running. V, W get the clamped drives; it returns how
+    many robots computed a non-finite one (left unclamped in V, W).
+    """
+    d = _Robot(KernelLocals({p: i for i, p in enumerate(plan.spec.params)}))
+    n_s = len(plan.spec.sensors)
+    L = ["def tick(t, dt, ticks, POSE, R, TABLE, P, SNAP, HELD, SI, ET, EK, FIRED, V, W, LIM_V, LIM_W):",
+         "    faults = 0",
+         "    for i in range(POSE.shape[0]):",
+         "        x = POSE[i, 0]; y = POSE[i, 1]; yaw = POSE[i, 2]; ok = False",
+         "        " + "; ".join(f"r{j} = R[i, {j}]; g{j} = TABLE[int(r{j} + 0.5)]" for j in range(n_s)),
+         "        s = SI[i]; f = -1",
+         "        tis = t - ET[i]; kis = ticks - EK[i]"]
+    L += scalar.rows(plan, d, "        ") + ["        SI[i] = s; FIRED[i] = f"]
+    L += scalar.every_tick(plan, d, "        ") + scalar.drives(plan, d, "        ")
+    # plan step 5's limits, as np.clip; a non-finite drive is left for the caller's fault handling
+    L += ["        if v - v == 0.0 and w - w == 0.0:",
+          "            v = LIM_V if v > LIM_V else -LIM_V if v < -LIM_V else v",
+          "            w = LIM_W if w > LIM_W else -LIM_W if w < -LIM_W else w",
+          "        else:",
+          "            faults += 1",
+          "        V[i] = v; W[i] = w",
+          "    return faults"]
+    return "\n".join(L) + "\n"
+
+
+def _warm(fn, plan: TickPlan) -> None:
+    """Compile now, for a batch of no robots with the argument types step() passes: a failure
+    is found here, not at the first tick."""
+    f, i = np.empty((0,)), np.empty((0,), dtype=np.int64)
+    n_s = len(plan.spec.sensors)
+    fn(0.0, 0.0, 1, np.empty((0, 3)), np.empty((0, n_s)), np.zeros(1024, dtype=np.int64),
+       np.empty((len(plan.spec.params), 0)), np.empty((len(plan.spec.snapshots), 4, 0)), np.empty((plan.n_slots, 0)),
+       i, f, i, i, f, f, 1.0, 1.0)
+
+
+_compiled: dict[str, object] = {}  # source -> compiled tick: a machine compiles once per process
+
+
+def _helpers() -> dict:
+    jitted = {}
+    for name, fn in {**_OPS, **{F.helper(k): v for k, v in FORMS.items()}}.items():
+        jitted[name] = jit.numba.njit(error_model="numpy")(fn)
+    return jitted
+
+
+_HELPERS: dict | None = None
+
+
+def compiled(plan: TickPlan) -> bool:
+    """True when this process has compiled this plan's kernel already (building it costs nothing)."""
+    return jit.wanted() and _compiled.get(generate(plan)) is not None
+
+
+def loopable(plan: TickPlan) -> bool:
+    """Whether every function the plan's trees call has a loop form (FORMS)."""
+    trees = [t for st in plan.states for t in (st.v, st.w, *(row.guard for row in st.rows))]
+    return all(n.func in FORMS for tree in trees for n in E.walk(tree) if isinstance(n, E.Call))
+
+
+def build(plan: TickPlan):
+    """The compiled tick of a plan, or None: numba is off, the plan calls a function without a
+    loop form, or numba cannot compile it (which warns)."""
+    global _HELPERS
+    if not jit.wanted() or not loopable(plan):
+        return None
+    source = generate(plan)
+    if source in _compiled:
+        return _compiled[source]
+    try:
+        if _HELPERS is None:
+            _HELPERS = _helpers()
+        ns = {"__builtins__": {"range": range, "float": float, "abs": abs}, "NAN": _NAN, **_HELPERS}
+        exec(compile(source, f"<thymio_fsm kernel {plan.spec.name}>", "exec"), ns)  # noqa: S102 - generated above
+        fn = jit.numba.njit(error_model="numpy")(ns["tick"])
+        _warm(fn, plan)
+    except Exception as exc:  # noqa: BLE001 - any failure of numba's means: keep the array form
+        jit.failed(f"the batch kernel of machine {plan.spec.name!r}", exc)
+        fn = None
+    _compiled[source] = fn
+    return fn
+
+
+__all__ = ["generate", "build", "FORMS", "KernelLocals"]

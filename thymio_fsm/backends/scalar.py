@@ -1,0 +1,81 @@
+"""The plan's steps 3-5 for one robot, as straight-line Python: the skeleton two emitters share.
+
+The compiled backend (one robot, its memory on the controller) and the numpy backend's loop
+(thymio_fsm/backends/kernel.py: robot ``i`` of arrays) emit the same control flow from the tick
+plan (thymio_fsm/backends/plan.py); they differ only in where a robot's memory lives, which a
+``Dialect`` says. The skeleton's locals: ``s`` (the state's index), ``f`` (the fired row's
+number, -1 for none), ``ok``, ``x``, ``y``, ``yaw``, ``t``, ``tis``, ``kis``, ``v``, ``w``.
+"""
+from __future__ import annotations
+
+from .plan import TickPlan
+
+
+class Dialect:
+    """Where one robot's memory lives, as source text; a subclass fills in every method."""
+
+    def expr(self, tree) -> str:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def snap(self, k: int) -> str:  # pragma: no cover - abstract
+        """Take snapshot ``k`` of the pose (x, y, yaw, t)."""
+        raise NotImplementedError
+
+    def entered(self) -> str:  # pragma: no cover - abstract
+        """The state clocks restart (and the locals ``tis``, ``kis`` with them)."""
+        raise NotImplementedError
+
+    def clear(self, k: int) -> str:  # pragma: no cover - abstract
+        """Debounce counter ``k`` stops."""
+        raise NotImplementedError
+
+    def held(self, wait, ind: str) -> list[str]:  # pragma: no cover - abstract
+        """Lines for a guard that holds: count it in the wait's counter and set ``ok``."""
+        raise NotImplementedError
+
+
+def _wait(d: Dialect, row, ind: str) -> list[str]:
+    """Lines setting ``ok``: whether a debounced row's guard has held long enough (plan.Wait)."""
+    return ([f"{ind}if f < 0:", f"{ind}    if {d.expr(row.guard)}:"] + d.held(row.wait, ind + "        ")
+            + [f"{ind}    else:", f"{ind}        {d.clear(row.wait.slot)}", f"{ind}        ok = False",
+               f"{ind}if f < 0 and ok:"])
+
+
+def rows(plan: TickPlan, d: Dialect, ind: str) -> list[str]:
+    """Plan step 3: the rows of the current state, in order; the first that holds fires."""
+    L, first = [], True
+    for st in plan.states:
+        if not st.rows:
+            continue
+        L.append(f"{ind}{'if' if first else 'elif'} s == {st.index}:  # {st.name}")
+        first = False
+        i2 = ind + "    "
+        for row in st.rows:
+            L += [f"{i2}if f < 0 and ({d.expr(row.guard)}):"] if row.wait is None else _wait(d, row, i2)
+            effects, dest = plan.fires(st, row)
+            to = plan.states[dest]
+            L += [f"{i2}    f = {row.number}"] + [f"{i2}    {d.snap(k)}" for k in effects]
+            L += [f"{i2}    s = {dest}", f"{i2}    {d.entered()}"]
+            L += [f"{i2}    {d.clear(k)}" for k in to.slots] + [f"{i2}    {d.snap(k)}" for k in to.entry]
+    return L
+
+
+def every_tick(plan: TickPlan, d: Dialect, ind: str) -> list[str]:
+    """Plan step 4: the current state's every-tick snapshots."""
+    L = []
+    for j, st in enumerate([st for st in plan.states if st.every_tick]):
+        L.append(f"{ind}{'if' if j == 0 else 'elif'} s == {st.index}:")
+        L += [f"{ind}    {d.snap(k)}" for k in st.every_tick]
+    return L
+
+
+def drives(plan: TickPlan, d: Dialect, ind: str) -> list[str]:
+    """Plan step 5, before the limits: the current state's drive, into ``v`` and ``w``."""
+    L = []
+    for j, st in enumerate(plan.states):
+        L.append(f"{ind}{'if' if j == 0 else 'elif'} s == {st.index}:  # {st.name}")
+        L += [f"{ind}    v = {d.expr(st.v)}", f"{ind}    w = {d.expr(st.w)}"]
+    return L
+
+
+__all__ = ["Dialect", "rows", "every_tick", "drives"]
