@@ -159,6 +159,24 @@ def observation_cost(segs) -> float:
     return best / sum(len(r) for r in obs)
 
 
+def fixed_cost(segs, backend: str) -> float:
+    """Seconds per tick of a backend's work that does not depend on the machine: a one-state machine
+    with a constant drive and no transitions, fed the sequence's observations (checks, clocks, the
+    public fields, the Command); the fastest of three."""
+    ctrl = thymio_fsm.loads("states:\n  go:\n    drive: {v: 0.05, w: 0}\n", backend=backend)
+    obs = [[Observation(t, (a, b), (x, y, yaw)) for t, a, b, x, y, yaw in rows] for rows in segs]
+    best = math.inf
+    for _ in range(3):
+        t0 = time.perf_counter()
+        for rows in obs:
+            ctrl.reset()
+            step = ctrl.step
+            for o in rows:
+                step(o)
+        best = min(best, time.perf_counter() - t0)
+    return best / sum(len(r) for r in obs)
+
+
 def sim_speed(sim_seconds, backend="compiled"):
     """Simulated seconds per wall second for one robot, and the controller's share of the time."""
     track, robot = load_track("square"), load_robot("thymio2")
@@ -321,6 +339,7 @@ def main(argv=None) -> int:
     print("all implementations agree on every tick; timing ...", flush=True)
     costs = tick_costs(segs, repeats)
     checks = observation_cost(segs)
+    fixed = {b: fixed_cost(segs, b) for b in ("transitions", "compiled")}
     plain, hand_tr = costs["plain Python by hand"], costs["transitions Machine by hand"]
     sim = sim_speed(2000.0 if args.quick else 10000.0)
     sim_tr = sim_speed(2000.0 if args.quick else 10000.0, "transitions")
@@ -357,7 +376,9 @@ def main(argv=None) -> int:
         f"The backends take an Observation and check it (types, 0..1023, finite pose, time order) where the "
         f"hand-written ones take six trusted floats: those checks alone (Backend._read) cost {checks * 1e6:.2f} µs a "
         f"tick, against gaps of {gap_tr * 1e6:.2f} µs (transitions) and {gap_c * 1e6:.2f} µs (compiled) to the "
-        "hand-written ones.",
+        "hand-written ones. What a backend does whatever the machine (a one-state machine with a constant drive "
+        f"and no transitions: checks, clocks, public fields, the Command) costs {fixed['compiled'] * 1e6:.2f} µs a "
+        f"tick compiled and {fixed['transitions'] * 1e6:.2f} µs through transitions.",
     ]
     lines += [
         "",
@@ -425,10 +446,11 @@ def main(argv=None) -> int:
         f"| batch sim, N = 10,000, peak ≤ 100 MiB | {bsim[10_000][1]:,.0f} MiB | {'yes' if bsim[10_000][1] <= 100 else 'no'} |",
         f"| one-robot sim with the compiled controller ≥ 10,000 simulated s per wall s | {sim['sim_s_per_wall_s']:,.0f} | "
         f"{'yes' if sim['sim_s_per_wall_s'] >= 10000 else 'no'} |",
-        f"| backend=compiled ≤ 1.5× plain Python by hand | {costs['thymio_fsm backend=compiled'] / plain:.2f}× | "
+        # three decimals: a ratio that rounds to the bound must not read as met when it is not
+        f"| backend=compiled ≤ 1.5× plain Python by hand | {costs['thymio_fsm backend=compiled'] / plain:.3f}× | "
         f"{'yes' if costs['thymio_fsm backend=compiled'] / plain <= 1.5 else 'no'} |",
         f"| backend=transitions ≤ 1.05× the transitions Machine by hand | "
-        f"{costs['thymio_fsm backend=transitions'] / hand_tr:.2f}× | "
+        f"{costs['thymio_fsm backend=transitions'] / hand_tr:.3f}× | "
         f"{'yes' if costs['thymio_fsm backend=transitions'] / hand_tr <= 1.05 else 'no'} |",
         "",
         "Anchors (../shared/ANCHORS.md, same machine kind): plain Python by hand 0.18 µs/tick, transitions by",

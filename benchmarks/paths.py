@@ -62,9 +62,6 @@ def single_parts(machine: str) -> dict:
         "physics, 10 steps, Python": _per_call(lambda: physics_steps(*pose, left, right, ul, 0.05, 0.095, 0.01),
                                                50_000),
     }
-    if fast.kernel:
-        parts["controller step (numpy backend, numba loop)"] = _per_call(
-            lambda: fast.step(next(clock) * 0.1, ground, pose), 50)
     if accel.available():
         parts["physics, 10 steps, numba kernel"] = _per_call(
             lambda: accel.physics_one(*pose, left, right, 0.0, 0.0, 0, u, 0.05, 0.095, 0.01), 100_000)
@@ -242,6 +239,7 @@ def stress_bound() -> list[str]:
     from sim.stress import ALL, PROFILES, case_track
     track, robot = load_track("square"), load_robot("thymio2_point")
     spec = thymio_fsm.load_spec(MACHINE_FILE)
+    thymio_fsm.load_batch(MACHINE_FILE, 1, kernel=True)  # numba's compile, once per process: not timed here
     simulate_batch(spec, track, robot, seeds=range(2), laps=1, max_time=1.0)
     run = simulate_batch(spec, track, robot, seeds=range(20), laps=10**6, max_time=120.0)
     tick_ms = run.wall_time / (run.robot_ticks // 20) * 1e3
@@ -251,5 +249,5 @@ def stress_bound() -> list[str]:
     group_s = 2400 * 100 * tick_ms / 1e3  # a 20-lap group: about 2,400 simulated s (2,424 s measured 2026-12-15)
     return [f"- Stress, `--runs 20 --laps 20 --jobs 2`: about {groups} batches of 20 to 200 robots; the report "
             f"profile's ticks at 100 Hz (thymio2_point) cost {tick_ms:.2f} ms each for 20 robots and "
-            f"{alone_ms:.2f} ms for one: the cost is numpy's per-call overhead, not the robots. So one 20-lap batch of that profile (about 240,000 ticks) takes about "
+            f"{alone_ms:.2f} ms for one: the cost is numpy's per-call overhead, not the robots (the controller is the numba loop where installed). So one 20-lap batch of that profile (about 240,000 ticks) takes about "
             f"{group_s:.0f} s alone, against 120 core-seconds for the whole 60 s target."]

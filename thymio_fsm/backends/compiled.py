@@ -10,6 +10,7 @@ emits the plan's steps in the plan's order (thymio_fsm/backends/plan.py); the co
 from __future__ import annotations
 
 import ast
+import math
 
 from ..errors import ObservationError
 from ..lang.spec import MachineSpec
@@ -45,23 +46,31 @@ class _Controller(scalar.Dialect):
         return [f"{ind}if held[{k}] is None:", f"{ind}    held[{k}] = t", f"{ind}ok = t - held[{k}] >= {need!r}"]
 
 
+def _clamp(name: str, limit: float) -> list[str]:
+    """Lines limiting ``name`` to [-limit, limit]; none for an infinite limit (a finite value never passes it)."""
+    if not math.isfinite(limit):
+        return []
+    return [f"    if {name} > {limit!r}: {name} = {limit!r}", f"    elif {name} < {-limit!r}: {name} = {-limit!r}"]
+
+
 def generate(plan: TickPlan) -> str:
     """The source of ``step(self, obs)`` for one machine's tick plan."""
     n = len(plan.spec.sensors)
+    lim_v, lim_w = plan.limits  # as literals: the limits are numbers of the plan, read on every tick
     rs = ", ".join(f"r{i}" for i in range(n)) + ("," if n == 1 else "")
     good_reading = " and ".join(f"(type(r{i}) is int or type(r{i}) is float) and {READING_MIN!r} <= r{i} <= "
                                 f"{READING_MAX!r}" for i in range(n))
     # plan step 1. The common, well-formed observation is checked inline (the same checks as
     # Backend._read's fast path); anything else goes through _read, which names the bad field.
     L = ["def step(self, obs):",
-         "    g = obs.ground; pose = obs.pose; t = obs.t; ok = False",
+         "    g = obs.ground; pose = obs.pose; t = obs.t; ok = False; started = self._started; last = self.t",
          f"    if (type(g) is tuple or type(g) is list) and len(g) == {n} and type(pose) is tuple and len(pose) == 3 \\",
-         "            and (type(t) is float or type(t) is int) and t - t == 0.0 and (t >= self.t or not self._started):",
+         "            and (type(t) is float or type(t) is int) and t - t == 0.0 and (t >= last or not started):",
          f"        {rs} = g",
          "        x, y, yaw = pose",
          f"        if {good_reading} and type(x) is float and type(y) is float and type(yaw) is float \\",
          "                and x - x == 0.0 and y - y == 0.0 and yaw - yaw == 0.0:",
-         "            dt = t - self.t if self._started else 0.0",
+         "            dt = t - last if started else 0.0",
          "            " + "; ".join(f"g{i} = TABLE[int(r{i} + 0.5)]" for i in range(n)),
          "            self.t = t; self.x = x; self.y = y; self.yaw = yaw; self.dt = dt; self.raw = g",
          "            self.colour = (" + ", ".join(f"g{i}" for i in range(n)) + ("," if n == 1 else "") + ")",
@@ -76,7 +85,7 @@ def generate(plan: TickPlan) -> str:
          "        t = self.t; x = self.x; y = self.y; yaw = self.yaw; dt = self.dt",
          "        " + "; ".join(f"g{i} = self.colour[{i}]; r{i} = self.raw[{i}]" for i in range(n)),
          "    ticks = self.ticks = self.ticks + 1",
-         "    if not self._started:  # plan step 2",
+         "    if not started:  # plan step 2",
          "        self._start()",
          "    snap = self.snap; held = self.held",
          "    tis = t - self._entered_t; kis = ticks - self._entered_tick",
@@ -94,10 +103,7 @@ def generate(plan: TickPlan) -> str:
           "    self.fired = fired",
           "    if v - v != 0.0 or w - w != 0.0:",
           "        return self._finish(state, fired, v, w)",
-          "    if v > LIM_V: v = LIM_V",
-          "    elif v < -LIM_V: v = -LIM_V",
-          "    if w > LIM_W: w = LIM_W",
-          "    elif w < -LIM_W: w = -LIM_W",
+          *_clamp("v", lim_v), *_clamp("w", lim_w),
           "    if self.trace is not None:",
           "        self.trace.append(TraceEntry(t, state, fired, v, w))",
           "    return NEW(Command, (v, w, state, fired, None))"]
@@ -113,7 +119,7 @@ class CompiledController(Backend):
     def _build(self, plan: TickPlan) -> None:
         source = generate(plan)
         namespace = {"__builtins__": {}, **codegen.HELPERS, "NAMES": plan.names, "LABELS": plan.labels,
-                     "LIM_V": plan.limits[0], "LIM_W": plan.limits[1], "Command": Command,
+                     "Command": Command,
                      "TraceEntry": TraceEntry, "ObservationError": ObservationError, "str": str, "type": type,
                      "int": int, "float": float, "tuple": tuple, "list": list, "len": len,
                      "TABLE": plan.colour_table, "NEW": tuple.__new__}
