@@ -142,39 +142,33 @@ def tick_costs(segs, repeats):
     return {k: statistics.median(v) for k, v in samples.items()}
 
 
-def observation_cost(segs) -> float:
-    """Seconds per tick of a single-robot backend's observation checks alone (Backend._read: types,
-    ranges, finiteness, time order, colours), on the sequence's observations: the fastest of three."""
-    ctrl = thymio_fsm.load(MACHINE)
+def _fastest_per_tick(ctrl, method: str, segs) -> float:
+    """Seconds per tick of ``ctrl.<method>(observation)`` over the sequence's observations (reset
+    between segments): the fastest of three passes."""
     obs = [[Observation(t, (a, b), (x, y, yaw)) for t, a, b, x, y, yaw in rows] for rows in segs]
     best = math.inf
     for _ in range(3):
         t0 = time.perf_counter()
         for rows in obs:
             ctrl.reset()
-            read = ctrl._read
+            call = getattr(ctrl, method)
             for o in rows:
-                read(o)
+                call(o)
         best = min(best, time.perf_counter() - t0)
     return best / sum(len(r) for r in obs)
+
+
+def observation_cost(segs) -> float:
+    """Seconds per tick of a single-robot backend's observation checks alone (Backend._read: types,
+    ranges, finiteness, time order, colours)."""
+    return _fastest_per_tick(thymio_fsm.load(MACHINE), "_read", segs)
 
 
 def fixed_cost(segs, backend: str) -> float:
     """Seconds per tick of a backend's work that does not depend on the machine: a one-state machine
-    with a constant drive and no transitions, fed the sequence's observations (checks, clocks, the
-    public fields, the Command); the fastest of three."""
-    ctrl = thymio_fsm.loads("states:\n  go:\n    drive: {v: 0.05, w: 0}\n", backend=backend)
-    obs = [[Observation(t, (a, b), (x, y, yaw)) for t, a, b, x, y, yaw in rows] for rows in segs]
-    best = math.inf
-    for _ in range(3):
-        t0 = time.perf_counter()
-        for rows in obs:
-            ctrl.reset()
-            step = ctrl.step
-            for o in rows:
-                step(o)
-        best = min(best, time.perf_counter() - t0)
-    return best / sum(len(r) for r in obs)
+    with a constant drive and no transitions (checks, clocks, the public fields, the Command)."""
+    return _fastest_per_tick(thymio_fsm.loads("states:\n  go:\n    drive: {v: 0.05, w: 0}\n", backend=backend),
+                             "step", segs)
 
 
 def sim_speed(sim_seconds, backend="compiled"):
