@@ -318,11 +318,19 @@ def main(argv=None) -> int:
     print(f"recording {n} ticks of closed-loop observations ...", flush=True)
     segs = record_sequence(n)
     n = sum(len(s) for s in segs)
-    # numba compiles square_track's batch loop once per process (timed here, then reused): first, so
+    # numba compiles square_track's batch loop once, then keeps it on disk (both timed here): first, so
     # that every batch below, and backend=numpy's one robot, ticks with one form from its first tick
+    import tempfile
+
+    from thymio_fsm.backends import kernel as K
+    os.environ["THYMIO_FSM_CACHE"] = tempfile.mkdtemp(prefix="thymio_fsm_bench_")  # cold: the compile is timed
     began = time.perf_counter()
     has_loop = thymio_fsm.load_batch(MACHINE, 1, kernel=True).kernel
     compile_s = time.perf_counter() - began
+    K._compiled.clear()  # as a new process finds it: in numba's cache on disk
+    began = time.perf_counter()
+    thymio_fsm.load_batch(MACHINE, 1, kernel=True)
+    cached_s = time.perf_counter() - began
     ref = run_fsm(segs)
     visited = {s for s, _, _ in ref}
     print(f"{n} ticks, visiting {len(visited)} of {len(thymio_fsm.load_spec(MACHINE).states)} states")
@@ -403,7 +411,8 @@ def main(argv=None) -> int:
     lines.append(f"| square_track vectorised by hand with numpy (benchmarks/baselines.py), N = 10,000 | {hand_vec:,.0f} | "
                  f"the numpy backend beside it, same inputs, every tick compared: {beside} |")
     if has_loop:
-        lines.append(f"| compiling square_track's numba loop (once per process) | – | {compile_s:.1f} s |")
+        lines.append(f"| compiling square_track's numba loop (once per machine file and version) | – | {compile_s:.1f} s; "
+                     f"{cached_s:.2f} s from numba's cache in a later process |")
     for n, (rate, peak) in bsim.items():
         lines.append(f"| batch simulator with the controller, N = {n:,} | {rate:,.0f} | peak {peak:,.0f} MiB allocated |")
     lines += [

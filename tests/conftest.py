@@ -10,6 +10,12 @@ from hypothesis import HealthCheck, Phase, settings
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 MACHINES = ROOT / "machines"
 
+# the numpy backend's compiled loops (thymio_fsm/backends/kernel.py) are kept on disk; the random
+# machines the tests compile go to a folder of this run's, not to the user's cache
+if "THYMIO_FSM_CACHE" not in os.environ:
+    import tempfile
+    os.environ["THYMIO_FSM_CACHE"] = tempfile.mkdtemp(prefix="thymio_fsm_tests_")
+
 # ci: the same examples on every run, whatever ran before: derandomized and with no example
 # database (a database replays examples saved by earlier runs, and targeted examples saved by one
 # test's inner strategies would steer another's)
