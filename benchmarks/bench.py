@@ -106,6 +106,11 @@ def time_loop(make, segs, repeats):
     return (time.perf_counter() - t0) / n
 
 
+ONE_STATE = "states:\n  go:\n    drive: {v: 0.05, w: 0}\n"
+ONE_STATE_NAME = "a one-state machine (constant drive, no transitions)"
+CHECKS = "observation checks alone (Backend._read)"
+
+
 def tick_costs(segs, repeats):
     """Median per-tick cost of each implementation; repetitions interleaved so all share the noise."""
     fsm_obs = [[(Observation(t, (a, b), (x, y, yaw)),) for t, a, b, x, y, yaw in rows] for rows in segs]
@@ -129,10 +134,23 @@ def tick_costs(segs, repeats):
             return ctrl.step, ctrl.reset, fsm_obs
         return make
 
+    def checks_alone():  # the observation checks of every single-robot backend (Backend._read)
+        ctrl = thymio_fsm.load(MACHINE)
+        return ctrl._read, ctrl.reset, fsm_obs
+
+    def one_state(backend):  # what a backend does whatever the machine: checks, clocks, fields, Command
+        def make():
+            ctrl = thymio_fsm.loads(ONE_STATE, backend=backend)
+            return ctrl.step, ctrl.reset, fsm_obs
+        return make
+
     makers = {"loop and call only": bare, "plain Python by hand": plain,
               "transitions Machine by hand": handwritten_transitions}
     for backend in thymio_fsm.BACKENDS:
         makers[f"thymio_fsm backend={backend}"] = ours(backend)
+    makers[CHECKS] = checks_alone
+    for backend in ("transitions", "compiled"):
+        makers[f"{ONE_STATE_NAME}, backend={backend}"] = one_state(backend)
     samples = {k: [] for k in makers}
     for _ in range(repeats):
         for name, make in makers.items():
@@ -140,35 +158,6 @@ def tick_costs(segs, repeats):
                 continue  # one pass is plenty for the slowest; N = 1 is not what it is for
             samples[name].append(time_loop(make, segs, 1))
     return {k: statistics.median(v) for k, v in samples.items()}
-
-
-def _fastest_per_tick(ctrl, method: str, segs) -> float:
-    """Seconds per tick of ``ctrl.<method>(observation)`` over the sequence's observations (reset
-    between segments): the fastest of three passes."""
-    obs = [[Observation(t, (a, b), (x, y, yaw)) for t, a, b, x, y, yaw in rows] for rows in segs]
-    best = math.inf
-    for _ in range(3):
-        t0 = time.perf_counter()
-        for rows in obs:
-            ctrl.reset()
-            call = getattr(ctrl, method)
-            for o in rows:
-                call(o)
-        best = min(best, time.perf_counter() - t0)
-    return best / sum(len(r) for r in obs)
-
-
-def observation_cost(segs) -> float:
-    """Seconds per tick of a single-robot backend's observation checks alone (Backend._read: types,
-    ranges, finiteness, time order, colours)."""
-    return _fastest_per_tick(thymio_fsm.load(MACHINE), "_read", segs)
-
-
-def fixed_cost(segs, backend: str) -> float:
-    """Seconds per tick of a backend's work that does not depend on the machine: a one-state machine
-    with a constant drive and no transitions (checks, clocks, the public fields, the Command)."""
-    return _fastest_per_tick(thymio_fsm.loads("states:\n  go:\n    drive: {v: 0.05, w: 0}\n", backend=backend),
-                             "step", segs)
 
 
 def sim_speed(sim_seconds, backend="compiled"):
@@ -340,8 +329,8 @@ def main(argv=None) -> int:
         check_same(f"backend={backend}", ref, run_fsm(segs, backend))
     print("all implementations agree on every tick; timing ...", flush=True)
     costs = tick_costs(segs, repeats)
-    checks = observation_cost(segs)
-    fixed = {b: fixed_cost(segs, b) for b in ("transitions", "compiled")}
+    checks = costs[CHECKS]
+    fixed = {b: costs[f"{ONE_STATE_NAME}, backend={b}"] for b in ("transitions", "compiled")}
     plain, hand_tr = costs["plain Python by hand"], costs["transitions Machine by hand"]
     sim = sim_speed(2000.0 if args.quick else 10000.0)
     sim_tr = sim_speed(2000.0 if args.quick else 10000.0, "transitions")
@@ -376,11 +365,11 @@ def main(argv=None) -> int:
         "backend=numpy is one robot in a batch of one"
         + (", ticking with the batch's numba loop (thymio_fsm/backends/kernel.py)." if has_loop else "."),
         f"The backends take an Observation and check it (types, 0..1023, finite pose, time order) where the "
-        f"hand-written ones take six trusted floats: those checks alone (Backend._read) cost {checks * 1e6:.2f} µs a "
-        f"tick, against gaps of {gap_tr * 1e6:.2f} µs (transitions) and {gap_c * 1e6:.2f} µs (compiled) to the "
-        "hand-written ones. What a backend does whatever the machine (a one-state machine with a constant drive "
-        f"and no transitions: checks, clocks, public fields, the Command) costs {fixed['compiled'] * 1e6:.2f} µs a "
-        f"tick compiled and {fixed['transitions'] * 1e6:.2f} µs through transitions.",
+        f"hand-written ones take six trusted floats: those checks alone cost {checks * 1e6:.2f} µs a tick, against "
+        f"gaps of {gap_tr * 1e6:.2f} µs (transitions) and {gap_c * 1e6:.2f} µs (compiled) to the hand-written ones. "
+        "What a backend does whatever the machine (the one-state machine's rows: checks, clocks, public fields, "
+        f"the Command) costs {fixed['compiled'] * 1e6:.2f} µs a tick compiled and {fixed['transitions'] * 1e6:.2f} µs "
+        "through transitions. Every row of the table was timed in the same interleaved passes.",
     ]
     lines += [
         "",
@@ -412,7 +401,7 @@ def main(argv=None) -> int:
                  f"the numpy backend beside it, same inputs, every tick compared: {beside} |")
     if has_loop:
         lines.append(f"| compiling square_track's numba loop (once per machine file and version) | – | {compile_s:.1f} s; "
-                     f"{cached_s:.2f} s from numba's cache in a later process |")
+                     f"{cached_s:.2f} s to load it again from numba's cache on disk |")
     for n, (rate, peak) in bsim.items():
         lines.append(f"| batch simulator with the controller, N = {n:,} | {rate:,.0f} | peak {peak:,.0f} MiB allocated |")
     lines += [
