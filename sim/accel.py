@@ -20,7 +20,7 @@ import contextlib
 import math
 
 from thymio_fsm.backends import jit
-from thymio_fsm.backends.jit import ENV, numba
+from thymio_fsm.backends.jit import numba
 
 from .kinematics import arcs
 
@@ -58,11 +58,8 @@ def _check() -> None:
         _project_jit(one, one, one, one, True, one, one, one, one, one, np.zeros(3), 0.0, np.empty(2), np.empty(2),
                      np.empty(2))
     except Exception as exc:  # noqa: BLE001 - any failure of numba's means: run the fallback
-        import warnings
         _enabled = False
-        warnings.warn(f"numba is installed but could not compile the simulator's kernels ({type(exc).__name__}: "
-                      f"{str(exc).splitlines()[0] if str(exc) else ''}); running the Python and numpy code instead, "
-                      f"which gives the same numbers (set {ENV}=0 to skip numba)", RuntimeWarning, stacklevel=3)
+        jit.failed("the simulator's kernels", exc)
 
 
 @contextlib.contextmanager

@@ -72,15 +72,7 @@ def _abs(a):
     return abs(a)
 
 
-def _min(a, b):  # functions._min_np: the first of equal values; NaN if either is
-    return a if (a <= b or a != a) else b
-
-
-def _max(a, b):  # functions._max_np
-    return a if (a >= b or a != a) else b
-
-
-def _clamp(v, lo, hi):  # functions._clamp_np: min(max(v, lo), hi), written out (a loop form calls no other)
+def _clamp(v, lo, hi):  # functions._clamp: min(max(v, lo), hi), written out (a loop form calls no other)
     m = v if (v >= lo or v != v) else lo
     return m if (m <= hi or m != m) else hi
 
@@ -97,7 +89,8 @@ def _deg(a):
 # none: numpy's array forms of them (SVML, on AVX-512 CPUs) part from libm's, the only forms numba
 # has, in the last bit (measured: 231 of 40,000 tangents, 3,104 of 40,000 atan2s), so a machine
 # that calls them keeps the array code, and so does one calling a function added to the table later
-FORMS = {"cos": _cos, "sin": _sin, "abs": _abs, "min": _min, "max": _max, "clamp": _clamp, "hypot": _hypot,
+FORMS = {"cos": _cos, "sin": _sin, "abs": _abs, "min": F.TABLE["min"].scalar, "max": F.TABLE["max"].scalar,
+         "clamp": _clamp, "hypot": _hypot,
          "sqrt": _sqrt, "wrap_angle": _wrap, "deg": _deg}
 _OPS = {"_div": _div, "_mod": _mod, "_hypot": _hypot, "_wrap": _wrap}
 
@@ -253,16 +246,21 @@ def cache_dir() -> str | None:
     return path if os.access(path, os.W_OK) else None
 
 
+_HERE: str | None = None  # this module's text, read once: part of every cached loop's key
+
+
 def _from_disk(source: str, folder: str):
     """The loop of ``source`` from its module in ``folder`` (written first when missing or different),
     compiled through numba's cache: a machine compiles once per machine, not once per process. The
     key hashes the source, this module and the versions, so a changed helper never meets stale code."""
     import hashlib
     import importlib.util
-    with open(__file__, encoding="utf-8") as fh:
-        here = fh.read()
+    global _HERE
+    if _HERE is None:
+        with open(__file__, encoding="utf-8") as fh:
+            _HERE = fh.read()
     text = _MODULE.format(source=source)
-    key = hashlib.sha256("\0".join((text, here, jit.numba.__version__, np.__version__)).encode()).hexdigest()[:32]
+    key = hashlib.sha256("\0".join((text, _HERE, jit.numba.__version__, np.__version__)).encode()).hexdigest()[:32]
     path = os.path.join(folder, f"loop_{key}.py")
     try:
         with open(path, encoding="utf-8") as fh:
