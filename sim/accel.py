@@ -5,7 +5,8 @@ environment variable ``THYMIO_FSM_NUMBA=0``, the Python and numpy code runs inst
 
 - the physics steps: sim.kinematics.arcs itself, compiled, and a loop of it over robots;
 - the ground sensors' read for raster footprints (sim.floor.GroundSensors.read);
-- the projection of poses on a centre-line (sim.centreline.Centreline.project), for the lap judge.
+- the projection of poses on a centre-line (sim.centreline.Centreline.project), for the lap judge,
+  through a grid of the stretches near each cell on sampled paths (sim.centreline.SearchGrid).
 
 Each repeats its fallback's operations in the same order, with no fast-math, so both give the
 same numbers to the last bit: tests/test_accel.py runs every kernel against its fallback, and
@@ -18,6 +19,8 @@ from __future__ import annotations
 
 import contextlib
 import math
+
+import numpy as np
 
 from thymio_fsm.backends import jit
 from thymio_fsm.backends.jit import numba
@@ -57,6 +60,8 @@ def _check() -> None:
         read_one(0.0, 0.0, 0.0, one, np.zeros((1, 2)), np.zeros(4, dtype=np.float32), np.ones(7), np.zeros(1, np.int64))
         _project_jit(one, one, one, one, True, one, one, one, one, one, np.zeros(3), 0.0, np.empty(2), np.empty(2),
                      np.empty(2))
+        _project_grid_jit(one, one, one, one, True, one, one, one, one, one, np.zeros(3), 0.0, np.empty(2),
+                          np.empty(2), np.empty(2), 0.0, 0.0, 1.0, 1, 1, np.zeros(2, np.int64), np.zeros(0, np.int64), 0.1)
     except Exception as exc:  # noqa: BLE001 - any failure of numba's means: run the fallback
         _enabled = False
         jit.failed("the simulator's kernels", exc)
@@ -84,25 +89,67 @@ def _physics_many(x, y, yaw, left, right, before_left, before_right, delay, draw
             wheel_noise, wheel_base, sub_dt)
 
 
+def _scan(x, y, c, s, heading, px, py, dx, dy, seg_len, weight, members, lo, hi, listed, kb, best, rxb, ryb, alb, db):
+    """Score one point against stretches lo..hi-1 (or members[lo:hi] when ``listed``), in that
+    order, as Centreline.project scores them, and keep the first of the lowest scores, as argmin
+    does: the running (kb, best, rx, ry, along, dist), kb = -1 before any. A stretch whose squared
+    distance already exceeds (best + 1e-9)^2 is passed over before its distance's square root:
+    its distance, and so its score (never below the distance but for rounding, far under 1e-9),
+    is above the best, so it could neither win nor tie."""
+    limit = (best + 1e-9) * (best + 1e-9)
+    for m in range(lo, hi):
+        k = members[m] if listed else m
+        rx = x - px[k]
+        ry = y - py[k]
+        along = rx * dx[k] + ry * dy[k]
+        along = along if along > 0.0 else 0.0  # np.clip: the maximum, then the minimum
+        along = along if along < seg_len[k] else seg_len[k]
+        ex, ey = rx - along * dx[k], ry - along * dy[k]
+        if kb >= 0 and ex * ex + ey * ey > limit:
+            continue
+        dist = math.hypot(ex, ey)
+        score = dist
+        if heading:
+            agree = c * dx[k] + s * dy[k]
+            score = dist + weight * (1.0 - agree)
+        if kb < 0 or score < best:
+            best, kb, rxb, ryb, alb, db = score, k, rx, ry, along, dist
+            limit = (best + 1e-9) * (best + 1e-9)
+    return kb, best, rxb, ryb, alb, db
+
+
 def _project(xf, yf, cy, sy, heading, px, py, dx, dy, seg_len, s_vertex, weight, s_out, lat_out, d_out):
     """sim.centreline.Centreline.project, point by point: each point's nearest stretch (the first of
     equal scores, as argmin), scored and measured with the same operations in the same order."""
+    none = s_vertex[:0].astype(np.int64)
     for i in range(xf.shape[0]):
-        best, kb, rxb, ryb, alb, db = 0.0, -1, 0.0, 0.0, 0.0, 0.0
-        for k in range(px.shape[0]):
-            rx = xf[i] - px[k]
-            ry = yf[i] - py[k]
-            along = rx * dx[k] + ry * dy[k]
-            along = along if along > 0.0 else 0.0  # np.clip: the maximum, then the minimum
-            along = along if along < seg_len[k] else seg_len[k]
-            ex, ey = rx - along * dx[k], ry - along * dy[k]
-            dist = math.hypot(ex, ey)
-            score = dist
-            if heading:
-                agree = cy[i] * dx[k] + sy[i] * dy[k]
-                score = dist + weight * (1.0 - agree)
-            if kb < 0 or score < best:
-                best, kb, rxb, ryb, alb, db = score, k, rx, ry, along, dist
+        kb, best, rxb, ryb, alb, db = _scan_jit(xf[i], yf[i], cy[i], sy[i], heading, px, py, dx, dy, seg_len, weight,
+                                                none, 0, px.shape[0], False, -1, 0.0, 0.0, 0.0, 0.0, 0.0)
+        s_out[i] = s_vertex[kb] + alb
+        lat = -rxb * dy[kb] + ryb * dx[kb]
+        lat_out[i] = -db if lat < 0 else db
+        d_out[i] = db
+
+
+def _project_grid(xf, yf, cy, sy, heading, px, py, dx, dy, seg_len, s_vertex, weight, s_out, lat_out, d_out,
+                  x0, y0, inv_h, nx, ny, start, members, reach):
+    """``_project`` with sim.centreline.SearchGrid: a point scores only its cell's stretches, in
+    increasing order, which is exact when the best of them scores under ``reach`` less a margin.
+    Every stretch left out is farther than the reach, and a score is never below its distance (but
+    for rounding, far under the margin), so no stretch left out could score less or tie; a point
+    off the grid, or whose cell has nothing that near, scores every stretch as ``_project`` does."""
+    bound = reach - 1e-9
+    for i in range(xf.shape[0]):
+        x, y, c, s = xf[i], yf[i], cy[i], sy[i]
+        kb, best, rxb, ryb, alb, db = -1, 0.0, 0.0, 0.0, 0.0, 0.0
+        fx, fy = (x - x0) * inv_h, (y - y0) * inv_h
+        if 0.0 <= fx < nx and 0.0 <= fy < ny:  # False for NaN too
+            cell = int(fy) * nx + int(fx)
+            kb, best, rxb, ryb, alb, db = _scan_jit(x, y, c, s, heading, px, py, dx, dy, seg_len, weight, members,
+                                                    start[cell], start[cell + 1], True, kb, best, rxb, ryb, alb, db)
+        if kb < 0 or not best < bound:
+            kb, best, rxb, ryb, alb, db = _scan_jit(x, y, c, s, heading, px, py, dx, dy, seg_len, weight, members,
+                                                    0, px.shape[0], False, -1, 0.0, 0.0, 0.0, 0.0, 0.0)
         s_out[i] = s_vertex[kb] + alb
         lat = -rxb * dy[kb] + ryb * dx[kb]
         lat_out[i] = -db if lat < 0 else db
@@ -136,11 +183,13 @@ if numba is not None:
     # branch; fastmath stays off so every sum rounds as the fallback's does
     _physics_one_jit = numba.njit(cache=True, error_model="numpy")(arcs)
     _physics_many_jit = numba.njit(cache=True, error_model="numpy")(_physics_many)
+    _scan_jit = numba.njit(cache=True, error_model="numpy")(_scan)
     _project_jit = numba.njit(cache=True, error_model="numpy")(_project)
+    _project_grid_jit = numba.njit(cache=True, error_model="numpy")(_project_grid)
     read_one = numba.njit(cache=True, error_model="numpy")(_read)
     physics_one = _physics_one_jit
 else:
-    _physics_one_jit = _physics_many_jit = _project_jit = physics_one = read_one = None
+    _physics_one_jit = _physics_many_jit = _project_jit = _project_grid_jit = _scan_jit = physics_one = read_one = None
 
 
 def physics_many(x, y, yaw, left, right, u, wheel_noise, wheel_base, sub_dt, before=None, delay: int = 0):
@@ -166,7 +215,12 @@ def project(line, x, y, cos_yaw, sin_yaw, weight: float):
     n = x.shape[0]
     s_out, lat_out, d_out = np.empty(n), np.empty(n), np.empty(n)
     heading = cos_yaw is not None
-    _project_jit(x, y, cos_yaw if heading else x, sin_yaw if heading else x, heading,  # x: unread there
-                 line.points[:, 0], line.points[:, 1], line.dirs[:, 0], line.dirs[:, 1],
-                 line.seg_len, line.s, float(weight), s_out, lat_out, d_out)
+    args = (x, y, cos_yaw if heading else x, sin_yaw if heading else x, heading,  # x: unread there
+            line.points[:, 0], line.points[:, 1], line.dirs[:, 0], line.dirs[:, 1],
+            line.seg_len, line.s, float(weight), s_out, lat_out, d_out)
+    grid = line.search_grid()
+    if grid is None:
+        _project_jit(*args)
+    else:
+        _project_grid_jit(*args, *grid)
     return s_out, lat_out, d_out

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -19,6 +20,25 @@ from . import accel
 # is centimetres nearer than any other.
 HEADING_WEIGHT = 0.025
 _CHUNK = 1 << 18  # points x segments per block: bounds the memory of a projection
+# The compiled projection looks a point up in a grid of cells, each listing the stretches that may
+# lie within GRID_REACH of it, instead of scoring all of a sampled path's hundreds (sim/accel.py).
+GRID_REACH = 0.1  # m: past every capture distance, so a robot on its track never needs the full scan
+GRID_MIN_SEGMENTS = 16  # fewer (a lane track's corners): scoring them all is as cheap as a look-up
+
+
+class SearchGrid(NamedTuple):
+    """Cells of side 1 / inv_h from (x0, y0), nx per row; cell c's stretches are
+    members[start[c]:start[c + 1]], in increasing order. Every stretch within ``reach`` of a point
+    of the cell is listed (more may be)."""
+
+    x0: float
+    y0: float
+    inv_h: float
+    nx: int
+    ny: int
+    start: np.ndarray
+    members: np.ndarray
+    reach: float
 
 
 @dataclass(frozen=True)
@@ -46,6 +66,16 @@ class Centreline:
     @property
     def length(self) -> float:
         return float(self.s[-1])
+
+    def search_grid(self) -> SearchGrid | None:
+        """The look-up grid of the compiled projection (built once), or None for a short polyline."""
+        if len(self.seg_len) <= GRID_MIN_SEGMENTS:
+            return None
+        grid = self.__dict__.get("_grid")
+        if grid is None:
+            grid = _search_grid(self.points)
+            object.__setattr__(self, "_grid", grid)  # a cache, not state: frozen for its fields' sake
+        return grid
 
     def at(self, s):
         """(x, y, heading) of the centre-line at arc length ``s`` (taken modulo the length)."""
@@ -113,6 +143,32 @@ class Centreline:
                 xc = x1 + (y - y1) * (x2 - x1) / (y2 - y1)
             inside ^= crosses & (x < xc)
         return inside
+
+
+def _search_grid(points: np.ndarray) -> SearchGrid:
+    """List each stretch in every cell that its bounding box, grown by the reach and one more cell
+    for the rounding of a point's cell, overlaps: a superset of the cells within reach of it."""
+    p, q = points, np.roll(points, -1, axis=0)
+    lo, hi = np.minimum(p, q), np.maximum(p, q)
+    extent = float((hi.max(axis=0) - lo.min(axis=0)).max())
+    h = max(extent / 64, 2 * float(np.hypot(*(q - p).T).max()))
+    reach = max(GRID_REACH, 2 * h)
+    x0, y0 = lo.min(axis=0) - reach - h
+    nx = int((hi[:, 0].max() + reach + h - x0) / h) + 2
+    ny = int((hi[:, 1].max() + reach + h - y0) / h) + 2
+    cells: list[list[int]] = [[] for _ in range(nx * ny)]
+    for k in range(len(p)):
+        i0 = max(0, int((lo[k, 0] - reach - x0) / h) - 1)
+        i1 = min(nx - 1, int((hi[k, 0] + reach - x0) / h) + 1)
+        j0 = max(0, int((lo[k, 1] - reach - y0) / h) - 1)
+        j1 = min(ny - 1, int((hi[k, 1] + reach - y0) / h) + 1)
+        for j in range(j0, j1 + 1):
+            for i in range(i0, i1 + 1):
+                cells[j * nx + i].append(k)
+    start = np.zeros(nx * ny + 1, dtype=np.int64)
+    start[1:] = np.cumsum([len(c) for c in cells])
+    members = np.fromiter((k for c in cells for k in c), dtype=np.int64, count=int(start[-1]))
+    return SearchGrid(float(x0), float(y0), 1.0 / h, nx, ny, start, members, reach)
 
 
 def wrap_progress(ds, length: float):

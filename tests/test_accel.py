@@ -93,6 +93,16 @@ def test_a_batch_is_the_same_with_and_without_the_kernels():
     assert sum(len(o) for o in fast.overshoot_true) >= 4, "the robots turned at corners"
 
 
+def _same_projection(line, x, y, yaw):
+    """The compiled projection gives numpy's (s, lateral, distance) bit for bit, with and without headings."""
+    for heading in (yaw, None):
+        with accel.pure():
+            want = line.project(x, y, heading)
+        got = line.project(x, y, heading)
+        for w, g in zip(want, got):
+            assert np.array_equal(w, g)
+
+
 @pytest.mark.parametrize("track", ["square", "oval", "figure8"])
 def test_the_compiled_projection_is_the_numpy_one_bit_for_bit(track):
     """Every track kind's centre-line, points on and far off it, with and without headings; and
@@ -103,12 +113,53 @@ def test_the_compiled_projection_is_the_numpy_one_bit_for_bit(track):
     x, y = rng.uniform(-1.5, 1.5, 20_000), rng.uniform(-1.5, 1.5, 20_000)
     x[:len(line.points)], y[:len(line.points)] = line.points[:, 0], line.points[:, 1]
     yaw = rng.uniform(-10, 10, 20_000)
-    for heading in (yaw, None):
-        with accel.pure():
-            want = line.project(x, y, heading)
-        got = line.project(x, y, heading)
-        for w, g in zip(want, got):
-            assert np.array_equal(w, g)
+    _same_projection(line, x, y, yaw)
+
+
+@pytest.mark.parametrize("track", ["oval", "figure8"])
+def test_the_grid_projection_is_the_full_scan_bit_for_bit_near_the_line(track):
+    """Where robots are (within a few cm of a sampled path, headings along it or against it, and
+    the figure-8's crossing), on the grid's cell edges, and just inside and outside its reach: the
+    look-up gives the numbers of scoring every stretch."""
+    from sim.metrics import LapJudge
+    line = LapJudge(load_track(track), 1, 0.1).line
+    grid = line.search_grid()
+    assert grid is not None
+    rng = np.random.default_rng(7)
+    s = rng.uniform(0, line.length, 30_000)
+    cx, cy, heading = line.at(s)
+    off = np.concatenate([rng.normal(0, 0.03, 20_000), rng.choice([-1, 1], 10_000) * (grid.reach + rng.normal(0, 1e-6, 10_000))])
+    x, y = cx - np.sin(heading) * off, cy + np.cos(heading) * off
+    h = 1 / grid.inv_h  # points on cell edges
+    x[:3000] = grid.x0 + np.round((x[:3000] - grid.x0) / h) * h
+    y[3000:6000] = grid.y0 + np.round((y[3000:6000] - grid.y0) / h) * h
+    x[6000:7000], y[6000:7000] = rng.normal(0, 0.01, 1000), rng.normal(0, 0.01, 1000)  # the figure-8 crosses at 0
+    yaw = heading + rng.choice([0.0, math.pi], 30_000) + rng.normal(0, 0.3, 30_000)
+    _same_projection(line, x, y, yaw)
+
+
+@pytest.mark.parametrize("track", ["oval", "figure8"])
+def test_every_stretch_within_reach_of_a_point_is_in_its_cell(track):
+    """The grid's promise, which makes its look-up exact, checked point by point by brute force."""
+    line = load_track(track).centreline
+    grid = line.search_grid()
+    rng = np.random.default_rng(3)
+    span_x = grid.nx / grid.inv_h
+    span_y = grid.ny / grid.inv_h
+    x = grid.x0 + rng.uniform(0, span_x, 3000)
+    y = grid.y0 + rng.uniform(0, span_y, 3000)
+    p, d, L = line.points, line.dirs, line.seg_len
+    listed = 0
+    for xi, yi in zip(x, y):
+        rx, ry = xi - p[:, 0], yi - p[:, 1]
+        along = np.clip(rx * d[:, 0] + ry * d[:, 1], 0.0, L)
+        dist = np.hypot(rx - along * d[:, 0], ry - along * d[:, 1])
+        cell = int((yi - grid.y0) * grid.inv_h) * grid.nx + int((xi - grid.x0) * grid.inv_h)
+        members = set(grid.members[grid.start[cell]:grid.start[cell + 1]].tolist())
+        near = set(np.flatnonzero(dist <= grid.reach).tolist())
+        assert near <= members, (xi, yi, sorted(near - members)[:5])
+        listed += len(near)
+    assert listed > 10_000, "many points had stretches within reach"
 
 
 @pytest.mark.parametrize("robot", ["thymio2", "thymio2_point"])
