@@ -25,7 +25,7 @@ import numpy as np
 from thymio_fsm.backends import jit
 from thymio_fsm.backends.jit import numba
 
-from .kinematics import arcs
+from .kinematics import arc, arcs, wheel_speeds
 
 _enabled = numba is not None
 
@@ -60,6 +60,9 @@ def _check() -> None:
         read_one(0.0, 0.0, 0.0, one, np.zeros((1, 2)), np.zeros(4, dtype=np.float32), np.ones(7), np.zeros(1, np.int64))
         _project_jit(one, one, one, one, True, one, one, one, one, one, np.zeros(3), 0.0, np.empty(2), np.empty(2),
                      np.empty(2))
+        block = np.zeros((2, 2, 2))  # the batch's layouts: a tick's column of robot-major buffers
+        _drive_many_jit(one, one, 0.1, 0.2, np.zeros((1, 2, 2)), 0, np.zeros((2, 3)), 0.0, block[:, 0, 0], one.copy(),
+                        0.1, np.zeros((3, 2)), np.zeros((2, 2)), 0, block[:, 0, :], 0.0, 0.01)
         _project_grid_jit(one, one, one, one, True, one, one, one, one, one, np.zeros(3), 0.0, np.empty(2),
                           np.empty(2), np.empty(2), 0.0, 0.0, 1.0, 1, 1, np.zeros(2, np.int64), np.zeros(0, np.int64), 0.1)
     except Exception as exc:  # noqa: BLE001 - any failure of numba's means: run the fallback
@@ -87,6 +90,26 @@ def _physics_many(x, y, yaw, left, right, before_left, before_right, delay, draw
         out_x[j], out_y[j], out_yaw[j] = _physics_one_jit(
             x[j], y[j], yaw[j], left[j], right[j], before_left[j], before_right[j], delay, draws[j],
             wheel_noise, wheel_base, sub_dt)
+
+
+def _drive_many(v, w, wheel_base, limit, queue, slot, odo, jitter, stamps, stamp, period, pose, acting, delay, draws,
+                wheel_noise, sub_dt):
+    """sim.kinematics.drive_batch, robot by robot, with the single run's scalar rules (wheel_speeds,
+    arc, arcs), which add up the same numbers as the array forms."""
+    read = (slot + 1) % queue.shape[0]
+    for j in range(v.shape[0]):
+        queue[slot, 0, j], queue[slot, 1, j] = _wheel_speeds_jit(v[j], w[j], wheel_base, limit)
+        left, right = queue[read, 0, j], queue[read, 1, j]
+        dt = period
+        if jitter > 0:
+            new = jitter * stamps[j]
+            dt = period + new - stamp[j]
+            stamp[j] = new
+        odo[j, 0], odo[j, 1], odo[j, 2] = _arc_jit(odo[j, 0], odo[j, 1], odo[j, 2], left, right, wheel_base, dt)
+        pose[0, j], pose[1, j], pose[2, j] = _physics_one_jit(
+            pose[0, j], pose[1, j], pose[2, j], left, right, acting[0, j], acting[1, j], delay, draws[j],
+            wheel_noise, wheel_base, sub_dt)
+        acting[0, j], acting[1, j] = left, right
 
 
 def _scan(x, y, c, s, heading, px, py, dx, dy, seg_len, weight, members, lo, hi, listed, kb, best, rxb, ryb, alb, db):
@@ -183,13 +206,16 @@ if numba is not None:
     # branch; fastmath stays off so every sum rounds as the fallback's does
     _physics_one_jit = numba.njit(cache=True, error_model="numpy")(arcs)
     _physics_many_jit = numba.njit(cache=True, error_model="numpy")(_physics_many)
+    _wheel_speeds_jit = numba.njit(cache=True, error_model="numpy")(wheel_speeds)
+    _arc_jit = numba.njit(cache=True, error_model="numpy")(arc)
+    _drive_many_jit = numba.njit(cache=True, error_model="numpy")(_drive_many)
     _scan_jit = numba.njit(cache=True, error_model="numpy")(_scan)
     _project_jit = numba.njit(cache=True, error_model="numpy")(_project)
     _project_grid_jit = numba.njit(cache=True, error_model="numpy")(_project_grid)
     read_one = numba.njit(cache=True, error_model="numpy")(_read)
     physics_one = _physics_one_jit
 else:
-    _physics_one_jit = _physics_many_jit = _project_jit = _project_grid_jit = _scan_jit = physics_one = read_one = None
+    _physics_one_jit = _physics_many_jit = _wheel_speeds_jit = _arc_jit = _drive_many_jit = _project_jit = _project_grid_jit = _scan_jit = physics_one = read_one = None
 
 
 def physics_many(x, y, yaw, left, right, u, wheel_noise, wheel_base, sub_dt, before=None, delay: int = 0):
@@ -206,6 +232,13 @@ def physics_many(x, y, yaw, left, right, u, wheel_noise, wheel_base, sub_dt, bef
     _physics_many_jit(x, y, yaw, np.asarray(left, dtype=float), np.asarray(right, dtype=float), bl, br,
                       int(delay), u.T, float(wheel_noise), float(wheel_base), float(sub_dt), out_x, out_y, out_yaw)
     return out_x, out_y, out_yaw
+
+
+def drive_many(v, w, wheel_base, limit, queue, slot, odo, jitter, stamps, stamp, period, pose, acting, delay, draws,
+               wheel_noise, sub_dt) -> None:
+    """The compiled sim.kinematics.drive_batch, with its signature."""
+    _drive_many_jit(v, w, float(wheel_base), float(limit), queue, int(slot), odo, float(jitter), stamps, stamp,
+                    float(period), pose, acting, int(delay), draws, float(wheel_noise), float(sub_dt))
 
 
 def project(line, x, y, cos_yaw, sin_yaw, weight: float):

@@ -17,7 +17,7 @@ from thymio_fsm.backends.numpy import BatchController
 
 from . import accel
 from .floor import GroundSensors
-from .kinematics import arc_batch, physics_steps_batch, wheel_speeds_batch
+from .kinematics import drive_batch
 from .metrics import CHUNK, LapJudge, corner_events
 from .robot import RobotProfile
 from .noise import BatchNoise
@@ -54,8 +54,10 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
     order = sensor_order(ctrl, robot)
     gs = GroundSensors(track, robot, config.noise)
     st = np.asarray(starts if starts is not None else [track.start] * n, dtype=float).reshape(n, 3)
-    x, y, yaw = st[:, 0].copy(), st[:, 1].copy(), st[:, 2].copy()
-    ox, oy, oyaw = x.copy(), y.copy(), yaw.copy()
+    pose = np.ascontiguousarray(st.T)  # (3, robots): the true poses, moved in place
+    x, y, yaw = pose
+    odo = st.copy()  # (robots, 3): the odometry, what the controller is given
+    oyaw = odo[:, 2]
     period = 1.0 / config.control_rate
     n_sub = max(1, int(round(period / config.physics_dt)))
     sub_dt = period / n_sub
@@ -70,9 +72,10 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
     noise = BatchNoise(seeds, len(robot.sensors), n_sub, jitter > 0, noise_budget)
     R = noise.rows
     stamp = np.zeros(n)
-    pending = [(np.zeros(n), np.zeros(n))] * config.motor_lag
+    queue = np.zeros((config.motor_lag + 1, 2, n))  # the last commands' wheel speeds, for the motor lag
     delay = config.actuation_delay
-    acting = (np.zeros(n), np.zeros(n))  # the wheel speeds the motors apply until a new command acts
+    acting = np.zeros((2, n))  # the wheel speeds the motors apply until a new command acts
+    no_stamps = np.zeros(n)
     # laps: the judge of sim/metrics.py, fed the same chunks of ticks as sim/run.py feeds it
     judge = LapJudge(track, n, period) if track.can_count_laps else None
     if laps is not None and judge is None:
@@ -95,7 +98,7 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
     t0_odo, t0_true = np.zeros(n), np.zeros(n)
     over, over_true, err = [[] for _ in range(n)], [[] for _ in range(n)], [[] for _ in range(n)]
     max_ticks = int(math.ceil(max_time * config.control_rate))
-    physics = accel.physics_many if accel.enabled() else physics_steps_batch  # the same numbers (sim/accel.py)
+    drive = accel.drive_many if accel.enabled() else drive_batch  # the same numbers (sim/accel.py)
     reading = None
     wall0 = time.perf_counter()
     k = 0
@@ -104,11 +107,11 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
         r = k % R
         if r == 0:
             noise.refill(k)
-        g_row, u = noise.g[:, r, :].T, noise.u[:, r, :].T  # (sensors, robots) and (2 * steps, robots) views
+        g_row = noise.g[:, r, :].T  # (sensors, robots), a view
         if k % sample_every == 0 or reading is None:
             vals = gs.read_batch(x, y, yaw, g_row)
             reading = np.stack([vals[i] for i in order], axis=1)
-        v, w = ctrl.step(t, reading, np.stack([ox, oy, oyaw], axis=1))
+        v, w = ctrl.step(t, reading, odo)
         live = ~done
         f = ctrl.fired
         if (f >= 0).any():
@@ -135,18 +138,8 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
                 done |= finished
                 if done.all():
                     break
-        left, right = wheel_speeds_batch(v, w, base, limit)
-        if config.motor_lag:
-            pending.append((left, right))
-            left, right = pending.pop(0)
-        if jitter > 0:
-            new = jitter * noise.j[:, r]  # a new array: the next refill overwrites noise.j
-            ox, oy, oyaw = arc_batch(ox, oy, oyaw, left, right, base, period + new - stamp)
-            stamp = new
-        else:
-            ox, oy, oyaw = arc_batch(ox, oy, oyaw, left, right, base, period)
-        x, y, yaw = physics(x, y, yaw, left, right, u, wn, base, sub_dt, acting, delay)
-        acting = (left, right)
+        drive(v, w, base, limit, queue, k % len(queue), odo, jitter, noise.j[:, r] if jitter > 0 else no_stamps, stamp,
+              period, pose, acting, delay, noise.u[:, r, :], wn, sub_dt)
     if judge is not None and not done.all():
         rows = k % feed + 1
         if rows < feed:

@@ -144,6 +144,32 @@ def _one_step_batch(x, y, yaw, left, right, u, wheel_noise, wheel_base, sub_dt):
     return x + dx, y + dy, yaw2
 
 
+def drive_batch(v, w, wheel_base: float, limit: float, queue, slot: int, odo, jitter: float, stamps, stamp,
+                period: float, pose, acting, delay: int, draws, wheel_noise: float, sub_dt: float) -> None:
+    """One control tick of every robot's motion after its command, in place (sim/batch.py's step;
+    compiled in sim/accel.py): wheel speeds, the motor lag, the odometry arc, the physics steps.
+
+    ``queue`` (lag + 1, 2, robots) holds the last wheel speeds, written at ``slot`` (the tick
+    modulo lag + 1): a command acts ``lag`` ticks later, zero before. ``odo`` (robots, 3) is the
+    odometry, integrated over the period, or, with odometry ``jitter``, over the period plus this
+    tick's stamp error (``jitter * stamps``) less the last one's (``stamp``, updated). ``pose``
+    (3, robots) is the true pose; ``acting`` (2, robots) the wheel speeds of the last tick, which
+    the first ``delay`` physics steps still drive; ``draws`` (robots, 2 * steps) the wheel slips."""
+    queue[slot, 0], queue[slot, 1] = wheel_speeds_batch(v, w, wheel_base, limit)
+    acts = queue[(slot + 1) % len(queue)]
+    left, right = acts[0].copy(), acts[1].copy()
+    if jitter > 0:
+        new = jitter * stamps
+        dt = period + new - stamp
+        stamp[:] = new
+    else:
+        dt = period
+    odo[:, 0], odo[:, 1], odo[:, 2] = arc_batch(odo[:, 0], odo[:, 1], odo[:, 2], left, right, wheel_base, dt)
+    pose[0], pose[1], pose[2] = physics_steps_batch(pose[0], pose[1], pose[2], left, right, draws.T, wheel_noise,
+                                                    wheel_base, sub_dt, (acting[0], acting[1]), delay)
+    acting[0], acting[1] = left, right
+
+
 def body_to_world(x: float, y: float, yaw: float, bx: float, by: float) -> tuple[float, float]:
     """World position of a point fixed on the robot at (bx, by) in the body frame (x forward, y left)."""
     c, s = math.cos(yaw), math.sin(yaw)

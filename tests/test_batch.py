@@ -41,3 +41,39 @@ def test_per_robot_params_in_one_batch():
     assert sum(batch.good[0]) > sum(batch.good[1]), "the fast exit does worse, in the same batch"
     with pytest.raises(ValueError, match="documented range"):
         simulate_batch(spec, TRACK, load_robot("thymio2"), seeds=[0], overrides={"exit_speed": [5.0]}, laps=1)
+
+
+@pytest.mark.parametrize("robot,config", [
+    ("thymio2", SimConfig()),                 # 10 physics steps a tick, reading noise
+    ("thymio2_point", SimConfig()),           # 100 Hz control, odometry stamps' jitter
+    ("thymio2_enki", SimConfig()),            # Enki's grid sensor, one physics step's actuation delay
+    ("thymio2", SimConfig(motor_lag=2)),      # a command acting two ticks late
+])
+def test_a_batch_robot_turns_its_corners_exactly_as_its_single_run(robot, config):
+    """Bit for bit: each turn's overshoot (odometry and true heading) and each exit's heading error,
+    measured from the poses at the ticks the machine fired, are the single run's, with the compiled
+    kernels and without them."""
+    from sim import accel
+    from sim.stress import corner_stats
+    spec = thymio_fsm.load_spec(MACHINES / "square_track.yaml")
+    track = load_track("enki_square") if robot == "thymio2_enki" else TRACK
+    if robot == "thymio2_enki":
+        spec = thymio_fsm.load_spec(MACHINES / "square_track.yaml", overrides={"blue": 800, "red": 650, "floor": 938})
+    starts = [track.start, (0.5, -0.5, math.radians(200))]
+    seeds = [11, 12]
+    rb = load_robot(robot)
+    kw = dict(seeds=seeds, starts=starts, laps=2, max_time=250, config=config)
+    batch = simulate_batch(spec, track, rb, kernel=True, **kw)
+    with accel.pure():
+        slow = simulate_batch(spec, track, rb, **kw)
+    assert (batch.overshoot, batch.overshoot_true, batch.exit_error) == \
+        (slow.overshoot, slow.overshoot_true, slow.exit_error)
+    for i, (seed, start) in enumerate(zip(seeds, starts)):
+        one = simulate(thymio_fsm.Controller(spec), track, rb, seed=seed, start=start, laps=2, max_time=250,
+                       config=config)
+        stats = corner_stats(one.trace, math.pi / 2, spec)
+        assert len(stats["overshoot_true"]) >= 3, "the robot turned corners"
+        assert batch.overshoot[i] == stats["overshoot"], i
+        assert batch.overshoot_true[i] == stats["overshoot_true"], i
+        assert batch.exit_error[i] == stats["exit_error"], i
+        assert batch.good[i] == [lap.good for lap in one.laps], i
