@@ -236,7 +236,12 @@ def physics_many(x, y, yaw, left, right, u, wheel_noise, wheel_base, sub_dt, bef
 
 def drive_many(v, w, wheel_base, limit, queue, slot, odo, jitter, stamps, stamp, period, pose, acting, delay, draws,
                wheel_noise, sub_dt) -> None:
-    """The compiled sim.kinematics.drive_batch, with its signature."""
+    """The compiled sim.kinematics.drive_batch, with its signature. Every array must have a row or
+    column per robot: the kernel does not check its indices, so this does, once a call."""
+    n = pose.shape[1]
+    if not (v.shape == w.shape == stamps.shape == stamp.shape == (n,) and odo.shape == (n, 3)
+            and queue.shape[1:] == (2, n) and acting.shape == (2, n) and draws.shape[0] == n):
+        raise ValueError("drive_many: every array needs one entry per robot")
     _drive_many_jit(v, w, float(wheel_base), float(limit), queue, int(slot), odo, float(jitter), stamps, stamp,
                     float(period), pose, acting, int(delay), draws, float(wheel_noise), float(sub_dt))
 

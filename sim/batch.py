@@ -39,6 +39,32 @@ class BatchRun:
     robot_ticks: int
 
 
+class _Fleet:
+    """The robots still running: their per-robot arrays, row for row with the controller's, the
+    noise's and the judge's. ``keep`` drops the finished ones from all of them at once."""
+
+    def __init__(self, starts, lag: int, turn_angle):
+        n = len(starts)
+        self.ids = np.arange(n)  # each row's robot: the index into the batch's results
+        self.pose = np.ascontiguousarray(starts.T)  # (3, robots): the true poses, moved in place
+        self.odo = starts.copy()  # (robots, 3): the odometry, what the controller is given
+        self.queue = np.zeros((lag + 1, 2, n))  # the last commands' wheel speeds, for the motor lag
+        self.acting = np.zeros((2, n))  # the wheel speeds the motors apply until a new command acts
+        self.stamp = np.zeros(n)  # the odometry's last stamp error
+        self.no_stamps = np.zeros(n)
+        self.reading = None  # (robots, sensors), held between the sensors' samples
+        self.t0_odo, self.t0_true = np.zeros(n), np.zeros(n)  # headings where each robot's turn began
+        self.turn_angle = np.broadcast_to(np.asarray(turn_angle, dtype=float), (n,)).copy()
+
+    def keep(self, alive) -> None:
+        self.ids, self.odo, self.stamp, self.no_stamps = self.ids[alive], self.odo[alive], self.stamp[alive], \
+            self.no_stamps[alive]
+        self.pose, self.acting, self.queue = self.pose[:, alive], self.acting[:, alive], self.queue[:, :, alive]
+        self.t0_odo, self.t0_true, self.turn_angle = self.t0_odo[alive], self.t0_true[alive], self.turn_angle[alive]
+        if self.reading is not None:
+            self.reading = self.reading[alive]
+
+
 def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=None, overrides=None, laps: int | None = 10,
                    max_time: float = 600.0, config: SimConfig = SimConfig(),
                    give_up_after: float | None = None, noise_budget: int = 32 * 2**20,
@@ -46,7 +72,8 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
     """Run every robot until it has done ``laps`` laps (or ``max_time``). ``noise_budget``: bytes
     of random draws held at once (sim/noise.py's BatchNoise), and ``kernel``: the controller's
     compiled loop (thymio_fsm/backends/numpy.py's BatchController); both change the speed, never
-    a number."""
+    a number. A robot that has finished leaves the batch (its results are final), so the others
+    no longer carry it; ``robot_ticks`` counts the ticks of robots still running."""
     seeds = [int(s) for s in seeds]
     config = for_robot(config, robot)
     n = len(seeds)
@@ -54,10 +81,6 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
     order = sensor_order(ctrl, robot)
     gs = GroundSensors(track, robot, config.noise)
     st = np.asarray(starts if starts is not None else [track.start] * n, dtype=float).reshape(n, 3)
-    pose = np.ascontiguousarray(st.T)  # (3, robots): the true poses, moved in place
-    x, y, yaw = pose
-    odo = st.copy()  # (robots, 3): the odometry, what the controller is given
-    oyaw = odo[:, 2]
     period = 1.0 / config.control_rate
     n_sub = max(1, int(round(period / config.physics_dt)))
     sub_dt = period / n_sub
@@ -71,11 +94,8 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
     jitter = robot.odometry_jitter * config.noise  # the odometry's stamps (sim/run.py, thymio2_point.yaml)
     noise = BatchNoise(seeds, len(robot.sensors), n_sub, jitter > 0, noise_budget)
     R = noise.rows
-    stamp = np.zeros(n)
-    queue = np.zeros((config.motor_lag + 1, 2, n))  # the last commands' wheel speeds, for the motor lag
     delay = config.actuation_delay
-    acting = np.zeros((2, n))  # the wheel speeds the motors apply until a new command acts
-    no_stamps = np.zeros(n)
+    fleet = _Fleet(st, config.motor_lag, ctrl.params.get("turn_angle", math.pi / 2))
     # laps: the judge of sim/metrics.py, fed the same chunks of ticks as sim/run.py feeds it
     judge = LapJudge(track, n, period) if track.can_count_laps else None
     if laps is not None and judge is None:
@@ -84,7 +104,6 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
     # feed's size changes no number) and asked whether runs are over every CHUNK ticks, as sim/run.py does
     feed = max(f for f in range(1, CHUNK + 1) if CHUNK % f == 0 and (f * n <= FEED_POINTS or f == 1))
     buf = np.empty((3, feed, n))
-    done = np.zeros(n, dtype=bool)
     sim_time = np.zeros(n)
     good = [[] for _ in range(n)]
     # corner statistics, from the transitions each robot takes
@@ -94,58 +113,66 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
     to_turn = np.array([events[label][0] for label in lab] + [False])
     turn_exit = np.array([events[label][1] for label in lab] + [False])
     to_lane = np.array([events[label][2] for label in lab] + [False])
-    turn_angle = np.broadcast_to(np.asarray(ctrl.params.get("turn_angle", math.pi / 2), dtype=float), (n,))
-    t0_odo, t0_true = np.zeros(n), np.zeros(n)
     over, over_true, err = [[] for _ in range(n)], [[] for _ in range(n)], [[] for _ in range(n)]
     max_ticks = int(math.ceil(max_time * config.control_rate))
     drive = accel.drive_many if accel.enabled() else drive_batch  # the same numbers (sim/accel.py)
-    reading = None
     wall0 = time.perf_counter()
-    k = 0
+    k, robot_ticks, finished_all = 0, 0, False
     for k in range(max_ticks + 1):
         t = k * period
         r = k % R
         if r == 0:
             noise.refill(k)
-        g_row = noise.g[:, r, :].T  # (sensors, robots), a view
-        if k % sample_every == 0 or reading is None:
-            vals = gs.read_batch(x, y, yaw, g_row)
-            reading = np.stack([vals[i] for i in order], axis=1)
-        v, w = ctrl.step(t, reading, odo)
-        live = ~done
+        f_ = fleet
+        x, y, yaw = f_.pose
+        oyaw = f_.odo[:, 2]
+        if k % sample_every == 0 or f_.reading is None:
+            vals = gs.read_batch(x, y, yaw, noise.g[:, r, :].T)  # the draws: (sensors, robots), a view
+            f_.reading = np.stack([vals[i] for i in order], axis=1)
+        v, w = ctrl.step(t, f_.reading, f_.odo)
+        robot_ticks += len(f_.ids)
         f = ctrl.fired
         if (f >= 0).any():
             m = to_turn[f]
-            t0_odo[m], t0_true[m] = oyaw[m], yaw[m]
-            for i in np.flatnonzero(turn_exit[f] & live):
-                over[i].append(math.degrees(oyaw[i] - t0_odo[i] - turn_angle[i]))
-                over_true[i].append(math.degrees(yaw[i] - t0_true[i] - turn_angle[i]))
-            for i in np.flatnonzero(to_lane[f] & live):
-                err[i].append(abs(math.degrees((yaw[i] + math.pi / 4) % (math.pi / 2) - math.pi / 4)))
+            f_.t0_odo[m], f_.t0_true[m] = oyaw[m], yaw[m]
+            for i in np.flatnonzero(turn_exit[f]):
+                j = f_.ids[i]
+                over[j].append(math.degrees(oyaw[i] - f_.t0_odo[i] - f_.turn_angle[i]))
+                over_true[j].append(math.degrees(yaw[i] - f_.t0_true[i] - f_.turn_angle[i]))
+            for i in np.flatnonzero(to_lane[f]):
+                err[f_.ids[i]].append(abs(math.degrees((yaw[i] + math.pi / 4) % (math.pi / 2) - math.pi / 4)))
         if judge is not None:
             row = k % feed
             buf[0, row], buf[1, row], buf[2, row] = x, y, yaw
             if row == feed - 1:
                 judge.feed(buf[0], buf[1], buf[2])
-            if k % CHUNK == CHUNK - 1:
+            if k % CHUNK == CHUNK - 1:  # a multiple of the feed: the buffer has just been fed
                 counts = judge.lap_counts()
-                finished = live & (counts >= laps) if laps is not None else np.zeros(n, dtype=bool)
+                finished = counts >= laps if laps is not None else np.zeros(len(counts), dtype=bool)
                 if give_up_after is not None:
-                    finished |= live & (t - judge.last_lap_end() > give_up_after)
+                    finished |= t - judge.last_lap_end() > give_up_after
                 for i in np.flatnonzero(finished):
-                    good[i] = [lap.good for lap in judge.laps[i][:laps]]
-                sim_time[finished] = t
-                done |= finished
-                if done.all():
+                    good[f_.ids[i]] = [lap.good for lap in judge.laps[i][:laps]]
+                sim_time[f_.ids[finished]] = t
+                if finished.all():
+                    finished_all = True
                     break
-        drive(v, w, base, limit, queue, k % len(queue), odo, jitter, noise.j[:, r] if jitter > 0 else no_stamps, stamp,
-              period, pose, acting, delay, noise.u[:, r, :], wn, sub_dt)
-    if judge is not None and not done.all():
-        rows = k % feed + 1
-        if rows < feed:
-            judge.feed(buf[0, :rows], buf[1, :rows], buf[2, :rows])
-        for i in np.flatnonzero(~done):
-            good[i] = [lap.good for lap in judge.laps[i][:laps]] if laps is not None else \
-                [lap.good for lap in judge.laps[i]]
-    sim_time[~done] = k * period
-    return BatchRun(good, sim_time, over, over_true, err, time.perf_counter() - wall0, (k + 1) * n)
+                if finished.any():  # each robot's numbers are its own: the others run on unchanged
+                    alive = ~finished
+                    for part in (fleet, ctrl, noise, judge):
+                        part.keep(alive)
+                    v, w = v[alive], w[alive]  # this tick's commands, still to drive
+                    buf = np.empty((3, feed, len(fleet.ids)))
+        drive(v, w, base, limit, f_.queue, k % len(f_.queue), f_.odo, jitter,
+              noise.j[:, r] if jitter > 0 else f_.no_stamps, f_.stamp, period, f_.pose, f_.acting, delay,
+              noise.u[:, r, :], wn, sub_dt)
+    if not finished_all:
+        if judge is not None:
+            rows = k % feed + 1
+            if rows < feed:
+                judge.feed(buf[0, :rows], buf[1, :rows], buf[2, :rows])
+            for i, j in enumerate(fleet.ids):
+                good[j] = [lap.good for lap in judge.laps[i][:laps]] if laps is not None else \
+                    [lap.good for lap in judge.laps[i]]
+        sim_time[fleet.ids] = k * period
+    return BatchRun(good, sim_time, over, over_true, err, time.perf_counter() - wall0, robot_ticks)

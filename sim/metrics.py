@@ -169,6 +169,14 @@ class LapJudge:
         self.seen[i] = False
         self.off[i] = False
 
+    def keep(self, alive) -> None:
+        """Judge on only the robots where ``alive`` holds (sim/batch.py drops finished robots)."""
+        alive = np.asarray(alive, dtype=bool)
+        for name in ("s_prev", "on_prev", "P", "R", "start", "worst", "seen", "off"):
+            setattr(self, name, getattr(self, name)[alive])
+        self.laps = [laps for laps, a in zip(self.laps, alive) if a]
+        self.n = len(self.laps)
+
     def lap_counts(self) -> np.ndarray:
         return np.array([len(laps) for laps in self.laps])
 

@@ -89,6 +89,20 @@ class BatchNoise:
             self._cu = [cursor() for _ in range(n)]
             self._cj = [cursor() for _ in range(n)] if stamped else None
 
+    def keep(self, alive) -> None:
+        """Hold on only to the robots where ``alive`` holds (sim/batch.py drops finished robots)."""
+        alive = np.asarray(alive, dtype=bool)
+        rows = np.flatnonzero(alive)
+        self.rngs = [self.rngs[i] for i in rows]
+        self.g, self.u = self.g[alive], self.u[alive]
+        if self.j is not None:
+            self.j = self.j[alive]
+        if self.rows < BLOCK:
+            self._cg = [self._cg[i] for i in rows]
+            self._cu = [self._cu[i] for i in rows]
+            if self._cj is not None:
+                self._cj = [self._cj[i] for i in rows]
+
     def refill(self, k: int) -> None:
         """Draw the rows that start at tick ``k`` (a multiple of ``rows``) for every robot."""
         if self.rows == BLOCK:

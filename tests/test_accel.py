@@ -192,3 +192,17 @@ def test_a_numba_that_cannot_compile_falls_back_with_a_warning(monkeypatch):
     run = simulate(thymio_fsm.load(MACHINES / "square_track.yaml"), TRACK, load_robot("thymio2"), seed=1, laps=1,
                    max_time=30)
     assert len(run.trace) == 301
+
+
+@pytest.mark.skipif(not accel.available(), reason="numba is not installed (the fast extra)")
+def test_the_compiled_drive_refuses_arrays_of_other_robot_counts():
+    """The kernel does not check its indices: a command array of another batch size (a robot
+    dropped from the poses but not from the commands) is refused before it runs, not written past."""
+    n = 3
+    args = dict(queue=np.zeros((1, 2, n)), slot=0, odo=np.zeros((n, 3)), jitter=0.0, stamps=np.zeros(n),
+                stamp=np.zeros(n), period=0.1, pose=np.zeros((3, n)), acting=np.zeros((2, n)), delay=0,
+                draws=np.zeros((n, 20)), wheel_noise=0.0, sub_dt=0.01)
+    accel.drive_many(np.full(n, 0.1), np.zeros(n), 0.095, 0.2, **args)
+    assert np.allclose(args["odo"][:, 0], 0.01) and np.allclose(args["pose"][0], 0.01)
+    with pytest.raises(ValueError, match="one entry per robot"):
+        accel.drive_many(np.full(n + 1, 0.1), np.zeros(n + 1), 0.095, 0.2, **args)

@@ -212,7 +212,8 @@ class BatchController:
         self.snap = np.zeros((len(spec.snapshots), 4, n))
         self.v, self.w = np.zeros(n), np.zeros(n)
         self.fired = np.full(n, -1, dtype=np.int64)
-        self.faults: list[tuple[int, str]] = []
+        self.faults: list[tuple[int, str]] = []  # (robot, what): the robot's number as constructed
+        self.robots = np.arange(n)  # each row's robot number as constructed (``keep`` drops rows)
         self._P = np.array([np.broadcast_to(np.asarray(v, dtype=float), (n,)) for v in self.params.values()],
                            dtype=float).reshape(len(self.params), n)
         self._want_kernel, self._array_time = kernel, 0.0
@@ -236,6 +237,20 @@ class BatchController:
     def state_names(self) -> list[str]:
         return [self.names[i] for i in self.si]
 
+    def keep(self, alive) -> None:
+        """Go on with the robots where ``alive`` (a bool per row) holds, dropping the others' memory:
+        for a simulator whose robots finish at different times. The rows keep their order, the
+        robots their numbers (``robots``, and in ``faults``), and each its own state and clocks, so
+        the robots kept tick on exactly as they would have."""
+        alive = np.asarray(alive, dtype=bool)
+        if alive.shape != (self.n,) or not alive.any():
+            raise ValueError(f"keep: expected a bool per robot ({self.n}), with at least one True")
+        self.n = int(alive.sum())
+        for name in ("si", "entered_t", "entered_tick", "v", "w", "fired", "robots"):
+            setattr(self, name, getattr(self, name)[alive])
+        self.held, self.snap, self._P = self.held[:, alive], self.snap[:, :, alive], self._P[:, alive]
+        self.params = {k: v[alive] if np.ndim(v) else v for k, v in self.params.items()}
+
     def _check(self, t, ground, pose):
         return check_batch(t, ground, pose, self.n, self.spec.sensors, self.t, self._started,
                            self.spec.on_bad_input == "stop")
@@ -247,7 +262,7 @@ class BatchController:
             keep = (self.si.copy(), self.entered_t.copy(), self.entered_tick.copy(), self.held.copy(),
                     self.snap.copy())
             for i in np.flatnonzero(bad_input):
-                self.faults.append((int(i), "bad observation: a reading outside 0..1023 or a non-finite pose"))
+                self.faults.append((int(self.robots[i]), "bad observation: a reading outside 0..1023 or a non-finite pose"))
         self.dt = t - self.t if self._started else 0.0
         self.t = t
         self.x, self.y, self.yaw = pose[:, 0], pose[:, 1], pose[:, 2]
@@ -282,7 +297,7 @@ class BatchController:
                 raise ThymioFSMError(f"robots {idx.tolist()[:10]} computed a non-finite command "
                                      "(set 'on_bad_input: stop' to stop them instead)")
             for i in idx:
-                self.faults.append((int(i), f"state {self.names[self.si[i]]!r} computed a non-finite command"))
+                self.faults.append((int(self.robots[i]), f"state {self.names[self.si[i]]!r} computed a non-finite command"))
             v[bad] = 0.0
             w[bad] = 0.0
         if fn is None or not finite:
