@@ -130,15 +130,22 @@ def test_a_shared_param_and_a_per_robot_one_reach_the_loop():
         assert np.array_equal(a.si, b.si)
 
 
-def test_auto_compiles_once_the_batch_has_spent_its_time_in_the_array_code(monkeypatch):
+def test_auto_compiles_once_the_batch_has_spent_its_time_in_the_array_code(monkeypatch, tmp_path):
+    monkeypatch.setenv("THYMIO_FSM_CACHE", str(tmp_path))  # a cache folder no process has used
     spec = SHIPPED["line_follower.yaml"]
-    K._compiled.pop(K.generate(BatchController(spec, 1, kernel=False).plan), None)
+    source = K.generate(BatchController(spec, 1, kernel=False).plan)
+    K._compiled.pop(source, None)
     b = BatchController(spec, 2)
     assert not b.kernel, "a fresh machine starts with the array code"
     monkeypatch.setattr(BatchController, "JIT_AFTER", 0.0)
     b.step(0.0, np.full((2, 2), 862.0), np.zeros((2, 3)))
     assert b.kernel, "and compiles once it has spent JIT_AFTER seconds there"
     assert BatchController(spec, 3).kernel, "a machine this process compiled starts compiled"
+    K._compiled.pop(source)  # as for a later process: only the cache folder remembers it
+    assert K.on_disk(b.plan) and BatchController(spec, 3).kernel, "one an earlier process compiled, too"
+    monkeypatch.setenv("THYMIO_FSM_CACHE", str(tmp_path / "other"))
+    K._compiled.pop(source)
+    assert not K.on_disk(b.plan) and not BatchController(spec, 3).kernel
 
 
 def test_without_numba_a_batch_keeps_its_array_code():
@@ -226,3 +233,28 @@ def test_a_cached_module_that_was_changed_is_rewritten_before_it_is_loaded(tmp_p
        np.zeros((0, 4, 1)), np.empty((0, 1)), np.zeros(1, dtype=np.int64), np.zeros(1), np.zeros(1, dtype=np.int64),
        np.zeros(1, dtype=np.int64), V, W, 1.0, 1.0)
     assert V[0] == 0.03 and W[0] == 0.2
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf, -1e-300, 1023.0000000000001, -0.5])
+def test_the_compiled_observation_check_is_the_predicates(bad):
+    """Every robot's readings in 0..1023 and pose finite, or not, as observe.readings_ok and finite
+    say, on the edges: then the check that names the field and the robots runs as before."""
+    from thymio_fsm.observe import finite, readings_ok
+    ok = K.observation_check()
+    ground, pose = np.full((4, 2), 1023.0), np.zeros((4, 3))
+    ground[0] = [0.0, -0.0]
+    assert ok(ground, pose) and readings_ok(ground).all() and finite(pose).all()
+    for where in ("ground", "pose"):
+        g, p = ground.copy(), pose.copy()
+        (g if where == "ground" else p)[2, 1] = bad
+        with np.errstate(invalid="ignore"):
+            want = bool(readings_ok(g).all() and finite(p).all())
+        assert ok(g, p) is want and ok(g[:, ::-1], p[::-1]) is want  # any layout
+        b = BatchController(SHIPPED["square_track.yaml"], 4, kernel=True)
+        if want:
+            b.step(0.0, g, p)
+        else:
+            with warnings.catch_warnings():
+                warnings.simplefilter("error")  # a bad value is an error naming it, and no numpy warning
+                with pytest.raises(ThymioFSMError, match=r"robots \[2\]"):
+                    b.step(0.0, g, p)

@@ -25,6 +25,7 @@ import numpy as np
 
 from ..lang import expr as E
 from ..lang import functions as F
+from ..observe import READING_MAX, READING_MIN
 from . import jit
 from . import scalar
 from . import translate as T
@@ -249,19 +250,42 @@ def cache_dir() -> str | None:
 _HERE: str | None = None  # this module's text, read once: part of every cached loop's key
 
 
-def _from_disk(source: str, folder: str):
-    """The loop of ``source`` from its module in ``folder`` (written first when missing or different),
-    compiled through numba's cache: a machine compiles once per machine, not once per process. The
-    key hashes the source, this module and the versions, so a changed helper never meets stale code."""
+def _module(source: str, folder: str) -> tuple[str, str, str]:
+    """(text, key, path) of the module that keeps ``source``'s loop in ``folder``. The key hashes the
+    text, this module and the versions, so a changed helper never meets stale code."""
     import hashlib
-    import importlib.util
     global _HERE
     if _HERE is None:
         with open(__file__, encoding="utf-8") as fh:
             _HERE = fh.read()
     text = _MODULE.format(source=source)
     key = hashlib.sha256("\0".join((text, _HERE, jit.numba.__version__, np.__version__)).encode()).hexdigest()[:32]
-    path = os.path.join(folder, f"loop_{key}.py")
+    return text, key, os.path.join(folder, f"loop_{key}.py")
+
+
+def on_disk(plan: TickPlan) -> bool:
+    """True when an earlier process compiled this plan's loop into the cache folder (numba's index
+    of it is there), so building it loads machine code in a fraction of a second."""
+    if not jit.wanted() or not loopable(plan):
+        return False
+    folder = cache_dir()
+    if folder is None:
+        return False
+    _, key, path = _module(generate(plan), folder)
+    index = os.path.join(folder, "__pycache__")
+    try:
+        return os.path.exists(path) and any(f.startswith(f"loop_{key}.tick-") and f.endswith(".nbi")
+                                            for f in os.listdir(index))
+    except OSError:
+        return False
+
+
+def _from_disk(source: str, folder: str):
+    """The loop of ``source`` from its module in ``folder`` (written first when missing or different),
+    compiled through numba's cache: a machine compiles once per machine, not once per process. The
+    key hashes the source, this module and the versions, so a changed helper never meets stale code."""
+    import importlib.util
+    text, key, path = _module(source, folder)
     try:
         with open(path, encoding="utf-8") as fh:
             same = fh.read() == text
@@ -282,6 +306,37 @@ def _from_disk(source: str, folder: str):
         del sys.modules[name]
         raise
     return module.tick
+
+
+def _observation_ok(ground, pose):  # observe.readings_ok and observe.finite of every robot, as a loop
+    for i in range(ground.shape[0]):
+        for j in range(ground.shape[1]):
+            g = ground[i, j]
+            if not (g >= READING_MIN and g <= READING_MAX):
+                return False
+        for j in range(pose.shape[1]):
+            p = pose[i, j]
+            if not p - p == 0.0:
+                return False
+    return True
+
+
+_OK = []  # the compiled _observation_ok, once made
+
+
+def observation_check():
+    """``all_ok(ground, pose)`` for observe.check_batch, compiled; None without numba."""
+    if not jit.wanted():
+        return None
+    if not _OK:
+        try:
+            fn = jit.numba.njit(cache=True, error_model="numpy")(_observation_ok)
+            fn(np.zeros((1, 1)), np.zeros((1, 3)))
+        except Exception as exc:  # noqa: BLE001 - any failure of numba's means: the numpy predicates
+            jit.failed("the batch's observation check", exc)
+            fn = None
+        _OK.append(fn)
+    return _OK[0]
 
 
 def compiled(plan: TickPlan) -> bool:

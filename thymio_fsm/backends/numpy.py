@@ -188,7 +188,8 @@ class BatchController:
     extra), which gives the same numbers. True compiles it now; False never; None (the default)
     starts with the array code and compiles once the batch has spent ``JIT_AFTER`` seconds in it,
     so a short batch never waits for numba's compiler (1 to 4 s a machine) and a long one pays it
-    once (at once if this process already compiled the machine). Without numba: the array code.
+    once (at once if this process, or an earlier one through the cache folder, compiled the
+    machine: loading it takes a fraction of a second). Without numba: the array code.
     """
 
     JIT_AFTER = 1.0  # seconds of array ticks before compiling: about what compiling costs
@@ -217,7 +218,9 @@ class BatchController:
         self._P = np.array([np.broadcast_to(np.asarray(v, dtype=float), (n,)) for v in self.params.values()],
                            dtype=float).reshape(len(self.params), n)
         self._want_kernel, self._array_time = kernel, 0.0
-        self._kernel = K.build(plan) if kernel or (kernel is None and K.compiled(plan)) else None
+        self._all_ok = K.observation_check()  # with the loop: the observation's checks in one call too
+        self._kernel = K.build(plan) if kernel or (kernel is None and (K.compiled(plan) or K.on_disk(plan))) \
+            else None
         self.reset()
 
     @property
@@ -253,7 +256,7 @@ class BatchController:
 
     def _check(self, t, ground, pose):
         return check_batch(t, ground, pose, self.n, self.spec.sensors, self.t, self._started,
-                           self.spec.on_bad_input == "stop")
+                           self.spec.on_bad_input == "stop", self._all_ok if self._kernel is not None else None)
 
     def step(self, t: float, ground, pose):
         t, ground, pose, bad_input = self._check(t, ground, pose)
