@@ -6,7 +6,9 @@ environment variable ``THYMIO_FSM_NUMBA=0``, the Python and numpy code runs inst
 - the physics steps: sim.kinematics.arcs itself, compiled, and a loop of it over robots;
 - the ground sensors' read for raster footprints (sim.floor.GroundSensors.read);
 - the projection of poses on a centre-line (sim.centreline.Centreline.project), for the lap judge,
-  through a grid of the stretches near each cell on sampled paths (sim.centreline.SearchGrid).
+  through a grid of the stretches near each cell on sampled paths (sim.centreline.SearchGrid);
+- the lap judge's progress and per-stretch maxima (sim.metrics.LapJudge.feed);
+- a batch tick's motion after the command (sim.kinematics.drive_batch).
 
 Each repeats its fallback's operations in the same order, with no fast-math, so both give the
 same numbers to the last bit: tests/test_accel.py runs every kernel against its fallback, and
@@ -63,6 +65,10 @@ def _check() -> None:
         block = np.zeros((2, 2, 2))  # the batch's layouts: a tick's column of robot-major buffers
         _drive_many_jit(one, one, 0.1, 0.2, np.zeros((1, 2, 2)), 0, np.zeros((2, 3)), 0.0, block[:, 0, 0], one.copy(),
                         0.1, np.zeros((3, 2)), np.zeros((2, 2)), 0, block[:, 0, :], 0.0, 0.01)
+        f2, b2 = np.zeros((1, 2)), np.zeros((1, 2), dtype=bool)
+        judge(f2, f2, f2, 0.1, one, one, 4.0, 0.1, one.copy(), np.zeros(2, dtype=bool), one.copy(), one.copy(),
+              np.zeros((2, 2)), np.zeros((2, 2), dtype=bool), np.zeros(2, dtype=bool), f2.copy(),
+              np.zeros((1, 2), dtype=np.int64), f2.copy(), b2, np.zeros(2, dtype=bool))
         _project_grid_jit(one, one, one, one, True, one, one, one, one, one, np.zeros(3), 0.0, np.empty(2),
                           np.empty(2), np.empty(2), 0.0, 0.0, 1.0, 1, 1, np.zeros(2, np.int64), np.zeros(0, np.int64), 0.1)
     except Exception as exc:  # noqa: BLE001 - any failure of numba's means: run the fallback
@@ -110,6 +116,57 @@ def _drive_many(v, w, wheel_base, limit, queue, slot, odo, jitter, stamps, stamp
             pose[0, j], pose[1, j], pose[2, j], left, right, acting[0, j], acting[1, j], delay, draws[j],
             wheel_noise, wheel_base, sub_dt)
         acting[0, j], acting[1, j] = left, right
+
+
+def _judge(s, lat, d, capture, lo, hi, length, max_step, s_prev, on_prev, P0, R0, worst, seen, off,
+           P_out, idx_out, lat_out, on_out, ends):
+    """sim.metrics.LapJudge.feed's arithmetic for (ticks, robots) projections, robot by robot with
+    numpy's rules written out (np.mod, searchsorted, wrap_progress's rint, the sequential sums and
+    minima): per tick its progress ``P_out``, stretch ``idx_out``, |lateral| and on-track flag. A
+    robot whose chunk holds a lap's end is flagged in ``ends`` and left for LapJudge._feed_one;
+    the others' samples are absorbed here, as LapJudge._absorb does."""
+    m = s.shape[0]
+    for i in range(s.shape[1]):
+        ps, po, p, r, end = s_prev[i], on_prev[i], P0[i], R0[i], False
+        for t in range(m):
+            st = s[t, i]
+            o = d[t, i] <= capture
+            s2 = np.fmod(st, length)  # np.mod: the sign of the divisor, and +0.0 for an exact multiple
+            if s2 != 0.0:
+                if (s2 < 0.0) != (length < 0.0):
+                    s2 += length
+            else:
+                s2 = math.copysign(0.0, length)
+            k = -1
+            for q in range(lo.shape[0]):  # np.searchsorted(lo, s2, side="right") - 1 (a NaN finds none)
+                if lo[q] <= s2:
+                    k = q
+            if s2 != s2:
+                k = lo.shape[0] - 1  # numpy sorts NaN last; its stretch test below fails as numpy's does
+            ix = k if k >= 0 and s2 <= hi[k] else -1
+            ds = st - ps
+            ds = ds - length * np.rint(ds / length)  # wrap_progress
+            if not (o and po and abs(ds) <= max_step):
+                ds = 0.0
+            p = p + ds
+            r = r if r <= p else p  # np.minimum keeps a NaN, as r != r keeps it here
+            if p - r >= length:
+                end = True
+            P_out[t, i], idx_out[t, i], lat_out[t, i], on_out[t, i] = p, ix, abs(lat[t, i]), o
+            ps, po = st, o
+        ends[i] = end
+        if not end:
+            for t in range(m):
+                if not on_out[t, i]:
+                    off[i] = True
+                ix = idx_out[t, i]
+                if ix >= 0:
+                    w, la = worst[i, ix], lat_out[t, i]
+                    if w == w and (la != la or la > w):  # np.maximum: NaN wins
+                        worst[i, ix] = la
+                    seen[i, ix] = True
+            R0[i] = r
+        s_prev[i], on_prev[i], P0[i] = ps, po, p
 
 
 def _scan(x, y, c, s, heading, px, py, dx, dy, seg_len, weight, members, lo, hi, listed, kb, best, rxb, ryb, alb, db):
@@ -211,11 +268,12 @@ if numba is not None:
     _drive_many_jit = numba.njit(cache=True, error_model="numpy")(_drive_many)
     _scan_jit = numba.njit(cache=True, error_model="numpy")(_scan)
     _project_jit = numba.njit(cache=True, error_model="numpy")(_project)
+    judge = numba.njit(cache=True, error_model="numpy")(_judge)
     _project_grid_jit = numba.njit(cache=True, error_model="numpy")(_project_grid)
     read_one = numba.njit(cache=True, error_model="numpy")(_read)
     physics_one = _physics_one_jit
 else:
-    _physics_one_jit = _physics_many_jit = _wheel_speeds_jit = _arc_jit = _drive_many_jit = _project_jit = _project_grid_jit = _scan_jit = physics_one = read_one = None
+    _physics_one_jit = _physics_many_jit = _wheel_speeds_jit = _arc_jit = _drive_many_jit = judge = _project_jit = _project_grid_jit = _scan_jit = physics_one = read_one = None
 
 
 def physics_many(x, y, yaw, left, right, u, wheel_noise, wheel_base, sub_dt, before=None, delay: int = 0):

@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import accel
 from .centreline import wrap_progress
 from .track import Track
 
@@ -108,6 +109,9 @@ class LapJudge:
         if m == 0:
             return
         s, lat, d = self.line.project(x, y, yaw)
+        if accel.enabled():  # the same numbers, in one compiled pass over the robots (sim/accel.py)
+            self._feed_compiled(s, lat, d)
+            return
         on = d <= self.capture
         idx = self.stretch_of(s)
         lat = np.abs(lat)
@@ -128,6 +132,17 @@ class LapJudge:
             self._feed_one(i, P[:, i], idx[:, i], lat[:, i], on[:, i])
         self.P = P[-1].copy()
         self.s_prev, self.on_prev = s[-1].copy(), on[-1].copy()
+        self.k += m
+
+    def _feed_compiled(self, s, lat, d):
+        m = len(s)
+        P, idx, lat_abs = np.empty((m, self.n)), np.empty((m, self.n), dtype=np.int64), np.empty((m, self.n))
+        on, ends = np.empty((m, self.n), dtype=bool), np.zeros(self.n, dtype=bool)
+        accel.judge(s, lat, d, float(self.capture), self.lo, self.hi, float(self.length), float(self.max_step),
+                    self.s_prev, self.on_prev, self.P, self.R, self.worst, self.seen, self.off, P, idx, lat_abs, on,
+                    ends)
+        for i in np.flatnonzero(ends):  # its R is still the chunk's start, as _feed_one needs
+            self._feed_one(i, P[:, i], idx[:, i], lat_abs[:, i], on[:, i])
         self.k += m
 
     def _absorb(self, robots, ii, rr, on):

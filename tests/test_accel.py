@@ -5,6 +5,7 @@ what a user without the ``fast`` extra gets.
 """
 from __future__ import annotations
 
+import contextlib
 import math
 
 import numpy as np
@@ -206,3 +207,38 @@ def test_the_compiled_drive_refuses_arrays_of_other_robot_counts():
     assert np.allclose(args["odo"][:, 0], 0.01) and np.allclose(args["pose"][0], 0.01)
     with pytest.raises(ValueError, match="one entry per robot"):
         accel.drive_many(np.full(n + 1, 0.1), np.zeros(n + 1), 0.095, 0.2, **args)
+
+
+@pytest.mark.skipif(not accel.available(), reason="numba is not installed (the fast extra)")
+@pytest.mark.parametrize("track", ["square", "oval", "figure8"])
+def test_the_compiled_lap_judge_is_the_numpy_one_bit_for_bit(track):
+    """Robots driving laps along the centre-line (each at its own speed and lateral wander), with
+    jumps, stretches off the track and a robot driving backwards, fed in chunks of the batch's
+    sizes: the same laps, lap times, worst offsets per stretch and the judge's state."""
+    from sim.metrics import LapJudge
+    assert accel.enabled(), "the compiled kernels are on"
+    tr = load_track(track)
+    line = tr.centreline
+    rng = np.random.default_rng(len(track) + 40)
+    n, ticks = 12, 3000
+    speed = rng.uniform(0.02, 0.12, n) * np.where(np.arange(n) == 5, -1, 1) * 0.1  # m a tick; robot 5 backwards
+    s = np.cumsum(np.broadcast_to(speed, (ticks, n)), axis=0) + rng.uniform(0, line.length, n)
+    cx, cy, heading = line.at(s)
+    off = 0.02 * np.sin(np.arange(ticks)[:, None] / rng.uniform(20, 90, n)) + rng.normal(0, 0.004, (ticks, n))
+    off[700:760, 3] = 0.5  # robot 3 leaves the track for 6 s
+    x, y = cx - np.sin(heading) * off, cy + np.cos(heading) * off
+    x[1500:, 7] += 0.3  # robot 7 jumps
+    yaw = heading + np.where(speed < 0, math.pi, 0.0)
+    judges = []
+    chunk = 25 if track == "oval" else 100  # as the batch feeds many robots, and as the single run does
+    for pure in (True, False):
+        j = LapJudge(tr, n, 0.1)
+        with (accel.pure() if pure else contextlib.nullcontext()):
+            for a in range(0, ticks, chunk):
+                j.feed(x[a:a + chunk], y[a:a + chunk], yaw[a:a + chunk])
+        judges.append(j)
+    want, got = judges
+    assert sum(len(laps) for laps in got.laps) >= 2 * n, "every robot drove laps"
+    assert got.laps == want.laps
+    for name in ("s_prev", "on_prev", "P", "R", "start", "worst", "seen", "off"):
+        assert np.array_equal(getattr(got, name), getattr(want, name)), name
