@@ -15,7 +15,7 @@ import numpy as np
 import thymio_fsm
 from sim import accel
 from sim.floor import GroundSensors
-from sim.kinematics import arc, arc_batch, physics_steps, physics_steps_batch, wheel_speeds
+from sim.kinematics import arc, drive_batch, physics_steps, wheel_speeds
 from sim.metrics import CHUNK, LapJudge
 from sim.noise import BatchNoise, TickNoise
 from sim.robot import load_robot
@@ -72,7 +72,7 @@ def single_parts(machine: str) -> dict:
     parts["lap judge (a chunk of 100 ticks, per tick)"] = _per_call(lambda: judge.feed(X, Y, YAW), 300) / CHUNK
     if accel.available():
         with accel.pure():
-            parts["lap judge, numpy projection"] = _per_call(lambda: judge.feed(X, Y, YAW), 300) / CHUNK
+            parts["lap judge, numpy (no kernels)"] = _per_call(lambda: judge.feed(X, Y, YAW), 300) / CHUNK
     return {"parts": parts, "kernels": accel.enabled()}
 
 
@@ -83,7 +83,6 @@ def batch_parts(machine: str, n: int = 10_000) -> dict:
     rng = np.random.default_rng(2)
     x, y = rng.uniform(-0.6, 0.6, n), rng.uniform(-0.6, 0.6, n)
     yaw = rng.uniform(-math.pi, math.pi, n)
-    left, right = rng.uniform(-0.1, 0.15, n), rng.uniform(-0.1, 0.15, n)
     gs = GroundSensors(track, robot, 1.0)
     noise = BatchNoise(range(n), 2, 10)
     noise.refill(0)
@@ -92,34 +91,37 @@ def batch_parts(machine: str, n: int = 10_000) -> dict:
     ground = np.stack(gs.read_batch(x, y, yaw, noise.g[:, 0, :].T), axis=1)
     pose = np.stack([x, y, yaw], axis=1)
     clock = iter(range(10**9))
-    u = noise.u[:, 0, :].T
     rows = noise.rows
     k0 = iter(range(rows, 10**9, rows))
+    v, w = rng.uniform(0.0, 0.15, n), rng.uniform(-0.5, 0.5, n)
 
     def refill():
         k = next(k0)
         noise.refill(k)
+
+    def motion(fn):  # one tick of drive_batch on sim/batch.py's arrays, the robots moving on each call
+        queue, odo, true, acting = np.zeros((1, 2, n)), pose.copy(), np.stack([x, y, yaw]), np.zeros((2, n))
+        stamps, stamp = np.zeros(n), np.zeros(n)
+        return lambda: fn(v, w, 0.095, 0.2, queue, 0, odo, 0.0, stamps, stamp, 0.1, true, acting, 0,
+                          noise.u[:, 1, :], 0.05, 0.01)
     parts = {
         f"random draws (a refill of {rows} ticks, per tick)": _per_call(refill, 20) / rows,
         "ground sensors read (one gather per sensor)": _per_call(lambda: gs.read_batch(x, y, yaw, noise.g[:, 1, :].T), 50),
         "controller step (numpy backend, array code)": _per_call(lambda: ctrl.step(next(clock) * 0.1, ground, pose), 50),
-        "wheel speeds and odometry arcs": _per_call(lambda: arc_batch(x, y, yaw, left, right, 0.095, 0.1), 50),
-        "physics, 10 steps, numpy": _per_call(lambda: physics_steps_batch(x, y, yaw, left, right, u, 0.05, 0.095,
-                                                                         0.01), 20),
+        "motion: wheel speeds, odometry arc, 10 physics steps, numpy": _per_call(motion(drive_batch), 20),
     }
     if fast.kernel:
         parts["controller step (numpy backend, numba loop)"] = _per_call(
             lambda: fast.step(next(clock) * 0.1, ground, pose), 50)
     if accel.available():
-        parts["physics, 10 steps, numba kernel"] = _per_call(
-            lambda: accel.physics_many(x, y, yaw, left, right, u, 0.05, 0.095, 0.01), 50)
+        parts["motion, numba kernel"] = _per_call(motion(accel.drive_many), 50)
     judge = LapJudge(track, n, 0.1)
     feed = 25  # as sim/batch.py feeds 10,000 robots
     xs, ys, yws = (np.broadcast_to(a, (feed, n)).copy() for a in (x, y, yaw))
     parts["lap judge (per tick)"] = _per_call(lambda: judge.feed(xs, ys, yws), 5) / feed
     if accel.available():
         with accel.pure():
-            parts["lap judge, numpy projection"] = _per_call(lambda: judge.feed(xs, ys, yws), 5) / feed
+            parts["lap judge, numpy (no kernels)"] = _per_call(lambda: judge.feed(xs, ys, yws), 5) / feed
     # floors: the cheapest form of each part's work
     a = rng.uniform(-math.pi, math.pi, 10 * n)  # headings, the angles the kernel takes sines of
     out = np.empty_like(a)
@@ -183,12 +185,13 @@ def profile_lines(machine: str, single_rate: float, batch_rate: float) -> list[s
     lines += ["", "Floors, measured the same way:", "", "| the cheapest form of the work | ms |", "|---|---|"]
     lines += [f"| {k} | {v:.3f} |" for k, v in many["floors"].items()]
     p, f = many["parts"], many["floors"]
-    kern = p.get("physics, 10 steps, numba kernel")
+    kern = p.get("motion, numba kernel")
     trig = f.get("the same in the numba kernel's loop")
     lines += ["", "What bounds each target:", ""]
     if kern is not None and trig is not None:
-        lines.append(f"- Batch physics: the kernel takes {kern:.2f} ms a tick for 100,000 arcs; their sines and "
-                     f"cosines alone, in a compiled loop over headings, take {trig:.2f} ms"
+        lines.append(f"- Batch motion: the kernel takes {kern:.2f} ms a tick for 10,000 odometry arcs and 100,000 "
+                     f"physics arcs; the physics arcs' sines and cosines alone, in a compiled loop over headings, "
+                     f"take {trig:.2f} ms"
                      + (", as much as the kernel: it is at that floor. It" if kern <= 1.25 * trig else
                         ", the rest is the arcs' arithmetic. The floor")
                      + f" caps the batch at {10_000 / min(kern, trig) / 1e3:.1f} M robot-ticks/s on one core at 10 "
@@ -201,17 +204,17 @@ def profile_lines(machine: str, single_rate: float, batch_rate: float) -> list[s
                  f"{floor_draw:.2f} ms for the uniform draws' calls alone. Held a whole block at a time it cost "
                  "410 MB at N = 10,000; sim/noise.py holds as many ticks as fit in 32 MiB.")
     judge = p["lap judge (per tick)"]
-    numpy_judge = p.get("lap judge, numpy projection")
+    numpy_judge = p.get("lap judge, numpy (no kernels)")
     lines.append(f"- Lap judging: {judge:.2f} ms a tick"
-                 + (f" ({numpy_judge:.2f} ms with the numpy projection)" if numpy_judge is not None else "")
-                 + ": projecting every pose on the centre-line (sim/centreline.py, compiled in sim/accel.py), "
-                 "then the progress sums and per-stretch maxima in numpy, the single run's code, which keeps "
-                 "laps identical.")
-    used = "physics, 10 steps, numba kernel" if kern is not None else "physics, 10 steps, numpy"
-    skip = ("physics", "lap judge, numpy") + (("controller step (numpy backend, array code)",)
-                                              if "controller step (numpy backend, numba loop)" in p else ())
+                 + (f" ({numpy_judge:.2f} ms in numpy)" if numpy_judge is not None else "")
+                 + ": projecting every pose on the centre-line (sim/centreline.py), then the progress sums and "
+                 "per-stretch maxima (sim/metrics.py), both compiled in sim/accel.py with numpy's rules written "
+                 "out, so laps stay identical.")
+    used = "motion, numba kernel" if kern is not None else "motion: wheel speeds, odometry arc, 10 physics steps, numpy"
+    skip = ("motion", "lap judge, numpy") + (("controller step (numpy backend, array code)",)
+                                             if "controller step (numpy backend, numba loop)" in p else ())
     total = sum(v for k, v in p.items() if not k.startswith(skip)) + p[used]
-    big = {"physics": p[used], "noise": draws, "lap judging": judge}
+    big = {"motion": p[used], "noise": draws, "lap judging": judge}
     over = [k for k, v in big.items() if v > 3.33]
     rest = batch_ms - total
     lines.append(f"- Batch at 3 M robot-ticks/s needs 3.3 ms a tick; "
@@ -219,10 +222,10 @@ def profile_lines(machine: str, single_rate: float, batch_rate: float) -> list[s
                     if over else "no part alone takes more than that here, but together they do. ")
                  + f"Timed alone, the parts add up to {total:.1f} ms of the whole tick's {batch_ms:.1f} ms"
                  + (f"; the other {rest:.1f} ms is the loop's own work (the corner statistics, the reading's "
-                    "stack, the lap buffer)." if rest > 0 else " (alone, each starts with cold caches, so read "
+                    "stack, the lap buffer, the finished robots' removal)." if rest > 0 else " (alone, each starts with cold caches, so read "
                     "them as shares)."))
     single = {k: v for k, v in one["parts"].items()
-              if not (one["kernels"] and ("Python" in k or "numpy projection" in k))}
+              if not (one["kernels"] and ("Python" in k or "numpy (no kernels)" in k))}
     ones = sum(single.values()) * 1e6
     ctrl_us = one["parts"]["controller step (backend=compiled)"] * 1e6
     lines.append(f"- One robot at 10,000 simulated s per wall s needs 10 µs a tick at 10 Hz; the run above took "
@@ -233,21 +236,44 @@ def profile_lines(machine: str, single_rate: float, batch_rate: float) -> list[s
 
 
 def stress_bound() -> list[str]:
-    """The stress run's floor: its batches are small (one per profile and machine file, 20 robots
-    a case), where a tick costs the same for 1 robot as for 20, so its time is ticks x that cost."""
+    """The stress run's floor: its robot-ticks (docs/stress.json's simulated seconds, at each
+    profile's control rate) at the batch's cost per robot-tick, measured here at 1 and 400 robots."""
+    import json
+
     from sim.batch import simulate_batch
+    from sim.run import SimConfig, for_robot
     from sim.stress import ALL, PROFILES, case_track
     track, robot = load_track("square"), load_robot("thymio2_point")
     spec = thymio_fsm.load_spec(MACHINE_FILE)
     thymio_fsm.load_batch(MACHINE_FILE, 1, kernel=True)  # numba's compile, once per process: not timed here
     simulate_batch(spec, track, robot, seeds=range(2), laps=1, max_time=1.0)
-    run = simulate_batch(spec, track, robot, seeds=range(20), laps=10**6, max_time=120.0)
-    tick_ms = run.wall_time / (run.robot_ticks // 20) * 1e3
-    alone = simulate_batch(spec, track, robot, seeds=[0], laps=10**6, max_time=120.0)
-    alone_ms = alone.wall_time / alone.robot_ticks * 1e3
+    tick_us = {}
+    for n in (1, 400):  # laps no robot finishes: every robot runs every tick
+        run = simulate_batch(spec, track, robot, seeds=range(n), laps=10**6, max_time=60.0)
+        tick_us[n] = run.wall_time / (run.robot_ticks // n) * 1e6
+    marginal = (tick_us[400] - tick_us[1]) / 399
     groups = len({(p, c.machine, case_track(c, "square", p)) for p in PROFILES for c in ALL})
-    group_s = 2400 * 100 * tick_ms / 1e3  # a 20-lap group: about 2,400 simulated s (2,424 s measured 2026-12-15)
-    return [f"- Stress, `--runs 20 --laps 20 --jobs 2`: about {groups} batches of 20 to 200 robots; the report "
-            f"profile's ticks at 100 Hz (thymio2_point) cost {tick_ms:.2f} ms each for 20 robots and "
-            f"{alone_ms:.2f} ms for one: the cost is numpy's per-call overhead, not the robots (the controller is the numba loop where installed). So one 20-lap batch of that profile (about 240,000 ticks) takes about "
-            f"{group_s:.0f} s alone, against 120 core-seconds for the whole 60 s target."]
+    with open(os.path.join(os.path.dirname(MACHINE_FILE), "..", "docs", "stress.json"), encoding="utf-8") as fh:
+        results = json.load(fh)["results"]
+    rate = {p: for_robot(SimConfig(), load_robot(PROFILES[p])).control_rate for p in results}
+    robot_ticks = sum(m["sim_time_s"] * rate[p] for p, cases in results.items() for m in cases.values())
+    # a batch runs as many ticks as its longest run (docs/stress.json keeps each case's longest)
+    longest: dict = {}
+    for p, cases in results.items():
+        for c in ALL:
+            if c.key in cases and "sim_time_max_s" in cases[c.key]:
+                key = (p, c.machine, case_track(c, "square", p))
+                longest[key] = max(longest.get(key, 0.0), cases[c.key]["sim_time_max_s"] * rate[p])
+    batch_ticks = sum(longest.values())
+    fixed_s, robots_s = batch_ticks * tick_us[1] / 1e6, robot_ticks * marginal / 1e6
+    return [f"- Stress, `--runs 20 --laps 20 --jobs 2`: {groups} batches (one per profile and machine file, 20 to 400 "
+            f"robots, each robot leaving its batch when its run is over) run {batch_ticks / 1e6:.1f} M batch ticks "
+            f"and {robot_ticks / 1e6:.0f} M robot-ticks (docs/stress.json's simulated seconds at each profile's "
+            f"control rate). A batch tick of the report profile costs {tick_us[1]:.0f} µs for one robot and "
+            f"{marginal:.2f} µs more for each other one (measured here at 1 and 400 robots): about "
+            f"{fixed_s:.0f} core-seconds for the ticks' fixed cost (the loop's Python and its dozen calls a tick) "
+            f"and {robots_s:.0f} for the robots, against 120 for the 60 s target on 2 cores. "
+            + ("The fixed cost is the larger share; only a tick loop compiled whole (the sensors, the controller, "
+               "the motion and the judge's buffer in one call) would remove it." if fixed_s > robots_s else
+               "The robots' share is the larger: per robot-tick, the motion's sines and cosines, the noise draws "
+               "and the lap judge's projection (the 10,000-robot parts above).")]

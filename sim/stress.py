@@ -221,7 +221,8 @@ def measure(case: Case, results: list[dict]) -> dict:
             "overshoot_true_under": float(np.mean(np.asarray(over_true) < 0)) if over_true else None,
             "exit_error_mean_deg": float(np.mean(err)) if err else None,
             "exit_error_p90_deg": float(np.percentile(err, 90)) if err else None,
-            "sim_time_s": sum(r["sim_time"] for r in results)}
+            "sim_time_s": sum(r["sim_time"] for r in results),
+            "sim_time_max_s": max((r["sim_time"] for r in results), default=0.0)}
 
 
 # ---------------------------------------------------------------- the whole table

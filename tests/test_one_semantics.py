@@ -29,16 +29,17 @@ def test_guards_are_conditions_and_drives_are_numbers(text, line_col, fragment):
 
 BAD = [Observation(0.0, None, (0.0, 0.0, 0.0)), Observation(0.0, 862, (0.0, 0.0, 0.0)),
        Observation(0.0, (862, 862), None), Observation(0.0, "862,862", (0.0, 0.0, 0.0)),
-       Observation(0.0, (862, 862), "0,0,0"), Observation(math.nan, (862, 862), (0.0, 0.0, 0.0))]
+       Observation(0.0, (862, 862), "0,0,0"), Observation(math.nan, (862, 862), (0.0, 0.0, 0.0)),
+       {"t": 0.0, "ground": (862, 862), "pose": (0.0, 0.0, 0.0)}, None]  # not Observations at all
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("obs", BAD, ids=["ground-none", "ground-scalar", "pose-none", "ground-str", "pose-str",
-                                          "t-nan"])
+                                          "t-nan", "a-dict", "none"])
 def test_a_malformed_observation_is_an_observation_error_on_every_backend(backend, obs, tmp_path):
     with pytest.raises(ObservationError) as info:
         thymio_fsm.load(SQUARE, backend=backend).step(obs)
-    assert info.value.field in ("ground", "pose", "t")
+    assert info.value.field in ("ground", "pose", "t", "observation")
     stop = tmp_path / "stop.yaml"
     stop.write_text(f"extends: {SQUARE}\non_bad_input: stop\n")
     cmd = thymio_fsm.load(stop, backend=backend).step(obs)

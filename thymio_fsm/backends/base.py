@@ -23,8 +23,9 @@ from collections import Counter
 
 from ..errors import DefinitionError, Location, ObservationError, Problem, ThymioFSMError, UsageError
 from ..lang.spec import MachineSpec
-from ..observe import READING_MAX, READING_MIN, check_ground, check_pose, check_time
+from ..observe import check_ground, check_pose, check_time
 from ..runtime import Command, Observation, TraceEntry
+from . import reading
 from .plan import UNKNOWN, TickPlan, lower
 
 
@@ -64,6 +65,7 @@ class Backend:
         self._sensors = plan.spec.sensors
         self._n_sensors = len(plan.spec.sensors)
         self._table = plan.colour_table
+        self._fast_read = reading.reader(len(plan.spec.sensors), plan.colour_table)
         self._colour_names = list(plan.spec.colours)
         self._lim_v, self._lim_w = plan.limits
         self.held = [None] * plan.n_slots
@@ -95,28 +97,12 @@ class Backend:
         pose) and checks the same things as the full path below: types, range, NaN, finiteness
         and time order. Anything else goes to the full path, which names the bad field.
         """
-        g = obs.ground
-        pose = obs.pose
-        t = obs.t
-        if (type(g) is tuple or type(g) is list) and len(g) == self._n_sensors and \
-                (type(pose) is tuple or type(pose) is list) and len(pose) == 3:
-            for v in g:
-                tv = type(v)
-                if not ((tv is int or tv is float) and READING_MIN <= v <= READING_MAX):
-                    break
-            else:
-                x, y, yaw = pose
-                if (type(t) is float or type(t) is int) and type(x) is float and type(y) is float \
-                        and type(yaw) is float and t - t == 0.0 and x - x == 0.0 and y - y == 0.0 \
-                        and yaw - yaw == 0.0 and (t >= self.t or not self._started):
-                    # _store, inlined: this is most of every tick's observation cost
-                    self.dt = t - self.t if self._started else 0.0
-                    self.t, self.x, self.y, self.yaw = t, x, y, yaw
-                    self.raw = g
-                    table = self._table
-                    self.colour = [table[int(r + 0.5)] for r in g]
-                    return
-        t = check_time(getattr(obs, "t", obs), self.t, self._started)
+        if self._fast_read(self, obs):
+            return
+        if not all(hasattr(obs, f) for f in ("t", "ground", "pose")):
+            raise ObservationError("observation", f"expected an Observation(t, ground, pose), got "
+                                                  f"{type(obs).__name__} {obs!r:.60}")
+        t = check_time(obs.t, self.t, self._started)
         raw = check_ground(obs.ground, self._sensors)
         x, y, yaw = check_pose(obs.pose)
         self._store(t, x, y, yaw, raw)

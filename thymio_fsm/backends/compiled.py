@@ -11,12 +11,12 @@ from __future__ import annotations
 
 import ast
 import math
+import types
 
 from ..errors import ObservationError
 from ..lang.spec import MachineSpec
-from ..observe import READING_MAX, READING_MIN
 from ..runtime import Command, Observation, TraceEntry
-from . import codegen, scalar
+from . import codegen, reading, scalar
 from .base import Backend
 from .plan import TickPlan, lower
 
@@ -58,18 +58,20 @@ def generate(plan: TickPlan) -> str:
     n = len(plan.spec.sensors)
     lim_v, lim_w = plan.limits  # as literals: the limits are numbers of the plan, read on every tick
     rs = ", ".join(f"r{i}" for i in range(n)) + ("," if n == 1 else "")
-    good_reading = " and ".join(f"(type(r{i}) is int or type(r{i}) is float) and {READING_MIN!r} <= r{i} <= "
-                                f"{READING_MAX!r}" for i in range(n))
     # plan step 1. The common, well-formed observation is checked inline (the same checks as
-    # Backend._read's fast path); anything else goes through _read, which names the bad field.
+    # reading.py's fast path); anything else goes through _read, which names the bad field.
     L = ["def step(self, obs):",
-         "    g = obs.ground; pose = obs.pose; t = obs.t; ok = False; started = self._started; last = self.t",
+         "    ok = False; started = self._started; last = self.t",
+         "    try:",
+         "        g = obs.ground; pose = obs.pose; t = obs.t",
+         "    except AttributeError:  # not an Observation: _read says so",
+         "        g = pose = t = None",
          f"    if (type(g) is tuple or type(g) is list) and len(g) == {n} and type(pose) is tuple and len(pose) == 3 \\",
          "            and (type(t) is float or type(t) is int) and t - t == 0.0 and (t >= last or not started):",
          f"        {rs} = g",
          "        x, y, yaw = pose",
-         f"        if {good_reading} and type(x) is float and type(y) is float and type(yaw) is float \\",
-         "                and x - x == 0.0 and y - y == 0.0 and yaw - yaw == 0.0:",
+         f"        if {reading.readings_ok(n)} \\",
+         f"                and {reading.POSE_OK}:",
          "            dt = t - last if started else 0.0",
          "            " + "; ".join(f"g{i} = TABLE[int(r{i} + 0.5)]" for i in range(n)),
          "            self.t = t; self.x = x; self.y = y; self.yaw = yaw; self.dt = dt; self.raw = g",
@@ -122,11 +124,14 @@ class CompiledController(Backend):
                      "Command": Command,
                      "TraceEntry": TraceEntry, "ObservationError": ObservationError, "str": str, "type": type,
                      "int": int, "float": float, "tuple": tuple, "list": list, "len": len,
+                     "AttributeError": AttributeError,
                      "TABLE": plan.colour_table, "NEW": tuple.__new__}
         code = compile(source, f"<thymio_fsm compiled {plan.spec.name}>", "exec")
         exec(code, namespace)  # noqa: S102 - source generated above from checked trees; no user text
         self.source = source
         self._step = namespace["step"]
+        # the generated function itself, bound, answers ctrl.step(obs): no second frame a tick
+        self.step = types.MethodType(self._step, self)
         self._names = plan.names
 
     @property

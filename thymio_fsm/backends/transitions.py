@@ -106,9 +106,10 @@ class Controller(Backend):
 
     def step(self, obs: Observation) -> Command:
         """Advance one control tick and return what the motors should do until the next one."""
-        stopped = self._take(obs)
-        if stopped is not None:
-            return stopped
+        if not self._fast_read(self, obs):  # the common observation, checked inline (reading.py)
+            stopped = self._take(obs)
+            if stopped is not None:
+                return stopped
         self.ticks += 1
         if not self._started:
             self._start()

@@ -1,0 +1,59 @@
+"""An observation's fast path, as straight-line Python generated for a machine's sensor count.
+
+Every backend accepts the common, well-formed observation (a tuple or list of int or float
+readings in 0..1023, a tuple of three finite floats, a finite time not before the last one) with
+these inline checks, and sends anything else to Backend._read's full path, which names the bad
+field. The source holds only our names and numbers; the compiled backend inlines the same checks.
+"""
+from __future__ import annotations
+
+from ..observe import READING_MAX, READING_MIN
+
+
+def readings_ok(n: int) -> str:
+    """The condition that readings r0..r{n-1} are ints or floats in range (NaN is not)."""
+    return " and ".join(f"(type(r{i}) is int or type(r{i}) is float) and {READING_MIN!r} <= r{i} <= {READING_MAX!r}"
+                        for i in range(n))
+
+
+POSE_OK = ("type(x) is float and type(y) is float and type(yaw) is float "
+           "and x - x == 0.0 and y - y == 0.0 and yaw - yaw == 0.0")
+
+
+def source(n: int) -> str:
+    """``read(self, obs) -> bool``: store a well-formed observation as Backend._store does (True),
+    or touch nothing (False)."""
+    rs = ", ".join(f"r{i}" for i in range(n)) + ("," if n == 1 else "")
+    colours = ", ".join(f"TABLE[int(r{i} + 0.5)]" for i in range(n))
+    return "\n".join([
+        "def read(self, obs):",
+        "    try:",
+        "        g = obs.ground; pose = obs.pose; t = obs.t",
+        "    except AttributeError:  # not an Observation: the full path says so",
+        "        return False",
+        f"    if (type(g) is tuple or type(g) is list) and len(g) == {n} \\",
+        "            and (type(pose) is tuple or type(pose) is list) and len(pose) == 3 \\",
+        "            and (type(t) is float or type(t) is int) and t - t == 0.0:",
+        "        started = self._started; last = self.t",
+        "        if t >= last or not started:",
+        f"            {rs} = g",
+        "            x, y, yaw = pose",
+        f"            if {readings_ok(n)} and {POSE_OK}:",
+        "                self.dt = t - last if started else 0.0",
+        "                self.t = t; self.x = x; self.y = y; self.yaw = yaw; self.raw = g",
+        f"                self.colour = [{colours}]",
+        "                return True",
+        "    return False",
+    ]) + "\n"
+
+
+def reader(n: int, table):
+    """The compiled ``read`` for ``n`` sensors, classifying through ``table`` (the plan's colour table)."""
+    namespace = {"__builtins__": {}, "TABLE": table, "type": type, "len": len, "int": int, "float": float,
+                 "tuple": tuple, "list": list,
+                 "AttributeError": AttributeError}
+    exec(compile(source(n), f"<thymio_fsm reader {n}>", "exec"), namespace)  # noqa: S102 - generated above
+    return namespace["read"]
+
+
+__all__ = ["reader", "readings_ok", "source", "POSE_OK"]
