@@ -60,6 +60,9 @@ def _check() -> None:
         _physics_many_jit(one, one, one, one, one, one, one, 0, np.zeros((2, 2)), 0.0, 0.1, 0.01,
                           np.empty(2), np.empty(2), np.empty(2))
         read_one(0.0, 0.0, 0.0, one, np.zeros((1, 2)), np.zeros(4, dtype=np.float32), np.ones(7), np.zeros(1, np.int64))
+        rows = np.zeros((2, 2, 1))[:, 0, :].T  # a tick's draws: (sensors, robots), a view of the noise buffer
+        read_many(one, one, one, rows, np.zeros(1, np.int64), np.zeros((2, 2)), np.zeros(4, dtype=np.float32),
+                  np.ones(7), np.zeros((2, 1)))
         _project_jit(one, one, one, one, True, one, one, one, one, one, np.zeros(3), 0.0, np.empty(2), np.empty(2),
                      np.empty(2))
         block = np.zeros((2, 2, 2))  # the batch's layouts: a tick's column of robot-major buffers
@@ -258,6 +261,31 @@ def _read(x, y, yaw, gauss, offsets, image, consts, out):
         out[i] = 0 if r < 0 else 1023 if r > 1023 else int(r)
 
 
+def _read_many(x, y, yaw, gauss, order, offsets, image, consts, out):
+    """GroundSensors.read_batch for the raster footprints, robot by robot with ``_read``'s rules:
+    ``out[j, k]`` gets robot j's reading of the robot's sensor ``order[k]`` (the machine's order),
+    whose draw is ``gauss[order[k], j]``."""
+    x0, y0, inv_res, floor, noise, rows, cols = consts[0], consts[1], consts[2], consts[3], consts[4], \
+        consts[5], consts[6]
+    for j in range(x.shape[0]):
+        c, s = math.cos(yaw[j]), math.sin(yaw[j])
+        for k in range(order.shape[0]):
+            i = order[k]
+            bx, by = offsets[i, 0], offsets[i, 1]
+            wx = x[j] + c * bx - s * by
+            wy = y[j] + s * bx + c * by
+            fj = (wx - x0) * inv_res
+            fi = (wy - y0) * inv_res
+            if 0.0 <= fi < rows and 0.0 <= fj < cols:
+                v = float(image[int(fi) * int(cols) + int(fj)])
+            else:
+                v = floor
+            if noise:
+                v += noise * gauss[i, j]
+            r = math.floor(v + 0.5)
+            out[j, k] = 0.0 if r < 0 else 1023.0 if r > 1023 else r
+
+
 if numba is not None:
     # error_model="numpy": no zero-division check (a straight step never divides), as in Python's
     # branch; fastmath stays off so every sum rounds as the fallback's does
@@ -271,9 +299,10 @@ if numba is not None:
     judge = numba.njit(cache=True, error_model="numpy")(_judge)
     _project_grid_jit = numba.njit(cache=True, error_model="numpy")(_project_grid)
     read_one = numba.njit(cache=True, error_model="numpy")(_read)
+    read_many = numba.njit(cache=True, error_model="numpy")(_read_many)
     physics_one = _physics_one_jit
 else:
-    _physics_one_jit = _physics_many_jit = _wheel_speeds_jit = _arc_jit = _drive_many_jit = judge = _project_jit = _project_grid_jit = _scan_jit = physics_one = read_one = None
+    _physics_one_jit = _physics_many_jit = _wheel_speeds_jit = _arc_jit = _drive_many_jit = judge = _project_jit = _project_grid_jit = _scan_jit = physics_one = read_one = read_many = None
 
 
 def physics_many(x, y, yaw, left, right, u, wheel_noise, wheel_base, sub_dt, before=None, delay: int = 0):

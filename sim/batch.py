@@ -43,7 +43,7 @@ class _Fleet:
     """The robots still running: their per-robot arrays, row for row with the controller's, the
     noise's and the judge's. ``keep`` drops the finished ones from all of them at once."""
 
-    def __init__(self, starts, lag: int, turn_angle):
+    def __init__(self, starts, lag: int, turn_angle, sensors: int):
         n = len(starts)
         self.ids = np.arange(n)  # each row's robot: the index into the batch's results
         self.pose = np.ascontiguousarray(starts.T)  # (3, robots): the true poses, moved in place
@@ -52,7 +52,7 @@ class _Fleet:
         self.acting = np.zeros((2, n))  # the wheel speeds the motors apply until a new command acts
         self.stamp = np.zeros(n)  # the odometry's last stamp error
         self.no_stamps = np.zeros(n)
-        self.reading = None  # (robots, sensors), held between the sensors' samples
+        self.reading = np.zeros((n, sensors))  # in the machine's sensor order, held between the samples
         self.t0_odo, self.t0_true = np.zeros(n), np.zeros(n)  # headings where each robot's turn began
         self.turn_angle = np.broadcast_to(np.asarray(turn_angle, dtype=float), (n,)).copy()
 
@@ -61,8 +61,7 @@ class _Fleet:
             self.no_stamps[alive]
         self.pose, self.acting, self.queue = self.pose[:, alive], self.acting[:, alive], self.queue[:, :, alive]
         self.t0_odo, self.t0_true, self.turn_angle = self.t0_odo[alive], self.t0_true[alive], self.turn_angle[alive]
-        if self.reading is not None:
-            self.reading = self.reading[alive]
+        self.reading = self.reading[alive]
 
 
 def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=None, overrides=None, laps: int | None = 10,
@@ -78,7 +77,7 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
     config = for_robot(config, robot)
     n = len(seeds)
     ctrl = BatchController(spec, n, overrides, kernel=kernel)
-    order = sensor_order(ctrl, robot)
+    order = np.array(sensor_order(ctrl, robot), dtype=np.int64)
     gs = GroundSensors(track, robot, config.noise)
     st = np.asarray(starts if starts is not None else [track.start] * n, dtype=float).reshape(n, 3)
     period = 1.0 / config.control_rate
@@ -95,7 +94,7 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
     noise = BatchNoise(seeds, len(robot.sensors), n_sub, jitter > 0, noise_budget)
     R = noise.rows
     delay = config.actuation_delay
-    fleet = _Fleet(st, config.motor_lag, ctrl.params.get("turn_angle", math.pi / 2))
+    fleet = _Fleet(st, config.motor_lag, ctrl.params.get("turn_angle", math.pi / 2), len(order))
     # laps: the judge of sim/metrics.py, fed the same chunks of ticks as sim/run.py feeds it
     judge = LapJudge(track, n, period) if track.can_count_laps else None
     if laps is not None and judge is None:
@@ -126,13 +125,12 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
         f_ = fleet
         x, y, yaw = f_.pose
         oyaw = f_.odo[:, 2]
-        if k % sample_every == 0 or f_.reading is None:
-            vals = gs.read_batch(x, y, yaw, noise.g[:, r, :].T)  # the draws: (sensors, robots), a view
-            f_.reading = np.stack([vals[i] for i in order], axis=1)
+        if k % sample_every == 0:  # the draws: (sensors, robots), a view
+            gs.read_into(x, y, yaw, noise.g[:, r, :].T, order, f_.reading)
         v, w = ctrl.step(t, f_.reading, f_.odo)
         robot_ticks += len(f_.ids)
         f = ctrl.fired
-        if (f >= 0).any():
+        if f.max() >= 0:  # any robot fired a transition (-1: none)
             m = to_turn[f]
             f_.t0_odo[m], f_.t0_true[m] = oyaw[m], yaw[m]
             for i in np.flatnonzero(turn_exit[f]):

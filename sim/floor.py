@@ -148,6 +148,16 @@ class GroundSensors:
             out.append(np.clip(np.floor(v + 0.5), 0, 1023))
         return out
 
+    def read_into(self, x, y, yaw, gauss, order, out) -> None:
+        """``read_batch`` into ``out`` (robots, len(order)), sensor ``order[k]`` in column k: the
+        batch's reading in the machine's sensor order. Compiled where ``self.compiled``."""
+        if self.compiled:
+            accel.read_many(x, y, yaw, gauss, order, self._offsets, self._image, self._consts, out)
+            return
+        vals = self.read_batch(x, y, yaw, gauss)
+        for k, i in enumerate(order):
+            out[:, k] = vals[i]
+
     def read_row(self, x: float, y: float, yaw: float, gauss: np.ndarray) -> tuple[int, ...]:
         """``read`` compiled (``self.compiled``), with the draws as an array row: the same readings."""
         accel.read_one(x, y, yaw, gauss, self._offsets, self._image, self._consts, self._out)

@@ -242,3 +242,34 @@ def test_the_compiled_lap_judge_is_the_numpy_one_bit_for_bit(track):
     assert got.laps == want.laps
     for name in ("s_prev", "on_prev", "P", "R", "start", "worst", "seen", "off"):
         assert np.array_equal(getattr(got, name), getattr(want, name)), name
+
+
+@pytest.mark.skipif(not accel.available(), reason="numba is not installed (the fast extra)")
+@pytest.mark.parametrize("robot", ["thymio2", "thymio2_point"])
+@pytest.mark.parametrize("track", ["square", "mat"])
+def test_the_compiled_batch_read_is_the_numpy_one(robot, track):
+    """Robots on the floor, on its edges and off it, noise past 0 and 1023, the sensors in the
+    machine's order (here the robot's reversed), the draws a strided view as the batch passes them."""
+    from sim.floor import GroundSensors
+    tr, rb = load_track(track), load_robot(robot)
+    fast = GroundSensors(tr, rb, 40.0)
+    with accel.pure():
+        slow = GroundSensors(tr, rb, 40.0)
+    assert fast.compiled and not slow.compiled
+    rng = np.random.default_rng(9)
+    n = 5000
+    w, h = fast._cols / fast._inv_res, fast._rows / fast._inv_res
+    x = rng.uniform(fast._x0 - 0.1, fast._x0 + w + 0.1, n)
+    y = rng.uniform(fast._y0 - 0.1, fast._y0 + h + 0.1, n)
+    yaw = rng.uniform(-4, 4, n)
+    block = rng.standard_normal((n, 3, len(rb.sensors)))
+    gauss = block[:, 1, :].T
+    order = np.arange(len(rb.sensors))[::-1].copy()
+    got, want = np.zeros((n, len(order))), np.zeros((n, len(order)))
+    fast.read_into(x, y, yaw, gauss, order, got)
+    slow.read_into(x, y, yaw, gauss, order, want)
+    assert np.array_equal(got, want)
+    if rb.sensor_noise:  # the noise pushed readings past both ends, where they are clipped
+        assert (got == 0).any() and (got == 1023).any() and len(np.unique(got)) > 50
+    else:  # no reading noise (CoppeliaSim's point sensors): the floor's own colours, and off it
+        assert len(np.unique(got)) >= 3

@@ -76,7 +76,8 @@ def check_pose(pose) -> tuple[float, float, float]:
 
 def check_batch(t, ground, pose, n: int, sensors, last: float, started: bool, stop: bool, all_ok=None):
     """(t, ground, pose, bad robots) of a batch observation; bad rows are zeroed when ``stop``,
-    an ObservationError naming the field and the robots otherwise. ``all_ok(ground, pose)``, when
+    an ObservationError naming the field and the robots otherwise. ``bad robots`` is None when
+    every robot's observation is good (the common case: no array to make or to scan). ``all_ok(ground, pose)``, when
     given, answers whether every reading is in range and every pose finite in one call (the numpy
     backend's compiled check, thymio_fsm/backends/kernel.py); the predicates below decide otherwise."""
     import numpy as np
@@ -93,11 +94,11 @@ def check_batch(t, ground, pose, n: int, sensors, last: float, started: bool, st
     if pose.shape != (n, 3):
         raise ObservationError("pose", f"expected shape ({n}, 3) for x, y, yaw, got {pose.shape}")
     if all_ok is not None and all_ok(ground, pose):  # the common case, in one compiled pass
-        return t, np.array(ground, dtype=float, order="C"), np.array(pose, dtype=float, order="C"), np.zeros(n, bool)
+        return t, np.array(ground, dtype=float, order="C"), np.array(pose, dtype=float, order="C"), None
     with np.errstate(invalid="ignore"):  # inf - inf is NaN, which is the answer, not a warning to the user
         ground_ok, pose_ok = readings_ok(ground), finite(pose)
     if ground_ok.all() and pose_ok.all():  # the common case: one pass each, no per-robot reductions
-        return t, np.array(ground, dtype=float, order="C"), np.array(pose, dtype=float, order="C"), np.zeros(n, bool)
+        return t, np.array(ground, dtype=float, order="C"), np.array(pose, dtype=float, order="C"), None
     bad_ground = ~ground_ok.all(axis=1)
     bad_pose = ~pose_ok.all(axis=1)
     bad = bad_ground | bad_pose

@@ -260,7 +260,7 @@ class BatchController:
 
     def step(self, t: float, ground, pose):
         t, ground, pose, bad_input = self._check(t, ground, pose)
-        any_bad = bad_input.any()
+        any_bad = bad_input is not None and bad_input.any()
         if any_bad:  # on_bad_input: stop: those robots stop and keep their state; the rest tick on
             keep = (self.si.copy(), self.entered_t.copy(), self.entered_tick.copy(), self.held.copy(),
                     self.snap.copy())
