@@ -239,51 +239,41 @@ def _project_grid(xf, yf, cy, sy, heading, px, py, dx, dy, seg_len, s_vertex, we
         d_out[i] = db
 
 
-def _read(x, y, yaw, gauss, offsets, image, consts, out):
-    """sim.floor.GroundSensors.read for the raster footprints (not Enki's grid): ``consts`` is
-    (x0, y0, 1 / resolution, floor value, noise, rows, cols); readings go to ``out``."""
+def _reading(x, y, c, s, bx, by, g, image, consts):
+    """sim.floor.GroundSensors.read of one sensor at (bx, by) on a robot at (x, y) heading (c, s) =
+    (cos, sin) yaw, for the raster footprints (not Enki's grid): ``consts`` is (x0, y0, 1 /
+    resolution, floor value, noise, rows, cols); ``g`` the sensor's N(0, 1) draw."""
     x0, y0, inv_res, floor, noise, rows, cols = consts[0], consts[1], consts[2], consts[3], consts[4], \
         consts[5], consts[6]
+    wx = x + c * bx - s * by
+    wy = y + s * bx + c * by
+    fj = (wx - x0) * inv_res
+    fi = (wy - y0) * inv_res
+    if 0.0 <= fi < rows and 0.0 <= fj < cols:
+        v = float(image[int(fi) * int(cols) + int(fj)])
+    else:
+        v = floor
+    if noise:
+        v += noise * g
+    r = math.floor(v + 0.5)
+    return 0.0 if r < 0 else 1023.0 if r > 1023 else r
+
+
+def _read(x, y, yaw, gauss, offsets, image, consts, out):
+    """One robot's readings (GroundSensors.read_row): sensor i's into ``out[i]``."""
     c, s = math.cos(yaw), math.sin(yaw)
     for i in range(offsets.shape[0]):
-        bx, by = offsets[i, 0], offsets[i, 1]
-        wx = x + c * bx - s * by
-        wy = y + s * bx + c * by
-        fj = (wx - x0) * inv_res
-        fi = (wy - y0) * inv_res
-        if 0.0 <= fi < rows and 0.0 <= fj < cols:
-            v = float(image[int(fi) * int(cols) + int(fj)])
-        else:
-            v = floor
-        if noise:
-            v += noise * gauss[i]
-        r = math.floor(v + 0.5)
-        out[i] = 0 if r < 0 else 1023 if r > 1023 else int(r)
+        out[i] = int(_reading_jit(x, y, c, s, offsets[i, 0], offsets[i, 1], gauss[i], image, consts))
 
 
 def _read_many(x, y, yaw, gauss, order, offsets, image, consts, out):
-    """GroundSensors.read_batch for the raster footprints, robot by robot with ``_read``'s rules:
-    ``out[j, k]`` gets robot j's reading of the robot's sensor ``order[k]`` (the machine's order),
-    whose draw is ``gauss[order[k], j]``."""
-    x0, y0, inv_res, floor, noise, rows, cols = consts[0], consts[1], consts[2], consts[3], consts[4], \
-        consts[5], consts[6]
+    """GroundSensors.read_batch, robot by robot: ``out[j, k]`` gets robot j's reading of the robot's
+    sensor ``order[k]`` (the machine's order), whose draw is ``gauss[order[k], j]``."""
     for j in range(x.shape[0]):
         c, s = math.cos(yaw[j]), math.sin(yaw[j])
         for k in range(order.shape[0]):
             i = order[k]
-            bx, by = offsets[i, 0], offsets[i, 1]
-            wx = x[j] + c * bx - s * by
-            wy = y[j] + s * bx + c * by
-            fj = (wx - x0) * inv_res
-            fi = (wy - y0) * inv_res
-            if 0.0 <= fi < rows and 0.0 <= fj < cols:
-                v = float(image[int(fi) * int(cols) + int(fj)])
-            else:
-                v = floor
-            if noise:
-                v += noise * gauss[i, j]
-            r = math.floor(v + 0.5)
-            out[j, k] = 0.0 if r < 0 else 1023.0 if r > 1023 else r
+            out[j, k] = _reading_jit(x[j], y[j], c, s, offsets[i, 0], offsets[i, 1], gauss[i, j], image, consts)
 
 
 if numba is not None:
@@ -298,11 +288,12 @@ if numba is not None:
     _project_jit = numba.njit(cache=True, error_model="numpy")(_project)
     judge = numba.njit(cache=True, error_model="numpy")(_judge)
     _project_grid_jit = numba.njit(cache=True, error_model="numpy")(_project_grid)
+    _reading_jit = numba.njit(cache=True, error_model="numpy")(_reading)
     read_one = numba.njit(cache=True, error_model="numpy")(_read)
     read_many = numba.njit(cache=True, error_model="numpy")(_read_many)
     physics_one = _physics_one_jit
 else:
-    _physics_one_jit = _physics_many_jit = _wheel_speeds_jit = _arc_jit = _drive_many_jit = judge = _project_jit = _project_grid_jit = _scan_jit = physics_one = read_one = read_many = None
+    _physics_one_jit = _physics_many_jit = _wheel_speeds_jit = _arc_jit = _drive_many_jit = judge = _project_jit = _project_grid_jit = _scan_jit = physics_one = _reading_jit = read_one = read_many = None
 
 
 def physics_many(x, y, yaw, left, right, u, wheel_noise, wheel_base, sub_dt, before=None, delay: int = 0):
