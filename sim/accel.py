@@ -3,12 +3,16 @@
 numba is optional (the ``fast`` extra, which ``dev`` includes). Without it, or with the
 environment variable ``THYMIO_FSM_NUMBA=0``, the Python and numpy code runs instead. The kernels:
 
-- the physics steps: sim.kinematics.arcs itself, compiled, and a loop of it over robots;
+- the physics steps: sim.kinematics.arcs_from, compiled, for one robot and for each robot of a batch;
 - the ground sensors' read for raster footprints (sim.floor.GroundSensors.read);
 - the projection of poses on a centre-line (sim.centreline.Centreline.project), for the lap judge,
   through a grid of the stretches near each cell on sampled paths (sim.centreline.SearchGrid);
 - the lap judge's progress and per-stretch maxima (sim.metrics.LapJudge.feed);
 - a batch tick's motion after the command (sim.kinematics.drive_batch).
+
+numba caches a kernel by its own file only, so a kernel here that calls sim.kinematics' rules is
+not recompiled when kinematics.py alone changes (an installed version changes every file at once);
+in a working copy, delete sim/__pycache__/accel.*.nb? after such a change.
 
 Each repeats its fallback's operations in the same order, with no fast-math, so both give the
 same numbers to the last bit: tests/test_accel.py runs every kernel against its fallback, and
@@ -27,7 +31,7 @@ import numpy as np
 from thymio_fsm.backends import jit
 from thymio_fsm.backends.jit import numba
 
-from .kinematics import arc, arcs, wheel_speeds
+from .kinematics import arc_from, arcs_from, wheel_speeds
 
 _enabled = numba is not None
 
@@ -57,8 +61,6 @@ def _check() -> None:
     try:
         one = np.zeros(2)
         physics_one(0.0, 0.0, 0.0, 0.1, 0.1, 0.0, 0.0, 0, one, 0.0, 0.1, 0.01)
-        _physics_many_jit(one, one, one, one, one, one, one, 0, np.zeros((2, 2)), 0.0, 0.1, 0.01,
-                          np.empty(2), np.empty(2), np.empty(2))
         read_one(0.0, 0.0, 0.0, one, np.zeros((1, 2)), np.zeros(4, dtype=np.float32), np.ones(7), np.zeros(1, np.int64))
         rows = np.zeros((2, 2, 1))[:, 0, :].T  # a tick's draws: (sensors, robots), a view of the noise buffer
         read_many(one, one, one, rows, np.zeros(1, np.int64), np.zeros((2, 2)), np.zeros(4, dtype=np.float32),
@@ -67,7 +69,8 @@ def _check() -> None:
                      np.empty(2))
         block = np.zeros((2, 2, 2))  # the batch's layouts: a tick's column of robot-major buffers
         _drive_many_jit(one, one, 0.1, 0.2, np.zeros((1, 2, 2)), 0, np.zeros((2, 3)), 0.0, block[:, 0, 0], one.copy(),
-                        0.1, np.zeros((3, 2)), np.zeros((2, 2)), 0, block[:, 0, :], 0.0, 0.01)
+                        0.1, np.zeros((3, 2)), np.zeros((2, 2)), 0, block[:, 0, :], 0.0, 0.01, np.zeros((4, 2)),
+                        np.zeros((2, 2), dtype=bool))
         f2, b2 = np.zeros((1, 2)), np.zeros((1, 2), dtype=bool)
         judge(f2, f2, f2, 0.1, one, one, 4.0, 0.1, one.copy(), np.zeros(2, dtype=bool), one.copy(), one.copy(),
               np.zeros((2, 2)), np.zeros((2, 2), dtype=bool), np.zeros(2, dtype=bool), f2.copy(),
@@ -92,19 +95,18 @@ def pure():
         _enabled = before
 
 
-def _physics_many(x, y, yaw, left, right, before_left, before_right, delay, draws, wheel_noise, wheel_base, sub_dt,
-                  out_x, out_y, out_yaw):
-    """sim.kinematics.physics_steps_batch: robot j's draws are the row ``draws[j]``."""
-    for j in range(x.shape[0]):
-        out_x[j], out_y[j], out_yaw[j] = _physics_one_jit(
-            x[j], y[j], yaw[j], left[j], right[j], before_left[j], before_right[j], delay, draws[j],
-            wheel_noise, wheel_base, sub_dt)
+def _arcs(x, y, yaw, left, right, before_left, before_right, delay, u, wheel_noise, wheel_base, sub_dt):
+    """sim.kinematics.arcs, whose loop is arcs_from: compiled, it calls arcs_from's compiled form."""
+    return _arcs_from_jit(x, y, yaw, math.sin(yaw), math.cos(yaw), left, right, before_left, before_right, delay, u,
+                          wheel_noise, wheel_base, sub_dt)[:3]
 
 
 def _drive_many(v, w, wheel_base, limit, queue, slot, odo, jitter, stamps, stamp, period, pose, acting, delay, draws,
-                wheel_noise, sub_dt):
+                wheel_noise, sub_dt, trig, known):
     """sim.kinematics.drive_batch, robot by robot, with the single run's scalar rules (wheel_speeds,
-    arc, arcs), which add up the same numbers as the array forms."""
+    arc_from, arcs_from), which add up the same numbers as the array forms. Each robot's sine and cosine of
+    its odometry heading (trig[0:2]) and true heading (trig[2:4]) carry over to its next tick,
+    where that heading starts: the same values, computed once instead of twice."""
     read = (slot + 1) % queue.shape[0]
     for j in range(v.shape[0]):
         queue[slot, 0, j], queue[slot, 1, j] = _wheel_speeds_jit(v[j], w[j], wheel_base, limit)
@@ -114,10 +116,17 @@ def _drive_many(v, w, wheel_base, limit, queue, slot, odo, jitter, stamps, stamp
             new = jitter * stamps[j]
             dt = period + new - stamp[j]
             stamp[j] = new
-        odo[j, 0], odo[j, 1], odo[j, 2] = _arc_jit(odo[j, 0], odo[j, 1], odo[j, 2], left, right, wheel_base, dt)
-        pose[0, j], pose[1, j], pose[2, j] = _physics_one_jit(
-            pose[0, j], pose[1, j], pose[2, j], left, right, acting[0, j], acting[1, j], delay, draws[j],
+        odo[j, 0], odo[j, 1], odo[j, 2], trig[0, j], trig[1, j], known[0, j] = _arc_from_jit(
+            odo[j, 0], odo[j, 1], odo[j, 2], trig[0, j], trig[1, j], known[0, j], left, right, wheel_base, dt)
+        yaw = pose[2, j]
+        if known[1, j]:
+            s0, c0 = trig[2, j], trig[3, j]
+        else:
+            s0, c0 = math.sin(yaw), math.cos(yaw)
+        pose[0, j], pose[1, j], pose[2, j], trig[2, j], trig[3, j] = _arcs_from_jit(
+            pose[0, j], pose[1, j], yaw, s0, c0, left, right, acting[0, j], acting[1, j], delay, draws[j],
             wheel_noise, wheel_base, sub_dt)
+        known[1, j] = True
         acting[0, j], acting[1, j] = left, right
 
 
@@ -279,10 +288,10 @@ def _read_many(x, y, yaw, gauss, order, offsets, image, consts, out):
 if numba is not None:
     # error_model="numpy": no zero-division check (a straight step never divides), as in Python's
     # branch; fastmath stays off so every sum rounds as the fallback's does
-    _physics_one_jit = numba.njit(cache=True, error_model="numpy")(arcs)
-    _physics_many_jit = numba.njit(cache=True, error_model="numpy")(_physics_many)
+    _arcs_from_jit = numba.njit(cache=True, error_model="numpy")(arcs_from)
+    _physics_one_jit = numba.njit(cache=True, error_model="numpy")(_arcs)
     _wheel_speeds_jit = numba.njit(cache=True, error_model="numpy")(wheel_speeds)
-    _arc_jit = numba.njit(cache=True, error_model="numpy")(arc)
+    _arc_from_jit = numba.njit(cache=True, error_model="numpy")(arc_from)
     _drive_many_jit = numba.njit(cache=True, error_model="numpy")(_drive_many)
     _scan_jit = numba.njit(cache=True, error_model="numpy")(_scan)
     _project_jit = numba.njit(cache=True, error_model="numpy")(_project)
@@ -293,35 +302,23 @@ if numba is not None:
     read_many = numba.njit(cache=True, error_model="numpy")(_read_many)
     physics_one = _physics_one_jit
 else:
-    _physics_one_jit = _physics_many_jit = _wheel_speeds_jit = _arc_jit = _drive_many_jit = judge = _project_jit = _project_grid_jit = _scan_jit = physics_one = _reading_jit = read_one = read_many = None
-
-
-def physics_many(x, y, yaw, left, right, u, wheel_noise, wheel_base, sub_dt, before=None, delay: int = 0):
-    """The compiled physics_steps_batch, with its signature: new (x, y, yaw) arrays. ``u`` is
-    (2 * steps, robots) as there; the kernel reads it robot by robot, so it is fastest when each
-    robot's draws are contiguous (sim/noise.py's robot-major buffers, transposed)."""
-    import numpy as np
-    n = x.shape[0]
-    out_x, out_y, out_yaw = np.empty(n), np.empty(n), np.empty(n)
-    if before is None:
-        before = (left, right)
-    bl = np.broadcast_to(np.asarray(before[0], dtype=float), (n,))
-    br = np.broadcast_to(np.asarray(before[1], dtype=float), (n,))
-    _physics_many_jit(x, y, yaw, np.asarray(left, dtype=float), np.asarray(right, dtype=float), bl, br,
-                      int(delay), u.T, float(wheel_noise), float(wheel_base), float(sub_dt), out_x, out_y, out_yaw)
-    return out_x, out_y, out_yaw
+    _physics_one_jit = _wheel_speeds_jit = _arc_from_jit = _arcs_from_jit = _drive_many_jit = judge = _project_jit = _project_grid_jit = _scan_jit = physics_one = _reading_jit = read_one = read_many = None
 
 
 def drive_many(v, w, wheel_base, limit, queue, slot, odo, jitter, stamps, stamp, period, pose, acting, delay, draws,
-               wheel_noise, sub_dt) -> None:
+               wheel_noise, sub_dt, trig=None, known=None) -> None:
     """The compiled sim.kinematics.drive_batch, with its signature. Every array must have a row or
     column per robot: the kernel does not check its indices, so this does, once a call."""
     n = pose.shape[1]
     if not (v.shape == w.shape == stamps.shape == stamp.shape == (n,) and odo.shape == (n, 3)
             and queue.shape[1:] == (2, n) and acting.shape == (2, n) and draws.shape[0] == n):
         raise ValueError("drive_many: every array needs one entry per robot")
+    if trig is None:  # nothing carried over: every heading's sine and cosine computed this tick
+        trig, known = np.zeros((4, n)), np.zeros((2, n), dtype=bool)
+    elif trig.shape != (4, n) or known.shape != (2, n):
+        raise ValueError("drive_many: every array needs one entry per robot")
     _drive_many_jit(v, w, float(wheel_base), float(limit), queue, int(slot), odo, float(jitter), stamps, stamp,
-                    float(period), pose, acting, int(delay), draws, float(wheel_noise), float(sub_dt))
+                    float(period), pose, acting, int(delay), draws, float(wheel_noise), float(sub_dt), trig, known)
 
 
 def project(line, x, y, cos_yaw, sin_yaw, weight: float):

@@ -52,6 +52,8 @@ class _Fleet:
         self.acting = np.zeros((2, n))  # the wheel speeds the motors apply until a new command acts
         self.stamp = np.zeros(n)  # the odometry's last stamp error
         self.no_stamps = np.zeros(n)
+        # the compiled motion's sines and cosines of each heading, carried to the next tick
+        self.trig, self.known = np.zeros((4, n)), np.zeros((2, n), dtype=bool)
         self.reading = np.zeros((n, sensors))  # in the machine's sensor order, held between the samples
         self.t0_odo, self.t0_true = np.zeros(n), np.zeros(n)  # headings where each robot's turn began
         self.turn_angle = np.broadcast_to(np.asarray(turn_angle, dtype=float), (n,)).copy()
@@ -60,6 +62,7 @@ class _Fleet:
         self.ids, self.odo, self.stamp, self.no_stamps = self.ids[alive], self.odo[alive], self.stamp[alive], \
             self.no_stamps[alive]
         self.pose, self.acting, self.queue = self.pose[:, alive], self.acting[:, alive], self.queue[:, :, alive]
+        self.trig, self.known = self.trig[:, alive], self.known[:, alive]
         self.t0_odo, self.t0_true, self.turn_angle = self.t0_odo[alive], self.t0_true[alive], self.turn_angle[alive]
         self.reading = self.reading[alive]
 
@@ -163,7 +166,7 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
                     buf = np.empty((3, feed, len(fleet.ids)))
         drive(v, w, base, limit, f_.queue, k % len(f_.queue), f_.odo, jitter,
               noise.j[:, r] if jitter > 0 else f_.no_stamps, f_.stamp, period, f_.pose, f_.acting, delay,
-              noise.u[:, r, :], wn, sub_dt)
+              noise.u[:, r, :], wn, sub_dt, f_.trig, f_.known)
     if not finished_all:
         if judge is not None:
             rows = k % feed + 1

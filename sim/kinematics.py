@@ -35,15 +35,25 @@ def wheel_speeds_batch(v, w, wheel_base: float, limit: float):
 
 def arc(x: float, y: float, yaw: float, left: float, right: float, wheel_base: float, dt: float):
     """Exact pose after driving wheel speeds (left, right) for dt: a straight line or a circular arc."""
+    return arc_from(x, y, yaw, 0.0, 0.0, False, left, right, wheel_base, dt)[:3]
+
+
+def arc_from(x, y, yaw, s0, c0, known, left, right, wheel_base, dt):
+    """``arc``, given sin and cos of ``yaw`` when ``known`` (the last call's): (x, y, yaw, sin yaw,
+    cos yaw, known) after it. A straight step leaves them known only if the heading did not move
+    (and is not zero, whose sign a step could flip)."""
     v = 0.5 * (left + right)
     w = (right - left) / wheel_base
     dth = w * dt
     if abs(dth) < 1e-9:  # straight (the series below is exact to ~1e-18 here)
         c, s = math.cos(yaw + 0.5 * dth), math.sin(yaw + 0.5 * dth)
-        return x + v * dt * c, y + v * dt * s, yaw + dth
+        return x + v * dt * c, y + v * dt * s, yaw + dth, s0, c0, known and dth == 0.0 and yaw != 0.0
+    if not known:
+        s0, c0 = math.sin(yaw), math.cos(yaw)
     r = v / w
     yaw2 = yaw + dth
-    return x + r * (math.sin(yaw2) - math.sin(yaw)), y - r * (math.cos(yaw2) - math.cos(yaw)), yaw2
+    s2, c2 = math.sin(yaw2), math.cos(yaw2)
+    return x + r * (s2 - s0), y - r * (c2 - c0), yaw2, s2, c2, True
 
 
 def arc_batch(x, y, yaw, left, right, wheel_base, dt):
@@ -72,7 +82,13 @@ def physics_steps(x: float, y: float, yaw: float, left: float, right: float, u, 
 def arcs(x, y, yaw, left, right, before_left, before_right, delay, u, wheel_noise, wheel_base, sub_dt):
     """``physics_steps`` with plain arguments: the one loop that both runs in Python and is
     compiled by numba (sim/accel.py), so the two cannot drift apart."""
-    s0, c0 = sin(yaw), cos(yaw)
+    return arcs_from(x, y, yaw, sin(yaw), cos(yaw), left, right, before_left, before_right, delay, u, wheel_noise,
+                     wheel_base, sub_dt)[:3]
+
+
+def arcs_from(x, y, yaw, s0, c0, left, right, before_left, before_right, delay, u, wheel_noise, wheel_base, sub_dt):
+    """``arcs`` given the sine and cosine of ``yaw`` (the last call's, when the heading has not
+    changed since): (x, y, yaw, sin yaw, cos yaw) after the steps, the last two for the next call."""
     for i in range(len(u) // 2):
         if i < delay:
             lw, rw = before_left, before_right
@@ -95,7 +111,7 @@ def arcs(x, y, yaw, left, right, before_left, before_right, delay, u, wheel_nois
             x += r * (s1 - s0)
             y -= r * (c1 - c0)
             s0, c0 = s1, c1
-    return x, y, yaw
+    return x, y, yaw, s0, c0
 
 
 def physics_steps_batch(x, y, yaw, left, right, u, wheel_noise: float, wheel_base: float, sub_dt: float,
@@ -145,7 +161,8 @@ def _one_step_batch(x, y, yaw, left, right, u, wheel_noise, wheel_base, sub_dt):
 
 
 def drive_batch(v, w, wheel_base: float, limit: float, queue, slot: int, odo, jitter: float, stamps, stamp,
-                period: float, pose, acting, delay: int, draws, wheel_noise: float, sub_dt: float) -> None:
+                period: float, pose, acting, delay: int, draws, wheel_noise: float, sub_dt: float,
+                trig=None, known=None) -> None:
     """One control tick of every robot's motion after its command, in place (sim/batch.py's step;
     compiled in sim/accel.py): wheel speeds, the motor lag, the odometry arc, the physics steps.
 
@@ -154,7 +171,10 @@ def drive_batch(v, w, wheel_base: float, limit: float, queue, slot: int, odo, ji
     odometry, integrated over the period, or, with odometry ``jitter``, over the period plus this
     tick's stamp error (``jitter * stamps``) less the last one's (``stamp``, updated). ``pose``
     (3, robots) is the true pose; ``acting`` (2, robots) the wheel speeds of the last tick, which
-    the first ``delay`` physics steps still drive; ``draws`` (robots, 2 * steps) the wheel slips."""
+    the first ``delay`` physics steps still drive; ``draws`` (robots, 2 * steps) the wheel slips.
+    ``trig`` (4, robots) and ``known`` (2, robots) carry the compiled form's sines and cosines of
+    the odometry's and the true heading from tick to tick; this form computes them afresh, which
+    gives the same numbers."""
     queue[slot, 0], queue[slot, 1] = wheel_speeds_batch(v, w, wheel_base, limit)
     acts = queue[(slot + 1) % len(queue)]
     left, right = acts[0].copy(), acts[1].copy()

@@ -14,7 +14,7 @@ import pytest
 import thymio_fsm
 from sim import accel
 from sim.batch import simulate_batch
-from sim.kinematics import physics_steps, physics_steps_batch
+from sim.kinematics import physics_steps
 from sim.robot import load_robot
 from sim.run import SimConfig, simulate
 from sim.track import load_track
@@ -50,20 +50,39 @@ def test_one_robot_kernel_is_the_python_loop_bit_for_bit():
     assert n == 2000
 
 
-@pytest.mark.parametrize("steps,delay", [(1, 0), (10, 0), (10, 1)])
-def test_many_robot_kernel_is_the_numpy_code_bit_for_bit(steps, delay):
-    rng = np.random.default_rng(steps + delay)
-    n = 5000
-    x, y, yaw = rng.uniform(-2, 2, n), rng.uniform(-2, 2, n), rng.uniform(-10, 10, n)
-    left, right = rng.uniform(-0.2, 0.2, n), rng.uniform(-0.2, 0.2, n)
-    right[::7] = left[::7]  # straight steps where there is no noise either
-    u = rng.uniform(-1, 1, (2 * steps, n))
-    u[:, ::7] = 0.0
-    before = (rng.uniform(-0.2, 0.2, n), rng.uniform(-0.2, 0.2, n))
-    want = physics_steps_batch(x, y, yaw, left, right, u, 0.05, 0.095, 0.1 / steps, before, delay)
-    got = accel.physics_many(x, y, yaw, left, right, u, 0.05, 0.095, 0.1 / steps, before, delay)
-    for w, g in zip(want, got):
-        assert np.array_equal(w, g)
+@pytest.mark.parametrize("steps,delay,lag,jitter", [(1, 0, 0, 0.011), (10, 0, 0, 0.0), (10, 1, 2, 0.0)])
+def test_the_compiled_motion_is_the_numpy_one_bit_for_bit(steps, delay, lag, jitter):
+    """Many ticks of sim.kinematics.drive_batch against its compiled form, which carries each
+    heading's sine and cosine over to the next tick: commands that turn, drive straight (with and
+    without wheel slip) and stop, a motor lag, an actuation delay and odometry stamps."""
+    from sim.kinematics import drive_batch
+    rng = np.random.default_rng(steps + delay + lag)
+    n = 3000
+    start = np.stack([rng.uniform(-2, 2, n), rng.uniform(-2, 2, n), rng.uniform(-10, 10, n)])
+    start[2, ::11] = 0.0  # headings of exactly zero, whose sign a straight step must not flip
+    forms = []
+    for fn in (drive_batch, accel.drive_many):
+        odo, pose = start.T.copy(), start.copy()
+        queue, acting, stamp = np.zeros((lag + 1, 2, n)), np.zeros((2, n)), np.zeros(n)
+        trig, known = np.zeros((4, n)), np.zeros((2, n), dtype=bool)
+        out = []
+        cmd = np.random.default_rng(5)
+        for k in range(40):
+            v, w = cmd.uniform(-0.1, 0.15, n), cmd.uniform(-2, 2, n)
+            w[::3] = 0.0  # straight commands
+            if k % 2 == 0:  # turns too slight for an arc, between real ones: straight steps that move the heading
+                w[1::17] = 1e-10
+            v[::13] = w[::13] = 0.0  # standing still
+            u = cmd.uniform(-1, 1, (n, 2 * steps))
+            u[::7] = 0.0  # no slip either: exactly straight
+            stamps = cmd.standard_normal(n)
+            fn(v, w, 0.095, 0.2, queue, k % (lag + 1), odo, jitter, stamps, stamp, 0.1, pose, acting, delay, u, 0.05,
+               0.1 / steps, trig, known)
+            out.append((odo.copy(), pose.copy()))
+        forms.append(out)
+    for (o1, p1), (o2, p2) in zip(*forms):
+        assert np.array_equal(o1, o2) and np.array_equal(p1, p2)
+        assert np.array_equal(np.signbit(o1), np.signbit(o2)) and np.array_equal(np.signbit(p1), np.signbit(p2))
 
 
 @pytest.mark.parametrize("robot", ["thymio2", "thymio2_point", "thymio2_enki"])
