@@ -65,7 +65,7 @@ def _check() -> None:
         rows = np.zeros((2, 2, 1))[:, 0, :].T  # a tick's draws: (sensors, robots), a view of the noise buffer
         read_many(one, one, one, rows, np.zeros(1, np.int64), np.zeros((2, 2)), np.zeros(4, dtype=np.float32),
                   np.ones(7), np.zeros((2, 1)))
-        _project_jit(one, one, one, one, True, one, one, one, one, one, np.zeros(3), 0.0, np.empty(2), np.empty(2),
+        _project_jit(one, one, one, True, one, one, one, one, one, np.zeros(3), 0.0, np.empty(2), np.empty(2),
                      np.empty(2))
         block = np.zeros((2, 2, 2))  # the batch's layouts: a tick's column of robot-major buffers
         _drive_many_jit(one, one, 0.1, 0.2, np.zeros((1, 2, 2)), 0, np.zeros((2, 3)), 0.0, block[:, 0, 0], one.copy(),
@@ -75,7 +75,7 @@ def _check() -> None:
         judge(f2, f2, f2, 0.1, one, one, 4.0, 0.1, one.copy(), np.zeros(2, dtype=bool), one.copy(), one.copy(),
               np.zeros((2, 2)), np.zeros((2, 2), dtype=bool), np.zeros(2, dtype=bool), f2.copy(),
               np.zeros((1, 2), dtype=np.int64), f2.copy(), b2, np.zeros(2, dtype=bool))
-        _project_grid_jit(one, one, one, one, True, one, one, one, one, one, np.zeros(3), 0.0, np.empty(2),
+        _project_grid_jit(one, one, one, True, one, one, one, one, one, np.zeros(3), 0.0, np.empty(2),
                           np.empty(2), np.empty(2), 0.0, 0.0, 1.0, 1, 1, np.zeros(2, np.int64), np.zeros(0, np.int64), 0.1)
     except Exception as exc:  # noqa: BLE001 - any failure of numba's means: run the fallback
         _enabled = False
@@ -106,7 +106,14 @@ def _drive_many(v, w, wheel_base, limit, queue, slot, odo, jitter, stamps, stamp
     """sim.kinematics.drive_batch, robot by robot, with the single run's scalar rules (wheel_speeds,
     arc_from, arcs_from), which add up the same numbers as the array forms. Each robot's sine and cosine of
     its odometry heading (trig[0:2]) and true heading (trig[2:4]) carry over to its next tick,
-    where that heading starts: the same values, computed once instead of twice."""
+    where that heading starts: the same values, computed once instead of twice. It returns False,
+    touching nothing, unless every array has a row or column per robot (its indices go unchecked)."""
+    n = pose.shape[1]
+    if not (v.shape[0] == n and w.shape[0] == n and stamps.shape[0] == n and stamp.shape[0] == n
+            and odo.shape[0] == n and odo.shape[1] == 3 and queue.shape[1] == 2 and queue.shape[2] == n
+            and acting.shape[0] == 2 and acting.shape[1] == n and draws.shape[0] == n and trig.shape[0] == 4
+            and trig.shape[1] == n and known.shape[0] == 2 and known.shape[1] == n and pose.shape[0] == 3):
+        return False
     read = (slot + 1) % queue.shape[0]
     for j in range(v.shape[0]):
         queue[slot, 0, j], queue[slot, 1, j] = _wheel_speeds_jit(v[j], w[j], wheel_base, limit)
@@ -128,6 +135,7 @@ def _drive_many(v, w, wheel_base, limit, queue, slot, odo, jitter, stamps, stamp
             wheel_noise, wheel_base, sub_dt)
         known[1, j] = True
         acting[0, j], acting[1, j] = left, right
+    return True
 
 
 def _judge(s, lat, d, capture, lo, hi, length, max_step, s_prev, on_prev, P0, R0, worst, seen, off,
@@ -210,12 +218,14 @@ def _scan(x, y, c, s, heading, px, py, dx, dy, seg_len, weight, members, lo, hi,
     return kb, best, rxb, ryb, alb, db
 
 
-def _project(xf, yf, cy, sy, heading, px, py, dx, dy, seg_len, s_vertex, weight, s_out, lat_out, d_out):
+def _project(xf, yf, yaw, heading, px, py, dx, dy, seg_len, s_vertex, weight, s_out, lat_out, d_out):
     """sim.centreline.Centreline.project, point by point: each point's nearest stretch (the first of
-    equal scores, as argmin), scored and measured with the same operations in the same order."""
+    equal scores, as argmin), scored and measured with the same operations in the same order, the
+    heading's cosine and sine as np.cos and np.sin give them."""
     none = s_vertex[:0].astype(np.int64)
     for i in range(xf.shape[0]):
-        kb, best, rxb, ryb, alb, db = _scan_jit(xf[i], yf[i], cy[i], sy[i], heading, px, py, dx, dy, seg_len, weight,
+        c, s = (math.cos(yaw[i]), math.sin(yaw[i])) if heading else (0.0, 0.0)
+        kb, best, rxb, ryb, alb, db = _scan_jit(xf[i], yf[i], c, s, heading, px, py, dx, dy, seg_len, weight,
                                                 none, 0, px.shape[0], False, -1, 0.0, 0.0, 0.0, 0.0, 0.0)
         s_out[i] = s_vertex[kb] + alb
         lat = -rxb * dy[kb] + ryb * dx[kb]
@@ -223,7 +233,7 @@ def _project(xf, yf, cy, sy, heading, px, py, dx, dy, seg_len, s_vertex, weight,
         d_out[i] = db
 
 
-def _project_grid(xf, yf, cy, sy, heading, px, py, dx, dy, seg_len, s_vertex, weight, s_out, lat_out, d_out,
+def _project_grid(xf, yf, yaw, heading, px, py, dx, dy, seg_len, s_vertex, weight, s_out, lat_out, d_out,
                   x0, y0, inv_h, nx, ny, start, members, reach):
     """``_project`` with sim.centreline.SearchGrid: a point scores only its cell's stretches, in
     increasing order, which is exact when the best of them scores under ``reach`` less a margin.
@@ -232,7 +242,8 @@ def _project_grid(xf, yf, cy, sy, heading, px, py, dx, dy, seg_len, s_vertex, we
     off the grid, or whose cell has nothing that near, scores every stretch as ``_project`` does."""
     bound = reach - 1e-9
     for i in range(xf.shape[0]):
-        x, y, c, s = xf[i], yf[i], cy[i], sy[i]
+        x, y = xf[i], yf[i]
+        c, s = (math.cos(yaw[i]), math.sin(yaw[i])) if heading else (0.0, 0.0)
         kb, best, rxb, ryb, alb, db = -1, 0.0, 0.0, 0.0, 0.0, 0.0
         fx, fy = (x - x0) * inv_h, (y - y0) * inv_h
         if 0.0 <= fx < nx and 0.0 <= fy < ny:  # False for NaN too
@@ -307,28 +318,25 @@ else:
 
 def drive_many(v, w, wheel_base, limit, queue, slot, odo, jitter, stamps, stamp, period, pose, acting, delay, draws,
                wheel_noise, sub_dt, trig=None, known=None) -> None:
-    """The compiled sim.kinematics.drive_batch, with its signature. Every array must have a row or
-    column per robot: the kernel does not check its indices, so this does, once a call."""
-    n = pose.shape[1]
-    if not (v.shape == w.shape == stamps.shape == stamp.shape == (n,) and odo.shape == (n, 3)
-            and queue.shape[1:] == (2, n) and acting.shape == (2, n) and draws.shape[0] == n):
-        raise ValueError("drive_many: every array needs one entry per robot")
+    """The compiled sim.kinematics.drive_batch, with its signature; arrays of another robot count
+    than the poses' are refused (ValueError) before anything moves."""
     if trig is None:  # nothing carried over: every heading's sine and cosine computed this tick
+        n = pose.shape[1]
         trig, known = np.zeros((4, n)), np.zeros((2, n), dtype=bool)
-    elif trig.shape != (4, n) or known.shape != (2, n):
+    if not _drive_many_jit(v, w, float(wheel_base), float(limit), queue, int(slot), odo, float(jitter), stamps,
+                           stamp, float(period), pose, acting, int(delay), draws, float(wheel_noise), float(sub_dt),
+                           trig, known):
         raise ValueError("drive_many: every array needs one entry per robot")
-    _drive_many_jit(v, w, float(wheel_base), float(limit), queue, int(slot), odo, float(jitter), stamps, stamp,
-                    float(period), pose, acting, int(delay), draws, float(wheel_noise), float(sub_dt), trig, known)
 
 
-def project(line, x, y, cos_yaw, sin_yaw, weight: float):
+def project(line, x, y, yaw, weight: float):
     """The compiled Centreline.project on flat float arrays: (s, lateral, distance). The heading
-    (its cosine and sine) is None where the caller gives none."""
+    is None where the caller gives none."""
     import numpy as np
     n = x.shape[0]
     s_out, lat_out, d_out = np.empty(n), np.empty(n), np.empty(n)
-    heading = cos_yaw is not None
-    args = (x, y, cos_yaw if heading else x, sin_yaw if heading else x, heading,  # x: unread there
+    heading = yaw is not None
+    args = (x, y, yaw if heading else x, heading,  # x: unread there
             line.points[:, 0], line.points[:, 1], line.dirs[:, 0], line.dirs[:, 1],
             line.seg_len, line.s, float(weight), s_out, lat_out, d_out)
     grid = line.search_grid()

@@ -132,8 +132,8 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
             gs.read_into(x, y, yaw, noise.g[:, r, :].T, order, f_.reading)
         v, w = ctrl.step(t, f_.reading, f_.odo)
         robot_ticks += len(f_.ids)
-        f = ctrl.fired
-        if f.max() >= 0:  # any robot fired a transition (-1: none)
+        if ctrl.fires:  # some robot took a transition this tick
+            f = ctrl.fired
             m = to_turn[f]
             f_.t0_odo[m], f_.t0_true[m] = oyaw[m], yaw[m]
             for i in np.flatnonzero(turn_exit[f]):
@@ -144,7 +144,7 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
                 err[f_.ids[i]].append(abs(math.degrees((yaw[i] + math.pi / 4) % (math.pi / 2) - math.pi / 4)))
         if judge is not None:
             row = k % feed
-            buf[0, row], buf[1, row], buf[2, row] = x, y, yaw
+            buf[:, row] = f_.pose
             if row == feed - 1:
                 judge.feed(buf[0], buf[1], buf[2])
             if k % CHUNK == CHUNK - 1:  # a multiple of the feed: the buffer has just been fed

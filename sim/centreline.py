@@ -96,11 +96,12 @@ class Centreline:
         y = np.asarray(y, dtype=float)
         shape = x.shape
         xf, yf = x.reshape(-1), y.reshape(-1)
+        if accel.enabled():  # the same numbers, compiled (sim/accel.py), the heading's cosine and sine too
+            yaw_f = None if yaw is None else np.asarray(yaw, dtype=float).reshape(-1)
+            s_out, lat_out, d_out = accel.project(self, xf, yf, yaw_f, HEADING_WEIGHT)
+            return s_out.reshape(shape), lat_out.reshape(shape), d_out.reshape(shape)
         cy = None if yaw is None else np.cos(np.asarray(yaw, dtype=float).reshape(-1))
         sy = None if yaw is None else np.sin(np.asarray(yaw, dtype=float).reshape(-1))
-        if accel.enabled():  # the same numbers, compiled (sim/accel.py)
-            s_out, lat_out, d_out = accel.project(self, xf, yf, cy, sy, HEADING_WEIGHT)
-            return s_out.reshape(shape), lat_out.reshape(shape), d_out.reshape(shape)
         n = len(xf)
         s_out, lat_out, d_out = np.empty(n), np.empty(n), np.empty(n)
         step = max(1, _CHUNK // len(self.seg_len))

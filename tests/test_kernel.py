@@ -27,8 +27,8 @@ SHIPPED = {p.name: thymio_fsm.load_spec(p) for p in sorted(MACHINES.glob("*.yaml
 
 
 def memory(b: BatchController):
-    return (b.si.copy(), b.fired.copy(), b.snap.copy(), b.held.copy(), b.entered_t.copy(), b.entered_tick.copy(),
-            list(b.faults))
+    return (b.si.copy(), b.fired.copy(), b.fires, b.snap.copy(), b.held.copy(), b.entered_t.copy(),
+            b.entered_tick.copy(), list(b.faults))
 
 
 def run(spec, traces, kernel, switch_at=None):

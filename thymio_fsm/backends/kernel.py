@@ -167,18 +167,19 @@ def generate(plan: TickPlan) -> str:
     POSE: (robots, 3) odometry poses; R: (robots, sensors) readings, classified through TABLE
     (the plan's colour table); P: (params, robots); SNAP: (snapshots, 4, robots); HELD: (slots,
     robots), NaN where a debounce is not running. V, W get the clamped drives; it returns how
-    many robots computed a non-finite one (left unclamped in V, W).
+    many robots computed a non-finite one (left unclamped in V, W), and how many fired a row.
     """
     d = _Robot(KernelLocals({p: i for i, p in enumerate(plan.spec.params)}))
     n_s = len(plan.spec.sensors)
     L = ["def tick(t, dt, ticks, POSE, R, TABLE, P, SNAP, HELD, SI, ET, EK, FIRED, V, W, LIM_V, LIM_W):",
-         "    faults = 0",
+         "    faults = 0; fires = 0",
          "    for i in range(POSE.shape[0]):",
          "        x = POSE[i, 0]; y = POSE[i, 1]; yaw = POSE[i, 2]; ok = False",
          "        " + "; ".join(f"r{j} = R[i, {j}]; g{j} = TABLE[int(r{j} + 0.5)]" for j in range(n_s)),
          "        s = SI[i]; f = -1",
          "        tis = t - ET[i]; kis = ticks - EK[i]"]
-    L += scalar.rows(plan, d, "        ") + ["        SI[i] = s; FIRED[i] = f"]
+    L += scalar.rows(plan, d, "        ") + ["        SI[i] = s; FIRED[i] = f", "        if f >= 0:",
+                                            "            fires += 1"]
     L += scalar.every_tick(plan, d, "        ") + scalar.drives(plan, d, "        ")
     # plan step 5's limits, as np.clip; a non-finite drive is left for the caller's fault handling
     L += ["        if v - v == 0.0 and w - w == 0.0:",
@@ -187,7 +188,7 @@ def generate(plan: TickPlan) -> str:
           "        else:",
           "            faults += 1",
           "        V[i] = v; W[i] = w",
-          "    return faults"]
+          "    return faults, fires"]
     return "\n".join(L) + "\n"
 
 

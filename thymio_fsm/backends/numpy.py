@@ -182,7 +182,7 @@ class BatchController:
     ground: (n, sensors) readings in the machine's sensor order; pose: (n, 3) odometry poses.
     ``overrides``: {param: value or (n,) array} for per-robot params. ``state_names()`` gives
     each robot's state; ``fired`` holds the index into ``labels`` of the transition each robot
-    took this tick (-1: none).
+    took this tick (-1: none), and ``fires`` how many robots took one.
 
     ``kernel``: tick with the compiled loop of thymio_fsm/backends/kernel.py (numba, the ``fast``
     extra), which gives the same numbers. True compiles it now; False never; None (the default)
@@ -213,6 +213,7 @@ class BatchController:
         self.snap = np.zeros((len(spec.snapshots), 4, n))
         self.v, self.w = np.zeros(n), np.zeros(n)
         self.fired = np.full(n, -1, dtype=np.int64)
+        self.fires = 0
         self.faults: list[tuple[int, str]] = []  # (robot, what): the robot's number as constructed
         self.robots = np.arange(n)  # each row's robot number as constructed (``keep`` drops rows)
         self._P = np.array([np.broadcast_to(np.asarray(v, dtype=float), (n,)) for v in self.params.values()],
@@ -281,14 +282,16 @@ class BatchController:
             self.entered_tick[:] = self.ticks
         v, w = self.v, self.w
         if fn is not None:  # classifies, ticks and clamps in one loop; a non-finite drive stays for below
-            finite = not fn(t, self.dt, self.ticks, pose, ground, self._table, self._P, self.snap, self.held, self.si,
-                            self.entered_t, self.entered_tick, self.fired, v, w, *self._lim)
+            faults, self.fires = fn(t, self.dt, self.ticks, pose, ground, self._table, self._P, self.snap, self.held,
+                                    self.si, self.entered_t, self.entered_tick, self.fired, v, w, *self._lim)
+            finite = not faults
         else:
             began = time.perf_counter()
             self.colour = [self._table[(g + 0.5).astype(np.int64)] for g in self.raw]
             with np.errstate(all="ignore"):
                 v, w = self._tick(self, t)
             finite = np.isfinite(v).all() and np.isfinite(w).all()
+            self.fires = int(np.count_nonzero(self.fired >= 0))
             self._array_time += time.perf_counter() - began
             if self._want_kernel is None and self._array_time >= self.JIT_AFTER:
                 self._want_kernel = False  # asked once: a failed compile has warned and keeps the arrays
@@ -312,6 +315,7 @@ class BatchController:
                 si[bad_input], et[bad_input], ek[bad_input]
             self.held[:, bad_input], self.snap[:, :, bad_input] = held[:, bad_input], snap[:, :, bad_input]
             self.fired[bad_input] = -1
+            self.fires = int(np.count_nonzero(self.fired >= 0))
             v[bad_input] = 0.0
             w[bad_input] = 0.0
         return v, w
