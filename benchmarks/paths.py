@@ -236,43 +236,57 @@ def profile_lines(machine: str, single_rate: float, batch_rate: float) -> list[s
 
 
 def stress_bound() -> list[str]:
-    """The stress run's floor: its robot-ticks (docs/stress.json's simulated seconds, at each
-    profile's control rate) at the batch's cost per robot-tick, measured here at 1 and 400 robots."""
+    """The stress run's floor: its batch ticks and robot-ticks (docs/stress.json's simulated
+    seconds, at each profile's control rate) at each profile's batch costs, measured here: a tick
+    with one robot (the fixed cost) and each robot more (at 400)."""
     import json
 
     from sim.batch import simulate_batch
     from sim.run import SimConfig, for_robot
-    from sim.stress import ALL, PROFILES, case_track
-    track, robot = load_track("square"), load_robot("thymio2_point")
-    spec = thymio_fsm.load_spec(MACHINE_FILE)
-    thymio_fsm.load_batch(MACHINE_FILE, 1, kernel=True)  # numba's compile, once per process: not timed here
-    simulate_batch(spec, track, robot, seeds=range(2), laps=1, max_time=1.0)
-    tick_us = {}
-    for n in (1, 400):  # laps no robot finishes: every robot runs every tick
-        run = simulate_batch(spec, track, robot, seeds=range(n), laps=10**6, max_time=60.0)
-        tick_us[n] = run.wall_time / (run.robot_ticks // n) * 1e6
-    marginal = (tick_us[400] - tick_us[1]) / 399
-    groups = len({(p, c.machine, case_track(c, "square", p)) for p in PROFILES for c in ALL})
+    from sim.stress import ALL, CASES, PROFILES, _world, case_colours, case_track
     with open(os.path.join(os.path.dirname(MACHINE_FILE), "..", "docs", "stress.json"), encoding="utf-8") as fh:
         results = json.load(fh)["results"]
-    rate = {p: for_robot(SimConfig(), load_robot(PROFILES[p])).control_rate for p in results}
-    robot_ticks = sum(m["sim_time_s"] * rate[p] for p, cases in results.items() for m in cases.values())
-    # a batch runs as many ticks as its longest run (docs/stress.json keeps each case's longest)
-    longest: dict = {}
-    for p, cases in results.items():
+    base = CASES["baseline"]
+    fixed_s = robots_s = batch_ticks = robot_ticks = 0.0
+    costs = {}
+    for p in results:
+        track, robot = _world(p, case_track(base, "square", p))
+        spec = thymio_fsm.load_spec(MACHINE_FILE, overrides=case_colours(base, "square", p))
+        rate = for_robot(SimConfig(), robot).control_rate
+        thymio_fsm.load_batch(MACHINE_FILE, 1, kernel=True)  # numba's compile, once per process: not timed here
+        simulate_batch(spec, track, robot, seeds=range(2), laps=1, max_time=1.0)
+        tick_us = {}
+        for n in (1, 400):  # laps no robot finishes: every robot runs every tick
+            run = simulate_batch(spec, track, robot, seeds=range(n), laps=10**6, max_time=6000.0 / rate)
+            tick_us[n] = run.wall_time / (run.robot_ticks // n) * 1e6
+        marginal = (tick_us[400] - tick_us[1]) / 399
+        costs[p] = (tick_us[1], marginal, rate)
+        # a batch runs as many ticks as its longest run (docs/stress.json keeps each case's longest)
+        longest: dict = {}
         for c in ALL:
-            if c.key in cases and "sim_time_max_s" in cases[c.key]:
-                key = (p, c.machine, case_track(c, "square", p))
-                longest[key] = max(longest.get(key, 0.0), cases[c.key]["sim_time_max_s"] * rate[p])
-    batch_ticks = sum(longest.values())
-    fixed_s, robots_s = batch_ticks * tick_us[1] / 1e6, robot_ticks * marginal / 1e6
+            m = results[p].get(c.key)
+            if m is not None:
+                key = (c.machine, case_track(c, "square", p))
+                if "sim_time_max_s" not in m:
+                    return ["- Stress: docs/stress.json has no longest runs (sim_time_max_s); run `thymio-fsm stress "
+                            "--runs 20 --laps 20 --jobs 2 --out docs` for its bound."]
+                longest[key] = max(longest.get(key, 0.0), m["sim_time_max_s"] * rate)
+        ticks_p = sum(longest.values())
+        robots_p = sum(m["sim_time_s"] for m in results[p].values()) * rate
+        batch_ticks += ticks_p
+        robot_ticks += robots_p
+        fixed_s += ticks_p * tick_us[1] / 1e6
+        robots_s += robots_p * marginal / 1e6
+    groups = len({(p, c.machine, case_track(c, "square", p)) for p in PROFILES for c in ALL})
+    each = "; ".join(f"{p} ({rate:g} Hz): {one:.0f} µs a tick and {more:.2f} µs a robot" for p, (one, more, rate)
+                     in costs.items())
     return [f"- Stress, `--runs 20 --laps 20 --jobs 2`: {groups} batches (one per profile and machine file, 20 to 400 "
             f"robots, each robot leaving its batch when its run is over) run {batch_ticks / 1e6:.1f} M batch ticks "
             f"and {robot_ticks / 1e6:.0f} M robot-ticks (docs/stress.json's simulated seconds at each profile's "
-            f"control rate). A batch tick of the report profile costs {tick_us[1]:.0f} µs for one robot and "
-            f"{marginal:.2f} µs more for each other one (measured here at 1 and 400 robots): about "
-            f"{fixed_s:.0f} core-seconds for the ticks' fixed cost (the loop's Python and its dozen calls a tick) "
-            f"and {robots_s:.0f} for the robots, against 120 for the 60 s target on 2 cores. "
+            f"control rate). Measured here per profile, a batch tick costs ({each}): about {fixed_s:.0f} "
+            f"core-seconds for the ticks' fixed cost (the loop's Python and its dozen calls a tick) and "
+            f"{robots_s:.0f} for the robots, {fixed_s + robots_s:.0f} in all against 120 for the 60 s target on 2 "
+            "cores (the rest of a run: loading, the floor checks, numba's loading in each worker, the report). "
             + ("The fixed cost is the larger share; only a tick loop compiled whole (the sensors, the controller, "
                "the motion and the judge's buffer in one call) would remove it." if fixed_s > robots_s else
                "The robots' share is the larger: per robot-tick, the motion's sines and cosines, the noise draws "

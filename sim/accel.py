@@ -65,6 +65,8 @@ def _check() -> None:
         rows = np.zeros((2, 2, 1))[:, 0, :].T  # a tick's draws: (sensors, robots), a view of the noise buffer
         read_many(one, one, one, rows, np.zeros(1, np.int64), np.zeros((2, 2)), np.zeros(4, dtype=np.float32),
                   np.ones(7), np.zeros((2, 1)))
+        read_enki_many(one, one, one, rows, np.zeros(1, np.int64), np.zeros((2, 2)), np.zeros((4, 4)),
+                       np.array([0.0, 0.5]), np.ones(12), np.zeros((2, 1)))
         _project_jit(one, one, one, True, one, one, one, one, one, np.zeros(3), 0.0, np.empty(2), np.empty(2),
                      np.empty(2))
         block = np.zeros((2, 2, 2))  # the batch's layouts: a tick's column of robot-major buffers
@@ -296,6 +298,39 @@ def _read_many(x, y, yaw, gauss, order, offsets, image, consts, out):
             out[j, k] = _reading_jit(x[j], y[j], c, s, offsets[i, 0], offsets[i, 1], gauss[i, j], image, consts)
 
 
+def _read_enki_many(x, y, yaw, gauss, order, offsets, stack, bounds, consts, out):
+    """GroundSensors.read_batch for Enki's grid footprint (sim/enki_sensor.py), robot by robot with
+    numpy's rules written out: the grid phase by searchsorted, the grey level through the sensor's
+    response, then the noise, the rounding and the clipping. ``consts`` is (x0, y0, 1 / resolution,
+    the floor's grey, noise, rows, cols, phases, gain, offset, slope, middle)."""
+    x0, y0, inv_res, floor_grey, noise, rows, cols = consts[0], consts[1], consts[2], consts[3], consts[4], \
+        consts[5], consts[6]
+    phases, gain, offset, slope, middle = int(consts[7]), consts[8], consts[9], consts[10], consts[11]
+    for j in range(x.shape[0]):
+        c, s = math.cos(yaw[j]), math.sin(yaw[j])
+        for k in range(order.shape[0]):
+            i = order[k]
+            bx, by = offsets[i, 0], offsets[i, 1]
+            fj = (x[j] + c * bx - s * by - x0) * inv_res
+            fi = (y[j] + s * bx + c * by - y0) * inv_res
+            if 0.0 <= fi < rows and 0.0 <= fj < cols:
+                ii, jj = int(fi), int(fj)
+                py, px = -1, -1
+                for q in range(bounds.shape[0]):  # np.searchsorted(bounds, ..., side="right") - 1
+                    if bounds[q] <= fi - ii:
+                        py = q
+                    if bounds[q] <= fj - jj:
+                        px = q
+                g = stack[py * phases + px, ii * int(cols) + jj]
+            else:
+                g = floor_grey
+            v = gain / (1.0 + math.exp(-slope * (g - middle))) + offset
+            if noise:
+                v = v + noise * gauss[i, j]
+            r = math.floor(v + 0.5)
+            out[j, k] = 0.0 if r < 0 else 1023.0 if r > 1023 else r
+
+
 if numba is not None:
     # error_model="numpy": no zero-division check (a straight step never divides), as in Python's
     # branch; fastmath stays off so every sum rounds as the fallback's does
@@ -311,9 +346,10 @@ if numba is not None:
     _reading_jit = numba.njit(cache=True, error_model="numpy")(_reading)
     read_one = numba.njit(cache=True, error_model="numpy")(_read)
     read_many = numba.njit(cache=True, error_model="numpy")(_read_many)
+    read_enki_many = numba.njit(cache=True, error_model="numpy")(_read_enki_many)
     physics_one = _physics_one_jit
 else:
-    _physics_one_jit = _wheel_speeds_jit = _arc_from_jit = _arcs_from_jit = _drive_many_jit = judge = _project_jit = _project_grid_jit = _scan_jit = physics_one = _reading_jit = read_one = read_many = None
+    _physics_one_jit = _wheel_speeds_jit = _arc_from_jit = _arcs_from_jit = _drive_many_jit = judge = _project_jit = _project_grid_jit = _scan_jit = physics_one = _reading_jit = read_one = read_many = read_enki_many = None
 
 
 def drive_many(v, w, wheel_base, limit, queue, slot, odo, jitter, stamps, stamp, period, pose, acting, delay, draws,

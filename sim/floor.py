@@ -78,8 +78,15 @@ class GroundSensors:
         self._floor = track.floor_value
         self.noise = robot.sensor_noise * noise_scale
         self.offsets = [(s.x, s.y) for s in robot.sensors]
-        # the compiled read (sim/accel.py) where numba is installed: raster footprints only
+        # the compiled read (sim/accel.py) where numba is installed: one robot's for raster footprints,
+        # a batch's for every footprint
         self.compiled = accel.enabled() and not self.enki
+        self._enki_compiled = accel.enabled() and self.enki
+        if self._enki_compiled:
+            self._offsets = np.array(self.offsets, dtype=float).reshape(-1, 2)
+            self._bounds_arr = np.asarray(self._bounds, dtype=float)
+            self._enki_consts = np.array([self._x0, self._y0, self._inv_res, self._floor_grey, self.noise, self._rows,
+                                          self._cols, self._phases, E.GAIN, E.OFFSET, E.SLOPE, E.MIDDLE], dtype=float)
         if self.compiled:
             self._image = np.ascontiguousarray(image).reshape(-1)
             self._offsets = np.array(self.offsets, dtype=float).reshape(-1, 2)
@@ -153,6 +160,10 @@ class GroundSensors:
         batch's reading in the machine's sensor order. Compiled where ``self.compiled``."""
         if self.compiled:
             accel.read_many(x, y, yaw, gauss, order, self._offsets, self._image, self._consts, out)
+            return
+        if self._enki_compiled:
+            accel.read_enki_many(x, y, yaw, gauss, order, self._offsets, self._stack, self._bounds_arr,
+                                 self._enki_consts, out)
             return
         vals = self.read_batch(x, y, yaw, gauss)
         for k, i in enumerate(order):

@@ -264,7 +264,7 @@ def test_the_compiled_lap_judge_is_the_numpy_one_bit_for_bit(track):
 
 
 @pytest.mark.skipif(not accel.available(), reason="numba is not installed (the fast extra)")
-@pytest.mark.parametrize("robot", ["thymio2", "thymio2_point"])
+@pytest.mark.parametrize("robot", ["thymio2", "thymio2_point", "thymio2_enki"])
 @pytest.mark.parametrize("track", ["square", "mat"])
 def test_the_compiled_batch_read_is_the_numpy_one(robot, track):
     """Robots on the floor, on its edges and off it, noise past 0 and 1023, the sensors in the
@@ -274,7 +274,8 @@ def test_the_compiled_batch_read_is_the_numpy_one(robot, track):
     fast = GroundSensors(tr, rb, 40.0)
     with accel.pure():
         slow = GroundSensors(tr, rb, 40.0)
-    assert fast.compiled and not slow.compiled
+    assert (fast._enki_compiled if rb.footprint == "enki" else fast.compiled) and not slow.compiled
+    assert not slow._enki_compiled
     rng = np.random.default_rng(9)
     n = 5000
     w, h = fast._cols / fast._inv_res, fast._rows / fast._inv_res
