@@ -9,6 +9,7 @@ the machines are shared and noisy, so absolute times from another day mean littl
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import os
 import platform
@@ -262,6 +263,20 @@ def vector_pair_speed(segs, n: int, ticks: int) -> dict:
     return {k: n * ticks / v for k, v in spent.items()}
 
 
+def stress_row() -> list[str]:
+    """The stress target's row: the time docs/stress.json's run took by its own clock (the issue
+    times it with its own output), not a figure of this run."""
+    path = os.path.join(ROOT, "docs", "stress.json")
+    try:
+        with open(path, encoding="utf-8") as fh:
+            doc = json.load(fh)
+    except (OSError, ValueError):
+        return []
+    wall, jobs = float(doc["wall_s"]), doc.get("jobs")
+    return [f"| `thymio-fsm stress --runs {doc['runs']} --laps {doc['laps']} --jobs {jobs}` ≤ 60 s (its own output, "
+            f"docs/stress.json) | {wall:.0f} s | {'yes' if wall <= 60 and (doc['runs'], doc['laps'], jobs) == (20, 20, 2) else 'no'} |"]
+
+
 def batch_sim_speed(n: int, sim_seconds: float) -> tuple[float, float]:
     """(robot-ticks per second, peak MiB allocated) for n robots in sim/batch.py, controller included."""
     import tracemalloc
@@ -444,6 +459,7 @@ def main(argv=None) -> int:
         f"| backend=transitions ≤ 1.05× the transitions Machine by hand | "
         f"{costs['thymio_fsm backend=transitions'] / hand_tr:.3f}× | "
         f"{'yes' if costs['thymio_fsm backend=transitions'] / hand_tr <= 1.05 else 'no'} |",
+        *stress_row(),
         "",
         "Anchors (../shared/ANCHORS.md, same machine kind): plain Python by hand 0.18 µs/tick, transitions by",
         "hand 6.3 µs, sismic 43 µs, python-statemachine 85 µs; plain controller vectorised with numpy, 10,000",

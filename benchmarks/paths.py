@@ -115,6 +115,9 @@ def batch_parts(machine: str, n: int = 10_000) -> dict:
             lambda: fast.step(next(clock) * 0.1, ground, pose), 50)
     if accel.available():
         parts["motion, numba kernel"] = _per_call(motion(accel.drive_many), 50)
+        order, reading = np.arange(2), np.zeros((n, 2))
+        parts["ground sensors read, numba kernel (into the reading)"] = _per_call(
+            lambda: gs.read_into(x, y, yaw, noise.g[:, 1, :].T, order, reading), 50)
     judge = LapJudge(track, n, 0.1)
     feed = 25  # as sim/batch.py feeds 10,000 robots
     xs, ys, yws = (np.broadcast_to(a, (feed, n)).copy() for a in (x, y, yaw))
@@ -212,7 +215,8 @@ def profile_lines(machine: str, single_rate: float, batch_rate: float) -> list[s
                  "out, so laps stay identical.")
     used = "motion, numba kernel" if kern is not None else "motion: wheel speeds, odometry arc, 10 physics steps, numpy"
     skip = ("motion", "lap judge, numpy") + (("controller step (numpy backend, array code)",)
-                                             if "controller step (numpy backend, numba loop)" in p else ())
+                                             if "controller step (numpy backend, numba loop)" in p else ()) \
+        + (("ground sensors read (one gather",) if "ground sensors read, numba kernel (into the reading)" in p else ())
     total = sum(v for k, v in p.items() if not k.startswith(skip)) + p[used]
     big = {"motion": p[used], "noise": draws, "lap judging": judge}
     over = [k for k, v in big.items() if v > 3.33]
@@ -221,8 +225,8 @@ def profile_lines(machine: str, single_rate: float, batch_rate: float) -> list[s
                  + (f"{' and '.join(over)} {'takes' if len(over) == 1 else 'each take'} more than that alone here. "
                     if over else "no part alone takes more than that here, but together they do. ")
                  + f"Timed alone, the parts add up to {total:.1f} ms of the whole tick's {batch_ms:.1f} ms"
-                 + (f"; the other {rest:.1f} ms is the loop's own work (the corner statistics, the reading's "
-                    "stack, the lap buffer, the finished robots' removal)." if rest > 0 else " (alone, each starts with cold caches, so read "
+                 + (f"; the other {rest:.1f} ms is the loop's own work (the corner statistics, the lap buffer) "
+                    "and what timing each part alone on warm caches leaves out." if rest > 0 else " (alone, each starts with cold caches, so read "
                     "them as shares)."))
     single = {k: v for k, v in one["parts"].items()
               if not (one["kernels"] and ("Python" in k or "numpy (no kernels)" in k))}
