@@ -275,6 +275,12 @@ def _reading(x, y, c, s, bx, by, g, image, consts):
         v = float(image[int(fi) * int(cols) + int(fj)])
     else:
         v = floor
+    return _reported_jit(v, noise, g)
+
+
+def _reported(v, noise, g):
+    """A footprint's value as the robot reports it: plus its noise (``noise`` times the N(0, 1)
+    draw ``g``), rounded half up, clipped to 0..1023."""
     if noise:
         v += noise * g
     r = math.floor(v + 0.5)
@@ -324,32 +330,30 @@ def _read_enki_many(x, y, yaw, gauss, order, offsets, stack, bounds, consts, out
                 g = stack[py * phases + px, ii * int(cols) + jj]
             else:
                 g = floor_grey
-            v = gain / (1.0 + math.exp(-slope * (g - middle))) + offset
-            if noise:
-                v = v + noise * gauss[i, j]
-            r = math.floor(v + 0.5)
-            out[j, k] = 0.0 if r < 0 else 1023.0 if r > 1023 else r
+            out[j, k] = _reported_jit(gain / (1.0 + math.exp(-slope * (g - middle))) + offset, noise, gauss[i, j])
 
 
-if numba is not None:
-    # error_model="numpy": no zero-division check (a straight step never divides), as in Python's
-    # branch; fastmath stays off so every sum rounds as the fallback's does
-    _arcs_from_jit = numba.njit(cache=True, error_model="numpy")(arcs_from)
-    _physics_one_jit = numba.njit(cache=True, error_model="numpy")(_arcs)
-    _wheel_speeds_jit = numba.njit(cache=True, error_model="numpy")(wheel_speeds)
-    _arc_from_jit = numba.njit(cache=True, error_model="numpy")(arc_from)
-    _drive_many_jit = numba.njit(cache=True, error_model="numpy")(_drive_many)
-    _scan_jit = numba.njit(cache=True, error_model="numpy")(_scan)
-    _project_jit = numba.njit(cache=True, error_model="numpy")(_project)
-    judge = numba.njit(cache=True, error_model="numpy")(_judge)
-    _project_grid_jit = numba.njit(cache=True, error_model="numpy")(_project_grid)
-    _reading_jit = numba.njit(cache=True, error_model="numpy")(_reading)
-    read_one = numba.njit(cache=True, error_model="numpy")(_read)
-    read_many = numba.njit(cache=True, error_model="numpy")(_read_many)
-    read_enki_many = numba.njit(cache=True, error_model="numpy")(_read_enki_many)
-    physics_one = _physics_one_jit
-else:
-    _physics_one_jit = _wheel_speeds_jit = _arc_from_jit = _arcs_from_jit = _drive_many_jit = judge = _project_jit = _project_grid_jit = _scan_jit = physics_one = _reading_jit = read_one = read_many = read_enki_many = None
+def _compiled(fn):
+    """``fn`` compiled (numba's on-disk cache), or None without numba. error_model="numpy": no
+    zero-division check (a straight step never divides), as in Python's branch; fastmath stays off
+    so every sum rounds as the fallback's does."""
+    return numba.njit(cache=True, error_model="numpy")(fn) if numba is not None else None
+
+
+_arcs_from_jit = _compiled(arcs_from)
+_physics_one_jit = physics_one = _compiled(_arcs)
+_wheel_speeds_jit = _compiled(wheel_speeds)
+_arc_from_jit = _compiled(arc_from)
+_drive_many_jit = _compiled(_drive_many)
+_scan_jit = _compiled(_scan)
+_project_jit = _compiled(_project)
+judge = _compiled(_judge)
+_project_grid_jit = _compiled(_project_grid)
+_reported_jit = _compiled(_reported)
+_reading_jit = _compiled(_reading)
+read_one = _compiled(_read)
+read_many = _compiled(_read_many)
+read_enki_many = _compiled(_read_enki_many)
 
 
 def drive_many(v, w, wheel_base, limit, queue, slot, odo, jitter, stamps, stamp, period, pose, acting, delay, draws,

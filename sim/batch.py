@@ -51,7 +51,6 @@ class _Fleet:
         self.queue = np.zeros((lag + 1, 2, n))  # the last commands' wheel speeds, for the motor lag
         self.acting = np.zeros((2, n))  # the wheel speeds the motors apply until a new command acts
         self.stamp = np.zeros(n)  # the odometry's last stamp error
-        self.no_stamps = np.zeros(n)
         # the compiled motion's sines and cosines of each heading, carried to the next tick
         self.trig, self.known = np.zeros((4, n)), np.zeros((2, n), dtype=bool)
         self.reading = np.zeros((n, sensors))  # in the machine's sensor order, held between the samples
@@ -59,8 +58,7 @@ class _Fleet:
         self.turn_angle = np.broadcast_to(np.asarray(turn_angle, dtype=float), (n,)).copy()
 
     def keep(self, alive) -> None:
-        self.ids, self.odo, self.stamp, self.no_stamps = self.ids[alive], self.odo[alive], self.stamp[alive], \
-            self.no_stamps[alive]
+        self.ids, self.odo, self.stamp = self.ids[alive], self.odo[alive], self.stamp[alive]
         self.pose, self.acting, self.queue = self.pose[:, alive], self.acting[:, alive], self.queue[:, :, alive]
         self.trig, self.known = self.trig[:, alive], self.known[:, alive]
         self.t0_odo, self.t0_true, self.turn_angle = self.t0_odo[alive], self.t0_true[alive], self.turn_angle[alive]
@@ -125,26 +123,25 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
         r = k % R
         if r == 0:
             noise.refill(k)
-        f_ = fleet
-        x, y, yaw = f_.pose
-        oyaw = f_.odo[:, 2]
+        x, y, yaw = fleet.pose
+        oyaw = fleet.odo[:, 2]
         if k % sample_every == 0:  # the draws: (sensors, robots), a view
-            gs.read_into(x, y, yaw, noise.g[:, r, :].T, order, f_.reading)
-        v, w = ctrl.step(t, f_.reading, f_.odo)
-        robot_ticks += len(f_.ids)
+            gs.read_into(x, y, yaw, noise.g[:, r, :].T, order, fleet.reading)
+        v, w = ctrl.step(t, fleet.reading, fleet.odo)
+        robot_ticks += len(fleet.ids)
         if ctrl.fires:  # some robot took a transition this tick
             f = ctrl.fired
             m = to_turn[f]
-            f_.t0_odo[m], f_.t0_true[m] = oyaw[m], yaw[m]
+            fleet.t0_odo[m], fleet.t0_true[m] = oyaw[m], yaw[m]
             for i in np.flatnonzero(turn_exit[f]):
-                j = f_.ids[i]
-                over[j].append(math.degrees(oyaw[i] - f_.t0_odo[i] - f_.turn_angle[i]))
-                over_true[j].append(math.degrees(yaw[i] - f_.t0_true[i] - f_.turn_angle[i]))
+                j = fleet.ids[i]
+                over[j].append(math.degrees(oyaw[i] - fleet.t0_odo[i] - fleet.turn_angle[i]))
+                over_true[j].append(math.degrees(yaw[i] - fleet.t0_true[i] - fleet.turn_angle[i]))
             for i in np.flatnonzero(to_lane[f]):
-                err[f_.ids[i]].append(abs(math.degrees((yaw[i] + math.pi / 4) % (math.pi / 2) - math.pi / 4)))
+                err[fleet.ids[i]].append(abs(math.degrees((yaw[i] + math.pi / 4) % (math.pi / 2) - math.pi / 4)))
         if judge is not None:
             row = k % feed
-            buf[:, row] = f_.pose
+            buf[:, row] = fleet.pose
             if row == feed - 1:
                 judge.feed(buf[0], buf[1], buf[2])
             if k % CHUNK == CHUNK - 1:  # a multiple of the feed: the buffer has just been fed
@@ -153,8 +150,8 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
                 if give_up_after is not None:
                     finished |= t - judge.last_lap_end() > give_up_after
                 for i in np.flatnonzero(finished):
-                    good[f_.ids[i]] = [lap.good for lap in judge.laps[i][:laps]]
-                sim_time[f_.ids[finished]] = t
+                    good[fleet.ids[i]] = [lap.good for lap in judge.laps[i][:laps]]
+                sim_time[fleet.ids[finished]] = t
                 if finished.all():
                     finished_all = True
                     break
@@ -164,9 +161,9 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
                         part.keep(alive)
                     v, w = v[alive], w[alive]  # this tick's commands, still to drive
                     buf = np.empty((3, feed, len(fleet.ids)))
-        drive(v, w, base, limit, f_.queue, k % len(f_.queue), f_.odo, jitter,
-              noise.j[:, r] if jitter > 0 else f_.no_stamps, f_.stamp, period, f_.pose, f_.acting, delay,
-              noise.u[:, r, :], wn, sub_dt, f_.trig, f_.known)
+        stamps = noise.j[:, r] if jitter > 0 else fleet.stamp  # without jitter the stamps are not read
+        drive(v, w, base, limit, fleet.queue, k % len(fleet.queue), fleet.odo, jitter, stamps, fleet.stamp, period,
+              fleet.pose, fleet.acting, delay, noise.u[:, r, :], wn, sub_dt, fleet.trig, fleet.known)
     if not finished_all:
         if judge is not None:
             rows = k % feed + 1

@@ -82,14 +82,13 @@ class GroundSensors:
         # a batch's for every footprint
         self.compiled = accel.enabled() and not self.enki
         self._enki_compiled = accel.enabled() and self.enki
+        self._offsets = np.array(self.offsets, dtype=float).reshape(-1, 2)
         if self._enki_compiled:
-            self._offsets = np.array(self.offsets, dtype=float).reshape(-1, 2)
             self._bounds_arr = np.asarray(self._bounds, dtype=float)
             self._enki_consts = np.array([self._x0, self._y0, self._inv_res, self._floor_grey, self.noise, self._rows,
                                           self._cols, self._phases, E.GAIN, E.OFFSET, E.SLOPE, E.MIDDLE], dtype=float)
         if self.compiled:
             self._image = np.ascontiguousarray(image).reshape(-1)
-            self._offsets = np.array(self.offsets, dtype=float).reshape(-1, 2)
             self._consts = np.array([self._x0, self._y0, self._inv_res, self._floor, self.noise, self._rows,
                                      self._cols], dtype=float)
             self._out = np.zeros(len(self.offsets), dtype=np.int64)

@@ -77,9 +77,10 @@ def check_pose(pose) -> tuple[float, float, float]:
 def check_batch(t, ground, pose, n: int, sensors, last: float, started: bool, stop: bool, all_ok=None):
     """(t, ground, pose, bad robots) of a batch observation; bad rows are zeroed when ``stop``,
     an ObservationError naming the field and the robots otherwise. ``bad robots`` is None when
-    every robot's observation is good (the common case: no array to make or to scan). ``all_ok(ground, pose)``, when
-    given, answers whether every reading is in range and every pose finite in one call (the numpy
-    backend's compiled check, thymio_fsm/backends/kernel.py); the predicates below decide otherwise."""
+    every robot's observation is good (the common case: no array to make or to scan).
+    ``all_ok(ground, pose)``, when given, answers whether every reading is in range and every pose
+    finite in one call (the numpy backend's compiled check, thymio_fsm/backends/kernel.py); the
+    predicates below decide otherwise."""
     import numpy as np
     t = check_time(t, last, started)
     try:

@@ -16,6 +16,12 @@ def readings_ok(n: int) -> str:
                         for i in range(n))
 
 
+def shape_ok(n: int) -> str:
+    """The condition that ``g`` holds n readings, ``pose`` three values and ``t`` a finite number."""
+    return (f"(type(g) is tuple or type(g) is list) and len(g) == {n} and (type(pose) is tuple or type(pose) is list) "
+            "and len(pose) == 3 and (type(t) is float or type(t) is int) and t - t == 0.0")
+
+
 POSE_OK = ("type(x) is float and type(y) is float and type(yaw) is float "
            "and x - x == 0.0 and y - y == 0.0 and yaw - yaw == 0.0")
 
@@ -31,9 +37,7 @@ def source(n: int) -> str:
         "        g = obs.ground; pose = obs.pose; t = obs.t",
         "    except AttributeError:  # not an Observation: the full path says so",
         "        return False",
-        f"    if (type(g) is tuple or type(g) is list) and len(g) == {n} \\",
-        "            and (type(pose) is tuple or type(pose) is list) and len(pose) == 3 \\",
-        "            and (type(t) is float or type(t) is int) and t - t == 0.0:",
+        f"    if {shape_ok(n)}:",
         "        started = self._started; last = self.t",
         "        if t >= last or not started:",
         f"            {rs} = g",
@@ -56,4 +60,4 @@ def reader(n: int, table):
     return namespace["read"]
 
 
-__all__ = ["reader", "readings_ok", "source", "POSE_OK"]
+__all__ = ["reader", "readings_ok", "shape_ok", "source", "POSE_OK"]
