@@ -95,6 +95,11 @@ def check_same(name, ref, got):
             raise SystemExit(f"{name} differs from the compiled machine at tick {i}: {b} vs {a}")
 
 
+def _signed(seconds: float) -> str:
+    """A per-tick difference in µs, with its sign: '+0.58 µs' slower, '-0.36 µs' faster."""
+    return f"{seconds * 1e6:+.2f} µs"
+
+
 def time_loop(make, segs, repeats):
     """Seconds per tick of impl.step over the whole sequence (inputs pre-built), one repetition."""
     n = sum(len(s) for s in segs)
@@ -380,8 +385,11 @@ def main(argv=None) -> int:
         "backend=numpy is one robot in a batch of one"
         + (", ticking with the batch's numba loop (thymio_fsm/backends/kernel.py)." if has_loop else "."),
         f"The backends take an Observation and check it (types, 0..1023, finite pose, time order) where the "
-        f"hand-written ones take six trusted floats: those checks alone cost {checks * 1e6:.2f} µs a tick, against "
-        f"gaps of {gap_tr * 1e6:.2f} µs (transitions) and {gap_c * 1e6:.2f} µs (compiled) to the hand-written ones. "
+        f"hand-written ones take six trusted floats: those checks alone cost {checks * 1e6:.2f} µs a tick; the "
+        f"backends' differences to the hand-written ones are {_signed(gap_tr)} (transitions) and {_signed(gap_c)} "
+        "(compiled). The transitions backend's Machine checks a row's condition by calling it (its "
+        "Transition.condition_cls), where transitions' own Condition first offers it to name resolution and "
+        "passes it the trigger's arguments, as the hand-written Machine's conditions, given by name, need. "
         "What a backend does whatever the machine (the one-state machine's rows: checks, clocks, public fields, "
         f"the Command) costs {fixed['compiled'] * 1e6:.2f} µs a tick compiled and {fixed['transitions'] * 1e6:.2f} µs "
         "through transitions. Every row of the table was timed in the same interleaved passes.",

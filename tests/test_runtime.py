@@ -104,10 +104,36 @@ def test_unknown_backend_is_an_error():
         thymio_fsm.load(MACHINES / "square_track.yaml", backend="quantum")
 
 
-@pytest.mark.parametrize("ground", [(True, 862), (862, math.nan), [862, 2000], (862.0, -0.5)])
+@pytest.mark.parametrize("ground", [(True, 862), (862, math.nan), [862, 2000], (862.0, -0.5), (-1, 862), (862, 1024),
+                                    (862, 1023.5)])
 def test_fast_path_rejects_what_the_full_check_rejects(ctrl, ground):
     with pytest.raises(ObservationError):
         ctrl.step(Observation(0.0, ground, (0.0, 0.0, 0.0)))
+
+
+@pytest.mark.parametrize("backend", thymio_fsm.BACKENDS)
+def test_an_int_reading_and_the_same_float_are_the_same_colour(backend):
+    """The fast path indexes the colour table by an int reading itself and rounds a float half
+    up: the two must agree on every reading of the range (and a float's half-way cases round up)."""
+    ctrl = thymio_fsm.load(MACHINES / "square_track.yaml", backend=backend)
+    for r in range(1024):
+        colours = []
+        for ground in ((r, r), (float(r), float(r)), (r - 0.5 if r else 0.0, min(r + 0.49, 1023.0))):
+            ctrl.reset()
+            ctrl.step(Observation(0.0, ground, (0.0, 0.0, 0.0)))
+            colours.append(list(ctrl.colour))
+        assert colours[0] == colours[1] == colours[2] == [ctrl._table[r]] * 2, r
+
+
+def test_the_machines_conditions_are_compiled_callables_never_names(ctrl):
+    """Every row's condition is checked by calling it: transitions' name resolution (which can
+    import modules) has nothing to resolve, and a name offered as a guard is refused."""
+    from thymio_fsm.backends.transitions import _Guard
+
+    rows = [t for ts in ctrl.machine.events["tick"].transitions.values() for t in ts]
+    assert rows and all(type(c) is _Guard and callable(c.func) for t in rows for c in t.conditions)
+    with pytest.raises(TypeError, match="compiled callable"):
+        _Guard("os.system")
 
 
 def test_numpy_values_are_accepted_and_give_the_same_command(ctrl):

@@ -73,7 +73,7 @@ def generate(plan: TickPlan) -> str:
          f"        if {reading.readings_ok(n)} \\",
          f"                and {reading.POSE_OK}:",
          "            dt = t - last if started else 0.0",
-         "            " + "; ".join(f"g{i} = TABLE[int(r{i} + 0.5)]" for i in range(n)),
+         "            " + "; ".join(f"g{i} = {reading.colour_of(i)}" for i in range(n)),
          "            self.t = t; self.x = x; self.y = y; self.yaw = yaw; self.dt = dt; self.raw = g",
          "            self.colour = (" + ", ".join(f"g{i}" for i in range(n)) + ("," if n == 1 else "") + ")",
          "            ok = True",

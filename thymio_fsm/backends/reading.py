@@ -7,13 +7,23 @@ field. The source holds only our names and numbers; the compiled backend inlines
 """
 from __future__ import annotations
 
+import math
+
 from ..observe import READING_MAX, READING_MIN
 
 
 def readings_ok(n: int) -> str:
-    """The condition that readings r0..r{n-1} are ints or floats in range (NaN is not)."""
-    return " and ".join(f"(type(r{i}) is int or type(r{i}) is float) and {READING_MIN!r} <= r{i} <= {READING_MAX!r}"
-                        for i in range(n))
+    """The condition that readings r0..r{n-1} are ints or floats in range (NaN is not). An int is
+    compared with int bounds: a mixed int-float comparison costs Python about twice as much."""
+    lo, hi = math.ceil(READING_MIN), math.floor(READING_MAX)
+    return " and ".join(f"(type(r{i}) is int and {lo!r} <= r{i} <= {hi!r} "
+                        f"or type(r{i}) is float and {READING_MIN!r} <= r{i} <= {READING_MAX!r})" for i in range(n))
+
+
+def colour_of(i: int) -> str:
+    """Reading r{i}'s colour from TABLE, indexed by the reading rounded half up. An int in range
+    is its own index, so it skips the rounding (int(), 0.1 µs a sensor)."""
+    return f"(TABLE[r{i}] if type(r{i}) is int else TABLE[int(r{i} + 0.5)])"
 
 
 def shape_ok(n: int) -> str:
@@ -30,7 +40,7 @@ def source(n: int) -> str:
     """``read(self, obs) -> bool``: store a well-formed observation as Backend._store does (True),
     or touch nothing (False)."""
     rs = ", ".join(f"r{i}" for i in range(n)) + ("," if n == 1 else "")
-    colours = ", ".join(f"TABLE[int(r{i} + 0.5)]" for i in range(n))
+    colours = ", ".join(colour_of(i) for i in range(n))
     return "\n".join([
         "def read(self, obs):",
         "    try:",
@@ -60,4 +70,4 @@ def reader(n: int, table):
     return namespace["read"]
 
 
-__all__ = ["reader", "readings_ok", "shape_ok", "source", "POSE_OK"]
+__all__ = ["colour_of", "reader", "readings_ok", "shape_ok", "source", "POSE_OK"]

@@ -4,14 +4,16 @@ Each plan row becomes one ``tick`` transition: its guard (debounced where the ro
 condition, its ``do`` snapshots the ``before`` callbacks; a state's ``exit`` and ``entry``
 snapshots are the state's own callbacks, so transitions itself runs them in the plan's order.
 Conditions and callbacks are compiled callables, never strings, so transitions' name
-resolution (which can import modules) is never asked to look anything up.
+resolution (which can import modules) is never asked to look anything up; a row's condition
+is a _Guard, which calls it as it is and refuses anything else.
 """
 from __future__ import annotations
 
 import functools
 import logging
 
-from transitions import Machine, State
+from transitions import Machine, State, Transition
+from transitions.core import Condition
 
 from ..runtime import Command, Observation
 from . import codegen
@@ -22,6 +24,32 @@ _new = tuple.__new__  # a Command without NamedTuple's keyword handling: this is
 # transitions logs several debug lines per trigger; with no handler configured the calls
 # still cost time, so its logger stays above DEBUG unless the user turns it on.
 logging.getLogger("transitions.core").setLevel(logging.WARNING)
+
+
+class _Guard(Condition):
+    """A row's condition: a compiled callable of no arguments, called as it is. Condition.check
+    would first offer it to the machine's name resolution and pass it the trigger's arguments;
+    a plan's guard is never a name and the ``tick`` trigger has no arguments, so neither is
+    needed (and a string here would be a bug, not a name to look up)."""
+
+    def __init__(self, func, target=True):
+        if not callable(func):
+            raise TypeError(f"a guard must be a compiled callable, not {func!r}")
+        super().__init__(func, target)
+
+    def check(self, event_data):
+        return self.func() == self.target
+
+
+class _Row(Transition):
+    condition_cls = _Guard
+
+
+class _Machine(Machine):
+    """transitions' Machine, its transitions' conditions checked by _Guard (the documented
+    ``Transition.condition_cls`` extension point)."""
+
+    transition_cls = _Row
 
 
 def take_snapshots(indices: tuple[int, ...]):
@@ -79,7 +107,7 @@ class Controller(Backend):
             on_enter = [self._entered] + ([functools.partial(take_snapshots(s.entry), self)] if s.entry else [])
             on_exit = [functools.partial(take_snapshots(s.exit), self)] if s.exit else []
             states.append(State(s.name, on_enter=on_enter, on_exit=on_exit))
-        machine = Machine(model=self, states=states, initial=plan.states[plan.initial].name, auto_transitions=False,
+        machine = _Machine(model=self, states=states, initial=plan.states[plan.initial].name, auto_transitions=False,
                           send_event=False, ignore_invalid_triggers=True, model_override=False)
         for s, gs in zip(plan.states, guards):
             for row, guard in zip(s.rows, gs):
@@ -89,9 +117,9 @@ class Controller(Backend):
                 machine.add_transition("tick", source=s.name, dest=plan.states[row.dest].name,
                                        conditions=[_condition(self, guard, row)], before=before)
         self.machine = machine
-        self._drive = drive
-        self._every_tick = [take_snapshots(s.every_tick) if s.every_tick else None for s in plan.states]
-        self._has_rows = [bool(s.rows) for s in plan.states]
+        # what a tick needs of its state, found by the state's name in one look-up
+        self._ticking = {s.name: (bool(s.rows), take_snapshots(s.every_tick) if s.every_tick else None, *d)
+                         for s, d in zip(plan.states, drive)}
         self._index = {s.name: s.index for s in plan.states}
 
     def _state_index(self) -> int:
@@ -117,16 +145,14 @@ class Controller(Backend):
         self.ticks_in_state = self.ticks - self._entered_tick
         self.fired = None
         state = self.state
-        i = self._index[state]
-        if self._has_rows[i]:
+        has_rows, every, fv, fw = self._ticking[state]
+        if has_rows:
             self.tick()  # the transitions trigger: the first row whose condition holds fires
             if self.fired is not None:
                 state = self.state
-                i = self._index[state]
-        every = self._every_tick[i]
+                has_rows, every, fv, fw = self._ticking[state]
         if every is not None:
             every(self)
-        fv, fw = self._drive[i]
         v, w = fv(self), fw(self)
         lim_v, lim_w = self._lim_v, self._lim_w
         if -lim_v <= v <= lim_v and -lim_w <= w <= lim_w and v - v == 0.0 and w - w == 0.0 and self.trace is None:
