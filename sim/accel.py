@@ -31,9 +31,11 @@ import numpy as np
 from thymio_fsm.backends import jit
 from thymio_fsm.backends.jit import numba
 
+from . import streams
 from .kinematics import arc_from, arcs_from, wheel_speeds
 
 _enabled = numba is not None
+prange = numba.prange if numba is not None else range  # a robot loop: numba's threads share it out
 
 
 def available() -> bool:
@@ -57,31 +59,61 @@ _checked = False
 def _check() -> None:
     global _enabled, _checked
     _checked = True
-    import numpy as np
     try:
-        one = np.zeros(2)
-        physics_one(0.0, 0.0, 0.0, 0.1, 0.1, 0.0, 0.0, 0, one, 0.0, 0.1, 0.01)
-        read_one(0.0, 0.0, 0.0, one, np.zeros((1, 2)), np.zeros(4, dtype=np.float32), np.ones(7), np.zeros(1, np.int64))
-        rows = np.zeros((2, 2, 1))[:, 0, :].T  # a tick's draws: (sensors, robots), a view of the noise buffer
-        read_many(one, one, one, rows, np.zeros(1, np.int64), np.zeros((2, 2)), np.zeros(4, dtype=np.float32),
-                  np.ones(7), np.zeros((2, 1)))
-        read_enki_many(one, one, one, rows, np.zeros(1, np.int64), np.zeros((2, 2)), np.zeros((4, 4)),
-                       np.array([0.0, 0.5]), np.ones(12), np.zeros((2, 1)))
-        _project_jit(one, one, one, True, one, one, one, one, one, np.zeros(3), 0.0, np.empty(2), np.empty(2),
-                     np.empty(2))
-        block = np.zeros((2, 2, 2))  # the batch's layouts: a tick's column of robot-major buffers
-        _drive_many_jit(one, one, 0.1, 0.2, np.zeros((1, 2, 2)), 0, np.zeros((2, 3)), 0.0, block[:, 0, 0], one.copy(),
-                        0.1, np.zeros((3, 2)), np.zeros((2, 2)), 0, block[:, 0, :], 0.0, 0.01, np.zeros((4, 2)),
-                        np.zeros((2, 2), dtype=bool))
-        f2, b2 = np.zeros((1, 2)), np.zeros((1, 2), dtype=bool)
-        judge(f2, f2, f2, 0.1, one, one, 4.0, 0.1, one.copy(), np.zeros(2, dtype=bool), one.copy(), one.copy(),
-              np.zeros((2, 2)), np.zeros((2, 2), dtype=bool), np.zeros(2, dtype=bool), f2.copy(),
-              np.zeros((1, 2), dtype=np.int64), f2.copy(), b2, np.zeros(2, dtype=bool))
-        _project_grid_jit(one, one, one, True, one, one, one, one, one, np.zeros(3), 0.0, np.empty(2),
-                          np.empty(2), np.empty(2), 0.0, 0.0, 1.0, 1, 1, np.zeros(2, np.int64), np.zeros(0, np.int64), 0.1)
+        _exercise(_SERIAL)
     except Exception as exc:  # noqa: BLE001 - any failure of numba's means: run the fallback
         _enabled = False
         jit.failed("the simulator's kernels", exc)
+
+
+_threads_checked = False
+
+
+def threads_for(n: int) -> bool:
+    """True when a batch kernel over ``n`` robots or points runs its threaded form
+    (thymio_fsm/backends/jit.py's rule). The first time, every threaded form is compiled (or loaded)
+    on a tiny input; one that cannot be turns threads off with a warning."""
+    global _threads_checked
+    if not jit.threads_for(n):
+        return False
+    if not _threads_checked:
+        _threads_checked = True
+        try:
+            _exercise(_THREADED)
+        except Exception as exc:  # noqa: BLE001 - numba's parallel compiler failing: the serial forms remain
+            jit.threads_off()
+            jit.failed("the simulator's threaded kernels", exc)
+            return False
+    return True
+
+
+def _exercise(k) -> None:
+    """Run every batch kernel of ``k`` (names to compiled functions) once on a tiny input."""
+    one = np.zeros(2)
+    if k is _SERIAL:  # the single robot's kernels have no threaded form
+        physics_one(0.0, 0.0, 0.0, 0.1, 0.1, 0.0, 0.0, 0, one, 0.0, 0.1, 0.01)
+        read_one(0.0, 0.0, 0.0, one, np.zeros((1, 2)), np.zeros(4, dtype=np.float32), np.ones(7), np.zeros(1, np.int64))
+    rows = np.zeros((2, 2, 1))[:, 0, :].T  # a tick's draws: (sensors, robots), a view of the noise buffer
+    k["read_many"](one, one, one, rows, np.zeros(1, np.int64), np.zeros((2, 2)), np.zeros(4, dtype=np.float32),
+                   np.ones(7), np.zeros((2, 1)))
+    k["read_enki_many"](one, one, one, rows, np.zeros(1, np.int64), np.zeros((2, 2)), np.zeros((4, 4)),
+                        np.array([0.0, 0.5]), np.ones(12), np.zeros((2, 1)))
+    k["project"](one, one, one, True, one, one, one, one, one, np.zeros(3), 0.0, np.empty(2), np.empty(2),
+                 np.empty(2))
+    block = np.zeros((2, 2, 2))  # the batch's layouts: a tick's column of robot-major buffers
+    k["drive"](one, one, 0.1, 0.2, np.zeros((1, 2, 2)), 0, np.zeros((2, 3)), 0.0, block[:, 0, 0], one.copy(),
+               0.1, np.zeros((3, 2)), np.zeros((2, 2)), 0, block[:, 0, :], 0.0, 0.01, np.zeros((4, 2)),
+               np.zeros((2, 2), dtype=bool))
+    f2, b2 = np.zeros((1, 2)), np.zeros((1, 2), dtype=bool)
+    k["judge"](f2, f2, f2, 0.1, one, one, 4.0, 0.1, one.copy(), np.zeros(2, dtype=bool), one.copy(), one.copy(),
+               np.zeros((2, 2)), np.zeros((2, 2), dtype=bool), np.zeros(2, dtype=bool), f2.copy(),
+               np.zeros((1, 2), dtype=np.int64), f2.copy(), b2, np.zeros(2, dtype=bool))
+    k["project_grid"](one, one, one, True, one, one, one, one, one, np.zeros(3), 0.0, np.empty(2),
+                      np.empty(2), np.empty(2), 0.0, 0.0, 1.0, 1, 1, np.zeros(2, np.int64), np.zeros(0, np.int64), 0.1)
+    st = streams.states([0, 1])
+    k["normals"](st, np.empty((2, 2, 2)))
+    k["uniforms"](st, np.empty((2, 2, 2)), 2.0, -1.0)
+    k["skip"](st, 2, 3)
 
 
 @contextlib.contextmanager
@@ -117,7 +149,7 @@ def _drive_many(v, w, wheel_base, limit, queue, slot, odo, jitter, stamps, stamp
             and trig.shape[1] == n and known.shape[0] == 2 and known.shape[1] == n and pose.shape[0] == 3):
         return False
     read = (slot + 1) % queue.shape[0]
-    for j in range(v.shape[0]):
+    for j in prange(v.shape[0]):
         queue[slot, 0, j], queue[slot, 1, j] = _wheel_speeds_jit(v[j], w[j], wheel_base, limit)
         left, right = queue[read, 0, j], queue[read, 1, j]
         dt = period
@@ -148,7 +180,7 @@ def _judge(s, lat, d, capture, lo, hi, length, max_step, s_prev, on_prev, P0, R0
     robot whose chunk holds a lap's end is flagged in ``ends`` and left for LapJudge._feed_one;
     the others' samples are absorbed here, as LapJudge._absorb does."""
     m = s.shape[0]
-    for i in range(s.shape[1]):
+    for i in prange(s.shape[1]):
         ps, po, p, r, end = s_prev[i], on_prev[i], P0[i], R0[i], False
         for t in range(m):
             st = s[t, i]
@@ -225,7 +257,7 @@ def _project(xf, yf, yaw, heading, px, py, dx, dy, seg_len, s_vertex, weight, s_
     equal scores, as argmin), scored and measured with the same operations in the same order, the
     heading's cosine and sine as np.cos and np.sin give them."""
     none = s_vertex[:0].astype(np.int64)
-    for i in range(xf.shape[0]):
+    for i in prange(xf.shape[0]):
         c, s = (math.cos(yaw[i]), math.sin(yaw[i])) if heading else (0.0, 0.0)
         kb, best, rxb, ryb, alb, db = _scan_jit(xf[i], yf[i], c, s, heading, px, py, dx, dy, seg_len, weight,
                                                 none, 0, px.shape[0], False, -1, 0.0, 0.0, 0.0, 0.0, 0.0)
@@ -243,7 +275,7 @@ def _project_grid(xf, yf, yaw, heading, px, py, dx, dy, seg_len, s_vertex, weigh
     for rounding, far under the margin), so no stretch left out could score less or tie; a point
     off the grid, or whose cell has nothing that near, scores every stretch as ``_project`` does."""
     bound = reach - 1e-9
-    for i in range(xf.shape[0]):
+    for i in prange(xf.shape[0]):
         x, y = xf[i], yf[i]
         c, s = (math.cos(yaw[i]), math.sin(yaw[i])) if heading else (0.0, 0.0)
         kb, best, rxb, ryb, alb, db = -1, 0.0, 0.0, 0.0, 0.0, 0.0
@@ -297,7 +329,7 @@ def _read(x, y, yaw, gauss, offsets, image, consts, out):
 def _read_many(x, y, yaw, gauss, order, offsets, image, consts, out):
     """GroundSensors.read_batch, robot by robot: ``out[j, k]`` gets robot j's reading of the robot's
     sensor ``order[k]`` (the machine's order), whose draw is ``gauss[order[k], j]``."""
-    for j in range(x.shape[0]):
+    for j in prange(x.shape[0]):
         c, s = math.cos(yaw[j]), math.sin(yaw[j])
         for k in range(order.shape[0]):
             i = order[k]
@@ -312,7 +344,7 @@ def _read_enki_many(x, y, yaw, gauss, order, offsets, stack, bounds, consts, out
     x0, y0, inv_res, floor_grey, noise, rows, cols = consts[0], consts[1], consts[2], consts[3], consts[4], \
         consts[5], consts[6]
     phases, gain, offset, slope, middle = int(consts[7]), consts[8], consts[9], consts[10], consts[11]
-    for j in range(x.shape[0]):
+    for j in prange(x.shape[0]):
         c, s = math.cos(yaw[j]), math.sin(yaw[j])
         for k in range(order.shape[0]):
             i = order[k]
@@ -340,20 +372,46 @@ def _compiled(fn):
     return numba.njit(cache=True, error_model="numpy")(fn) if numba is not None else None
 
 
+def _threaded(fn):
+    """``fn`` compiled with its robot loop (a ``prange``) shared out over numba's threads, or None."""
+    return jit.threaded(fn, cache=True, error_model="numpy")
+
+
 _arcs_from_jit = _compiled(arcs_from)
 _physics_one_jit = physics_one = _compiled(_arcs)
 _wheel_speeds_jit = _compiled(wheel_speeds)
 _arc_from_jit = _compiled(arc_from)
-_drive_many_jit = _compiled(_drive_many)
 _scan_jit = _compiled(_scan)
-_project_jit = _compiled(_project)
-judge = _compiled(_judge)
-_project_grid_jit = _compiled(_project_grid)
 _reported_jit = _compiled(_reported)
 _reading_jit = _compiled(_reading)
 read_one = _compiled(_read)
-read_many = _compiled(_read_many)
-read_enki_many = _compiled(_read_enki_many)
+# the batch kernels: each robot's (or point's) work is its own, so the threaded form gives the same numbers
+_BATCH = {"drive": _drive_many, "read_many": _read_many, "read_enki_many": _read_enki_many, "project": _project,
+          "judge": _judge, "project_grid": _project_grid}
+_SERIAL = {name: _compiled(fn) for name, fn in _BATCH.items()}
+_THREADED = {name: _threaded(fn) for name, fn in _BATCH.items()}
+for _name in ("normals", "uniforms", "skip"):
+    _SERIAL[_name], _THREADED[_name] = getattr(streams, _name), getattr(streams, "threaded_" + _name)
+
+
+def kernel(name: str, n: int):
+    """The compiled batch kernel ``name`` for ``n`` robots or points: threaded when threads_for(n)."""
+    return _THREADED[name] if threads_for(n) else _SERIAL[name]
+
+
+def read_many(x, y, yaw, gauss, order, offsets, image, consts, out):
+    """GroundSensors.read_into's compiled read, for raster footprints (_read_many)."""
+    kernel("read_many", x.shape[0])(x, y, yaw, gauss, order, offsets, image, consts, out)
+
+
+def read_enki_many(x, y, yaw, gauss, order, offsets, stack, bounds, consts, out):
+    """GroundSensors.read_into's compiled read, for Enki's grid footprint (_read_enki_many)."""
+    kernel("read_enki_many", x.shape[0])(x, y, yaw, gauss, order, offsets, stack, bounds, consts, out)
+
+
+def judge(s, *args):
+    """LapJudge.feed's compiled arithmetic (_judge), for (ticks, robots) projections."""
+    kernel("judge", s.shape[1])(s, *args)
 
 
 def drive_many(v, w, wheel_base, limit, queue, slot, odo, jitter, stamps, stamp, period, pose, acting, delay, draws,
@@ -363,7 +421,7 @@ def drive_many(v, w, wheel_base, limit, queue, slot, odo, jitter, stamps, stamp,
     if trig is None:  # nothing carried over: every heading's sine and cosine computed this tick
         n = pose.shape[1]
         trig, known = np.zeros((4, n)), np.zeros((2, n), dtype=bool)
-    if not _drive_many_jit(v, w, float(wheel_base), float(limit), queue, int(slot), odo, float(jitter), stamps,
+    if not kernel("drive", pose.shape[1])(v, w, float(wheel_base), float(limit), queue, int(slot), odo, float(jitter), stamps,
                            stamp, float(period), pose, acting, int(delay), draws, float(wheel_noise), float(sub_dt),
                            trig, known):
         raise ValueError("drive_many: every array needs one entry per robot")
@@ -381,7 +439,7 @@ def project(line, x, y, yaw, weight: float):
             line.seg_len, line.s, float(weight), s_out, lat_out, d_out)
     grid = line.search_grid()
     if grid is None:
-        _project_jit(*args)
+        kernel("project", n)(*args)
     else:
-        _project_grid_jit(*args, *grid)
+        kernel("project_grid", n)(*args, *grid)
     return s_out, lat_out, d_out

@@ -116,6 +116,8 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
     over, over_true, err = [[] for _ in range(n)], [[] for _ in range(n)], [[] for _ in range(n)]
     max_ticks = int(math.ceil(max_time * config.control_rate))
     drive = accel.drive_many if accel.enabled() else drive_batch  # the same numbers (sim/accel.py)
+    if drive is accel.drive_many:
+        accel.threads_for(n)  # the threaded kernels compiled or loaded now, not on the clock
     wall0 = time.perf_counter()
     k, robot_ticks, finished_all = 0, 0, False
     for k in range(max_ticks + 1):

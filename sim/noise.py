@@ -10,7 +10,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import accel, streams
+
 BLOCK = 256  # ticks a block; part of every seed's stream, so changing it changes every trace
+# The compiled draws' budget: a refill is written by one compiled pass and read by the next ticks'
+# kernels, so held within a core's L2 cache it is read back from there, not from memory. At
+# 10,000 robots, 16 ticks of draws (25 MiB) made a batch tick about 1.6x slower than one tick's
+# (1.8 MiB) on the bench's machine.
+COMPILED_BUDGET = 2 * 2**20
 
 
 class TickNoise:
@@ -66,20 +73,33 @@ class BatchNoise:
 
     The buffers are robot-major, one contiguous row of draws per robot: ``g`` (robots, rows,
     sensors), ``u`` (robots, rows, 2 * steps), ``j`` (robots, rows) or None.
+
+    With numba (``compiled``, the default when sim/accel.py's kernels are on), the streams and
+    cursors are rows of PCG64 states that sim/streams.py draws from in one compiled pass per
+    part: the same numbers as the Generators, without a Python call per robot.
     """
 
-    def __init__(self, seeds, sensors: int, steps: int, stamped: bool = False, budget: int = 32 * 2**20):
+    def __init__(self, seeds, sensors: int, steps: int, stamped: bool = False, budget: int = 32 * 2**20,
+                 compiled: bool | None = None):
         n = len(seeds)
         self.sensors, self.steps, self.stamped = sensors, steps, stamped
+        self.compiled = (accel.enabled() and streams.normals is not None) if compiled is None else compiled
+        if self.compiled:  # no call per robot to save by holding more: hold what stays in cache
+            budget = min(budget, COMPILED_BUDGET)
         per_tick = 8 * n * (sensors + 2 * steps + (1 if stamped else 0))
         rows = BLOCK
         while rows > 1 and rows * per_tick > budget:
             rows //= 2
         self.rows = rows
-        self.rngs = [np.random.default_rng(int(s)) for s in seeds]
         self.g = np.empty((n, rows, sensors))
         self.u = np.empty((n, rows, 2 * steps))
         self.j = np.empty((n, rows)) if stamped else None
+        if self.compiled:  # each robot's stream and its cursors into the block, as PCG64 states
+            self.main = streams.states(seeds)
+            self.cg, self.cu = self.main.copy(), self.main.copy()
+            self.cj = self.main.copy() if stamped else None
+            return
+        self.rngs = [np.random.default_rng(int(s)) for s in seeds]
         if rows < BLOCK:  # a cursor into each part of the block, per robot
             start = np.random.SeedSequence(0)  # any: a cursor's state is set before each use
 
@@ -92,11 +112,16 @@ class BatchNoise:
     def keep(self, alive) -> None:
         """Hold on only to the robots where ``alive`` holds (sim/batch.py drops finished robots)."""
         alive = np.asarray(alive, dtype=bool)
-        rows = np.flatnonzero(alive)
-        self.rngs = [self.rngs[i] for i in rows]
         self.g, self.u = self.g[alive], self.u[alive]
         if self.j is not None:
             self.j = self.j[alive]
+        if self.compiled:
+            self.main, self.cg, self.cu = self.main[alive], self.cg[alive], self.cu[alive]
+            if self.cj is not None:
+                self.cj = self.cj[alive]
+            return
+        rows = np.flatnonzero(alive)
+        self.rngs = [self.rngs[i] for i in rows]
         if self.rows < BLOCK:
             self._cg = [self._cg[i] for i in rows]
             self._cu = [self._cu[i] for i in rows]
@@ -105,6 +130,9 @@ class BatchNoise:
 
     def refill(self, k: int) -> None:
         """Draw the rows that start at tick ``k`` (a multiple of ``rows``) for every robot."""
+        if self.compiled:
+            self._compiled_rows(k)
+            return
         if self.rows == BLOCK:
             self._whole_block()
         else:
@@ -113,6 +141,25 @@ class BatchNoise:
             self._next_rows()
         self.u *= 2.0  # uniform(-1, 1) is -1 + 2 * random(): doubling is exact, the sum rounds as numpy's
         self.u -= 1.0
+
+    def _compiled_rows(self, k: int) -> None:
+        """refill through sim/streams.py: the cursors are set at a block's start as _open_block
+        sets them, then each part's rows are drawn from its cursor."""
+        n = len(self.main)
+        if k % BLOCK == 0:
+            skip = accel.kernel("skip", n)
+            self.cg[:] = self.main
+            skip(self.main, BLOCK * self.sensors, 0)  # past the Gaussians
+            self.cu[:] = self.main
+            skip(self.main, 0, 2 * BLOCK * self.steps)  # past the uniforms: one output each
+            if self.cj is not None:
+                self.cj[:] = self.main
+                skip(self.main, BLOCK, 0)  # past the jitter draws: the next block's start
+        normals = accel.kernel("normals", n)
+        normals(self.cg, self.g)
+        accel.kernel("uniforms", n)(self.cu, self.u, 2.0, -1.0)  # uniform(-1, 1), rounded as *= and -= round
+        if self.j is not None:
+            normals(self.cj, self.j)
 
     def _whole_block(self):
         g, u, j = self.g, self.u, self.j

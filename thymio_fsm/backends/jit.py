@@ -8,7 +8,9 @@ kernel (thymio_fsm/backends/kernel.py) read this one switch.
 from __future__ import annotations
 
 import contextlib
+import multiprocessing
 import os
+import threading
 
 ENV = "THYMIO_FSM_NUMBA"
 
@@ -38,6 +40,44 @@ def pure():
         _on = before
 
 
+THREADS_MIN = 2048  # robots (or points) a kernel call must cover to be worth starting numba's threads
+
+_threads_on = True
+
+
+def threads_for(n: int) -> bool:
+    """True when a compiled batch kernel over ``n`` independent robots (or points) should run across
+    numba's threads (its ``prange`` form): numba is on, ``n`` is at least THREADS_MIN, numba has more
+    than one thread (``NUMBA_NUM_THREADS=1`` turns this off), and the call comes from the main thread
+    of a process that is not a multiprocessing child. numba's default thread pools are not safe to
+    start from two threads at once (Dask's threaded scheduler) or, with GNU OpenMP, in a forked
+    worker, so those run the serial form, which gives the same numbers."""
+    if not (_on and _threads_on and n >= THREADS_MIN):
+        return False
+    return (threading.current_thread() is threading.main_thread() and multiprocessing.parent_process() is None
+            and numba.get_num_threads() > 1)
+
+
+def threaded(fn, **options):
+    """``fn`` compiled with ``parallel=True`` (its ``prange`` loops shared out over numba's threads),
+    or None without numba. It is compiled from a twin of ``fn`` with its own qualified name: numba's
+    on-disk cache keys a kernel by its function's name and signature, not by ``parallel``, so a
+    serial and a threaded form of one function would load each other's code."""
+    if numba is None:
+        return None
+    import types
+    twin = types.FunctionType(fn.__code__, fn.__globals__, fn.__name__ + "_threaded", fn.__defaults__, fn.__closure__)
+    twin.__qualname__ = fn.__qualname__ + "_threaded"
+    twin.__doc__, twin.__module__ = fn.__doc__, fn.__module__
+    return numba.njit(parallel=True, **options)(twin)
+
+
+def threads_off() -> None:
+    """Every kernel runs serially from now on (a threaded form that could not be compiled)."""
+    global _threads_on
+    _threads_on = False
+
+
 def failed(what: str, exc: BaseException) -> None:
     """Warn that a kernel could not be compiled, and what runs instead (never a traceback mid-run)."""
     import warnings
@@ -47,4 +87,4 @@ def failed(what: str, exc: BaseException) -> None:
                   RuntimeWarning, stacklevel=3)
 
 
-__all__ = ["ENV", "numba", "wanted", "pure", "failed"]
+__all__ = ["ENV", "THREADS_MIN", "numba", "wanted", "pure", "failed", "threaded", "threads_for", "threads_off"]
