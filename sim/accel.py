@@ -93,23 +93,26 @@ def _exercise(k) -> None:
     if k is _SERIAL:  # the single robot's kernels have no threaded form
         physics_one(0.0, 0.0, 0.0, 0.1, 0.1, 0.0, 0.0, 0, one, 0.0, 0.1, 0.01)
         read_one(0.0, 0.0, 0.0, one, np.zeros((1, 2)), np.zeros(4, dtype=np.float32), np.ones(7), np.zeros(1, np.int64))
-    rows = np.zeros((2, 2, 1))[:, 0, :].T  # a tick's draws: (sensors, robots), a view of the noise buffer
-    k["read_many"](one, one, one, rows, np.zeros(1, np.int64), np.zeros((2, 2)), np.zeros(4, dtype=np.float32),
-                   np.ones(7), np.zeros((2, 1)))
-    k["read_enki_many"](one, one, one, rows, np.zeros(1, np.int64), np.zeros((2, 2)), np.zeros((4, 4)),
-                        np.array([0.0, 0.5]), np.ones(12), np.zeros((2, 1)))
-    k["project"](one, one, one, True, one, one, one, one, one, np.zeros(3), 0.0, np.empty(2), np.empty(2),
-                 np.empty(2))
-    block = np.zeros((2, 2, 2))  # the batch's layouts: a tick's column of robot-major buffers
-    k["drive"](one, one, 0.1, 0.2, np.zeros((1, 2, 2)), 0, np.zeros((2, 3)), 0.0, block[:, 0, 0], one.copy(),
-               0.1, np.zeros((3, 2)), np.zeros((2, 2)), 0, block[:, 0, :], 0.0, 0.01, np.zeros((4, 2)),
-               np.zeros((2, 2), dtype=bool))
+    for held in (2, 1):  # the batch's layouts: a tick's column of robot-major buffers of 2 or more rows, or of 1
+        rows = np.zeros((2, held, 2))[:, 0, :].T  # a tick's draws: (sensors, robots), a view of the noise buffer
+        k["read_many"](one, one, one, rows, np.zeros(1, np.int64), np.zeros((2, 2)), np.zeros(4, dtype=np.float32),
+                       np.ones(7), np.zeros((2, 1)))
+        k["read_enki_many"](one, one, one, rows, np.zeros(1, np.int64), np.zeros((2, 2)), np.zeros((4, 4)),
+                            np.array([0.0, 0.5]), np.ones(12), np.zeros((2, 1)))
+        block = np.zeros((2, held, 2))
+        for stamps in (block[:, 0, 0], one.copy()):
+            k["drive"](one, one, 0.1, 0.2, np.zeros((1, 2, 2)), 0, np.zeros((2, 3)), 0.0, stamps, one.copy(),
+                       0.1, np.zeros((3, 2)), np.zeros((2, 2)), 0, block[:, 0, :], 0.0, 0.01, np.zeros((4, 2)),
+                       np.zeros((2, 2), dtype=bool))
+    pts = np.zeros((2, 2))  # a centre-line's points and directions: columns of (segments, 2) arrays
+    line = (pts[:, 0], pts[:, 1], pts[:, 0], pts[:, 1], one, np.zeros(3), 0.0)
+    k["project"](one, one, one, True, *line, np.empty(2), np.empty(2), np.empty(2))
     f2, b2 = np.zeros((1, 2)), np.zeros((1, 2), dtype=bool)
     k["judge"](f2, f2, f2, 0.1, one, one, 4.0, 0.1, one.copy(), np.zeros(2, dtype=bool), one.copy(), one.copy(),
                np.zeros((2, 2)), np.zeros((2, 2), dtype=bool), np.zeros(2, dtype=bool), f2.copy(),
                np.zeros((1, 2), dtype=np.int64), f2.copy(), b2, np.zeros(2, dtype=bool))
-    k["project_grid"](one, one, one, True, one, one, one, one, one, np.zeros(3), 0.0, np.empty(2),
-                      np.empty(2), np.empty(2), 0.0, 0.0, 1.0, 1, 1, np.zeros(2, np.int64), np.zeros(0, np.int64), 0.1)
+    k["project_grid"](one, one, one, True, *line, np.empty(2), np.empty(2), np.empty(2), 0.0, 0.0, 1.0, 1, 1,
+                      np.zeros(2, np.int64), np.zeros(0, np.int64), 0.1)
     st = streams.states([0, 1])
     k["normals"](st, np.empty((2, 2, 2)))
     k["uniforms"](st, np.empty((2, 2, 2)), 2.0, -1.0)
@@ -185,12 +188,15 @@ def _judge(s, lat, d, capture, lo, hi, length, max_step, s_prev, on_prev, P0, R0
         for t in range(m):
             st = s[t, i]
             o = d[t, i] <= capture
-            s2 = np.fmod(st, length)  # np.mod: the sign of the divisor, and +0.0 for an exact multiple
-            if s2 != 0.0:
-                if (s2 < 0.0) != (length < 0.0):
-                    s2 += length
+            if 0.0 < st < length:  # np.mod of a projection, which lies on the line: itself (no fmod call)
+                s2 = st
             else:
-                s2 = math.copysign(0.0, length)
+                s2 = np.fmod(st, length)  # np.mod: the sign of the divisor, and +0.0 for an exact multiple
+                if s2 != 0.0:
+                    if (s2 < 0.0) != (length < 0.0):
+                        s2 += length
+                else:
+                    s2 = math.copysign(0.0, length)
             k = -1
             for q in range(lo.shape[0]):  # np.searchsorted(lo, s2, side="right") - 1 (a NaN finds none)
                 if lo[q] <= s2:
