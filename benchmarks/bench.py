@@ -32,6 +32,7 @@ from sim.robot import load_robot  # noqa: E402
 from sim.run import SimConfig, simulate  # noqa: E402
 from sim.track import load_track  # noqa: E402
 from thymio_fsm import Observation  # noqa: E402
+from thymio_fsm.backends import jit  # noqa: E402
 
 MACHINE = os.path.join(ROOT, "machines", "square_track.yaml")
 # closed-loop runs whose observations make the benchmark sequence: ordinary laps, plus starts
@@ -93,6 +94,13 @@ def check_same(name, ref, got):
     for i, (a, b) in enumerate(zip(ref, got)):
         if a[0] != b[0] or abs(a[1] - b[1]) > 1e-12 or abs(a[2] - b[2]) > 1e-12:
             raise SystemExit(f"{name} differs from the compiled machine at tick {i}: {b} vs {a}")
+
+
+def _batch_measured(b: dict) -> str:
+    """The batch target's measured cell: the median rate, its range, and on how many threads."""
+    one = f"; {b['one_thread'] / 1e6:.2f} M on one thread" if "one_thread" in b else ""
+    return (f"{b['rate'] / 1e6:.2f} M ({b['low'] / 1e6:.2f} to {b['high'] / 1e6:.2f} M over 3 runs) on "
+            f"{b['threads']} thread{'s' if b['threads'] > 1 else ''}{one}")
 
 
 def _signed(seconds: float) -> str:
@@ -282,8 +290,10 @@ def stress_row() -> list[str]:
             f"docs/stress.json) | {wall:.0f} s | {'yes' if wall <= 60 and (doc['runs'], doc['laps'], jobs) == (20, 20, 2) else 'no'} |"]
 
 
-def batch_sim_speed(n: int, sim_seconds: float) -> tuple[float, float]:
-    """(robot-ticks per second, peak MiB allocated) for n robots in sim/batch.py, controller included."""
+def batch_sim_speed(n: int, sim_seconds: float, repeats: int = 3) -> dict:
+    """n robots in sim/batch.py, controller included: robot-ticks per second (the median of
+    ``repeats`` runs, and their range), peak MiB allocated, and, where numba would share the work
+    out over its threads, the median rate with one thread (``threads`` is the count used)."""
     import tracemalloc
 
     from sim.batch import simulate_batch
@@ -292,13 +302,30 @@ def batch_sim_speed(n: int, sim_seconds: float) -> tuple[float, float]:
     simulate_batch(spec, track, robot, seeds=range(2), laps=1, max_time=1.0)  # warm: floor cached
     rng = np.random.default_rng(1)
     starts = [(track.start[0] + d, track.start[1], track.start[2]) for d in rng.uniform(0, 0.4, n)]
-    run = simulate_batch(spec, track, robot, seeds=range(n), starts=starts, laps=10**6, max_time=sim_seconds)
+
+    def rates():
+        out = []
+        for _ in range(repeats):
+            run = simulate_batch(spec, track, robot, seeds=range(n), starts=starts, laps=10**6, max_time=sim_seconds)
+            out.append(run.robot_ticks / run.wall_time)
+        return out
+    threaded = accel.enabled() and accel.threads_for(n)
+    got = {"threads": jit.numba.get_num_threads() if threaded else 1}
+    many = rates()
+    got.update(rate=statistics.median(many), low=min(many), high=max(many))
+    if threaded:  # the same batch on one thread: every kernel's serial form
+        before = jit.numba.get_num_threads()
+        jit.numba.set_num_threads(1)
+        try:
+            got["one_thread"] = statistics.median(rates())
+        finally:
+            jit.numba.set_num_threads(before)
     # memory in a second, short run: tracemalloc slows every allocation, so it must not be timed
     tracemalloc.start()
     simulate_batch(spec, track, robot, seeds=range(n), starts=starts, laps=10**6, max_time=1.0)
-    peak = tracemalloc.get_traced_memory()[1] / 2**20
+    got["peak"] = tracemalloc.get_traced_memory()[1] / 2**20
     tracemalloc.stop()
-    return run.robot_ticks / run.wall_time, peak
+    return got
 
 
 def machine_facts() -> str:
@@ -425,8 +452,12 @@ def main(argv=None) -> int:
     if has_loop:
         lines.append(f"| compiling square_track's numba loop (once per machine file and version) | – | {compile_s:.1f} s; "
                      f"{cached_s:.2f} s to load it again from numba's cache on disk |")
-    for n, (rate, peak) in bsim.items():
-        lines.append(f"| batch simulator with the controller, N = {n:,} | {rate:,.0f} | peak {peak:,.0f} MiB allocated |")
+    for n, b in bsim.items():
+        threads = f"{b['threads']} threads" if b["threads"] > 1 else "one thread"
+        lines.append(f"| batch simulator with the controller, N = {n:,} | {b['rate']:,.0f} | median of 3 runs "
+                     f"({b['low']:,.0f} to {b['high']:,.0f}), {threads}; peak {b['peak']:,.0f} MiB allocated |")
+        if "one_thread" in b:
+            lines.append(f"| the same, numba on one thread | {b['one_thread']:,.0f} | median of 3 runs |")
     lines += [
         "",
         "## Against the targets (ratios from this run)",
@@ -440,8 +471,8 @@ def main(argv=None) -> int:
         f"{'yes' if costs['thymio_fsm backend=compiled'] / plain <= 2 else 'no'} |",
         f"| numpy backend ({best_form}), N = 10,000, ≥ 10 M robot-ticks/s | {ctrl_rates[10_000, best_form] / 1e6:.1f} M | "
         f"{'yes' if ctrl_rates[10_000, best_form] >= 1e7 else 'no'} |",
-        f"| batch sim with the controller ≥ 2 M robot-ticks/s (N = 10,000) | {bsim[10_000][0] / 1e6:.2f} M | "
-        f"{'yes' if bsim[10_000][0] >= 2e6 else 'no'} |",
+        f"| batch sim with the controller ≥ 2 M robot-ticks/s (N = 10,000) | {bsim[10_000]['rate'] / 1e6:.2f} M | "
+        f"{'yes' if bsim[10_000]['rate'] >= 2e6 else 'no'} |",
         f"| one-robot sim ≥ 3,000 simulated s per wall s | {sim['sim_s_per_wall_s']:,.0f} | "
         f"{'yes' if sim['sim_s_per_wall_s'] >= 3000 else 'no'} |",
         f"| one-robot sim, Enki-exact profile, ≥ 2,000 simulated s per wall s | {exact['exact']:,.0f} | "
@@ -456,9 +487,10 @@ def main(argv=None) -> int:
         + f" | {'yes' if max(hand_vec / v for k, v in vec.items() if k != 'hand') <= 1.2 else 'no'} |",
         f"| numpy backend ({best_form}), N = 10,000, ≥ 15 M robot-ticks/s | {ours_vec / 1e6:.1f} M | "
         f"{'yes' if ours_vec >= 15e6 else 'no'} |",
-        f"| batch sim with the controller, N = 10,000, ≥ 3 M robot-ticks/s | {bsim[10_000][0] / 1e6:.2f} M | "
-        f"{'yes' if bsim[10_000][0] >= 3e6 else 'no'} |",
-        f"| batch sim, N = 10,000, peak ≤ 100 MiB | {bsim[10_000][1]:,.0f} MiB | {'yes' if bsim[10_000][1] <= 100 else 'no'} |",
+        f"| batch sim with the controller, N = 10,000, ≥ 3 M robot-ticks/s | {_batch_measured(bsim[10_000])} | "
+        f"{'yes' if bsim[10_000]['rate'] >= 3e6 else 'no'} |",
+        f"| batch sim, N = 10,000, peak ≤ 100 MiB | {bsim[10_000]['peak']:,.0f} MiB | "
+        f"{'yes' if bsim[10_000]['peak'] <= 100 else 'no'} |",
         f"| one-robot sim with the compiled controller ≥ 10,000 simulated s per wall s | {sim['sim_s_per_wall_s']:,.0f} | "
         f"{'yes' if sim['sim_s_per_wall_s'] >= 10000 else 'no'} |",
         # three decimals: a ratio that rounds to the bound must not read as met when it is not
@@ -479,7 +511,7 @@ def main(argv=None) -> int:
     ]
     if not args.quick:
         print("where the time goes ...", flush=True)
-        lines += profile_lines(MACHINE, sim["sim_s_per_wall_s"], bsim[10_000][0]) + [""]
+        lines += profile_lines(MACHINE, sim["sim_s_per_wall_s"], bsim[10_000]["rate"], bsim[10_000]["threads"]) + [""]
     text = "\n".join(lines)
     print(text)
     if not args.quick:

@@ -17,7 +17,7 @@ from sim import accel
 from sim.floor import GroundSensors
 from sim.kinematics import arc, drive_batch, physics_steps, wheel_speeds
 from sim.metrics import CHUNK, LapJudge
-from sim.noise import BatchNoise, TickNoise
+from sim.noise import BLOCK, BatchNoise, TickNoise
 from sim.robot import load_robot
 from sim.run import simulate
 from sim.track import load_track
@@ -89,6 +89,7 @@ def batch_parts(machine: str, n: int = 10_000) -> dict:
     ctrl = thymio_fsm.load_batch(machine, n, kernel=False)
     fast = thymio_fsm.load_batch(machine, n, kernel=True)
     ground = np.stack(gs.read_batch(x, y, yaw, noise.g[:, 0, :].T), axis=1)
+    u_row = noise.u[:, 0, :]  # a tick's wheel slips, as the batch passes them
     pose = np.stack([x, y, yaw], axis=1)
     clock = iter(range(10**9))
     rows = noise.rows
@@ -103,10 +104,12 @@ def batch_parts(machine: str, n: int = 10_000) -> dict:
         queue, odo, true, acting = np.zeros((1, 2, n)), pose.copy(), np.stack([x, y, yaw]), np.zeros((2, n))
         stamps, stamp = np.zeros(n), np.zeros(n)
         return lambda: fn(v, w, 0.095, 0.2, queue, 0, odo, 0.0, stamps, stamp, 0.1, true, acting, 0,
-                          noise.u[:, 1, :], 0.05, 0.01)
+                          u_row, 0.05, 0.01)
     parts = {
-        f"random draws (a refill of {rows} ticks, per tick)": _per_call(refill, 20) / rows,
-        "ground sensors read (one gather per sensor)": _per_call(lambda: gs.read_batch(x, y, yaw, noise.g[:, 1, :].T), 50),
+        # a block's refills (BLOCK // rows calls, one of which opens the block), per tick
+        f"random draws (refills of {rows} tick{'s' if rows > 1 else ''}, per tick)": _per_call(refill, BLOCK // rows)
+        / rows,
+        "ground sensors read (one gather per sensor)": _per_call(lambda: gs.read_batch(x, y, yaw, noise.g[:, 0, :].T), 50),
         "controller step (numpy backend, array code)": _per_call(lambda: ctrl.step(next(clock) * 0.1, ground, pose), 50),
         "motion: wheel speeds, odometry arc, 10 physics steps, numpy": _per_call(motion(drive_batch), 20),
     }
@@ -117,7 +120,7 @@ def batch_parts(machine: str, n: int = 10_000) -> dict:
         parts["motion, numba kernel"] = _per_call(motion(accel.drive_many), 50)
         order, reading = np.arange(2), np.zeros((n, 2))
         parts["ground sensors read, numba kernel (into the reading)"] = _per_call(
-            lambda: gs.read_into(x, y, yaw, noise.g[:, 1, :].T, order, reading), 50)
+            lambda: gs.read_into(x, y, yaw, noise.g[:, 0, :].T, order, reading), 50)
     judge = LapJudge(track, n, 0.1)
     feed = 25  # as sim/batch.py feeds 10,000 robots
     xs, ys, yws = (np.broadcast_to(a, (feed, n)).copy() for a in (x, y, yaw))
@@ -133,9 +136,14 @@ def batch_parts(machine: str, n: int = 10_000) -> dict:
     if accel.available():
         floors["the same in the numba kernel's loop"] = _sincos_numba(a)
     one = np.random.default_rng(3)
-    buf = np.empty((rows, 20))
-    floors[f"one robot's uniform draws for {rows} ticks (one call), x {n:,} robots, per tick"] = \
-        _per_call(lambda: one.random(out=buf), 20_000) * n / rows
+    buf = np.empty((16, 20))
+    floors[f"one robot's uniform draws for 16 ticks (one Generator call), x {n:,} robots, per tick"] = \
+        _per_call(lambda: one.random(out=buf), 20_000) * n / 16
+    if noise.compiled:  # the same count of draws, compiled (sim/streams.py), on one thread
+        from sim import streams
+        st, ug = streams.states(range(n)), np.empty((n, 1, 20))
+        floors[f"every robot's uniform draws for a tick, compiled, one thread, x {n:,} robots"] = \
+            _per_call(lambda: streams.uniforms(st, ug, 2.0, -1.0), 50)
     b = rng.uniform(size=n)
     c = np.empty(n)
     floors["one numpy pass over 10,000 doubles (np.add, out=)"] = _per_call(lambda: np.add(b, b, out=c), 20_000)
@@ -156,10 +164,11 @@ def _sincos_numba(a) -> float:
     return _per_call(lambda: loop(a), 20)
 
 
-def profile_lines(machine: str, single_rate: float, batch_rate: float) -> list[str]:
+def profile_lines(machine: str, single_rate: float, batch_rate: float, threads: int = 1) -> list[str]:
     """The "Where the time goes" section of docs/benchmarks.md: the parts, the floors, the bounds.
-    ``single_rate`` (simulated s per wall s) and ``batch_rate`` (robot-ticks per s, N = 10,000)
-    are the whole-run figures of the same bench run, for the parts to be read against."""
+    ``single_rate`` (simulated s per wall s) and ``batch_rate`` (robot-ticks per s, N = 10,000, on
+    ``threads`` of numba's threads) are the whole-run figures of the same bench run, for the parts
+    to be read against."""
     one, many = single_parts(machine), batch_parts(machine)
     kernels = "with" if one["kernels"] else "without"
     tick_us = 1e6 / (10.0 * single_rate)
@@ -179,7 +188,8 @@ def profile_lines(machine: str, single_rate: float, batch_rate: float) -> list[s
     batch_ms = 10_000 / batch_rate * 1e3
     lines += [
         "",
-        f"10,000 Thymios (sim/batch.py): a whole tick is {batch_ms:.1f} ms in the run above.",
+        f"10,000 Thymios (sim/batch.py): a whole tick is {batch_ms:.1f} ms in the run above"
+        + (f", its kernels on {threads} threads (the parts here too; the floors on one)." if threads > 1 else "."),
         "",
         "| part | ms per tick |",
         "|---|---|",
@@ -193,19 +203,20 @@ def profile_lines(machine: str, single_rate: float, batch_rate: float) -> list[s
     lines += ["", "What bounds each target:", ""]
     if kern is not None and trig is not None:
         lines.append(f"- Batch motion: the kernel takes {kern:.2f} ms a tick for 10,000 odometry arcs and 100,000 "
-                     f"physics arcs; the physics arcs' sines and cosines alone, in a compiled loop over headings, "
-                     f"take {trig:.2f} ms"
-                     + (", as much as the kernel: it is at that floor. It" if kern <= 1.25 * trig else
-                        ", the rest is the arcs' arithmetic. The floor")
-                     + f" caps the batch at {10_000 / min(kern, trig) / 1e3:.1f} M robot-ticks/s on one core at 10 "
-                     "physics steps a tick; a faster sine would change the numbers, which the same-results rule "
-                     "forbids.")
+                     f"physics arcs; the physics arcs' sines and cosines alone, in a compiled loop over headings on "
+                     f"one thread, take {trig:.2f} ms, {trig / threads:.2f} ms shared over {threads} threads. That "
+                     f"floor caps the batch at {10_000 / (trig / threads) / 1e3:.1f} M robot-ticks/s on "
+                     f"{threads} thread{'s' if threads > 1 else ''} at 10 physics steps a tick; a faster sine "
+                     "(a vectorised one) would change the numbers, which the same-results rule forbids.")
     draws = next(v for k, v in p.items() if k.startswith("random draws"))
-    floor_draw = next(v for k, v in f.items() if k.startswith("one robot's uniform"))
-    lines.append(f"- Batch noise: every robot has its own Generator (a robot of a batch is the single run of its "
-                 f"seed), so a refill is a Python call per robot and part: {draws:.2f} ms a tick, against "
-                 f"{floor_draw:.2f} ms for the uniform draws' calls alone. Held a whole block at a time it cost "
-                 "410 MB at N = 10,000; sim/noise.py holds as many ticks as fit in 32 MiB.")
+    gen = next(v for k, v in f.items() if k.startswith("one robot's uniform"))
+    comp = next((v for k, v in f.items() if k.startswith("every robot's uniform")), None)
+    lines.append(f"- Batch noise: every robot has its own stream (a robot of a batch is the single run of its "
+                 f"seed): {draws:.2f} ms a tick. Through numpy's Generators, a refill is a Python call per "
+                 f"robot and part, and the uniform draws' calls alone cost {gen:.2f} ms a tick"
+                 + (f"; drawn in compiled code from each robot's PCG64 state (sim/streams.py, the same numbers) "
+                    f"they cost {comp:.2f} ms on one thread, and sim/noise.py holds one tick of them at 10,000 "
+                    "robots, which stays in cache until the motion reads it." if comp is not None else "."))
     judge = p["lap judge (per tick)"]
     numpy_judge = p.get("lap judge, numpy (no kernels)")
     lines.append(f"- Lap judging: {judge:.2f} ms a tick"
@@ -222,7 +233,8 @@ def profile_lines(machine: str, single_rate: float, batch_rate: float) -> list[s
     over = [k for k, v in big.items() if v > 3.33]
     rest = batch_ms - total
     lines.append(f"- Batch at 3 M robot-ticks/s needs 3.3 ms a tick; "
-                 + (f"{' and '.join(over)} {'takes' if len(over) == 1 else 'each take'} more than that alone here. "
+                 + (f"the whole tick took {batch_ms:.1f} ms. " if batch_ms <= 10_000 / 3e6 * 1e3 else
+                    f"{' and '.join(over)} {'takes' if len(over) == 1 else 'each take'} more than that alone here. "
                     if over else "no part alone takes more than that here, but together they do. ")
                  + f"Timed alone, the parts add up to {total:.1f} ms of the whole tick's {batch_ms:.1f} ms"
                  + (f"; the other {rest:.1f} ms is the loop's own work (the corner statistics, the lap buffer) "
