@@ -40,6 +40,13 @@ def pure():
         _on = before
 
 
+def compiled(fn):
+    """``fn`` compiled by numba (its on-disk cache), or None without numba. error_model="numpy": no
+    zero-division check (the kernels never divide by zero where their Python does not); fastmath
+    stays off, so every sum rounds as the Python and numpy forms' do."""
+    return numba.njit(cache=True, error_model="numpy")(fn) if numba is not None else None
+
+
 THREADS_MIN = 2048  # robots (or points) a kernel call must cover to be worth starting numba's threads
 
 _threads_on = True
@@ -87,4 +94,4 @@ def failed(what: str, exc: BaseException) -> None:
                   RuntimeWarning, stacklevel=3)
 
 
-__all__ = ["ENV", "THREADS_MIN", "numba", "wanted", "pure", "failed", "threaded", "threads_for", "threads_off"]
+__all__ = ["ENV", "THREADS_MIN", "numba", "compiled", "wanted", "pure", "failed", "threaded", "threads_for", "threads_off"]
