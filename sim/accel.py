@@ -281,6 +281,8 @@ for _name in ("normals", "uniforms", "skip"):
 
 def kernel(name: str, n: int):
     """The compiled batch kernel ``name`` for ``n`` robots or points: threaded when threads_for(n)."""
+    if n < jit.THREADS_MIN:  # most calls (every small batch's, every tick): no more to ask
+        return _SERIAL[name]
     return _THREADED[name] if threads_for(n) else _SERIAL[name]
 
 
