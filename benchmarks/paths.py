@@ -222,7 +222,7 @@ def profile_lines(machine: str, single_rate: float, batch_rate: float, threads: 
     lines.append(f"- Lap judging: {judge:.2f} ms a tick"
                  + (f" ({numpy_judge:.2f} ms in numpy)" if numpy_judge is not None else "")
                  + ": projecting every pose on the centre-line (sim/centreline.py), then the progress sums and "
-                 "per-stretch maxima (sim/metrics.py), both compiled in sim/accel.py with numpy's rules written "
+                 "per-stretch maxima (sim/metrics.py), both compiled (sim/lap_kernels.py) with numpy's rules written "
                  "out, so laps stay identical.")
     used = "motion, numba kernel" if kern is not None else "motion: wheel speeds, odometry arc, 10 physics steps, numpy"
     skip = ("motion", "lap judge, numpy") + (("controller step (numpy backend, array code)",)
