@@ -127,13 +127,21 @@ def test_an_int_reading_and_the_same_float_are_the_same_colour(backend):
 
 def test_the_machines_conditions_are_compiled_callables_never_names(ctrl):
     """Every row's condition is checked by calling it: transitions' name resolution (which can
-    import modules) has nothing to resolve, and a name offered as a guard is refused."""
+    import modules) has nothing to resolve."""
     from thymio_fsm.backends.transitions import _Guard
 
     rows = [t for ts in ctrl.machine.events["tick"].transitions.values() for t in ts]
-    assert rows and all(type(c) is _Guard and callable(c.func) for t in rows for c in t.conditions)
-    with pytest.raises(TypeError, match="compiled callable"):
-        _Guard("os.system")
+    assert rows and all(type(c) is _Guard and c.direct and callable(c.func) for t in rows for c in t.conditions)
+
+
+def test_a_condition_a_user_adds_by_name_is_resolved_as_transitions_resolves_it(ctrl):
+    ctrl.step(Observation(0, GOOD))
+    assert ctrl.state == "forward"
+    ctrl.allowed = lambda: True
+    ctrl.machine.add_transition("nudge", "forward", "advance", conditions="allowed")
+    assert not ctrl.machine.get_transitions("nudge")[0].conditions[0].direct
+    ctrl.nudge()
+    assert ctrl.state == "advance"
 
 
 def test_numpy_values_are_accepted_and_give_the_same_command(ctrl):

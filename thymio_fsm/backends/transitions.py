@@ -5,7 +5,7 @@ condition, its ``do`` snapshots the ``before`` callbacks; a state's ``exit`` and
 snapshots are the state's own callbacks, so transitions itself runs them in the plan's order.
 Conditions and callbacks are compiled callables, never strings, so transitions' name
 resolution (which can import modules) is never asked to look anything up; a row's condition
-is a _Guard, which calls it as it is and refuses anything else.
+is a _Guard, which calls it as it is.
 """
 from __future__ import annotations
 
@@ -27,18 +27,19 @@ logging.getLogger("transitions.core").setLevel(logging.WARNING)
 
 
 class _Guard(Condition):
-    """A row's condition: a compiled callable of no arguments, called as it is. Condition.check
-    would first offer it to the machine's name resolution and pass it the trigger's arguments;
-    a plan's guard is never a name and the ``tick`` trigger has no arguments, so neither is
-    needed (and a string here would be a bug, not a name to look up)."""
+    """A transition's condition. A plan row's guard (a compiled callable of no arguments, marked
+    by _plan_guard) is called as it is: Condition.check would first offer it to the machine's name
+    resolution and pass it the trigger's arguments, and the ``tick`` trigger has none. Any other
+    condition (one a user adds to ``ctrl.machine``) is checked as transitions checks it."""
 
     def __init__(self, func, target=True):
-        if not callable(func):
-            raise TypeError(f"a guard must be a compiled callable, not {func!r}")
         super().__init__(func, target)
+        self.direct = getattr(func, "_plan_guard", False) is True
 
     def check(self, event_data):
-        return self.func() == self.target
+        if self.direct:
+            return self.func() == self.target
+        return super().check(event_data)
 
 
 class _Row(Transition):
@@ -63,9 +64,13 @@ def take_snapshots(indices: tuple[int, ...]):
 
 def _condition(ctrl, guard, row: Row):
     """The row's condition: its guard, or its guard held for ``wait`` ticks or seconds (plan.Wait)."""
-    wait = row.wait
-    if wait is None:
-        return functools.partial(guard, ctrl)
+    cond = _debounced(ctrl, guard, row.wait) if row.wait is not None else functools.partial(guard, ctrl)
+    cond._plan_guard = True  # _Guard calls it as it is
+    return cond
+
+
+def _debounced(ctrl, guard, wait):
+    """The guard held for ``wait`` ticks or seconds (plan.Wait)."""
     slot, need = wait.slot, wait.need
     if wait.unit == "ticks":
         def cond():
