@@ -119,10 +119,11 @@ def _exercise(k) -> None:
                np.zeros((1, 2), dtype=np.int64), f2.copy(), b2, np.zeros(2, dtype=bool))
     k["project_grid"](one, one, one, True, *line, np.empty(2), np.empty(2), np.empty(2), 0.0, 0.0, 1.0, 1, 1,
                       np.zeros(2, np.int64), np.zeros(0, np.int64), 0.1)
-    st = streams.states([0, 1])
-    k["normals"](st, np.empty((2, 2, 2)))
-    k["uniforms"](st, np.empty((2, 2, 2)), 2.0, -1.0)
-    k["skip"](st, 2, 3)
+    if k["normals"] is not None:  # the noise streams, where sim/streams.py has them
+        st = streams.states([0, 1])
+        k["normals"](st, np.empty((2, 2, 2)))
+        k["uniforms"](st, np.empty((2, 2, 2)), 2.0, -1.0)
+        k["skip"](st, 2, 3)
 
 
 @contextlib.contextmanager

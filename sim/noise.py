@@ -83,7 +83,7 @@ class BatchNoise:
                  compiled: bool | None = None):
         n = len(seeds)
         self.sensors, self.steps, self.stamped = sensors, steps, stamped
-        self.compiled = (accel.enabled() and streams.normals is not None) if compiled is None else compiled
+        self.compiled = (accel.enabled() and streams.usable()) if compiled is None else compiled
         if self.compiled:  # no call per robot to save by holding more: hold what stays in cache
             budget = min(budget, COMPILED_BUDGET)
         per_tick = 8 * n * (sensors + 2 * steps + (1 if stamped else 0))

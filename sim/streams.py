@@ -44,13 +44,20 @@ def generator(row) -> np.random.Generator:
     return np.random.Generator(bits)
 
 
+_TABLES = None
 if numba is not None:
+    try:  # numba's copy of numpy's ziggurat tables is private to numba: without it, the Generators draw
+        from numba.np.random._constants import fi_double, ki_double, wi_double, ziggurat_nor_inv_r, ziggurat_nor_r
+        _TABLES = (fi_double, ki_double, wi_double, ziggurat_nor_inv_r, ziggurat_nor_r)
+    except Exception:  # noqa: BLE001 - any failure there means: no compiled streams
+        _TABLES = None
+
+if _TABLES is not None:
     import math
 
     from llvmlite import ir
     from numba import types
     from numba.extending import intrinsic
-    from numba.np.random._constants import fi_double, ki_double, wi_double, ziggurat_nor_inv_r, ziggurat_nor_r
 
     _KI = np.array(ki_double, dtype=np.uint64)
     _WI = np.array(wi_double, dtype=np.float64)
@@ -179,6 +186,47 @@ if numba is not None:
 else:  # pragma: no cover - without numba, sim/noise.py draws through numpy's Generators
     normals = uniforms = skip = threaded_normals = threaded_uniforms = threaded_skip = None
 
+_usable = None
 
-__all__ = ["MULTIPLIER", "states", "generator", "normals", "uniforms", "skip", "threaded_normals",
+
+def usable() -> bool:
+    """True when the compiled streams exist and draw what numpy's Generator draws, checked once on
+    a sample (normals, uniforms and a jump from two seeds): a numba whose tables or arithmetic
+    differ turns them off with a warning, and the batch draws through the Generators instead."""
+    global _usable
+    if _usable is None:
+        _usable = False
+        if normals is not None:
+            try:
+                _usable = _agrees()
+            except Exception as exc:  # noqa: BLE001 - a numba that cannot compile them: the Generators draw
+                jit.failed("sim/streams.py's random streams", exc)
+            else:
+                if not _usable:
+                    import warnings
+                    warnings.warn("sim/streams.py's compiled draws differ from numpy's Generator here; the "
+                                  "batch draws through the Generators instead, which gives each seed's numbers",
+                                  RuntimeWarning, stacklevel=2)
+    return _usable
+
+
+def _agrees() -> bool:
+    seeds = [0, 12345]
+    st = states(seeds)
+    g, u = np.empty((2, 4096)), np.empty((2, 64))
+    normals(st, g)
+    uniforms(st, u, 2.0, -1.0)
+    skip(st, 3, 1000)
+    for i, seed in enumerate(seeds):
+        rng = np.random.default_rng(seed)
+        want_g, want_u = rng.standard_normal(4096), rng.random(64) * 2.0 - 1.0
+        rng.standard_normal(3)
+        rng.bit_generator.advance(1000)
+        if not (np.array_equal(g[i], want_g) and np.array_equal(u[i], want_u)
+                and generator(st[i]).random() == rng.random()):
+            return False
+    return True
+
+
+__all__ = ["MULTIPLIER", "states", "generator", "usable", "normals", "uniforms", "skip", "threaded_normals",
            "threaded_uniforms", "threaded_skip"]

@@ -61,3 +61,21 @@ def test_skip_is_drawing_normals_then_advancing(normals, steps):
         rng.standard_normal(normals)
         rng.bit_generator.advance(steps)
         assert [int(v) for v in st[i]] == _state(rng), (seed, normals, steps)
+
+
+@needs_numba
+def test_streams_that_disagree_with_numpy_are_not_used(monkeypatch):
+    """A numba whose tables or arithmetic differ from numpy's would give a batch robot other
+    numbers than its single run: the check on first use turns the streams off, with a warning,
+    and the batch's noise is drawn through the Generators."""
+    from sim.noise import BatchNoise, TickNoise
+    assert streams.usable() and streams._agrees()
+    monkeypatch.setattr(streams, "_usable", None)
+    monkeypatch.setattr(streams, "_agrees", lambda: False)
+    with pytest.warns(RuntimeWarning, match="differ from numpy's Generator"):
+        assert not streams.usable()
+    batch = BatchNoise([4, 5], 2, 3)
+    assert not batch.compiled
+    batch.refill(0)
+    g, u, _, _ = TickNoise(np.random.default_rng(5), 2, 3, False).tick()
+    assert batch.g[1, 0].tolist() == g and batch.u[1, 0].tolist() == u
