@@ -41,7 +41,7 @@ from .kinematics import arc_from, arcs_from, wheel_speeds
 from .lap_kernels import _judge, _project, _project_grid
 
 _enabled = numba is not None
-prange = numba.prange if numba is not None else range  # a robot loop: numba's threads share it out
+prange = jit.prange
 
 
 def available() -> bool:
@@ -254,16 +254,7 @@ def _read_enki_many(x, y, yaw, gauss, order, offsets, stack, bounds, consts, out
             out[j, k] = _reported_jit(gain / (1.0 + math.exp(-slope * (g - middle))) + offset, noise, gauss[i, j])
 
 
-def _compiled(fn):
-    """``fn`` compiled (numba's on-disk cache), or None without numba: jit.compiled."""
-    return jit.compiled(fn)
-
-
-def _threaded(fn):
-    """``fn`` compiled with its robot loop (a ``prange``) shared out over numba's threads, or None."""
-    return jit.threaded(fn, cache=True, error_model="numpy")
-
-
+_compiled = jit.compiled
 _arcs_from_jit = _compiled(arcs_from)
 _physics_one_jit = physics_one = _compiled(_arcs)
 _wheel_speeds_jit = _compiled(wheel_speeds)
@@ -275,7 +266,7 @@ read_one = _compiled(_read)
 _BATCH = {"drive": _drive_many, "read_many": _read_many, "read_enki_many": _read_enki_many, "project": _project,
           "judge": _judge, "project_grid": _project_grid}
 _SERIAL = {name: _compiled(fn) for name, fn in _BATCH.items()}
-_THREADED = {name: _threaded(fn) for name, fn in _BATCH.items()}
+_THREADED = {name: jit.threaded(fn) for name, fn in _BATCH.items()}
 for _name in ("normals", "uniforms", "skip"):
     _SERIAL[_name], _THREADED[_name] = getattr(streams, _name), getattr(streams, "threaded_" + _name)
 
@@ -309,16 +300,15 @@ def drive_many(v, w, wheel_base, limit, queue, slot, odo, jitter, stamps, stamp,
     if trig is None:  # nothing carried over: every heading's sine and cosine computed this tick
         n = pose.shape[1]
         trig, known = np.zeros((4, n)), np.zeros((2, n), dtype=bool)
-    if not kernel("drive", pose.shape[1])(v, w, float(wheel_base), float(limit), queue, int(slot), odo, float(jitter), stamps,
-                           stamp, float(period), pose, acting, int(delay), draws, float(wheel_noise), float(sub_dt),
-                           trig, known):
+    fn = kernel("drive", pose.shape[1])
+    if not fn(v, w, float(wheel_base), float(limit), queue, int(slot), odo, float(jitter), stamps, stamp, float(period),
+              pose, acting, int(delay), draws, float(wheel_noise), float(sub_dt), trig, known):
         raise ValueError("drive_many: every array needs one entry per robot")
 
 
 def project(line, x, y, yaw, weight: float):
     """The compiled Centreline.project on flat float arrays: (s, lateral, distance). The heading
     is None where the caller gives none."""
-    import numpy as np
     n = x.shape[0]
     s_out, lat_out, d_out = np.empty(n), np.empty(n), np.empty(n)
     heading = yaw is not None

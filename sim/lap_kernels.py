@@ -12,7 +12,7 @@ import numpy as np
 
 from thymio_fsm.backends import jit
 
-prange = jit.numba.prange if jit.numba is not None else range
+prange = jit.prange
 
 
 def _judge(s, lat, d, capture, lo, hi, length, max_step, s_prev, on_prev, P0, R0, worst, seen, off,

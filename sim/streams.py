@@ -44,15 +44,15 @@ def generator(row) -> np.random.Generator:
     return np.random.Generator(bits)
 
 
-_TABLES = None
+_tables = False
 if numba is not None:
     try:  # numba's copy of numpy's ziggurat tables is private to numba: without it, the Generators draw
         from numba.np.random._constants import fi_double, ki_double, wi_double, ziggurat_nor_inv_r, ziggurat_nor_r
-        _TABLES = (fi_double, ki_double, wi_double, ziggurat_nor_inv_r, ziggurat_nor_r)
+        _tables = True
     except Exception:  # noqa: BLE001 - any failure there means: no compiled streams
-        _TABLES = None
+        pass
 
-if _TABLES is not None:
+if _tables:
     import math
 
     from llvmlite import ir
@@ -84,11 +84,7 @@ if _TABLES is not None:
 
     _MH, _ML = _U64(MULTIPLIER >> 64), _U64(MULTIPLIER & _MASK)
 
-    def _jit(fn, threads=False):
-        options = {"cache": True, "error_model": "numpy"}
-        return jit.threaded(fn, **options) if threads else numba.njit(**options)(fn)
-
-    prange = numba.prange  # the robot loops: each robot's stream is its own, threaded or not
+    prange = jit.prange  # the robot loops: each robot's stream is its own, threaded or not
 
     @numba.njit(inline="always")
     def _step(hi, lo, ih, il):
@@ -181,8 +177,8 @@ if _TABLES is not None:
                 hi, lo = _advance(hi, lo, ih, il, steps)
             st[i, 0], st[i, 1] = hi, lo
 
-    normals, uniforms, skip = _jit(_normals), _jit(_uniforms), _jit(_skip)
-    threaded_normals, threaded_uniforms, threaded_skip = (_jit(f, True) for f in (_normals, _uniforms, _skip))
+    normals, uniforms, skip = (jit.compiled(f) for f in (_normals, _uniforms, _skip))
+    threaded_normals, threaded_uniforms, threaded_skip = (jit.threaded(f) for f in (_normals, _uniforms, _skip))
 else:  # pragma: no cover - without numba, sim/noise.py draws through numpy's Generators
     normals = uniforms = skip = threaded_normals = threaded_uniforms = threaded_skip = None
 

@@ -94,12 +94,17 @@ def check_batch(t, ground, pose, n: int, sensors, last: float, started: bool, st
                                          f"got {ground.shape}")
     if pose.shape != (n, 3):
         raise ObservationError("pose", f"expected shape ({n}, 3) for x, y, yaw, got {pose.shape}")
-    if all_ok is not None and all_ok(ground, pose):  # the common case, in one compiled pass
-        return t, np.array(ground, dtype=float, order="C"), np.array(pose, dtype=float, order="C"), None
-    with np.errstate(invalid="ignore"):  # inf - inf is NaN, which is the answer, not a warning to the user
-        ground_ok, pose_ok = readings_ok(ground), finite(pose)
-    if ground_ok.all() and pose_ok.all():  # the common case: one pass each, no per-robot reductions
-        return t, np.array(ground, dtype=float, order="C"), np.array(pose, dtype=float, order="C"), None
+    if all_ok is None or not all_ok(ground, pose):  # all_ok: the common case, in one compiled pass
+        with np.errstate(invalid="ignore"):  # inf - inf is NaN, which is the answer, not a warning to the user
+            ground_ok, pose_ok = readings_ok(ground), finite(pose)
+        if not (ground_ok.all() and pose_ok.all()):  # else the common case: one pass each, no per-robot reductions
+            return _bad_rows(t, ground, pose, ground_ok, pose_ok, stop)
+    return t, np.array(ground, dtype=float, order="C"), np.array(pose, dtype=float, order="C"), None
+
+
+def _bad_rows(t, ground, pose, ground_ok, pose_ok, stop: bool):
+    """check_batch where some robot's observation is bad: the error naming them, or the rows zeroed."""
+    import numpy as np
     bad_ground = ~ground_ok.all(axis=1)
     bad_pose = ~pose_ok.all(axis=1)
     bad = bad_ground | bad_pose

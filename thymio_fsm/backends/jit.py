@@ -22,6 +22,7 @@ except Exception:  # noqa: BLE001 - numba's import can fail in more ways than Im
     numba = None
 
 _on = numba is not None
+prange = numba.prange if numba is not None else range  # a kernel's loop over robots: numba's threads share it out
 
 
 def wanted() -> bool:
@@ -40,11 +41,14 @@ def pure():
         _on = before
 
 
+_OPTIONS = {"cache": True, "error_model": "numpy"}
+
+
 def compiled(fn):
     """``fn`` compiled by numba (its on-disk cache), or None without numba. error_model="numpy": no
     zero-division check (the kernels never divide by zero where their Python does not); fastmath
     stays off, so every sum rounds as the Python and numpy forms' do."""
-    return numba.njit(cache=True, error_model="numpy")(fn) if numba is not None else None
+    return numba.njit(**_OPTIONS)(fn) if numba is not None else None
 
 
 THREADS_MIN = 2048  # robots (or points) a kernel call must cover to be worth starting numba's threads
@@ -65,8 +69,8 @@ def threads_for(n: int) -> bool:
             and numba.get_num_threads() > 1)
 
 
-def threaded(fn, **options):
-    """``fn`` compiled with ``parallel=True`` (its ``prange`` loops shared out over numba's threads),
+def threaded(fn):
+    """``compiled(fn)`` with ``parallel=True`` (its ``prange`` loops shared out over numba's threads),
     or None without numba. It is compiled from a twin of ``fn`` with its own qualified name: numba's
     on-disk cache keys a kernel by its function's name and signature, not by ``parallel``, so a
     serial and a threaded form of one function would load each other's code."""
@@ -76,7 +80,7 @@ def threaded(fn, **options):
     twin = types.FunctionType(fn.__code__, fn.__globals__, fn.__name__ + "_threaded", fn.__defaults__, fn.__closure__)
     twin.__qualname__ = fn.__qualname__ + "_threaded"
     twin.__doc__, twin.__module__ = fn.__doc__, fn.__module__
-    return numba.njit(parallel=True, **options)(twin)
+    return numba.njit(parallel=True, **_OPTIONS)(twin)
 
 
 def threads_off() -> None:
@@ -94,4 +98,4 @@ def failed(what: str, exc: BaseException) -> None:
                   RuntimeWarning, stacklevel=3)
 
 
-__all__ = ["ENV", "THREADS_MIN", "numba", "compiled", "wanted", "pure", "failed", "threaded", "threads_for", "threads_off"]
+__all__ = ["ENV", "THREADS_MIN", "numba", "prange", "compiled", "wanted", "pure", "failed", "threaded", "threads_for", "threads_off"]

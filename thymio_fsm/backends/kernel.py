@@ -331,7 +331,7 @@ def observation_check():
         return None
     if not _OK:
         try:
-            fn = jit.numba.njit(cache=True, error_model="numpy")(_observation_ok)
+            fn = jit.compiled(_observation_ok)
             fn(np.zeros((1, 1)), np.zeros((1, 3)))
         except Exception as exc:  # noqa: BLE001 - any failure of numba's means: the numpy predicates
             jit.failed("the batch's observation check", exc)
