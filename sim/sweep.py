@@ -19,6 +19,8 @@ import numpy as np
 from .stress import GIVE_UP_AFTER, LAP_TIME_BUDGET, good_before_first_bad, wilson
 
 MAX_POINTS = 10_000  # grid points: a typo like 0:1:1e6 must not start a million batches
+MAX_RUNS = 1_000_000  # grid points x seeds: about a day of batches on 2 cores; a larger sweep is a typo
+CHUNK_VERSION = 1  # the schema of a kept chunk (chunk_rows); a file of another version is recomputed
 
 
 class SweepError(ValueError):
@@ -38,11 +40,14 @@ def parse_param(text: str) -> tuple[str, list[float]]:
             if len(parts) != 3:
                 raise SweepError(f"--param {text!r}: a range is START:STOP:COUNT, three numbers, got {len(parts)}")
             a, b, n = float(parts[0]), float(parts[1]), float(parts[2])
+            if not (math.isfinite(a) and math.isfinite(b) and math.isfinite(n)):
+                raise SweepError(f"--param {text!r}: START, STOP and COUNT must be finite numbers")
             if n != int(n) or n < 1:
                 raise SweepError(f"--param {text!r}: COUNT is a whole number of values, 1 or more, got {parts[2]}")
             if int(n) > MAX_POINTS:
                 raise SweepError(f"--param {text!r}: {int(n)} values is more than {MAX_POINTS}")
-            out = [float(v) for v in np.linspace(a, b, int(n))] if n > 1 else [a]
+            with np.errstate(all="ignore"):  # 1e308:-1e308 overflows its step: refused below, not warned of
+                out = [float(v) for v in np.linspace(a, b, int(n))] if n > 1 else [a]
         else:
             out = [float(v) for v in values.split(",")]
     except ValueError as exc:
@@ -65,7 +70,13 @@ class Sweep:
     robot: str = "thymio2"
     chunk: int = 64  # robots per batch
 
+    def size(self) -> int:
+        """The number of grid points, counted without building them."""
+        return math.prod(len(v) for _, v in self.params)
+
     def points(self) -> list[dict]:
+        if self.size() > MAX_POINTS:
+            raise SweepError(f"the grid has {self.size():,} points, more than {MAX_POINTS:,}")
         names = [n for n, _ in self.params]
         return [dict(zip(names, combo)) for combo in itertools.product(*(v for _, v in self.params))]
 
@@ -99,8 +110,11 @@ def check(sweep: Sweep) -> None:
             from thymio_fsm.errors import did_you_mean
             raise SweepError(f"--param {name}: machine {spec.name!r} has no param {name!r}; "
                              + did_you_mean(name, spec.params, "params"))
-    if len(sweep.points()) > MAX_POINTS:
-        raise SweepError(f"the grid has {len(sweep.points())} points, more than {MAX_POINTS}")
+    if sweep.size() > MAX_POINTS:
+        raise SweepError(f"the grid has {sweep.size():,} points, more than {MAX_POINTS:,}; sweep fewer values")
+    if sweep.size() * sweep.runs > MAX_RUNS:
+        raise SweepError(f"the grid's {sweep.size():,} points x {sweep.runs:,} runs are {sweep.size() * sweep.runs:,} "
+                         f"runs, more than {MAX_RUNS:,}; sweep fewer values or fewer --runs")
     # every point where that is quick (a derived param can leave its range only for some combinations),
     # else each param's ends; a DefinitionError says where and why
     points = sweep.points() if len(sweep.points()) <= 200 else \
@@ -133,7 +147,8 @@ def run_chunk(task: dict) -> list[dict]:
     return rows
 
 
-def run_sweep(sweep: Sweep, out: str, scheduler: str = "local", workers: int = 2, progress=None) -> list[dict]:
+def run_sweep(sweep: Sweep, out: str, scheduler: str = "local", workers: int = 2, progress=None,
+              warn=None) -> list[dict]:
     """Run every chunk not already kept in ``out``/chunks, keep each as it finishes, return all rows.
 
     ``scheduler``: "local" (a Dask LocalCluster of ``workers`` processes), "synchronous" (Dask's
@@ -143,11 +158,14 @@ def run_sweep(sweep: Sweep, out: str, scheduler: str = "local", workers: int = 2
     folder = os.path.join(out, "chunks")
     os.makedirs(folder, exist_ok=True)
     chunks = sweep.chunks()
-    todo = [c for c in chunks if not os.path.exists(os.path.join(folder, c["key"] + ".json"))]
+    points = sweep.points()
+    kept = {c["key"]: kept_rows(os.path.join(folder, c["key"] + ".json"), c, points, warn) for c in chunks}
+    todo = [c for c in chunks if kept[c["key"]] is None]
 
     def keep(chunk, rows):
         with atomic_write(os.path.join(folder, chunk["key"] + ".json")) as fh:
-            json.dump(rows, fh)
+            json.dump({"version": CHUNK_VERSION, "key": chunk["key"], "rows": rows}, fh)
+        kept[chunk["key"]] = rows
         if progress is not None:
             progress(1)
     if progress is not None and len(chunks) > len(todo):
@@ -172,11 +190,64 @@ def run_sweep(sweep: Sweep, out: str, scheduler: str = "local", workers: int = 2
         finally:
             if cluster is not None:
                 cluster.close()
-    rows = []
-    for c in chunks:
-        with open(os.path.join(folder, c["key"] + ".json")) as fh:
-            rows += json.load(fh)
+    rows = [row for c in chunks for row in kept[c["key"]]]
     return sorted(rows, key=lambda r: (r["point"], r["seed"]))
+
+
+def kept_rows(path: str, chunk: dict, points: list[dict], warn=None) -> list[dict] | None:
+    """A kept chunk's rows if ``path`` holds exactly what ``run_chunk`` wrote for ``chunk``, else None
+    (recompute it), with ``warn`` told why when a file was there. A chunk file is a cache: it is
+    never trusted beyond its schema, its version, its key and its rows' own consistency."""
+    if not os.path.exists(path):
+        return None
+    problem = None
+    try:
+        if not os.path.isfile(path) or os.path.getsize(path) > 64 * 1024 * (1 + len(chunk["members"])):
+            raise ValueError("not a chunk file of this size")
+        with open(path, encoding="utf-8") as fh:
+            data = json.load(fh)
+        problem = chunk_problem(data, chunk, points)
+    except (OSError, ValueError, RecursionError) as exc:
+        problem = f"unreadable ({exc.__class__.__name__}: {str(exc)[:80]})"
+    if problem is None:
+        return data["rows"]
+    if warn is not None:
+        warn(f"chunk {path} is not what this sweep would have written ({problem}); running it again")
+    return None
+
+
+def _count(x) -> bool:
+    return isinstance(x, int) and not isinstance(x, bool) and x >= 0
+
+
+def chunk_problem(data, chunk: dict, points: list[dict]) -> str | None:
+    """What is wrong with a chunk file's contents for ``chunk``, or None."""
+    if not isinstance(data, dict) or set(data) != {"version", "key", "rows"}:
+        return "not a {version, key, rows} object"
+    if data["version"] != CHUNK_VERSION:
+        return f"version {data['version']!r}, expected {CHUNK_VERSION}"
+    if data["key"] != chunk["key"]:
+        return "the key of another chunk"
+    rows = data["rows"]
+    if not isinstance(rows, list) or len(rows) != len(chunk["members"]):
+        return f"{len(rows) if isinstance(rows, list) else 'no'} rows, expected {len(chunk['members'])}"
+    for row, (p, seed) in zip(rows, chunk["members"]):
+        want = {*points[p], "point", "seed", "laps", "good_laps", "good_fraction", "good_before_first_bad",
+                "sim_time_s"}
+        if not isinstance(row, dict) or set(row) != want:
+            return "a row without the columns a sweep writes"
+        if row["point"] != p or row["seed"] != seed or any(row[k] != v for k, v in points[p].items()):
+            return f"a row of another run than point {p}, seed {seed}"
+        laps, good, first = row["laps"], row["good_laps"], row["good_before_first_bad"]
+        if not (_count(laps) and _count(good) and _count(first) and first <= good <= laps):
+            return f"impossible counts: {good!r} good laps (first bad after {first!r}) of {laps!r}"
+        frac, t = row["good_fraction"], row["sim_time_s"]
+        if not isinstance(frac, (int, float)) or isinstance(frac, bool) or \
+                frac != ((good / laps) if laps else 0.0):
+            return f"a good fraction {frac!r} that is not {good}/{laps}"
+        if not isinstance(t, (int, float)) or isinstance(t, bool) or not (math.isfinite(t) and t >= 0):
+            return f"a simulated time {t!r}"
+    return None
 
 
 def summarise(sweep: Sweep, rows: list[dict]) -> list[dict]:

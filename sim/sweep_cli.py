@@ -29,7 +29,15 @@ def cmd_sweep(args) -> int:
         print(f"thymio-fsm: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     if args.scheduler not in ("local", "synchronous", "serial"):
-        if not re.fullmatch(r"(tcp|tls|inproc|ucx|ws|wss)://[^\s/:]+(:\d+)?|[^\s/:]+:\d+", args.scheduler):
+        scheme = re.match(r"([a-z0-9+]+)://", args.scheduler)
+        if scheme and scheme.group(1) != "tcp":
+            # tls:// needs certificates this command is not given, inproc:// reaches only this process's
+            # schedulers and ucx:// an extra driver: each failed deep inside Dask's connect
+            print(f"thymio-fsm: error: --scheduler {args.scheduler!r}: this command connects to a Dask scheduler "
+                  f"over tcp:// only, not {scheme.group(1)}://; give tcp://HOST:PORT (from 'dask scheduler'), or "
+                  "local, synchronous or serial", file=sys.stderr)
+            return EXIT_USAGE
+        if not re.fullmatch(r"tcp://[^\s/:]+(:\d{1,5})?|[^\s/:]+:\d{1,5}", args.scheduler):
             print(f"thymio-fsm: error: --scheduler {args.scheduler!r}: expected local, synchronous, serial or a "
                   "Dask scheduler address such as tcp://10.0.0.2:8786", file=sys.stderr)
             return EXIT_USAGE
@@ -56,7 +64,8 @@ def cmd_sweep(args) -> int:
         bar = tqdm(total=len(chunks), unit="chunk", desc="sweep", leave=False, file=sys.stderr)
     t0 = time.perf_counter()
     try:
-        rows = run_sweep(sweep, args.out, args.scheduler, args.workers, progress=bar.update if bar else None)
+        rows = run_sweep(sweep, args.out, args.scheduler, args.workers, progress=bar.update if bar else None,
+                         warn=lambda message: print(f"thymio-fsm: warning: {message}", file=sys.stderr))
     except (OSError, TimeoutError) as exc:
         if args.scheduler in ("local", "synchronous", "serial"):
             raise

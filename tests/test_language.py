@@ -65,8 +65,8 @@ def test_overrides_replace_params(value, expected):
 @pytest.mark.parametrize("overrides, fragment", [
     ({"exit_sped": 0.1}, "did you mean 'exit_speed'"),
     ({"exit_speed": "fast"}, "expected a number"),
-    ({"exit_speed": "20 deg"}, "is speed, not angle"),
-    ({"gain": "3 m"}, "is a plain number, not length"),
+    ({"exit_speed": "20 deg"}, "is a speed (m/s), not an angle (rad)"),
+    ({"gain": "3 m"}, "is a plain number, not a length (m)"),
     ({"exit_speed": True}, "bool"),
 ])
 def test_bad_overrides_are_definition_errors(overrides, fragment):

@@ -116,3 +116,53 @@ def test_parquet_holds_the_csv_rows_where_pyarrow_is_installed(tmp_path):
     written = write_rows(rows, str(tmp_path))
     assert written == [str(tmp_path / "runs.csv"), str(tmp_path / "runs.parquet")]
     assert pq.read_table(tmp_path / "runs.parquet").to_pylist() == rows
+
+
+def test_a_sweep_point_gives_the_good_laps_of_run_with_its_set(tmp_path):
+    # issue 24: a sweep over lane_width kept the default 'advance' (derived from lane_width) for every
+    # robot, so its good laps were not those of the runs it claimed to be
+    import thymio_fsm
+    from sim.robot import load_robot
+    from sim.run import simulate
+    from sim.stress import GIVE_UP_AFTER, LAP_TIME_BUDGET
+    from sim.track import load_track
+    sweep = Sweep(MACHINE, (("lane_width", (0.2, 0.25, 0.3)),), runs=2, laps=2, chunk=6)
+    rows = run_sweep(sweep, str(tmp_path), "serial")
+    track, robot = load_track("square"), load_robot("thymio2")
+    for r in rows:
+        ctrl = thymio_fsm.load(MACHINE, overrides={"lane_width": r["lane_width"]})
+        run = simulate(ctrl, track, robot, seed=r["seed"], laps=sweep.laps, give_up_after=GIVE_UP_AFTER,
+                       max_time=sweep.laps * LAP_TIME_BUDGET + GIVE_UP_AFTER)
+        good = [lap.good for lap in run.laps]
+        assert (r["laps"], r["good_laps"]) == (len(good), sum(good)), r
+        # the laps' times too: a robot driving the default 'advance' finishes them at other times
+        assert r["sim_time_s"] == pytest.approx(run.summary["sim_time_s"], abs=1e-3), r
+
+
+@pytest.mark.parametrize("content, why", [
+    ("[]", "not a {version, key, rows} object"),
+    ("{}", "not a {version, key, rows} object"),
+    ('{"version": 1, "key": "K", "rows": [{"point": 0}]', "unreadable"),
+    ('{"version": 0, "key": "K", "rows": []}', "version 0"),
+    ('{"version": 1, "key": "other", "rows": []}', "the key of another chunk"),
+    ("GOOD7", "impossible counts: 7 good laps"),
+    ("SEED9", "a row of another run"),
+    ("NAN", "a simulated time"),
+])
+def test_a_resumed_sweep_recomputes_a_bad_chunk_with_a_warning(tmp_path, content, why):
+    import json
+    sweep = Sweep(MACHINE, (("exit_speed", (0.03,)),), runs=2, laps=1, chunk=2)
+    fresh = run_sweep(sweep, str(tmp_path / "fresh"), "serial")
+    (chunk,) = sweep.chunks()
+    path = tmp_path / "fresh" / "chunks" / f"{chunk['key']}.json"
+    good = json.loads(path.read_text())
+    if content.startswith(("GOOD", "SEED", "NAN")):
+        bad = json.loads(path.read_text())
+        bad["rows"][0].update({"GOOD7": {"good_laps": 7}, "SEED9": {"seed": 9}, "NAN": {"sim_time_s": None}}[content])
+        content = json.dumps(bad)
+    path.write_text(content.replace('"K"', json.dumps(chunk["key"])))
+    warnings = []
+    again = run_sweep(sweep, str(tmp_path / "fresh"), "serial", warn=warnings.append)
+    assert again == fresh
+    assert len(warnings) == 1 and why in warnings[0] and str(path) in warnings[0], warnings
+    assert json.loads(path.read_text()) == good  # rewritten as the sweep writes it

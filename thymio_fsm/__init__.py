@@ -55,8 +55,8 @@ def load_batch(path, n: int, overrides: dict | None = None, *, kernel: bool | No
     """N controllers of one machine ticked together (numpy backend); overrides may be per-robot arrays.
     ``kernel``: the compiled loop (numba) now, never, or (None) once the batch has run a while."""
     from .backends.numpy import BatchController
-    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-        raise UsageError(f"load_batch takes the number of robots, a whole number >= 1, got {n!r}")
+    from .lang.overrides import check_robots
+    n = check_robots(n)
     return BatchController(load_spec(path), n, overrides, kernel=kernel)
 
 

@@ -279,10 +279,17 @@ _COND6 = condition_trees(_SCOPE, 6)
 @st.composite
 def machines(draw, max_states: int = 5):
     """YAML texts of random valid machines: 1..max_states states in a reachable chain, random guards,
-    drives, debounces, snapshots and machine-wide transitions."""
+    drives, debounces, snapshots, machine-wide transitions, and params derived from others."""
     n = draw(st.integers(1, max_states))
     names = [f"q{i}" for i in range(n)]
-    lines = ["params: {p0: 0.1 m/s, p1: 0.5 rad/s, p2: 2}", "snapshots: [s0, s1]", "limits: {v: 0.2 m/s, w: 3 rad/s}"]
+    lines = ["params:", "  p0: 0.1 m/s", "  p1: 0.5 rad/s", "  p2: 2"]
+    derived = draw(st.booleans())
+    if derived:  # params derived from others (lang/derived.py): overrides of p0..p2 must move them
+        k = draw(st.sampled_from(("0.5", "1.5", "2")))
+        bound = draw(st.sampled_from(("", ", max: 0.25 m/s", ", min: 0.05 m/s")))
+        lines.append(f"  p3: {{value: \"p0 * {k} + p0 * p2 / 10\"{bound}}}")
+        lines.append(f"  p4: \"{draw(st.sampled_from(('p3 * p2', 'min(p1, p2 * 0.1) * p2', 'p3 - p0')))}\"")
+    lines += ["snapshots: [s0, s1]", "limits: {v: 0.2 m/s, w: 3 rad/s}"]
     if draw(st.booleans()):
         lines.append("on_bad_input: stop")
     if n > 1 and draw(st.booleans()):
@@ -291,7 +298,10 @@ def machines(draw, max_states: int = 5):
     lines.append("states:")
     for i, name in enumerate(names):
         lines.append(f"  {name}:")
-        lines.append(f"    drive: {{v: \"{render(draw(_V4))}\", w: \"{render(draw(_W4))}\"}}")
+        v = render(draw(_V4))
+        if derived and draw(st.booleans()):
+            v = f"p3 - ({v})" if draw(st.booleans()) else "p3"
+        lines.append(f"    drive: {{v: \"{v}\", w: \"{render(draw(_W4))}\"}}")
         if draw(st.booleans()):
             lines.append(f"    every_tick: [snapshot {draw(st.sampled_from(('s0', 's1')))}]")
         dests = [names[(i + 1) % n]] + draw(st.lists(st.sampled_from(names), max_size=2))

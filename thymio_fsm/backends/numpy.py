@@ -16,6 +16,7 @@ import numpy as np
 from ..errors import ThymioFSMError
 from ..lang import expr as E
 from ..lang import functions as F
+from ..lang.overrides import check_robots, per_robot
 from ..lang.spec import MachineSpec
 from ..observe import check_batch
 from ..runtime import Command, Observation
@@ -156,26 +157,6 @@ def generate(plan: TickPlan) -> str:
     return "\n".join(L) + "\n"
 
 
-def _param_arrays(spec: MachineSpec, n: int, overrides) -> dict:
-    """{param name: scalar or (n,) array}: per-robot overrides go through the loader's own checks."""
-    base = {k: p.value for k, p in spec.params.items()}
-    if not overrides:
-        return base
-    out = {}
-    for name, value in overrides.items():
-        if name not in base:
-            from ..errors import did_you_mean
-            raise ValueError(f"unknown param {name!r}; " + did_you_mean(name, base, "params"))
-        arr = np.broadcast_to(np.asarray(value, dtype=float), (n,)).copy()
-        p = spec.params[name]
-        if not np.isfinite(arr).all():
-            raise ValueError(f"param {name!r}: every value must be finite")
-        if (p.low is not None and (arr < p.low).any()) or (p.high is not None and (arr > p.high).any()):
-            raise ValueError(f"param {name!r}: a value is outside its documented range [{p.low}, {p.high}]")
-        out[name] = arr
-    return {**base, **out}
-
-
 class BatchController:
     """N controllers of one machine. ``step(t, ground, pose) -> (v, w)``, arrays over robots.
 
@@ -196,14 +177,13 @@ class BatchController:
 
     def __init__(self, spec: MachineSpec, n: int, overrides=None, *, plan: TickPlan | None = None,
                  kernel: bool | None = None):
-        if n < 1:
-            raise ValueError("a batch needs at least one robot")
+        check_robots(n)
         plan = plan or lower(spec)
         self.spec, self.n, self.plan = spec, n, plan
         self.source = generate(plan)
         self.labels = plan.labels
         self.names = list(plan.names)
-        self.params = _param_arrays(spec, n, overrides)
+        self.params = per_robot(spec, n, overrides)
         ns = {"np": np, **NP_HELPERS, "NSTATES": len(plan.states)}
         exec(compile(self.source, f"<thymio_fsm numpy {spec.name}>", "exec"), ns)  # noqa: S102 - generated
         self._tick = ns["tick"]

@@ -36,6 +36,12 @@ def evaluate(tree) -> float:
     return float(function(tree, "param")(None))
 
 
+def value_of(formula: str, values: dict, dims: dict) -> float:
+    """A formula's value given the values of the params and colours it uses: the one evaluation, for
+    a file's params and for each robot of a batch whose overrides move them (lang/overrides.py)."""
+    return evaluate(E.parse(formula, E.Scope((), (), values, (), dims), E.NUM))
+
+
 def order(formulas: dict, known: set):
     """Formula names in an order where each comes after what it uses; (order, cycle or None)."""
     out, state = [], {}
@@ -69,7 +75,8 @@ def resolve(b, out: dict, colours: dict) -> dict:
     derived params, and takes the problems found (each at the formula's place).
     """
     from .loader import _expr_loc as expr_loc
-    from .loader import range_text
+    from .overrides import OverrideProblem, range_text
+    from .overrides import value_of as value_of_override
     trees, deps = {}, {}
     for name, p in out.items():
         if not p.formula:
@@ -105,15 +112,16 @@ def resolve(b, out: dict, colours: dict) -> dict:
             if q.dimension not in (None, dim) and not (dim == Dims.READING and q.dimension is None):
                 b.error(p.loc, f"param {name!r} {key} is {_name(q.dimension)}, but its formula gives {_name(dim)}")
         if name in b.overridden_formulas:
-            raw, q = b.overridden_formulas[name]
-            if q.dimension is not None and q.dimension != dim:
-                b.error(p.loc, f"override {name}={raw!r}: {name!r} is {_name(dim)}, not {_name(q.dimension)}")
+            raw = b.overridden_formulas[name]
+            try:
+                value, text = value_of_override(replace(p, dimension=dim), raw), str(raw)
+            except OverrideProblem as exc:
+                b.error(p.loc, str(exc))
                 failed.add(name)
                 continue
-            value, text = q.value, str(raw)
         else:
             values = {**{n: q.value for n, q in out.items()}, **{c: float(v) for c, v in colours.items()}}
-            value = evaluate(E.parse(p.formula, E.Scope((), (), values, (), dims), E.NUM))
+            value = value_of(p.formula, values, dims)
             text = p.formula
             if not math.isfinite(value):
                 b.error(p.loc, f"param {name!r} = {p.formula} = {value} is not a finite number")
@@ -123,6 +131,7 @@ def resolve(b, out: dict, colours: dict) -> dict:
                       formula="" if name in b.overridden_formulas else p.formula)
         if not b.in_range(new, value):
             b.error(p.loc, f"param {name!r} = {p.formula} = {value:g} is outside its range {range_text(p)} (SI units)")
+            failed.add(name)  # those derived from it are skipped, not evaluated on its NaN placeholder
             continue
         out[name] = new
     return out

@@ -15,8 +15,10 @@ from dataclasses import replace
 from . import derived as D
 from . import dims as Dims
 from . import expr as E
+from . import overrides as O
 from ..errors import DefinitionError, Location, Problem, UsageError, did_you_mean
 from .spec import Action, Debounce, MachineSpec, ParamSpec, StateSpec, TransitionSpec
+from .overrides import range_text
 from .units import UnitError, parse_quantity
 from .validate import validate
 from .yamlio import YMap, YScalar, YSeq, describe, read_yaml
@@ -129,12 +131,6 @@ def merge(base: YMap, child: YMap, problems: list[Problem], where: tuple = ()) -
         else:
             out[key] = (kloc, value)
     return YMap(out, child.loc if child.loc else base.loc)
-
-
-def range_text(p: ParamSpec) -> str:
-    lo = "-inf" if p.low is None else f"{p.low:g}"
-    hi = "inf" if p.high is None else f"{p.high:g}"
-    return f"[{lo}, {hi}]"
 
 
 def _expr_loc(node: YScalar, offset: int) -> Location:
@@ -333,22 +329,23 @@ class Builder:
             if not 0 <= raw <= 1023:
                 self.error(value.loc, f"colour {name!r} must be a reading in 0..1023, got {raw}")
                 continue
-            for other, v in out.items():
-                if v == raw:
-                    self.error(value.loc, f"colours {other!r} and {name!r} have the same reading {raw}; "
-                                          "a sensor could not tell them apart")
             out[name] = int(raw)
+        overridden = {}
         for name in [k for k in self.overrides if k in out]:
             raw = self.overrides.pop(name)
             try:
-                value = float(raw.strip()) if isinstance(raw, str) else float(raw)
-            except (TypeError, ValueError):
-                value = math.nan
-            if not (value.is_integer() and 0 <= value <= 1023):
-                self.error(node.items[name][1].loc, f"override {name}={raw!r}: colour {name!r} takes a reading, "
-                                                    "a whole number 0..1023")
-                continue
-            out[name] = int(value)
+                out[name] = O.colour_value(name, raw)
+                overridden[name] = raw
+            except O.OverrideProblem as exc:
+                self.error(node.items[name][1].loc, str(exc))
+        # distinct after the overrides: '--set red=862' where blue is 862 is the same mistake as in the file
+        seen: dict = {}
+        for name, raw in out.items():
+            other = seen.setdefault(raw, name)
+            if other != name:
+                how = "".join(f" (overridden by {k}={overridden[k]!r})" for k in (other, name) if k in overridden)
+                self.error(node.items[name][1].loc, f"colours {other!r} and {name!r} have the same reading "
+                                                    f"{raw}{how}; a sensor could not tell them apart")
         self.colour_values = dict(out)
         return out
 
@@ -386,45 +383,22 @@ class Builder:
                            + did_you_mean(name, out, "params"))
                 continue
             p = out[name]
-            try:
-                if isinstance(raw, str):
-                    raw_s = raw.strip()
-                    try:
-                        raw = float(raw_s)
-                    except ValueError:
-                        raw = raw_s
-                q = parse_quantity(raw)
-            except UnitError as exc:
-                self.error(p.loc, f"override {name}={raw!r}: {exc}")
-                continue
             if p.formula:  # a derived param overridden: a constant, checked once its formula's dimension is known
-                self.overridden_formulas[name] = (raw, q)
+                self.overridden_formulas[name] = raw
                 continue
-            if q.dimension is not None and q.dimension != p.dimension:
-                want = p.dimension or "a plain number"
-                self.error(p.loc, f"override {name}={raw!r}: {name!r} is {want}, not {q.dimension}")
+            try:
+                value = O.value_of(p, raw)
+            except O.OverrideProblem as exc:
+                self.error(p.loc, str(exc))
                 continue
-            if not self.in_range(p, q.value):
-                hint = ""
-                if p.dimension == "angle":  # a plain number is radians: say so in both units
-                    deg = math.degrees(q.value)
-                    hint = (f"; {q.value:g} rad = {deg:.0f} deg" + (f", write {q.value:g}deg for degrees"
-                                                                    if q.dimension is None else "")
-                            + f"; the range is {math.degrees(p.low or 0):.0f}..{math.degrees(p.high or 0):.0f} deg"
-                            if p.low is not None and p.high is not None else "")
-                self.error(p.loc, f"override {name}={raw!r} is outside {name!r}'s documented range "
-                                  f"{range_text(p)} (SI units){hint}")
-                continue
-            out[name] = ParamSpec(name, q.value, p.dimension, str(raw), p.loc, p.low, p.high, p.description)
+            out[name] = ParamSpec(name, value, p.dimension, str(raw), p.loc, p.low, p.high, p.description)
         return self.derive(out)
 
     def derive(self, out: dict) -> dict:
         """Evaluate the derived params in dependency order (thymio_fsm/lang/derived.py)."""
         return D.resolve(self, out, getattr(self, "colour_values", {}))
 
-    @staticmethod
-    def in_range(p: ParamSpec, value: float) -> bool:
-        return (p.low is None or value >= p.low) and (p.high is None or value <= p.high)
+    in_range = staticmethod(O.in_range)
 
     def param(self, name: str, node) -> ParamSpec | None:
         """``0.01 m/s``, or ``{value: 0.01 m/s, min: 0.001 m/s, max: 0.15 m/s, description: ...}``."""

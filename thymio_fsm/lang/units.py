@@ -41,23 +41,43 @@ class UnitError(ValueError):
     pass
 
 
+def finite_float(x) -> float | None:
+    """``x`` as a finite float, or None: an integer too large for a float (hundreds of digits) is not a
+    number this language can hold, and neither is NaN or an infinity."""
+    try:
+        value = float(x)
+    except (OverflowError, ValueError, TypeError):
+        return None
+    return value if math.isfinite(value) else None
+
+
+def short(x, most: int = 40) -> str:
+    """``repr(x)``, cut to ``most`` characters with its length said: a 400-digit number in a message."""
+    text = repr(x)
+    return text if len(text) <= most else f"{text[:most - 10]}... ({len(text)} characters)"
+
+
 def parse_quantity(text) -> Quantity:
     """Parse a number or a 'number unit' string; raise UnitError saying what would be right."""
     if isinstance(text, bool):
         raise UnitError(f"expected a number but got {text!r} (a bool)")
     if isinstance(text, (int, float)):
-        if not math.isfinite(float(text)):
-            raise UnitError(f"expected a finite number but got {text!r}")
-        return Quantity(float(text), None)
+        value = finite_float(text)
+        if value is None and isinstance(text, int):
+            raise UnitError(f"an integer of {len(str(abs(text)))} digits is too large for a number "
+                            "(at most about 1.8e308)")
+        if value is None:
+            raise UnitError(f"expected a finite number but got {short(text)}")
+        return Quantity(value, None)
     if not isinstance(text, str):
         raise UnitError(f"expected a number but got {text!r} (a {type(text).__name__})")
     m = _QUANTITY.match(text)
     if not m:
         raise UnitError(
-            f"expected a number with an optional unit, like '0.01 m/s' or '20 deg', but got {text!r}")
+            f"expected a number with an optional unit, like '0.01 m/s' or '20 deg', but got {short(text)}")
     value = float(m.group(1))
     if not math.isfinite(value):
-        raise UnitError(f"expected a finite number but got {text!r}")
+        raise UnitError(f"expected a finite number but got {short(text)}")
     unit = m.group(2)
     if unit is None:
         return Quantity(value, None)
