@@ -17,7 +17,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from thymio_fsm import traces
 from thymio_fsm.errors import DefinitionError, Location, Problem
+from thymio_fsm.inputs import not_a_file
 
 EDGE_CLEARANCE = 0.015  # m: readings closer than this to another colour are blends, not the colour
 MAX_TRACE_ROWS = 2_000_000
@@ -98,10 +100,22 @@ def from_track(track, robot, samples: int, rng: np.random.Generator) -> dict:
     return out
 
 
+def _number(cell: str) -> float | None:
+    """A CSV cell as a finite float, or None (text, NaN, an infinity)."""
+    try:
+        value = float(cell)
+    except ValueError:
+        return None
+    return value if math.isfinite(value) else None
+
+
 def from_trace(path: str, track=None, robot=None) -> dict:
     """Readings of a trace CSV, labelled by its ``label`` column, or by the track under each sensor."""
     def fail(line, msg):
         raise DefinitionError([Problem(Location(path, line, 1), msg)])
+    why = not_a_file(path)
+    if why:
+        fail(1, f"cannot read trace: it {why}")
     try:
         fh = open(path, newline="", encoding="utf-8")
     except (OSError, ValueError) as exc:
@@ -112,6 +126,9 @@ def from_trace(path: str, track=None, robot=None) -> dict:
             head = next(reader)
         except (StopIteration, UnicodeDecodeError, csv.Error):
             fail(1, "expected a CSV header with ground_<sensor> columns")
+        twice = traces.header_problem(head)
+        if twice:
+            fail(1, twice)
         ground = [i for i, h in enumerate(head) if h.startswith("ground_")]
         if not ground:
             fail(1, "no ground_<sensor> column: calibrate needs the readings")
@@ -137,18 +154,22 @@ def from_trace(path: str, track=None, robot=None) -> dict:
         rows, cols = track.raster.shape if track is not None else (0, 0)
         try:
             for line, row in enumerate(reader, start=2):
-                if line > MAX_TRACE_ROWS:
-                    break
+                if line > MAX_TRACE_ROWS:  # never a silent cut: the colours of part of a floor are not its colours
+                    fail(line, f"the trace has more than {MAX_TRACE_ROWS:,} rows; calibrate from a part of it")
                 if len(row) != len(head):
                     fail(line, f"{len(row)} fields, expected {len(head)}")
-                try:
-                    values = {i: float(row[i]) for i in ground}
-                except ValueError:
-                    fail(line, "a ground reading is not a number")
+                values = {i: _number(row[i]) for i in ground}
+                bad = next((i for i, v in values.items() if v is None or not 0 <= v <= 1023), None)
+                if bad is not None:
+                    fail(line, f"column {head[bad]}: a reading is a number 0..1023, got {row[bad][:40]!r}")
                 if labelled:
                     out.setdefault(row[col["label"]], []).extend(values.values())
                     continue
-                x, y, yaw = (float(row[col[k]]) for k in ("x", "y", "yaw"))
+                pose = [_number(row[col[k]]) for k in ("x", "y", "yaw")]
+                if None in pose:
+                    k = ("x", "y", "yaw")[pose.index(None)]
+                    fail(line, f"column {k}: expected a finite number, got {row[col[k]][:40]!r}")
+                x, y, yaw = pose
                 c, s = math.cos(yaw), math.sin(yaw)
                 for i, v in values.items():
                     bx, by = offsets[i]
@@ -166,21 +187,64 @@ def from_trace(path: str, track=None, robot=None) -> dict:
     return out
 
 
+MAX_TOLERANCE = 511  # the language takes a colour_tolerance below 512 (lang/loader.py)
+
+
+def label_problem(names, sensors=()) -> str | None:
+    """Why the colour names measured cannot be a machine's colours, or None. A label becomes a key of
+    'colours:', so it must be a name the language takes (not a sensor's, which reads a colour)."""
+    from thymio_fsm.lang.loader import NAME, RESERVED
+    for name in names:
+        if not isinstance(name, str) or not NAME.match(name):
+            return (f"colour label {name!r} is not a colour name: a colour is named in lower-case letters, digits "
+                    "and '_', starting with a letter, like blue or dark_red; relabel it in the trace")
+        if name in RESERVED:
+            return f"colour label {name!r} is a word of the machine language; relabel it (like {name}_colour)"
+        if name in sensors:
+            return (f"colour label {name!r} is the name of a sensor, which reads colours; relabel it (like "
+                    f"{name}_colour)")
+    return None
+
+
+def _comment(text: str) -> str:
+    """``text`` safe inside a one-line YAML comment: no line breaks or control characters."""
+    return "".join(c if c.isprintable() else "?" for c in text)
+
+
 def colours_block(stats: dict, tolerance: float, why: str, source: str) -> str:
-    lines = [f"# measured by thymio-fsm calibrate from {source}", "colours:"]
+    lines = [f"# measured by thymio-fsm calibrate from {_comment(source)}", "colours:"]
     width = max(len(n) for n in stats)
     for s in stats.values():
         lines.append(f"  {s.name}: {s.reading:<5}{' ' * (width - len(s.name))}  # sd {s.sd:.1f}, {s.low}..{s.high}, "
                      f"{s.n} readings")
-    lines.append(f"colour_tolerance: {tolerance:g}   # {why}")
+    lines.append(f"colour_tolerance: {min(tolerance, MAX_TOLERANCE):g}   # {_comment(why)}")
     return "\n".join(lines) + "\n"
 
 
 def machine_file(machine: str, out_path: str, block: str, overrides: dict) -> str:
     """A machine that extends ``machine`` with the measured colours (and any params to set)."""
+    import json
     rel = os.path.relpath(os.path.abspath(machine), os.path.dirname(os.path.abspath(out_path)) or ".")
-    name = os.path.splitext(os.path.basename(out_path))[0]
-    text = f"extends: {rel}\nname: {name}\n" + block
+    # a double-quoted JSON string is a YAML string whatever the folders' names hold (': ', '#', '{')
+    text = f"extends: {json.dumps(rel)}\nname: {machine_name(out_path)}\n" + block
     if overrides:
         text += "params:\n" + "".join(f"  {k}: {v}\n" for k, v in overrides.items())
     return text
+
+
+def machine_name(out_path: str) -> str:
+    """A machine name the language takes, from a file name: 'My Floor (v2).yaml' -> 'my_floor_v2'."""
+    import re
+    stem = os.path.splitext(os.path.basename(out_path))[0].lower()
+    name = re.sub(r"[^a-z0-9_]+", "_", stem).strip("_")[:60] or "calibrated"
+    return name if name[0].isalpha() else f"m_{name}"
+
+
+def check_loads(path: str | None, text: str, machine: bool) -> None:
+    """Load what calibrate is about to write (the machine file at its temporary ``path``, or the block
+    in a machine of one state): a DefinitionError if it would not load, so nothing is written."""
+    import thymio_fsm
+    if machine:
+        thymio_fsm.load_spec(path)
+    else:
+        thymio_fsm.loads_spec(text + "states:\n  s:\n    drive: {v: 0, w: 0}\n", "<the colours block>")

@@ -255,12 +255,18 @@ def cmd_calibrate(args) -> int:
     if not stats:
         print("thymio-fsm: error: no readings to calibrate from", file=sys.stderr)
         return 2
-    tolerance, why = C.suggest_tolerance(stats)
-    block = C.colours_block(stats, tolerance, why, source)
-    text = block
+    spec = None
     if args.machine:
         import thymio_fsm
         spec = thymio_fsm.load_spec(args.machine)
+    bad = C.label_problem(stats, {s.name for s in robot.sensors} | set(spec.sensors if spec else ()))
+    if bad:
+        print(f"thymio-fsm: error: {bad}", file=sys.stderr)
+        return 2
+    tolerance, why = C.suggest_tolerance(stats)
+    block = C.colours_block(stats, tolerance, why, source)
+    text = block
+    if spec is not None:
         missing = [n for n in spec.colours if n not in stats]
         if missing:
             print(f"thymio-fsm: warning: machine {spec.name!r} also uses {', '.join(missing)}, not measured here; "
@@ -269,9 +275,14 @@ def cmd_calibrate(args) -> int:
         if track is not None and "lane_width" in spec.params and abs(spec.params["lane_width"].value - track.width) > 1e-3:
             params["lane_width"] = f"{track.width:g} m"
         text = C.machine_file(args.machine, args.out or "calibrated.yaml", block, params)
-    if args.out:
-        with atomic_write(args.out) as fh:
-            fh.write(text)
+    if not args.out:
+        C.check_loads(None, block, machine=False)
+    else:
+        def write(tmp):
+            with open(tmp, "w", encoding="utf-8") as fh:
+                fh.write(text)
+            C.check_loads(tmp, text, machine=spec is not None)  # in place: 'extends' is relative to its folder
+        write_via_temp(args.out, write)
         print(f"wrote {args.out}")
     print(text, end="")
     return 0

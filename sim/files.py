@@ -4,6 +4,7 @@ from __future__ import annotations
 import os
 
 from thymio_fsm.errors import DefinitionError, Location, Problem, did_you_mean
+from thymio_fsm.inputs import not_a_file
 from thymio_fsm.lang.yamlio import read_yaml
 
 MAX_BYTES = 256 * 1024  # a track or robot file is a page of YAML; an image track's pixels are in its PNG
@@ -21,8 +22,9 @@ def read_builtin(name_or_path: str, folder: str, what: str, problems: list[Probl
             raise DefinitionError([Problem(Location(name_or_path, 1, 1), f"no such {what}; "
                                            + did_you_mean(name_or_path, names, f"built-in {what}s"))])
         path = candidate
-    if os.path.isdir(path):
-        raise DefinitionError([Problem(Location(path, 1, 1), f"is a folder, not a {what} file")])
+    why = not_a_file(path)
+    if why:
+        raise DefinitionError([Problem(Location(path, 1, 1), f"cannot read {what}: it {why}")])
     try:
         with open(path, "rb") as fh:
             data = fh.read(MAX_BYTES + 1)

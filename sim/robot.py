@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import os
+import re
 from dataclasses import dataclass, replace
 
 from thymio_fsm.errors import DefinitionError, Location, Problem, did_you_mean
@@ -9,6 +10,7 @@ from thymio_fsm.lang.units import UnitError, parse_quantity
 from thymio_fsm.lang.yamlio import YMap, YScalar, YSeq, describe
 
 ROBOTS_DIR = os.path.join(os.path.dirname(__file__), "robots")
+_SENSOR_NAME = re.compile(r"^[a-z][a-z0-9_]{0,63}$")  # as a machine's 'sensors:' names them
 
 
 @dataclass(frozen=True)
@@ -47,6 +49,16 @@ _KEYS = {"name": None, "wheel_base": "length", "max_wheel_speed": "speed", "grou
          "sensor_rate": None, "wheel_noise": None, "odometry": None, "odometry_noise": None, "outline": None,
          "actuation_delay": None, "control_rate": None, "odometry_jitter": "time"}
 _OPTIONAL = ("outline", "odometry_noise", "name", "actuation_delay", "control_rate", "odometry_jitter")
+# what each number may be, in SI units: (low, high, low excluded, what the unit was likely meant to be).
+# A Thymio is 11 cm across and sees a 2 cm spot; these bounds are wide for any ground robot and
+# keep a profile written in metres where centimetres were meant from costing gigabytes of raster.
+_RANGES = {"wheel_base": (0.0, 1.0, True, "m"), "max_wheel_speed": (0.0, 2.0, True, "m/s"),
+           "footprint_sigma": (0.0, 0.05, True, "m"), "footprint_window": (0.0, 0.1, True, "m"),
+           "sensor_noise": (0.0, 1023.0, False, ""), "sensor_rate": (0.0, 1000.0, True, "Hz"),
+           "wheel_noise": (0.0, 0.5, False, ""), "odometry_noise": (0.0, 0.5, False, ""),
+           "control_rate": (0.5, 1000.0, False, "Hz"), "odometry_jitter": (0.0, 1.0, False, "s"),
+           "actuation_delay": (0.0, 100.0, False, "physics steps")}
+MAX_SENSOR_OFFSET = 0.5  # m from the axle centre, for a ground sensor and an outline point
 
 
 def load_robot(name_or_path: str, **overrides) -> RobotProfile:
@@ -70,11 +82,22 @@ def _quantity(node, dim, what, problems, positive=True):
     if q.dimension not in (None, dim) or (positive and q.value <= 0):
         problems.append(Problem(node.loc, f"{what} must be a positive {dim or 'number'}, got {describe(node)}"))
         return None
+    low, high, open_low, unit = _RANGES.get(what, (None, None, False, ""))
+    if low is not None and not ((q.value > low if open_low else q.value >= low) and q.value <= high):
+        side = "above 0" if open_low else f"at least {low:g}"
+        hint = " (a length in metres: write the unit, like '2 cm')" if dim == "length" and q.dimension is None else ""
+        problems.append(Problem(node.loc, f"{what} must be {side} and at most {high:g}{' ' + unit if unit else ''}, "
+                                          f"got {describe(node)}{hint}"))
+        return None
+    if what in ("sensor x", "sensor y", "outline point") and abs(q.value) > MAX_SENSOR_OFFSET:
+        problems.append(Problem(node.loc, f"{what} must be within {MAX_SENSOR_OFFSET:g} m of the axle centre, got "
+                                          f"{describe(node)} (write the unit, like '7.2 cm')"))
+        return None
     return q.value
 
 
 def _steps(value, root, problems) -> int:
-    """actuation_delay: a whole number of physics steps, 0 or more."""
+    """actuation_delay: a whole number of physics steps, 0 or more (its range is checked with the others)."""
     if value is None:
         return 0
     if value != int(value) or value < 0:
@@ -104,11 +127,7 @@ def _build(root, path, problems) -> RobotProfile | None:
         elif key in ("ground_sensors", "outline"):
             vals[key] = node
         else:
-            vals[key] = _quantity(node, dim, key, problems, positive=key in (
-                "wheel_base", "max_wheel_speed", "sensor_rate", "footprint_sigma", "footprint_window",
-                "control_rate"))
-            if key == "odometry_jitter" and vals[key] is not None and vals[key] < 0:
-                problems.append(Problem(node.loc, f"odometry_jitter must be 0 s or more, got {describe(node)}"))
+            vals[key] = _quantity(node, dim, key, problems, positive=False)
     if vals.get("footprint") not in ("gaussian", "point", "enki"):
         node = root.get("footprint")
         problems.append(Problem(node.loc if node else root.loc, "footprint must be 'gaussian', 'point' or 'enki'"))
@@ -124,8 +143,18 @@ def _build(root, path, problems) -> RobotProfile | None:
                 continue
             sx = _quantity(item.get("x"), "length", "sensor x", problems, positive=False)
             sy = _quantity(item.get("y"), "length", "sensor y", problems, positive=False)
+            name_node = item.get("name")
+            name = name_node.value if isinstance(name_node, YScalar) else None
+            if not isinstance(name, str) or not _SENSOR_NAME.match(name):
+                problems.append(Problem(name_node.loc, f"a ground sensor's name is a machine's sensor name, lower-case "
+                                                       f"letters, digits and '_', like left; got {describe(name_node)}"))
+                continue
+            if any(s.name == name for s in sensors):
+                problems.append(Problem(name_node.loc, f"ground sensor {name!r} is named twice; give each sensor "
+                                                       "its own name"))
+                continue
             if sx is not None and sy is not None:
-                sensors.append(GroundSensor(str(item.get("name").value), sx, sy))
+                sensors.append(GroundSensor(name, sx, sy))
     elif node is not None:
         problems.append(Problem(node.loc, "ground_sensors must be a non-empty list"))
     outline = ()
@@ -144,6 +173,9 @@ def _build(root, path, problems) -> RobotProfile | None:
         problems.append(Problem(root.get("odometry_jitter").loc, "odometry_jitter times commanded odometry's "
                                 "intervals; with 'odometry: measured' use odometry_noise instead"))
     delay = _steps(vals.get("actuation_delay"), root, problems)
+    if delay and vals.get("odometry") == "measured":
+        problems.append(Problem(root.get("actuation_delay").loc, "an actuation delay is modelled with commanded "
+                                "odometry only; with 'odometry: measured' leave actuation_delay out"))
     if any(p.severity == "error" for p in problems):
         return None
     return RobotProfile(

@@ -21,6 +21,7 @@ from .robot import RobotProfile
 from .track import Track
 
 from thymio_fsm import Observation
+from thymio_fsm.errors import UsageError
 
 
 @dataclass(frozen=True)
@@ -41,6 +42,17 @@ def for_robot(config: SimConfig, robot: RobotProfile) -> SimConfig:
     option, else the profile's, else 10 Hz) and the actuation delay."""
     rate = config.control_rate or robot.control_rate or DEFAULT_RATE
     delay = robot.actuation_delay if config.actuation_delay is None else config.actuation_delay
+    steps = max(1, round(1.0 / rate / config.physics_dt))
+    whose = f"robot {robot.name!r}'s actuation_delay" if config.actuation_delay is None else "--actuation-delay"
+    if delay > steps:
+        # a command waits within its own control tick (sim/kinematics.py); a longer wait would be capped
+        # there, silently: a lag of whole ticks is --motor-lag
+        raise UsageError(f"{whose} of {delay} physics steps ({delay * config.physics_dt * 1000:g} ms) is longer "
+                         f"than a control tick at {rate:g} Hz ({steps} steps); a command waits within its tick, "
+                         f"so give at most {steps}, and --motor-lag N for a lag of N whole ticks")
+    if delay and robot.odometry == "measured":
+        raise UsageError(f"{whose}: an actuation delay is modelled with commanded odometry only, and robot "
+                         f"{robot.name!r} has 'odometry: measured'")
     if rate == config.control_rate and delay == config.actuation_delay:
         return config
     from dataclasses import replace
@@ -82,8 +94,9 @@ def sensor_order(ctrl, robot: RobotProfile) -> list[int]:
     names = [s.name for s in robot.sensors]
     missing = [s for s in ctrl.spec.sensors if s not in names]
     if missing:
-        raise ValueError(f"machine {ctrl.spec.name!r} reads sensors {', '.join(missing)} that robot "
-                         f"{robot.name!r} does not have (it has {', '.join(names)})")
+        raise UsageError(f"machine {ctrl.spec.name!r} reads sensors {', '.join(missing)} that robot "
+                         f"{robot.name!r} does not have (it has {', '.join(names)}); give a robot profile with "
+                         "them (--robot), or name the machine's sensors as the robot does")
     return [names.index(s) for s in ctrl.spec.sensors]
 
 
@@ -98,6 +111,16 @@ def stop_at_walls(x: float, y: float, yaw: float, outline, extent) -> tuple[floa
     x += max(0.0, x0 - min(xs)) - max(0.0, max(xs) - x1)
     y += max(0.0, y0 - min(ys)) - max(0.0, max(ys) - y1)
     return x, y
+
+
+def walls_problem(x: float, y: float, yaw: float, outline, extent) -> str | None:
+    """Where a body at (x, y, yaw) is outside the walls, or None when it is inside them."""
+    x0, x1, y0, y1 = extent
+    moved = stop_at_walls(x, y, yaw, outline, extent)
+    if moved == (x, y):
+        return None
+    return (f"{math.hypot(moved[0] - x, moved[1] - y) * 100:.3g} cm past the walls (they enclose x {x0:.3g}..{x1:.3g} "
+            f"m, y {y0:.3g}..{y1:.3g} m)")
 
 
 class KinematicWorld:
@@ -137,6 +160,11 @@ class KinematicWorld:
         self.walls = track.extent if config.walls else None
         # a profile without an outline meets walls with the Thymio's nose and back corners (thymio2.yaml)
         self.outline = robot.outline or ((0.08, 0.0), (-0.03, 0.055), (-0.03, -0.055))
+        if self.walls is not None:
+            body = walls_problem(self.x, self.y, self.yaw, self.outline, self.walls)
+            if body:  # stop_at_walls would move it in by a jump on the first tick: a run of another start
+                raise UsageError(f"with --walls, the start ({self.x:.3g}, {self.y:.3g}) m puts the robot's body "
+                                 f"{body}; start it inside the walls")
 
     def tick(self) -> None:
         self._g, self._u, self._o, j = self.noise.tick()

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from thymio_fsm.errors import DefinitionError, Location, Problem, did_you_mean
+from thymio_fsm.lang.loader import NAME
 from thymio_fsm.lang.units import UnitError, parse_quantity
 from thymio_fsm.lang.yamlio import YMap, YScalar, YSeq, describe
 
@@ -188,9 +189,18 @@ class TrackReader:
                 self.err(kloc, f"colours are named as machines name them ({{blue: 862}}); put pixel colours "
                                f"like {key!r} under 'pixels:', mapped to a colour name")
                 continue
+            if not NAME.match(key):
+                self.err(kloc, f"colour name {key!r} must be lower-case letters, digits and '_', starting with a "
+                               "letter, as a machine names its colours (like blue or dark_red)")
+                continue
             if not (isinstance(val, YScalar) and isinstance(val.value, int) and not isinstance(val.value, bool)
                     and 0 <= val.value <= 1023):
                 self.err(val.loc, f"colour {key!r} must be a reading 0..1023, got {describe(val)}")
+                continue
+            same = next((c for c, v in out.items() if v == val.value), None)
+            if same is not None:  # as in a machine file: a sensor could not tell them apart
+                self.err(val.loc, f"colours {same!r} and {key!r} have the same reading {val.value}; a sensor "
+                                  "could not tell them apart: give each colour its own reading")
                 continue
             out[key] = int(val.value)
         return out
@@ -212,6 +222,13 @@ class TrackReader:
                     self.err(val.loc, f"role {key!r} takes a colour name, got {describe(val)}")
                     continue
                 out[key] = val.value
+        by_colour: dict = {}
+        for role, colour in out.items():
+            other = by_colour.setdefault(colour, role)
+            if other != role:
+                loc = node.items[role][1].loc if node is not None and role in node.items else self.loc("roles")
+                self.err(loc, f"roles {other!r} and {role!r} are both colour {colour!r}; each role needs its own "
+                              "colour, or the robot could not tell them apart")
         for role, colour in out.items():
             if colour not in colours:
                 loc = node.items[role][1].loc if node is not None and role in node.items else self.loc("colours")

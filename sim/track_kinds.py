@@ -11,10 +11,10 @@ import math
 
 import numpy as np
 
-from thymio_fsm.lang.yamlio import YMap, YScalar, YSeq, describe
+from thymio_fsm.lang.yamlio import YMap, YSeq, describe
 
 from .centreline import Centreline, polyline_from_segments
-from .track import MAX_PIXELS, Stretch, Track, TrackReader
+from .track import Stretch, Track, TrackReader
 
 KINDS: dict[str, type] = {}
 
@@ -22,6 +22,8 @@ KINDS: dict[str, type] = {}
 # the central 60 % of each lane's blue part, the robot's centre stays in the middle third of the width
 JUDGED = (0.2, 0.8)
 MIDDLE = 1.0 / 6.0
+MIN_LAP = 0.3  # m: the shortest centre-line a track may have (the Thymio is 11 cm long; square_20cm's is 80 cm)
+MIN_TURN_DEG = 5  # a lanes track's corners turn at least this much (and at most 180 less it)
 SENSOR_REACH = 0.075  # the ground sensors lead the axle by 7.2 cm: what a robot turning in place can see
 LANE_COLOURS = {"blue": 862, "red": 730, "floor": 1023}  # report §II (CoppeliaSim)
 LANE_ROLES = {"lane": "blue", "corner": "red", "floor": "floor"}
@@ -202,6 +204,10 @@ def box_corners(r, half_w, half_h, width, key):
         r.err(r.loc(key), f"the circuit ({2 * half_w:g} x {2 * half_h:g} m) must be longer on each side than "
                           f"lane_width ({width:g} m)")
         return None
+    if 4 * (half_w + half_h) < MIN_LAP:
+        r.err(r.loc(key), f"the lanes are {400 * (half_w + half_h):.3g} cm round, less than {100 * MIN_LAP:g} cm: a "
+                          "lap shorter than a few of the robot's lengths cannot be followed nor judged")
+        return None
     return [(-half_w, -half_h), (half_w, -half_h), (half_w, half_h), (-half_w, half_h)]
 
 
@@ -231,6 +237,26 @@ def read_corners(r, width):
             r.err(node.items[k].loc, f"corners {k + 1} and {(k + 1) % len(pts) + 1} are {math.dist(a, b):.3g} m "
                                      f"apart, no more than a lane width ({width:g} m): the lane between them has no blue")
             return None
+    n = len(pts)
+    for k in range(n):  # a corner must turn: none on the line through its neighbours, none turning back on it
+        (ax, ay), (bx, by), (cx, cy) = pts[k - 1], pts[k], pts[(k + 1) % n]
+        turn = math.degrees(math.atan2((bx - ax) * (cy - by) - (by - ay) * (cx - bx),
+                                       (bx - ax) * (cx - bx) + (by - ay) * (cy - by)))
+        if abs(turn) < MIN_TURN_DEG or abs(turn) > 180 - MIN_TURN_DEG:
+            how = "on the line through its neighbours" if abs(turn) < MIN_TURN_DEG else "turning back the way it came"
+            r.err(node.items[k].loc, f"corner {k + 1} is {how} (it turns {abs(turn):.1f} deg): a corner of lanes turns "
+                                     f"between {MIN_TURN_DEG} and {180 - MIN_TURN_DEG} deg; drop it or move it")
+            return None
+    length = sum(math.dist(a, b) for a, b in zip(pts, pts[1:] + pts[:1]))
+    if length < MIN_LAP:
+        r.err(node.loc, f"the lanes are {100 * length:.3g} cm round, less than {100 * MIN_LAP:g} cm: a lap shorter "
+                        "than a few of the robot's lengths cannot be followed nor judged")
+        return None
+    area = 0.5 * sum(a[0] * b[1] - b[0] * a[1] for a, b in zip(pts, pts[1:] + pts[:1]))
+    if abs(area) < width * width:
+        r.err(node.loc, f"the corners enclose {abs(area):.3g} m^2, less than a corner square: they are (nearly) "
+                        "on one line, and lanes need a polygon")
+        return None
     return pts
 
 
@@ -295,6 +321,10 @@ def read_path(r: TrackReader):
     if total > 100.0:
         r.err(node.loc, f"the path is {total:.0f} m long; at most 100 m")
         return None
+    if total < MIN_LAP:
+        r.err(node.loc, f"the path is {100 * total:.3g} cm long, less than {100 * MIN_LAP:g} cm: a lap shorter than a "
+                        "few of the robot's lengths cannot be followed nor judged")
+        return None
     points, end, bounds = polyline_from_segments(tuple(start), segments)
     gap = math.dist(end[:2], start[:2])
     turn = (end[2] - start[2] + math.pi) % (2 * math.pi) - math.pi
@@ -329,97 +359,6 @@ def read_segment(r: TrackReader, item):
     return None
 
 
-@register
-class Image:
-    """A PNG painted with colours, each pixel colour named in ``pixels:``; geometry optional."""
+from . import track_image  # noqa: E402,F401 - registers the image kind, which builds on the ones above
 
-    name = "image"
-    keys = ("kind", "name", "image", "resolution", "origin", "colours", "pixels", "roles", "start",
-            "corners", "lane_width", "from", "segments", "width", "tolerance")
-
-    @classmethod
-    def build(cls, r: TrackReader):
-        import os
-        r.check_keys(cls.keys)
-        node = r.root.get("image")
-        if not isinstance(node, YScalar) or not isinstance(node.value, str):
-            r.err(r.loc("image"), "an image track needs 'image: file.png' (relative to the track file)")
-            return None
-        colours = r.colours({})
-        if not colours:
-            r.err(r.loc("colours"), "an image track needs 'colours:', readings by name, like {blue: 862, floor: 1023}")
-        roles = r.roles(colours, {"floor": "floor"})
-        res = r.resolution(0.002)
-        table = read_pixels(r, colours)
-        if r.failed or table is None:
-            return None
-        img_path = os.path.join(os.path.dirname(r.path), node.value)
-        try:
-            from PIL import Image as PILImage
-            with PILImage.open(img_path) as im:
-                if im.width * im.height > MAX_PIXELS:
-                    r.err(node.loc, f"image of {im.width}x{im.height} pixels is too large (at most {MAX_PIXELS})")
-                    return None
-                rgb = np.asarray(im.convert("RGB"), dtype=np.int16)
-        except (OSError, ImportError, ValueError) as exc:
-            r.err(node.loc, f"cannot read image {node.value!r}: {exc}")
-            return None
-        keys = np.array(list(table), dtype=np.int16)
-        names = list(table.values())
-        values = np.array([colours[n] for n in names], dtype=np.float32)
-        d = np.abs(rgb[:, :, None, :] - keys[None, None, :, :]).sum(axis=3)
-        nearest, worst = d.argmin(axis=2), d.min(axis=2)
-        if worst.max() > 90:
-            row, col = np.unravel_index(worst.argmax(), worst.shape)
-            px = tuple(int(v) for v in rgb[row, col])
-            r.err(r.loc("pixels"), f"pixel {px} at column {col}, row {row} of {node.value} is like no colour of "
-                                   "'pixels:'; add it, e.g. '#%02x%02x%02x': floor" % px)
-            return None
-        raster = values[nearest][::-1].copy()  # image row 0 is the top; raster row 0 is the lowest y
-        rows, cols = raster.shape
-        origin = (-cols * res / 2, -rows * res / 2)
-        if r.root.get("origin") is not None:
-            origin = r.point(r.root.get("origin"), "origin") or origin
-        painted = {names[i] for i in np.unique(nearest)} | {roles["floor"]}
-        track = Track(r.name(), cls.name, raster, res, origin, {c: v for c, v in colours.items() if c in painted},
-                      roles, start=(origin[0] + cols * res / 2, origin[1] + rows * res / 2, 0.0))
-        if r.root.get("corners") is not None:
-            width = r.length("lane_width", 0.25)
-            corners = read_corners(r, width)
-            if corners is None:
-                return None
-            track.centreline, track.stretches, start = lane_geometry(corners, width)
-            track.width, track.corners = width, tuple(tuple(c) for c in corners)
-        elif r.root.get("segments") is not None:
-            geometry = read_path(r)
-            if geometry is None:
-                return None
-            _, track.centreline, track.stretches, track.width, start = geometry
-        else:
-            start = track.start
-        track.capture = track.width / 2 + SENSOR_REACH
-        track.start = r.start(start)
-        return None if r.failed else track
-
-
-def read_pixels(r: TrackReader, colours):
-    node = r.root.get("pixels")
-    if not isinstance(node, YMap) or not node.items:
-        r.err(r.loc("pixels"), "an image track needs 'pixels:', the colour name of each pixel colour, "
-                               "like {'#3050f0': blue, '#ffffff': floor}")
-        return None
-    table = {}
-    for key, (kloc, val) in node.items.items():
-        try:
-            if not (len(key) == 7 and key.startswith("#")):
-                raise ValueError
-            rgb = tuple(int(key[i:i + 2], 16) for i in (1, 3, 5))
-        except ValueError:
-            r.err(kloc, f"pixel colour {key!r} must be '#rrggbb'")
-            continue
-        if not (isinstance(val, YScalar) and isinstance(val.value, str) and val.value in colours):
-            r.err(val.loc, f"pixel colour {key} must name a colour of 'colours:' ({', '.join(colours)}), "
-                           f"got {describe(val)}")
-            continue
-        table[rgb] = val.value
-    return table
+__all__ = ["KINDS", "register", "track_image"]

@@ -9,7 +9,7 @@ import argparse
 import sys
 
 from .lang import expr as E
-from .cliargs import EXIT_CHECK_FAILED, EXIT_OK, EXIT_USAGE, number, output_file
+from .cliargs import EXIT_CHECK_FAILED, EXIT_OK, EXIT_USAGE, check_outputs, number, output_file
 from .errors import DefinitionError, ThymioFSMError, UsageError
 
 EXIT_CODES = """exit codes:
@@ -221,6 +221,7 @@ def main(argv=None) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
+        check_outputs(args)
         return int(args.func(args) or EXIT_OK)
     except SystemExit as exc:  # argparse: usage errors are 2, --help and --version 0
         return exc.code if isinstance(exc.code, int) else EXIT_USAGE

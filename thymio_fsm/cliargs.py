@@ -55,8 +55,56 @@ def output_file(*suffixes: str, what: str = "file"):
             raise argparse.ArgumentTypeError(f"{text!r}: folder {folder} is not writable")
         if os.path.isdir(text):
             raise argparse.ArgumentTypeError(f"{text!r} is a folder, not a {what}")
-        return text
+        return OutputPath(text)
     return parse
+
+
+class OutputPath(str):
+    """A path a command will write (the type ``output_file`` gives): ``check_outputs`` holds it to
+    the command's inputs."""
+
+
+def _same(a: str, b: str) -> bool:
+    try:
+        return os.path.samefile(a, b)
+    except (OSError, ValueError):
+        return os.path.realpath(a) == os.path.realpath(b)
+
+
+def check_outputs(args) -> None:
+    """Refuse a command whose output file is one of its inputs (the same file, links resolved), a
+    machine's ``extends`` chain included: writing it would destroy what the command reads."""
+    from .errors import UsageError
+    from .lang.loader import extends_chain
+    values = [(k, v) for k, v in vars(args).items() if k != "func"]
+    outputs = [(k, v) for k, v in values if isinstance(v, OutputPath)]
+    if not outputs:
+        return
+    inputs = []
+    for key, value in values:
+        for v in (value if isinstance(value, list) else [value]):
+            if isinstance(v, str) and not isinstance(v, OutputPath) and "\x00" not in v and os.path.isfile(v):
+                inputs += [(key, v)] + [(key, f) for f in (extends_chain(v) if v.endswith((".yaml", ".yml")) else ())]
+    for okey, out in outputs:
+        if not os.path.exists(out):
+            continue
+        for ikey, path in inputs:
+            if _same(out, path):
+                via = "" if _same(path, vars(args)[ikey] if isinstance(vars(args)[ikey], str) else path) \
+                    else f" (which {vars(args)[ikey]} extends)"
+                raise UsageError(f"--{okey.replace('_', '-')} {out} is the {ikey.replace('_', ' ')} file {path}"
+                                 f"{via}: writing it would destroy an input; write to another file")
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def _user_mode(path: str) -> None:
+    """Give a file made by mkstemp (0600) the mode a plain open() would: 0666 less the umask."""
+    os.chmod(path, 0o666 & ~_umask())
 
 
 @contextmanager
@@ -67,6 +115,7 @@ def atomic_write(path: str, mode: str = "w", **kwargs):
     fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=os.path.splitext(path)[1], dir=folder)
     os.close(fd)
     try:
+        _user_mode(tmp)
         with open(tmp, mode, **kwargs) as fh:
             yield fh
         os.replace(tmp, path)
@@ -92,6 +141,7 @@ def atomic_path(path: str):
     folder = os.path.dirname(os.path.abspath(path))
     fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=os.path.splitext(path)[1], dir=folder)
     os.close(fd)
+    _user_mode(tmp)
 
     def commit(ok: bool):
         if ok:

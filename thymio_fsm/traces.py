@@ -11,9 +11,11 @@ import math
 from dataclasses import dataclass
 
 from .errors import DefinitionError, Location, Problem
+from .inputs import not_a_file, size_of
 
 REQUIRED = ("t", "odom_x", "odom_y", "odom_yaw", "state", "fired", "v", "w")
-MAX_ROWS = 5_000_000
+MAX_ROWS = 1_000_000  # 28 hours at 10 Hz; a replay holds every row (~0.5 KB each)
+MAX_BYTES = 256 * 2**20  # a full-precision row is ~120 bytes: 1 M rows and then some
 
 
 @dataclass
@@ -29,6 +31,16 @@ class RecordedTick:
 
 
 
+def header_problem(head: list) -> str | None:
+    """What is wrong with a CSV header's names (a column given twice), or None."""
+    seen = set()
+    for name in head:
+        if name in seen:
+            return f"column {name!r} is in the header twice; a trace names each column once"
+        seen.add(name)
+    return None
+
+
 def read_trace(path: str, sensors=None) -> list[RecordedTick]:
     """Read a trace CSV; a malformed file is a DefinitionError naming the row and column.
 
@@ -39,6 +51,12 @@ def read_trace(path: str, sensors=None) -> list[RecordedTick]:
         raise DefinitionError([Problem(Location(path, line, col), message)])
 
     out = []
+    why = not_a_file(path)
+    if why:
+        fail(1, 1, f"cannot read trace: it {why}")
+    if size_of(path) > MAX_BYTES:
+        fail(1, 1, f"the trace is {size_of(path) / 2**20:.0f} MiB, more than {MAX_BYTES // 2**20} MiB (about "
+                   f"{MAX_ROWS:,} rows); replay a part of it")
     try:
         fh = open(path, newline="", encoding="utf-8")
     except (OSError, ValueError) as exc:  # ValueError: a NUL in the path
@@ -51,6 +69,9 @@ def read_trace(path: str, sensors=None) -> list[RecordedTick]:
                 head = next(reader)
             except StopIteration:
                 fail(1, 1, "empty trace: expected a header row like t,odom_x,odom_y,odom_yaw,ground_left,...")
+            twice = header_problem(head)
+            if twice:
+                fail(1, 1, twice)
             missing = [c for c in REQUIRED if c not in head]
             ground = [h for h in head if h.startswith("ground_")]
             if missing or not ground:
@@ -60,8 +81,8 @@ def read_trace(path: str, sensors=None) -> list[RecordedTick]:
             names = [h[len("ground_"):] for h in ground]
             last_t = -math.inf
             for line, row in enumerate(reader, start=2):
-                if len(out) >= MAX_ROWS:
-                    break
+                if len(out) >= MAX_ROWS:  # never a silent cut: a replay of part of a run is not that run's
+                    fail(line, 1, f"the trace has more than {MAX_ROWS:,} rows; replay a part of it")
                 if len(row) != len(head):
                     fail(line, 1, f"{len(row)} fields, expected {len(head)} (as the header has)")
                 nums = {}

@@ -16,6 +16,7 @@ from . import derived as D
 from . import dims as Dims
 from . import expr as E
 from . import overrides as O
+from ..inputs import not_a_file
 from ..errors import DefinitionError, Location, Problem, UsageError, did_you_mean
 from .spec import Action, Debounce, MachineSpec, ParamSpec, StateSpec, TransitionSpec
 from .overrides import range_text
@@ -59,6 +60,10 @@ def read_document(path: str, problems: list[Problem], _chain: tuple = (), _by: L
                                                + " -> ".join(os.path.basename(p) for p in (*_chain, real))
                                                + "); extend a file nearer the base"))
         return None
+    why = not_a_file(path)
+    if why:
+        problems.append(Problem(origin, f"cannot read machine file: it {why}"))
+        return None
     try:
         with open(path, "rb") as fh:
             data = fh.read(300 * 1024)
@@ -66,6 +71,29 @@ def read_document(path: str, problems: list[Problem], _chain: tuple = (), _by: L
         problems.append(Problem(origin, f"cannot read machine file: {exc.strerror or exc}"))
         return None
     return _resolve_extends(read_yaml(data, path, problems), path, problems, (*_chain, real), _top)
+
+
+def extends_chain(path: str) -> list[str]:
+    """The files a machine file extends, nearest first, as far as they can be read: what a command
+    writing a file must not overwrite (thymio_fsm/cliargs.check_outputs). Never an error."""
+    out, seen = [], {os.path.realpath(path)}
+    for _ in range(MAX_EXTENDS_DEPTH):
+        if not_a_file(path):
+            break
+        try:
+            with open(path, "rb") as fh:
+                root = read_yaml(fh.read(300 * 1024), path, [])
+        except OSError:
+            break
+        ext = root.get("extends") if isinstance(root, YMap) else None
+        if not (isinstance(ext, YScalar) and isinstance(ext.value, str)):
+            break
+        path = os.path.join(os.path.dirname(path), ext.value)
+        if os.path.realpath(path) in seen or not os.path.isfile(path):
+            break
+        seen.add(os.path.realpath(path))
+        out.append(path)
+    return out
 
 
 def read_text(text: str, path: str, problems: list[Problem]) -> YMap | None:
