@@ -350,6 +350,7 @@ def cmd_stress(args) -> int:
 
     raw = os.path.join(args.out, "stress.json")
     if args.replot:  # re-render stress.md and stress.png from the measurements of the last run
+        from .stress_json import read_stress_json
         saved = read_stress_json(raw)
         results, wall = saved["results"], saved["wall_s"]
         args.runs, args.laps, args.jobs = saved["runs"], saved["laps"], saved["jobs"]
@@ -397,35 +398,6 @@ def cmd_stress(args) -> int:
         print(f"\n{wall:.0f} s; wrote {os.path.join(args.out, 'stress.md')} and {os.path.join(args.out, 'stress.png')}")
     failed = [r["case"] for r in table for p in results if not r[p]["pass"]]
     return EXIT_CHECK_FAILED if failed else 0
-
-
-def read_stress_json(path: str) -> dict:
-    """The measurements a stress run saved, checked enough to re-render them."""
-    from thymio_fsm.errors import DefinitionError, Location, Problem
-
-    def fail(message):
-        raise DefinitionError([Problem(Location(path, 1, 1), message)])
-    if not os.path.exists(path):
-        fail("no stress.json here: run 'thymio-fsm stress' with this --out first, then --replot re-renders it")
-    try:
-        with open(path, encoding="utf-8") as fh:
-            saved = json.load(fh)
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        fail(f"not the JSON a stress run writes: {exc}")
-    need = {"runs": int, "laps": int, "jobs": int, "wall_s": (int, float), "results": dict}
-    if not isinstance(saved, dict):
-        fail("not the JSON a stress run writes: expected an object")
-    for key, kind in need.items():
-        if not isinstance(saved.get(key), kind):
-            fail(f"key {key!r} is missing or not a {getattr(kind, '__name__', 'number')}: this is not a stress run's "
-                 "stress.json (run 'thymio-fsm stress' again)")
-    from .stress_cases import ALL
-    for profile, cases in saved["results"].items():
-        missing = [c.key for c in ALL if c.key not in cases] if isinstance(cases, dict) else ["all"]
-        if missing:
-            fail(f"profile {profile!r} lacks case {missing[0]!r}: made by another version; run 'thymio-fsm stress' "
-                 "again")
-    return saved
 
 
 def register_stress(sub) -> None:

@@ -12,9 +12,17 @@ from .robot import RobotProfile
 from .track import Track
 
 
+MAX_TAPS = 201  # a footprint's pixels across: bounds the blur's cost (raster x taps x 2) before it starts
+
+
 def gaussian_kernel(sigma: float, window: float, resolution: float) -> np.ndarray:
     """1-D normalised Gaussian weights at raster resolution, truncated to the window (Enki: 2 cm, 0.4 cm)."""
     half = int(round(window / 2 / resolution))
+    if 2 * half + 1 > MAX_TAPS:
+        from thymio_fsm.errors import UsageError
+        raise UsageError(f"the sensor's footprint window ({window * 100:g} cm) spans {2 * half + 1} pixels of the "
+                         f"track's {resolution * 1000:g} mm raster, more than {MAX_TAPS}; give the track a coarser "
+                         "resolution or the robot a smaller footprint_window")
     offsets = np.arange(-half, half + 1) * resolution
     k = np.exp(-0.5 * (offsets / sigma) ** 2)
     return k / k.sum()

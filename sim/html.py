@@ -11,6 +11,7 @@ import base64
 import json
 import math
 import os
+import re
 import struct
 import zlib
 
@@ -82,14 +83,18 @@ def render(data: dict) -> str:
         page = fh.read()
     with open(os.path.join(here, "viewer.js"), encoding="utf-8") as fh:
         script = fh.read()
-    # '</' inside the JSON would end the script element early; JSON allows '<\/' for it
-    blob = json.dumps(data, separators=(",", ":"), allow_nan=False).replace("</", "<\\/")
-    return (page.replace("/*TITLE*/", _escape(data["title"]))
-            .replace("/*DATA*/", blob).replace("/*SCRIPT*/", script))
+    # no '<', '>' or '&' in the JSON at all ('</script>' would end its element, '<!--' change how the
+    # browser reads it): JSON spells them \u003c, \u003e and \u0026, which JSON.parse turns back
+    blob = (json.dumps(data, separators=(",", ":"), allow_nan=False)
+            .replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026"))
+    parts = {"/*TITLE*/": _escape(data["title"]), "/*DATA*/": blob, "/*SCRIPT*/": script}
+    # one pass over the template: what is put in is never searched for placeholders again, so a
+    # machine named '/*SCRIPT*/' or '*/' stays a name
+    return re.sub(r"/\*(?:TITLE|DATA|SCRIPT)\*/", lambda m: parts[m.group(0)], page)
 
 
 def _escape(text: str) -> str:
-    return text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
+    return text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;").replace('"', "&quot;")
 
 
 def write_html(run, path: str, machine: str = "", overrides: dict | None = None, differences=None) -> None:

@@ -169,6 +169,10 @@ class TrackReader:
 
     def resolution(self, default):
         res = self.length("resolution", default)
+        if res < 0.0001:
+            self.err(self.loc("resolution"), f"resolution must be 0.1 mm or coarser (a ground sensor sees a 2 cm "
+                                             f"spot), got {res * 1000:g} mm")
+            return default
         if res > 0.002:
             self.err(self.loc("resolution"), "resolution must be 2 mm or finer (ground sensors resolve "
                                              "edges to about a millimetre)")
@@ -260,8 +264,9 @@ class TrackReader:
 
     def check_size(self, width, height, res) -> bool:
         n = (width / res) * (height / res)
-        if n > MAX_PIXELS:
-            self.err(self.root.loc, f"a track of {width / res:.0f} x {height / res:.0f} pixels is too large "
-                                    f"(at most {MAX_PIXELS}); use a coarser resolution or a smaller margin")
+        if not n <= MAX_PIXELS:  # NaN or inf too: a side of 1e308 m
+            self.err(self.root.loc, f"a track of {width:.4g} x {height:.4g} m at {res * 1000:g} mm is "
+                                    f"{width / res:.4g} x {height / res:.4g} pixels, too large (at most "
+                                    f"{MAX_PIXELS:,}); use a coarser resolution or a smaller margin")
             return False
         return True

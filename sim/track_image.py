@@ -151,6 +151,11 @@ def read_png(r: TrackReader, path: str, node):
     if why:
         r.err(node.loc, f"cannot read image {node.value!r}: it {why}")
         return None
+    size = png_size(path)
+    if size is not None and size[0] * size[1] > MAX_PIXELS:  # before Pillow, whose own bomb check words it otherwise
+        r.err(node.loc, f"image of {size[0]} x {size[1]} pixels is too large (at most {MAX_PIXELS:,} pixels, "
+                        "5 x 5 m at 1 mm)")
+        return None
     try:
         with PILImage.open(path) as im:
             # the header's size, before a pixel is decoded: a 1 KB file can claim 100,000 x 100,000
@@ -203,3 +208,16 @@ def read_pixels(r: TrackReader, colours):
             continue
         table[rgb] = val.value
     return table
+
+
+def png_size(path: str):
+    """(width, height) from a PNG's header, without decoding it; None for another format."""
+    import struct
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(24)
+    except OSError:
+        return None
+    if len(head) < 24 or head[:8] != b"\x89PNG\r\n\x1a\n" or head[12:16] != b"IHDR":
+        return None
+    return struct.unpack(">II", head[16:24])

@@ -16,7 +16,7 @@ EXPECTED = dict(line.split(": ", 1) for line in (CORPUS / "expected.txt").read_t
 
 
 def test_every_file_of_the_corpus_has_an_expectation():
-    files = {p.name for p in CORPUS.iterdir() if p.name != "expected.txt"}
+    files = {p.name for p in CORPUS.iterdir() if p.is_file() and p.name != "expected.txt"}  # round2/: its own test
     assert files == set(EXPECTED)
 
 

@@ -1,4 +1,6 @@
-"""The CLI fuzzed: argv for every subcommand, from a dictionary of bad numbers, paths and strings.
+"""The CLI fuzzed: argv for every subcommand, from a dictionary of bad numbers, paths and strings
+(the round-2 corpus of bad tracks, robot profiles and traces among the paths, sweep's --param and
+--scheduler from their own lists).
 
 Whatever the arguments, a command ends with 0, 1 or 2, prints no traceback and no internal
 error, and stays within a time and memory bound. Simulations and stress runs that would start
@@ -21,7 +23,10 @@ NUMBERS = ["0", "-1", "1", "2", "1.5", "1e-9", "1e9", "1e300", "inf", "-inf", "n
            "9" * 400, "5 m", "-0", "3"]
 STRINGS = ["", "-", "--", "=", "a=b", "exit_speed=fast", "exit_speed=inf", "exit_speed=0.02", "lane_width=0.2m",
            "blue=2000", "nope=1", "x" * 3000, "ß∂", "a\x00b", "$(rm -rf /)", "../../etc/passwd"]
-SUBCOMMANDS = ["validate", "show", "diagram", "replay", "run", "stress", "calibrate", "track", "thymio"]
+SUBCOMMANDS = ["validate", "show", "diagram", "replay", "run", "stress", "calibrate", "track", "thymio", "sweep"]
+PARAMS = ["exit_speed=0.01:0.02:3", "exit_speed=0:inf:3", "exit_speed=0.01,0.02", "nope=1", "lane_width=1",
+          "exit_speed=0:1:100000", "cruise_speed=0.05:0.1:2", "exit_speed=", "=1", "exit_speed=1:2", "a=b=c"]
+SCHEDULERS = ["serial", "synchronous", "local", "tls://127.0.0.1:1", "inproc://x", "ucx://h:1", "nowhere", "tcp://"]
 OPTIONS = {
     "run": ["--laps", "--max-time", "--seed", "--noise", "--control-rate", "--motor-lag", "--start", "--set",
             "--track", "--robot", "--plot", "--trace"],
@@ -33,6 +38,8 @@ OPTIONS = {
     "diagram": ["--format", "--set"],
     "thymio": ["--period", "--speed-per-unit", "--wheel-base", "--stale-periods", "--set"],
     "validate": ["-q"],
+    "sweep": ["--param", "--param", "--runs", "--laps", "--track", "--robot", "--out", "--scheduler", "--chunk",
+              "--workers"],
 }
 
 
@@ -50,7 +57,9 @@ def paths(tmp_path_factory):
                                  "0,0,0,0,862,862,forward,,0.1,0\n")
     (d / "bad.csv").write_bytes(b"\x00\x01\x02")
     (d / "folder").mkdir()
-    return [str(MACHINES / "square_track.yaml"), str(MACHINES / "line_follower.yaml"), "square", "oval", "rectangle",
+    corpus = sorted(str(p) for p in (ROOT / "tests" / "bad_inputs" / "round2").iterdir()
+                    if p.suffix in (".yaml", ".csv", ".json"))  # bad tracks, robot profiles, traces
+    return corpus + [str(MACHINES / "square_track.yaml"), str(MACHINES / "line_follower.yaml"), "square", "oval", "rectangle",
             str(ROOT / "sim" / "tracks" / "oval.yaml"), str(d / "empty.yaml"), str(d / "binary.yaml"),
             str(d / "list.yaml"), str(d / "trace.csv"), str(d / "bad.csv"), str(d / "folder"), str(d / "out.png"),
             str(d / "out.csv"), str(d / "out.yaml"), str(d / "out.txt"), "/nonexistent/x.yaml", "/", "/dev/null",
@@ -70,7 +79,11 @@ def argv_for(paths):
             args.append(draw(st.sampled_from(paths)))
         for opt in draw(st.lists(st.sampled_from(OPTIONS[cmd]), max_size=4)):
             args.append(opt)
-            if opt not in ("-q",):
+            if opt == "--param":
+                args.append(draw(st.sampled_from(PARAMS + STRINGS[:6])))
+            elif opt == "--scheduler":
+                args.append(draw(st.sampled_from(SCHEDULERS)))
+            elif opt not in ("-q",):
                 args.append(draw(value))
         if draw(st.booleans()):
             args.append(draw(value))  # a stray positional or a value where none is wanted
@@ -87,11 +100,13 @@ def rss_bytes() -> int:
 def stop_at_work(monkeypatch):
     import sim.run
     import sim.stress
+    import sim.sweep
 
     def reached(*a, **k):
         raise Reached
     monkeypatch.setattr(sim.run, "simulate", reached)
     monkeypatch.setattr(sim.stress, "run_all", reached)
+    monkeypatch.setattr(sim.sweep, "run_sweep", reached)
     monkeypatch.setattr("thymio_fsm.adapters.thymio.calibrate_on_robot", reached)
     monkeypatch.setattr("builtins.input", reached)
 

@@ -70,9 +70,9 @@ def test_batch_follows_the_single_sim_with_stamp_jitter_across_noise_blocks():
 
 
 @pytest.mark.parametrize("text, message", [
-    ("odometry_jitter: -1 ms", "odometry_jitter must be 0 s or more"),
+    ("odometry_jitter: -1 ms", "odometry_jitter must be at least 0 and at most 1 s"),
     ("odometry_jitter: 5 cm", "odometry_jitter must be a positive time"),
-    ("control_rate: 0", "control_rate must be a positive number"),
+    ("control_rate: 0", "control_rate must be at least 0.5 and at most 1000 Hz"),
     ("odometry: measured\nodometry_jitter: 5 ms", "with 'odometry: measured' use odometry_noise instead"),
 ])
 def test_bad_timing_fields_are_clear_errors(tmp_path, text, message):

@@ -95,11 +95,16 @@ def test_the_data_holds_every_tick_and_closes_no_script_early(run):
     n = len(run.trace.t)
     assert all(len(data[k]) == n for k in ("t", "x", "y", "yaw", "ox", "oy", "oyaw", "state", "v", "w"))
     assert [s["name"] for s in data["states"]][:1] == [run.trace.state[0]]
-    data["title"] = "</script><b>x"
+    data["title"] = "</script><b>x */ /*SCRIPT*/ <!-- &amp;"
     html = render(data)
     # the page's two script elements close, and nothing else does: the title is escaped as HTML in
-    # <title> and <h1>, and as '<\/' inside the JSON
-    assert html.count("</script>") == 2 and "&lt;/script&gt;" in html and "<\\/script>" in html
+    # <title> and <h1>, spelt with \\u003c inside the JSON, and a placeholder in it stays text
+    assert html.count("</script>") == 2 and "&lt;/script&gt;" in html and "\\u003c/script\\u003e" in html
+    import json
+    import re
+    blob = re.search(r'<script id="run-data" type="application/json">(.*?)</script>', html, re.S).group(1)
+    assert json.loads(blob)["title"] == data["title"] and "<" not in blob
+    assert html.count("function") == render(run_data(run, "square_track")).count("function")  # the script once
 
 
 def test_png_data_url_is_a_png_of_the_right_size():

@@ -383,10 +383,40 @@ def same(a, b, tolerance: float = 1e-12) -> bool:
         and abs(a[3] - b[3]) <= tolerance
 
 
+def _candidate(candidate, what: str):
+    """A controller class (a backend's), or UsageError saying what was given."""
+    from .errors import UsageError
+    if not (isinstance(candidate, type) and callable(getattr(candidate, "step", None))):
+        raise UsageError(f"{what} takes a backend: a registered name like 'compiled' or a controller class with "
+                         f"step(), got {candidate!r} ({type(candidate).__name__})")
+    return candidate
+
+
+def _count(value, name: str, low: int = 1) -> int:
+    import numbers
+
+    from .errors import UsageError
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < low:
+        raise UsageError(f"{name} must be a whole number of at least {low}, got {value!r}")
+    return int(value)
+
+
 def agrees(candidate, spec: MachineSpec, trace, tolerance: float = 1e-12) -> None:
     """Tick the reference (transitions) backend and ``candidate`` (a controller class) through one
     observation trace; AssertionError at the first tick where state, transition, command or fault differ."""
+    import math
+    import numbers
+
     from .backends.transitions import Controller
+    from .errors import UsageError
+    _candidate(candidate, "agrees")
+    if not isinstance(spec, MachineSpec):
+        raise UsageError(f"agrees takes a MachineSpec (thymio_fsm.load_spec(path)), got {type(spec).__name__}")
+    if isinstance(trace, (str, bytes)) or not hasattr(trace, "__iter__"):
+        raise UsageError(f"agrees takes a trace, a sequence of Observations, got {type(trace).__name__}")
+    if isinstance(tolerance, bool) or not isinstance(tolerance, numbers.Real) or not (
+            math.isfinite(tolerance) and tolerance >= 0):
+        raise UsageError(f"tolerance must be a finite number >= 0, got {tolerance!r}")
     ref, got = Controller(spec), candidate(spec)
     for k, obs in enumerate(trace):
         a, b = outcome(ref, obs), outcome(got, obs)
@@ -405,7 +435,8 @@ def conformance(backend, examples: int = 50, length: int = 80, shrink: bool = Tr
 
     from . import backend_class
     from .lang.loader import loads_spec
-    candidate = backend_class(backend) if isinstance(backend, str) else backend
+    candidate = _candidate(backend_class(backend) if isinstance(backend, str) else backend, "conformance")
+    examples, length = _count(examples, "examples"), _count(length, "length")
 
     phases = [Phase.explicit, Phase.generate] + ([Phase.shrink] if shrink else [])
 

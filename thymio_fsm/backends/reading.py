@@ -29,9 +29,10 @@ def colour_of(i: int) -> str:
 def shape_ok(n: int) -> str:
     """The condition that ``g`` holds n readings, ``pose`` three values and ``t`` a finite number."""
     return (f"(type(g) is tuple or type(g) is list) and len(g) == {n} and (type(pose) is tuple or type(pose) is list) "
-            "and len(pose) == 3 and (type(t) is float or type(t) is int) and t - t == 0.0")
+            f"and len(pose) == 3 and (type(t) is float and t - t == 0.0 or type(t) is int and {-EXACT} <= t <= {EXACT})")
 
 
+EXACT = 2 ** 53  # an int time beyond this goes the full path, which takes it as a float or refuses it (10**400)
 POSE_OK = ("type(x) is float and type(y) is float and type(yaw) is float "
            "and x - x == 0.0 and y - y == 0.0 and yaw - yaw == 0.0")
 

@@ -1,0 +1,2 @@
+kind: square
+roles: {lane: blue, corner: blue, floor: floor}
