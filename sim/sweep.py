@@ -279,7 +279,8 @@ def write_rows(rows: list[dict], out: str) -> list[str]:
         import pyarrow.parquet as pq
     except ImportError:
         return written
-    pq.write_table(pa.Table.from_pylist(rows), os.path.join(out, "runs.parquet"))
+    from thymio_fsm.cliargs import write_via_temp
+    write_via_temp(os.path.join(out, "runs.parquet"), lambda tmp: pq.write_table(pa.Table.from_pylist(rows), tmp))
     return written + [os.path.join(out, "runs.parquet")]
 
 

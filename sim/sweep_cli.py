@@ -7,7 +7,7 @@ import re
 import sys
 import time
 
-from thymio_fsm.cliargs import EXIT_OK, EXIT_USAGE
+from thymio_fsm.cliargs import EXIT_OK, EXIT_USAGE, write_via_temp
 
 from .cli import positive
 
@@ -80,7 +80,8 @@ def cmd_sweep(args) -> int:
     summary = summarise(sweep, rows)
     written = write_rows(rows, args.out)
     png = os.path.join(args.out, "sweep.png")
-    if plot(sweep, summary, png):
+    if len(sweep.params) <= 2:  # a line for one param, a heatmap for two; no plot for more
+        write_via_temp(png, lambda tmp: plot(sweep, summary, tmp))
         written.append(png)
     if args.json:
         print(json.dumps({"wall_s": wall, "points": summary}))

@@ -139,7 +139,7 @@ DERIVED = str(ROOT / "tests" / "bad_inputs" / "round2" / "band.png")  # any file
     (lambda: thymio_fsm.load_batch(MACHINE, 2, overrides={"exit_sped": 0.01}), "did you mean 'exit_speed'"),
     (lambda: thymio_fsm.load_batch(MACHINE, 2, overrides={"exit_speed": {1: 2}}), "one value or a sequence"),
     (lambda: thymio_fsm.load_batch(MACHINE, 2, overrides={"lane_width": [0.25, 0.9]}), "robot 1"),
-    (lambda: thymio_fsm.load_batch(MACHINE, 10 ** 12), "a whole number from 1 to 10,000,000"),
+    (lambda: thymio_fsm.load_batch(MACHINE, 10 ** 12), "a whole number from 1 to 1,000,000"),
     # class 5: a bool colour override became 1
     (lambda: thymio_fsm.load(MACHINE, overrides={"blue": True}), "colour 'blue' takes a reading"),
     (lambda: thymio_fsm.load(MACHINE, overrides={"red": 862}), "have the same reading 862"),

@@ -132,7 +132,7 @@ def test_bad_batch_overrides_are_usage_errors(machine_file, overrides, fragment)
 
 @pytest.mark.parametrize("n", [0, -1, True, 2.0, 10 ** 12, "3"])
 def test_a_batch_size_is_bounded_before_anything_is_allocated(machine_file, n):
-    with pytest.raises(UsageError, match="a whole number from 1 to 10,000,000"):
+    with pytest.raises(UsageError, match="a whole number from 1 to 1,000,000"):
         thymio_fsm.load_batch(machine_file(DERIVED), n)
 
 

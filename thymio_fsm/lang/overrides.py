@@ -22,7 +22,7 @@ from ..errors import UsageError, did_you_mean
 from .spec import MachineSpec, ParamSpec
 from .units import UnitError, parse_quantity, short
 
-MAX_ROBOTS = 10_000_000  # a batch's rows: 10 M robots hold ~2 GB of state; more is a mistake, not a run
+MAX_ROBOTS = 1_000_000  # a batch's rows: a robot of square_track holds ~300 bytes of state; 1 M is ~300 MB
 
 
 class OverrideProblem(ValueError):
