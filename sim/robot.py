@@ -41,6 +41,20 @@ class RobotProfile:
     odometry_jitter: float = 0.0  # s, sigma of the jitter on the odometry's interval stamps (thymio2_point)
 
     def with_(self, **changes) -> "RobotProfile":
+        """This profile with fields replaced, each number held to the range a profile file's is."""
+        import math
+        import numbers
+
+        from thymio_fsm.errors import UsageError
+        for key, value in changes.items():
+            if key not in _RANGES:
+                continue
+            low, high, open_low, unit = _RANGES[key]
+            ok = isinstance(value, numbers.Real) and not isinstance(value, bool) and math.isfinite(value) and (
+                value > low if open_low else value >= low) and value <= high
+            if not ok:
+                raise UsageError(f"robot {self.name!r}: {key} must be {'above' if open_low else 'at least'} {low:g} "
+                                 f"and at most {high:g}{' ' + unit if unit else ''}, got {value!r}")
         return replace(self, **changes)
 
 

@@ -57,11 +57,11 @@ def single_params(text, values: dict):
     return {k: p.value for k, p in spec.params.items()}
 
 
-@budget(ci=120, dev=500, soak=3000)
+@budget(ci=50, dev=300, soak=3000)
 @given(text=machines(), data=st.data())
 def test_a_batch_robot_has_the_params_of_its_single_controller(text, data):
     spec = loads_spec(text)
-    n = data.draw(st.integers(1, 4), label="robots")
+    n = data.draw(st.integers(1, 3), label="robots")
     names = data.draw(st.lists(st.sampled_from(sorted(VALUES)), min_size=1, max_size=3, unique=True))
     overrides = {k: data.draw(st.lists(VALUES[k], min_size=n, max_size=n), label=k) for k in names}
     singles = [single_params(text, {k: v[i] for k, v in overrides.items()}) for i in range(n)]

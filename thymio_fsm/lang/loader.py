@@ -20,7 +20,7 @@ from ..inputs import not_a_file
 from ..errors import DefinitionError, Location, Problem, UsageError, did_you_mean
 from .spec import Action, Debounce, MachineSpec, ParamSpec, StateSpec, TransitionSpec
 from .overrides import range_text
-from .units import UnitError, parse_quantity
+from .units import UnitError, parse_quantity, short
 from .validate import validate
 from .yamlio import YMap, YScalar, YSeq, describe, read_yaml
 
@@ -261,7 +261,7 @@ class Builder:
         if tol_node is not None:
             tolerance = self.scalar(tol_node, (int, float), "'colour_tolerance'")
             if tolerance is not None and not (0 < tolerance <= 512):
-                self.error(tol_node.loc, f"'colour_tolerance' must be between 0 and 512, got {tolerance}")
+                self.error(tol_node.loc, f"'colour_tolerance' must be between 0 and 512, got {short(tolerance)}")
             tolerance = float(tolerance or DEFAULT_TOLERANCE)
 
         self.close_colours(colours, tolerance, r.get("colours"))
@@ -355,7 +355,7 @@ class Builder:
             if raw is None:
                 continue
             if not 0 <= raw <= 1023:
-                self.error(value.loc, f"colour {name!r} must be a reading in 0..1023, got {raw}")
+                self.error(value.loc, f"colour {name!r} must be a reading in 0..1023, got {short(raw)}")
                 continue
             out[name] = int(raw)
         overridden = {}
