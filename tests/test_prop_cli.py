@@ -57,10 +57,18 @@ def paths(tmp_path_factory):
                                  "0,0,0,0,862,862,forward,,0.1,0\n")
     (d / "bad.csv").write_bytes(b"\x00\x01\x02")
     (d / "folder").mkdir()
-    corpus = sorted(str(p) for p in (ROOT / "tests" / "bad_inputs" / "round2").iterdir()
-                    if p.suffix in (".yaml", ".csv", ".json"))  # bad tracks, robot profiles, traces
-    return corpus + [str(MACHINES / "square_track.yaml"), str(MACHINES / "line_follower.yaml"), "square", "oval", "rectangle",
-            str(ROOT / "sim" / "tracks" / "oval.yaml"), str(d / "empty.yaml"), str(d / "binary.yaml"),
+    import shutil
+    # the bad tracks, robot profiles and traces of the round-2 corpus, copied (with the images they
+    # name): a drawn --out may name any of these paths, and must never write into the repository
+    corpus = []
+    for p in sorted((ROOT / "tests" / "bad_inputs" / "round2").iterdir()):
+        shutil.copy(p, d / p.name)
+        if p.suffix in (".yaml", ".csv", ".json"):
+            corpus.append(str(d / p.name))
+    for f in (MACHINES / "square_track.yaml", MACHINES / "line_follower.yaml", ROOT / "sim" / "tracks" / "oval.yaml"):
+        shutil.copy(f, d / f.name)  # copies for the same reason: an --out drawn from the paths writes here
+    return corpus + [str(d / "square_track.yaml"), str(d / "line_follower.yaml"), "square", "oval", "rectangle",
+            str(d / "oval.yaml"), str(d / "empty.yaml"), str(d / "binary.yaml"),
             str(d / "list.yaml"), str(d / "trace.csv"), str(d / "bad.csv"), str(d / "folder"), str(d / "out.png"),
             str(d / "out.csv"), str(d / "out.yaml"), str(d / "out.txt"), "/nonexistent/x.yaml", "/", "/dev/null",
             "thymio2", "thymio2_point"]
