@@ -401,9 +401,11 @@ def cmd_stress(args) -> int:
 
 
 def register_stress(sub) -> None:
+    from .stress import PROFILES  # the help counts and names them: it said two when there were three
     p = sub.add_parser("stress", help="reproduce the report's stress tests, and go beyond them", description=
-                       "Run every case of the report's stress tests (and ours) over R seeds under two sensor "
-                       "profiles; print the table; write DIR/stress.md and DIR/stress.png.")
+                       f"Run every case of the report's stress tests (and ours) over R seeds under {len(PROFILES)} "
+                       f"robot profiles ({', '.join(f'{k}: {v}' for k, v in PROFILES.items())}); print the table; "
+                       "write DIR/stress.md, DIR/stress.png and DIR/stress.json.")
     p.add_argument("--runs", type=positive(int, 10_000), default=20, help="seeds per case (default 20)")
     p.add_argument("--laps", type=positive(int, 10_000), default=20, help="laps per run (default 20)")
     p.add_argument("--jobs", type=positive(int, 256), default=os.cpu_count() or 1, help="worker processes")

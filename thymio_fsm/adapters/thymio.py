@@ -21,6 +21,7 @@ SPEED_PER_UNIT = 0.000332  # m/s per motor unit: 500 -> 16.6 cm/s (THYMIO.md; ca
 WHEEL_BASE = 0.094  # m
 TARGET_LIMIT = 500  # documented motor target range
 VARIABLES = ("prox.ground.delta", "motor.left.speed", "motor.right.speed")
+INSTALL = "pip install -e '.[thymio]' in the project's folder"  # as README.md's 'On a real Thymio II' says
 
 
 def units_to_mps(units: float, scale: float = SPEED_PER_UNIT) -> float:
@@ -135,7 +136,7 @@ def calibrate_on_robot(colours, samples: int, ask) -> dict:  # pragma: no cover 
         from tdmclient import ClientAsync
     except ImportError:
         from ..errors import ThymioFSMError
-        raise ThymioFSMError("calibrating a Thymio needs tdmclient: pip install 'thymio_fsm[thymio]'") from None
+        raise ThymioFSMError(f"calibrating a Thymio needs tdmclient: {INSTALL}") from None
     result = {}
     with ClientAsync() as client:
         async def program():
@@ -152,7 +153,7 @@ def run_on_robot(ctrl, period: float = 0.1, **link_options) -> None:  # pragma: 
         from tdmclient import ClientAsync
     except ImportError:
         from ..errors import ThymioFSMError
-        raise ThymioFSMError("the Thymio adapter needs tdmclient: pip install 'thymio_fsm[thymio]'") from None
+        raise ThymioFSMError(f"the Thymio adapter needs tdmclient: {INSTALL}") from None
     with ClientAsync() as client:
         async def program():
             with await client.lock() as node:
