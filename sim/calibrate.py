@@ -20,6 +20,7 @@ import numpy as np
 from thymio_fsm import traces
 from thymio_fsm.errors import DefinitionError, Location, Problem
 from thymio_fsm.inputs import not_a_file
+from thymio_fsm.lang.units import finite_float
 
 EDGE_CLEARANCE = 0.015  # m: readings closer than this to another colour are blends, not the colour
 MAX_TRACE_ROWS = 2_000_000
@@ -100,15 +101,6 @@ def from_track(track, robot, samples: int, rng: np.random.Generator) -> dict:
     return out
 
 
-def _number(cell: str) -> float | None:
-    """A CSV cell as a finite float, or None (text, NaN, an infinity)."""
-    try:
-        value = float(cell)
-    except ValueError:
-        return None
-    return value if math.isfinite(value) else None
-
-
 def from_trace(path: str, track=None, robot=None) -> dict:
     """Readings of a trace CSV, labelled by its ``label`` column, or by the track under each sensor."""
     def fail(line, msg):
@@ -158,14 +150,14 @@ def from_trace(path: str, track=None, robot=None) -> dict:
                     fail(line, f"the trace has more than {MAX_TRACE_ROWS:,} rows; calibrate from a part of it")
                 if len(row) != len(head):
                     fail(line, f"{len(row)} fields, expected {len(head)}")
-                values = {i: _number(row[i]) for i in ground}
+                values = {i: finite_float(row[i]) for i in ground}
                 bad = next((i for i, v in values.items() if v is None or not 0 <= v <= 1023), None)
                 if bad is not None:
                     fail(line, f"column {head[bad]}: a reading is a number 0..1023, got {row[bad][:40]!r}")
                 if labelled:
                     out.setdefault(row[col["label"]], []).extend(values.values())
                     continue
-                pose = [_number(row[col[k]]) for k in ("x", "y", "yaw")]
+                pose = [finite_float(row[col[k]]) for k in ("x", "y", "yaw")]
                 if None in pose:
                     k = ("x", "y", "yaw")[pose.index(None)]
                     fail(line, f"column {k}: expected a finite number, got {row[col[k]][:40]!r}")

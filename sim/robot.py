@@ -2,15 +2,14 @@
 from __future__ import annotations
 
 import os
-import re
 from dataclasses import dataclass, replace
 
 from thymio_fsm.errors import DefinitionError, Location, Problem, did_you_mean
+from thymio_fsm.lang.loader import NAME  # a sensor is named as a machine's 'sensors:' name it
 from thymio_fsm.lang.units import UnitError, parse_quantity
 from thymio_fsm.lang.yamlio import YMap, YScalar, YSeq, describe
 
 ROBOTS_DIR = os.path.join(os.path.dirname(__file__), "robots")
-_SENSOR_NAME = re.compile(r"^[a-z][a-z0-9_]{0,63}$")  # as a machine's 'sensors:' names them
 
 
 @dataclass(frozen=True)
@@ -47,14 +46,10 @@ class RobotProfile:
 
         from thymio_fsm.errors import UsageError
         for key, value in changes.items():
-            if key not in _RANGES:
-                continue
-            low, high, open_low, unit = _RANGES[key]
-            ok = isinstance(value, numbers.Real) and not isinstance(value, bool) and math.isfinite(value) and (
-                value > low if open_low else value >= low) and value <= high
-            if not ok:
-                raise UsageError(f"robot {self.name!r}: {key} must be {'above' if open_low else 'at least'} {low:g} "
-                                 f"and at most {high:g}{' ' + unit if unit else ''}, got {value!r}")
+            number = isinstance(value, numbers.Real) and not isinstance(value, bool) and math.isfinite(value)
+            bad = _range_problem(key, value) if number else _range_problem(key, math.nan)
+            if bad:
+                raise UsageError(f"robot {self.name!r}: {bad}, got {value!r}")
         return replace(self, **changes)
 
 
@@ -72,6 +67,16 @@ _RANGES = {"wheel_base": (0.0, 1.0, True, "m"), "max_wheel_speed": (0.0, 2.0, Tr
            "wheel_noise": (0.0, 0.5, False, ""), "odometry_noise": (0.0, 0.5, False, ""),
            "control_rate": (0.5, 1000.0, False, "Hz"), "odometry_jitter": (0.0, 1.0, False, "s"),
            "actuation_delay": (0.0, 100.0, False, "physics steps")}
+def _range_problem(key: str, value: float) -> str | None:
+    """'KEY must be above LOW and at most HIGH UNIT' where ``value`` is outside key's range (NaN is), else None."""
+    if key not in _RANGES:
+        return None
+    low, high, open_low, unit = _RANGES[key]
+    if (value > low if open_low else value >= low) and value <= high:
+        return None
+    return f"{key} must be {'above' if open_low else 'at least'} {low:g} and at most {high:g}{' ' + unit if unit else ''}"
+
+
 MAX_SENSOR_OFFSET = 0.5  # m from the axle centre, for a ground sensor and an outline point
 
 
@@ -96,12 +101,10 @@ def _quantity(node, dim, what, problems, positive=True):
     if q.dimension not in (None, dim) or (positive and q.value <= 0):
         problems.append(Problem(node.loc, f"{what} must be a positive {dim or 'number'}, got {describe(node)}"))
         return None
-    low, high, open_low, unit = _RANGES.get(what, (None, None, False, ""))
-    if low is not None and not ((q.value > low if open_low else q.value >= low) and q.value <= high):
-        side = "above 0" if open_low else f"at least {low:g}"
+    bad = _range_problem(what, q.value)
+    if bad:
         hint = " (a length in metres: write the unit, like '2 cm')" if dim == "length" and q.dimension is None else ""
-        problems.append(Problem(node.loc, f"{what} must be {side} and at most {high:g}{' ' + unit if unit else ''}, "
-                                          f"got {describe(node)}{hint}"))
+        problems.append(Problem(node.loc, f"{bad}, got {describe(node)}{hint}"))
         return None
     if what in ("sensor x", "sensor y", "outline point") and abs(q.value) > MAX_SENSOR_OFFSET:
         problems.append(Problem(node.loc, f"{what} must be within {MAX_SENSOR_OFFSET:g} m of the axle centre, got "
@@ -159,7 +162,7 @@ def _build(root, path, problems) -> RobotProfile | None:
             sy = _quantity(item.get("y"), "length", "sensor y", problems, positive=False)
             name_node = item.get("name")
             name = name_node.value if isinstance(name_node, YScalar) else None
-            if not isinstance(name, str) or not _SENSOR_NAME.match(name):
+            if not isinstance(name, str) or not NAME.match(name):
                 problems.append(Problem(name_node.loc, f"a ground sensor's name is a machine's sensor name, lower-case "
                                                        f"letters, digits and '_', like left; got {describe(name_node)}"))
                 continue

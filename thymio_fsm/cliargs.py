@@ -80,18 +80,18 @@ def check_outputs(args) -> None:
     outputs = [(k, v) for k, v in values if isinstance(v, OutputPath)]
     if not outputs:
         return
-    inputs = []
+    inputs = []  # (option, file, the input given): the file is the input or one it extends
     for key, value in values:
         for v in (value if isinstance(value, list) else [value]):
             if isinstance(v, str) and not isinstance(v, OutputPath) and "\x00" not in v and os.path.isfile(v):
-                inputs += [(key, v)] + [(key, f) for f in (extends_chain(v) if v.endswith((".yaml", ".yml")) else ())]
+                chain = extends_chain(v) if v.endswith((".yaml", ".yml")) else []
+                inputs += [(key, f, v) for f in [v, *chain]]
     for okey, out in outputs:
         if not os.path.exists(out):
             continue
-        for ikey, path in inputs:
+        for ikey, path, given in inputs:
             if _same(out, path):
-                via = "" if _same(path, vars(args)[ikey] if isinstance(vars(args)[ikey], str) else path) \
-                    else f" (which {vars(args)[ikey]} extends)"
+                via = "" if path == given else f" (which {given} extends)"
                 raise UsageError(f"--{okey.replace('_', '-')} {out} is the {ikey.replace('_', ' ')} file {path}"
                                  f"{via}: writing it would destroy an input; write to another file")
 

@@ -10,13 +10,9 @@ from __future__ import annotations
 import math
 
 from .errors import ObservationError
+from .lang.units import short
 
 READING_MIN, READING_MAX = 0.0, 1023.0  # a Thymio ground sensor's range (THYMIO.md)
-
-
-def _short(value, most: int = 60) -> str:
-    text = repr(value)
-    return text if len(text) <= most else f"{text[:most - 12]}... ({len(text)} characters)"
 
 
 def readings_ok(v):
@@ -38,7 +34,7 @@ def check_time(t, last: float, started: bool) -> float:
         raise ObservationError("t", f"must be finite, got an integer of {len(str(abs(int(t))))} digits, too large "
                                     "for a number") from None
     except (TypeError, ValueError, AttributeError):
-        raise ObservationError("t", f"expected a time in seconds, got {_short(t)}") from None
+        raise ObservationError("t", f"expected a time in seconds, got {short(t)}") from None
     if not math.isfinite(t):
         raise ObservationError("t", f"must be finite, got {t}")
     if started and t < last:
@@ -63,11 +59,11 @@ def check_ground(ground, sensors) -> list[float]:
         except (KeyError, IndexError, TypeError):
             raise ObservationError(field, f"missing; the machine reads sensors {', '.join(sensors)}") from None
         if isinstance(value, bool) or not isinstance(value, (int, float)) and not hasattr(value, "__float__"):
-            raise ObservationError(field, f"expected a reading 0..1023, got {_short(value)}")
+            raise ObservationError(field, f"expected a reading 0..1023, got {short(value)}")
         try:
             value = float(value)
         except (TypeError, ValueError, OverflowError):  # an array where a number was meant; a 400-digit int
-            raise ObservationError(field, f"expected a reading 0..1023, got {_short(value)}") from None
+            raise ObservationError(field, f"expected a reading 0..1023, got {short(value)}") from None
         if not readings_ok(value):
             raise ObservationError(field, f"expected a reading 0..1023, got {value}")
         raw.append(value)
@@ -80,7 +76,7 @@ def check_pose(pose) -> tuple[float, float, float]:
             raise TypeError
         x, y, yaw = (float(v) for v in pose)
     except (TypeError, ValueError, OverflowError):
-        raise ObservationError("pose", f"expected (x, y, yaw) in metres and radians, got {_short(pose)}") from None
+        raise ObservationError("pose", f"expected (x, y, yaw) in metres and radians, got {short(pose)}") from None
     for name, v in (("pose.x", x), ("pose.y", y), ("pose.yaw", yaw)):
         if not finite(v):
             raise ObservationError(name, f"must be finite, got {v}")
