@@ -46,9 +46,31 @@ def case_track(case: Case, lane_track: str, profile: str = "report") -> str:
     return EXACT_SQUARE if profile == "exact" and lane_track == "square" else lane_track
 
 
-def case_colours(case: Case, lane_track: str, profile: str) -> dict:
-    """The colour overrides a case's machine gets under a profile (the exact profile's square)."""
-    return EXACT_COLOURS if profile == "exact" and case.track == "square" and lane_track == "square" else {}
+def case_colours(case: Case, lane_track: str, profile: str, sets=None) -> dict:
+    """The overrides a case's machine gets under a profile, before the case's own: the user's
+    ``--set`` (on the lane cases, which follow ``--track``), then the colours the profile's sensor reads where the machine would misread the
+    painted ones. Enki's sensor reads 60..944 only, so a floor painted 1023 reads ~944 through
+    it: the exact profile's machines are given that reading (on the report's square, the square
+    painted in colours it reads, EXACT_SQUARE)."""
+    base = dict(sets or {}) if case.track == "square" else {}  # --set, like --track, is for the lane cases
+    if profile == "exact" and case.track == "square" and lane_track == "square":
+        return {**base, **EXACT_COLOURS}
+    from .floorcheck import read_as
+    track, robot = _world(profile, case_track(case, lane_track, profile))
+    spec = _spec(case.machine, base)
+    for name, painted in track.colours.items():
+        seen = read_as(robot, painted)
+        if seen != painted and name in spec.colours and spec.classify(seen) != name:
+            base[name] = seen
+    return base
+
+
+def _spec(machine: str, sets: dict):
+    import thymio_fsm
+    key = ("spec", machine, tuple(sorted(sets.items())))
+    if key not in _CACHE:
+        _CACHE[key] = thymio_fsm.load_spec(os.path.join(MACHINES_DIR, machine), overrides=sets)
+    return _CACHE[key]
 
 
 def case_start(case: Case, track, index: int):
@@ -97,19 +119,18 @@ def corner_stats(trace, turn_angle: float, spec) -> dict:
 
 
 def run_task(task) -> dict:
-    profile, case_key, index, laps, lane_track, world = task
+    profile, case, index, laps, lane_track, world, sets = task
     if world == "enki":
         from .enki import simulate_enki as simulate
     else:
         from .run import simulate
-    case = CASES[case_key]
     track, robot = _world(profile, case_track(case, lane_track, profile))
-    ctrl = _controller(case, case_colours(case, lane_track, profile))
+    ctrl = _controller(case, case_colours(case, lane_track, profile, dict(sets)))
     start = case_start(case, track, index) if case.starts else None
     run = simulate(ctrl, track, robot, seed=index, start=start, laps=laps,
                    max_time=laps * LAP_TIME_BUDGET + GIVE_UP_AFTER, give_up_after=GIVE_UP_AFTER)
     turn_angle = ctrl.spec.params["turn_angle"].value if "turn_angle" in ctrl.spec.params else math.pi / 2
-    return {"profile": profile, "case": case_key, "index": index, "start": start,
+    return {"profile": profile, "case": case.key, "index": index, "start": start,
             "good": [lap.good for lap in run.laps], "sim_time": run.summary["sim_time_s"],
             **corner_stats(run.trace, turn_angle, ctrl.spec)}
 
@@ -125,12 +146,12 @@ def run_group(task) -> list[dict]:
     profile, machine, track_name, members, laps, colours = task
     track, robot = _world(profile, track_name)
     spec = thymio_fsm.load_spec(os.path.join(MACHINES_DIR, machine), overrides=dict(colours))
-    keys = sorted({k for case_key, _ in members for k in CASES[case_key].overrides})
-    overrides = {k: [CASES[c].overrides.get(k, spec.params[k].value) for c, _ in members] for k in keys}
-    starts = [case_start(CASES[c], track, i) for c, i in members]
+    keys = sorted({k for case, _ in members for k in case.overrides})
+    overrides = {k: [c.overrides.get(k, spec.params[k].value) for c, _ in members] for k in keys}
+    starts = [case_start(c, track, i) for c, i in members]
     run = simulate_batch(spec, track, robot, seeds=[i for _, i in members], starts=starts, overrides=overrides,
                          laps=laps, max_time=laps * LAP_TIME_BUDGET + GIVE_UP_AFTER, give_up_after=GIVE_UP_AFTER)
-    return [{"profile": profile, "case": c, "index": i, "start": starts[r], "good": run.good[r],
+    return [{"profile": profile, "case": c.key, "index": i, "start": starts[r], "good": run.good[r],
              "sim_time": float(run.sim_time[r]), "overshoot": run.overshoot[r],
              "overshoot_true": run.overshoot_true[r], "exit_error": run.exit_error[r]}
             for r, (c, i) in enumerate(members)]
@@ -226,7 +247,7 @@ def measure(case: Case, results: list[dict]) -> dict:
 
 
 # ---------------------------------------------------------------- the whole table
-def check_worlds(cases, lane_track: str, profiles=tuple(PROFILES)) -> list[str]:
+def check_worlds(cases, lane_track: str, profiles=tuple(PROFILES), sets=None) -> list[str]:
     """Check every (machine, track) pair's floor before the runs start; return the warnings."""
     import thymio_fsm
 
@@ -235,7 +256,7 @@ def check_worlds(cases, lane_track: str, profiles=tuple(PROFILES)) -> list[str]:
     for case in cases:
         for profile in profiles:
             track, robot = _world(profile, case_track(case, lane_track, profile))
-            overrides = {**case_colours(case, lane_track, profile), **case.overrides}
+            overrides = {**case_colours(case, lane_track, profile, sets), **case.overrides}
             spec = thymio_fsm.load_spec(os.path.join(MACHINES_DIR, case.machine), overrides=overrides)
             for w in check_floor(spec, track, robot):
                 if w not in warnings:
@@ -244,7 +265,7 @@ def check_worlds(cases, lane_track: str, profiles=tuple(PROFILES)) -> list[str]:
 
 
 def run_all(runs: int, laps: int, jobs: int = 1, cases=None, profiles=tuple(PROFILES), progress=True,
-            batch: bool = True, track: str = "square", world: str = "kinematic") -> dict:
+            batch: bool = True, track: str = "square", world: str = "kinematic", sets=None) -> dict:
     """{profile: {case key: measurement}} for every case, R runs each.
 
     batch=True runs every (profile, machine file) group as one vectorised batch (sim/batch.py);
@@ -259,14 +280,15 @@ def run_all(runs: int, laps: int, jobs: int = 1, cases=None, profiles=tuple(PROF
         groups: dict = {}
         for p in profiles:
             for c in cases:
-                colours = tuple(sorted(case_colours(c, track, p).items()))
+                colours = tuple(sorted(case_colours(c, track, p, sets).items()))
                 groups.setdefault((p, c.machine, case_track(c, track, p), colours), []).extend(
-                    (c.key, i) for i in range(runs))
+                    (c, i) for i in range(runs))
         tasks = [(p, m, tr, members, laps, colours) for (p, m, tr, colours), members in groups.items()]
         tasks.sort(key=lambda t: -len(t[3]))  # the biggest batches first, so the workers finish together
         fn = run_group
     else:
-        tasks = [(p, c.key, i, laps, track, world) for p in profiles for c in cases for i in range(runs)]
+        sets = tuple(sorted((sets or {}).items()))
+        tasks = [(p, c, i, laps, track, world, sets) for p in profiles for c in cases for i in range(runs)]
         fn = run_task
     bar = None
     if progress:

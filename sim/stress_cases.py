@@ -2,7 +2,8 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+import os
+from dataclasses import dataclass, field, replace
 
 # Test 3 (report §VI): "start outside of the circuit", which §VII tells apart from outside the
 # square: off the lanes inside the square, or on the track facing out.
@@ -131,3 +132,50 @@ def sweeps() -> tuple[Case, ...]:
 
 
 ALL = REPORT + BEYOND + sweeps()
+
+
+# ---------------------------------------------------------------- a user's machine
+BASE_MACHINE = "square_track.yaml"  # the machine the lane cases are written for
+
+
+def variant_params(machine: str, machines_dir: str) -> dict | None:
+    """The params a case's machine file changes from square_track, or None when it changes more
+    (states, snapshots) and so cannot be applied to another machine by overrides."""
+    if machine == BASE_MACHINE:
+        return {}
+    import yaml
+
+    import thymio_fsm
+    path = os.path.join(machines_dir, machine)
+    with open(path, encoding="utf-8") as fh:
+        raw = yaml.safe_load(fh)  # one of this package's own files, not a user's
+    params = raw.get("params") or {}
+    if raw.get("extends") != BASE_MACHINE or set(raw) - {"extends", "name", "params"} or None in params.values():
+        return None
+    spec = thymio_fsm.load_spec(path)
+    return {k: spec.params[k].value for k in params}
+
+
+def for_machine(cases, machine: str, machines_dir: str) -> tuple[list[Case], list[str]]:
+    """The cases that stress a user's MACHINE in square_track's place: those that run square_track,
+    or a file that only changes its params (Test 1's exit speed, Test 2's 100 deg turn), with those
+    params as overrides. Returns (cases, why each other case was left out)."""
+    import thymio_fsm
+    spec = thymio_fsm.load_spec(machine)
+    kept, left_out = [], []
+    variants: dict = {}
+    for case in cases:
+        if case.machine not in variants:
+            variants[case.machine] = variant_params(case.machine, machines_dir)
+        params = variants[case.machine]
+        if params is None:
+            left_out.append(f"{case.key}: it runs {case.machine}, not a params change of {BASE_MACHINE}")
+            continue
+        overrides = {**params, **case.overrides}
+        missing = sorted(k for k in overrides if k not in spec.params)
+        if missing:
+            left_out.append(f"{case.key}: machine {spec.name!r} has no param {', '.join(missing)}")
+            continue
+        kept.append(replace(case, machine=os.path.abspath(machine), overrides=overrides,
+                            title=case.title.replace("square_track", spec.name)))
+    return kept, left_out

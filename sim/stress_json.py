@@ -34,7 +34,8 @@ def read_stress_json(path: str) -> dict:
     from .stress import PROFILES
     from .stress_cases import ALL
     for profile, cases in saved["results"].items():
-        missing = [c.key for c in ALL if c.key not in cases] if isinstance(cases, dict) else ["all"]
+        run = saved.get("cases") if isinstance(saved.get("cases"), list) else [c.key for c in ALL]
+        missing = [k for k in run if k not in cases] if isinstance(cases, dict) else ["all"]
         if missing:
             fail(f"profile {profile!r} lacks case {missing[0]!r}: made by another version; run 'thymio-fsm stress' "
                  "again")

@@ -34,6 +34,8 @@ def fmt(case, m) -> str:
     pct = case.metric in ("good_fraction", "first_good_within_2", "runs_found", "good_after_found")
     if pct:
         return f"{100 * m['estimate']:.0f} % [{100 * m['low']:.0f}, {100 * m['high']:.0f}]"
+    if m["low"] == m["high"]:  # every run alike: a t interval of width 0 says nothing, so say that
+        return f"{m['estimate']:.1f} (all {m.get('runs', '?')} runs alike)"
     return f"{m['estimate']:.1f} [{m['low']:.1f}, {m['high']:.1f}]"
 
 
@@ -51,13 +53,20 @@ def other_speeds(res: dict) -> dict:
 LABELS = {"report": "report profile: point sensors, no noise", "enki": "Enki-like: footprint, noise σ 10",
           "exact": "Enki-exact: Enki's grid and response, 10 ms actuation delay",
           "enki_world": "real Enki (--sim enki), machines as for the exact profile"}
+SHORT = {"report": "report (point sensors)", "enki": "Enki-like (footprint)", "exact": "Enki-exact",
+         "enki_world": "real Enki"}  # the terminal table's headers, whole
 COLOURS = {"report": "#4c72b0", "enki": "#dd8452", "exact": "#55a868", "enki_world": "#c44e52"}
 
 
-def rows(results: dict) -> list[dict]:
+def rows(results: dict, titles=None) -> list[dict]:
     """One row per report or beyond case, both profiles, for the printed table and --json."""
-    out = []
+    out, titles = [], titles or {}
+    have = next(iter(results.values()), {})
+    sweeps_run = all(f"sweep_{k}_{v:g}" in have for k, vs in (("cruise", CRUISE_SPEEDS), ("turn", TURN_RATES))
+                     for v in vs)
     for case in REPORT[:4] + (None,) + REPORT[4:] + BEYOND:
+        if case is None and not sweeps_run or case is not None and case.key not in have:
+            continue  # a user's machine runs the cases that apply to it (stress_cases.for_machine)
         if case is None:
             row = {"case": "other_speeds", "title": "Test 1: other speeds changed (cruise speed, turn rate)",
                    "claim": "no problems (> 90 % good laps at every speed tried)", "source": "report §VI test 1"}
@@ -66,7 +75,7 @@ def rows(results: dict) -> list[dict]:
                 row[p] = {"value": f"worst {100 * o['estimate']:.0f} % ({o['worst']})", "pass": o["pass"],
                           "estimate": o["estimate"], "low": o["low"], "high": o["high"]}
         else:
-            row = {"case": case.key, "title": case.title, "claim": case.claim, "source": case.source}
+            row = {"case": case.key, "title": titles.get(case.key, case.title), "claim": case.claim, "source": case.source}
             for p in results:
                 m = results[p][case.key]
                 row[p] = {"value": fmt(case, m), "pass": m["pass"], "estimate": m["estimate"], "low": m["low"],
@@ -76,7 +85,7 @@ def rows(results: dict) -> list[dict]:
 
 
 def table_text(table: list[dict], profiles) -> str:
-    head = f"{'case':<58} " + " ".join(f"{LABELS.get(p, p)[:36]:<36}" for p in profiles)
+    head = f"{'case':<58} " + " ".join(f"{SHORT.get(p, p):<36}" for p in profiles)
     lines = [head, "-" * len(head)]
     for r in table:
         cells = [f"{r[p]['value']} {'PASS' if r[p]['pass'] else 'FAIL'}" for p in profiles]
@@ -104,7 +113,8 @@ def write_png(results: dict, path: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    cases = [c for c in REPORT + BEYOND if c.metric == "good_fraction"]
+    have = next(iter(results.values()), {})
+    cases = [c for c in REPORT + BEYOND if c.metric == "good_fraction" and c.key in have]
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(13, 5), dpi=110)
     width = 0.8 / len(results)
     colours, labels = COLOURS, LABELS
@@ -124,6 +134,8 @@ def write_png(results: dict, path: str) -> None:
     for p in results:
         for group, style in (("sweep_exit", "-o"), ("sweep_fast_exit", "--s")):
             key = "sweep_exit" if group == "sweep_exit" else "sweep_fast_exit"
+            if any(f"{key}_{v:g}" not in have for v in EXIT_SPEEDS):
+                continue
             ys = [100 * results[p][f"{key}_{v:g}"]["estimate"] for v in EXIT_SPEEDS]
             name = "square_track" if group == "sweep_exit" else "fast_exit"
             ax2.plot(EXIT_SPEEDS, ys, style, color=colours[p], label=f"{name}, {p} profile")
@@ -145,6 +157,8 @@ def write_png(results: dict, path: str) -> None:
 def write_md(results: dict, table: list[dict], path: str, command: str, runs: int, laps: int, wall: float,
              machine: str) -> None:
     P = list(results)
+    if any(c.key not in results[P[0]] for c in REPORT + BEYOND):
+        return write_short_md(results, table, path, command, runs, laps, wall, machine)
     L = ["# Stress tests: the report's claims, reproduced and surpassed", "",
          f"Produced by `{command}` in {wall:.0f} s on {machine}: {runs} runs (seeds 0..{runs - 1}) of "
          f"{laps} laps per case and profile. Intervals are 95 %: Wilson score intervals for lap and run "
@@ -375,3 +389,23 @@ EXPLAIN = {
         "point ground sensors. A real Thymio, whose sensors have a footprint, should do better at 0.1 m/s "
         "than the report found, though still far below 90 %."),
 }
+
+
+def write_short_md(results: dict, table: list[dict], path: str, command: str, runs: int, laps: int, wall: float,
+                   machine: str) -> None:
+    """stress.md for a user's machine: the rows that apply to it, without the report's own analysis
+    (which is about square_track)."""
+    P = list(results)
+    L = ["# Stress tests of a user's machine", "",
+         f"Produced by `{command}` in {wall:.0f} s on {machine}: {runs} runs (seeds 0..{runs - 1}) of {laps} laps "
+         "per case and profile, 95 % intervals as in docs/stress.md. The cases are those of the report's stress "
+         "tests that apply to this machine: square_track's, and Test 1's and Test 2's params.", "",
+         "| case | claim | source | " + " | ".join(f"{LABELS.get(p, p)} | " for p in P) + "|",
+         "|---|---|---|" + "---|---|" * len(P)]
+    for r in table:
+        cells = " | ".join(f"{r[p]['value']} | **{'PASS' if r[p]['pass'] else 'FAIL'}**" for p in P)
+        L.append(f"| {r['title']} | {r['claim']} | {r['source']} | {cells} |")
+    L += ["", "Details: " + "; ".join(f"{r['case']}: {r[P[0]].get('detail', '')}" for r in table if "detail" in r[P[0]]),
+          ""]
+    with open(path, "w", encoding="utf-8") as fh:
+        fh.write("\n".join(L) + "\n")
