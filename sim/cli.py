@@ -88,11 +88,14 @@ def simulator(args):
     return simulate_enki
 
 
-def replay_line(machine, args_like, seed, start) -> str:
-    """The exact command that replays a run: printed with every counterexample."""
+def replay_line(machine, args_like, seed, start, laps=None, max_time=None, track=None) -> str:
+    """The exact command that replays a run: printed with every counterexample. The start is written
+    to full precision (repr), and --laps and --max-time whenever the run had its own: a run cut at
+    600 s and one given the default time end with different lap counts."""
     sets = "".join(f" --set {k}={v}" for k, v in (getattr(args_like, "overrides", None) or {}).items())
-    return (f"thymio-fsm run {machine} --seed {seed} --start={start[0]:.6g},{start[1]:.6g},{start[2]:.6g}"
-            f"{sets}")
+    return (f"thymio-fsm run {machine} --seed {seed} --start={float(start[0])!r},{float(start[1])!r},"
+            f"{float(start[2])!r}" + (f" --track {track}" if track else "") + (f" --laps {laps}" if laps else "")
+            + (f" --max-time {max_time:g}" if max_time else "") + sets)
 
 
 def default_max_time(track, laps) -> float:
@@ -152,8 +155,11 @@ def cmd_run(args) -> int:
         if bar is not None:
             bar.close()
     if args.trace:  # the trace first: a plot that fails must not lose it
+        from thymio_fsm.trace_meta import meta_path, write_meta
+
         from .traceio import write_trace
         write_via_temp(args.trace, lambda tmp: write_trace(run.trace, tmp))
+        write_via_temp(meta_path(args.trace), lambda tmp: write_meta(tmp, **run_meta(args, ctrl, overrides, run, laps)))
     if args.plot:
         from .plot import plot_run
         write_via_temp(args.plot, lambda tmp: plot_run(run, tmp, machine=ctrl.spec.name, overrides=overrides,
@@ -186,8 +192,22 @@ def cmd_run(args) -> int:
     if args.plot:
         print(f"plot: {args.plot}")
     if args.trace:
-        print(f"trace: {args.trace}")
+        print(f"trace: {args.trace} (what it was recorded with: {args.trace}.json)")
     return 0
+
+
+def _ref(name_or_path: str) -> str:
+    """A file as an absolute path (a replay may run from another folder); a built-in name as it is."""
+    return os.path.abspath(name_or_path) if os.path.isfile(name_or_path) else name_or_path
+
+
+def run_meta(args, ctrl, overrides, run, laps) -> dict:
+    """The trace sidecar's fields (thymio_fsm.trace_meta): what this run was made with."""
+    return {"machine": _ref(args.machine), "machine_name": ctrl.spec.name, "track": _ref(args.track),
+            "robot": _ref(args.robot), "overrides": dict(overrides), "seed": args.seed,
+            "start": [float(c) for c in run.start], "sim": args.sim, "laps": laps, "max_time": args.max_time,
+            "config": {"motor_lag": args.motor_lag, "noise": args.noise, "actuation_delay": args.actuation_delay,
+                       "control_rate": args.control_rate, "walls": args.walls}}
 
 
 def register_run(sub) -> None:

@@ -53,13 +53,15 @@ def start_poses(track: Track, where: str = "lane", heading: str = "along", sprea
     return st.tuples(point, offset).map(lambda p: (p[0][0], p[0][1], heading_along(track, *p[0]) + p[1]))
 
 
-def describe_start(machine: str, start, seed: int, overrides=None, track: str | None = None) -> str:
-    """A counterexample as a user can replay it: start=(x, y, yaw), seed=s, and the exact command."""
+def describe_start(machine: str, start, seed: int, overrides=None, track: str | None = None, laps=None,
+                   max_time=None) -> str:
+    """A counterexample as a user can replay it: start=(x, y, yaw), seed=s, and the exact command
+    (give the run's laps and max_time, so that the command runs the same run)."""
     from .cli import replay_line
 
     class A:
         pass
     a = A()
     a.overrides = overrides or {}
-    line = replay_line(machine, a, seed, start) + (f" --track {track}" if track else "")
+    line = replay_line(machine, a, seed, start, laps=laps, max_time=max_time, track=track)
     return f"start=({start[0]:.6g}, {start[1]:.6g}, {start[2]:.6g}), seed={seed}\nreplay: {line}"

@@ -47,7 +47,7 @@ def near_the_line(track):
 
 
 def converges(track, start, seed):
-    note(describe_start("machines/line_follower.yaml", start, seed, track=track.name))
+    note(describe_start("machines/line_follower.yaml", start, seed, track=track.name, laps=4, max_time=600))
     run = simulate(CTRL, track, ENKI, seed=seed, start=start, laps=4, max_time=600)
     good = [lap.good for lap in run.laps]
     assert len(good) == 4, f"only {len(good)} laps in {run.summary['sim_time_s']} s"

@@ -53,7 +53,7 @@ seeds = st.integers(0, 2**31 - 1)
 @example((-0.2068282756052819, 0.625, 3.6112812060756383), 96)
 def test_converges_from_any_lane_start_within_30_degrees(start, seed):
     """Good laps within 2 laps, then at least 90 % good over the next 5 (report §I: > 90 %)."""
-    note(describe_start("machines/square_track.yaml", start, seed))
+    note(describe_start("machines/square_track.yaml", start, seed, laps=7, max_time=7 * 150))
     run = simulate(ctrl(SQUARE), TRACK, ENKI, seed=seed, start=start, laps=7, max_time=7 * 150)
     good = [lap.good for lap in run.laps]
     assert len(good) == 7, f"only {len(good)} laps in {run.summary['sim_time_s']} s"
@@ -95,7 +95,7 @@ def recovery(machine, start, seed, horizon=150.0, track="square"):
 def test_lost_robot_recovers_from_any_pose_near_the_track(start, seed):
     """Back on the track within 60 s from the track or the floor within 10 cm of it, facing any way;
     after that never more than 10 s with both sensors on the floor."""
-    note(describe_start("machines/lost_robot.yaml", start, seed))
+    note(describe_start("machines/lost_robot.yaml", start, seed, max_time=150))
     back, longest_off = recovery(LOST, start, seed)
     assert back <= 60.0, f"not back on the track within 60 s (took {back} s)"
     assert longest_off <= 10.0, f"{longest_off:.1f} s with both sensors on the floor after finding the track"
@@ -118,7 +118,7 @@ MACHINE_FILES = sorted(str(p) for p in MACHINES.glob("*.yaml"))
 def test_never_crashes(machine, start, seed, noise, overrides, robot):
     """No start, seed, noise level (0-3x) or in-range override makes the sim or the controller raise."""
     overrides = overrides if machine == SQUARE else {}
-    note(describe_start(machine, start, seed, overrides) + f"  --noise {noise}  --robot {robot}")
+    note(describe_start(machine, start, seed, overrides, laps=3, max_time=60) + f" --noise {noise} --robot {robot}")
     c = thymio_fsm.load(machine, overrides=overrides)
     run = simulate(c, TRACK, load_robot(robot), seed=seed, start=start, laps=3, max_time=60.0,
                    config=SimConfig(noise=noise))

@@ -101,8 +101,26 @@ def cmd_replay(args) -> int:
     from .replay import describe, replay
     from .traces import read_trace
 
+    from .trace_meta import describe as recorded_with, read_meta
+
     ticks = read_trace(args.trace, sensors=None)
-    ctrl = load(args.machine, parse_sets(args.set))
+    meta = read_meta(args.trace)
+    sets = parse_sets(args.set)
+    if meta is not None:  # the run's own overrides, where this machine has them; --set goes over them
+        print(f"trace: {recorded_with(meta)}")
+        plain = load_spec(args.machine)
+        names = set(plain.params) | set(plain.colours)
+        kept = {k: v for k, v in meta.get("overrides", {}).items() if k in names and k not in sets}
+        if kept:
+            print("replayed with the recording's overrides " + ", ".join(f"{k}={v}" for k, v in kept.items())
+                  + " (--set NAME=VALUE to change one)")
+        sets = {**kept, **sets}
+    if args.track is None:
+        args.track = meta.get("track", "square") if meta else "square"
+        if args.html and not meta:
+            print(f"thymio-fsm: warning: {args.trace} does not say its track (no {args.trace}.json beside it): the "
+                  "page draws 'square'; give --track TRACK", file=sys.stderr)
+    ctrl = load(args.machine, sets)
     missing = [s for s in ctrl.spec.sensors if s not in ticks[0].ground]
     if missing:
         raise DefinitionError([_trace_problem(args.trace, f"the trace has no ground_{missing[0]} column, which machine "
@@ -173,9 +191,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("replay", help="feed a recorded trace to a machine; show where its decisions differ",
                        description="Replay a trace CSV (from 'thymio-fsm run --trace' or a robot log) through "
-                                   "MACHINE, open loop. Prints the first tick and every later tick where the "
-                                   "machine's state, transition or command differs from the recorded ones, with "
-                                   "the guard that fired on each side. Exit 0 when nothing differs, 1 otherwise.")
+                                   "MACHINE, open loop. Prints how many ticks decide differently (state, transition "
+                                   "or command) and the first of them, with the guard that fired on each side "
+                                   "(--all: every one). The overrides the run had (its sidecar TRACE.csv.json) "
+                                   "apply where MACHINE has them. Exit 0 when nothing differs, 1 otherwise.")
     p.add_argument("machine", metavar="MACHINE")
     p.add_argument("trace", metavar="TRACE.csv")
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a param (repeatable)")
@@ -186,8 +205,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="with --all: differences to print (default 20)")
     p.add_argument("--html", metavar="HTML", type=output_file(".html", what="viewer page"),
                    help="write a page that plays the trace back, with both decisions side by side where they differ")
-    p.add_argument("--track", default="square", help="with --html: the track the trace was recorded on "
-                                                      "(default square)")
+    p.add_argument("--track", default=None, help="with --html: the track to draw (default: the one the trace's "
+                                                  "sidecar TRACE.csv.json names, else square)")
     p.set_defaults(func=cmd_replay)
 
     _plugins(sub)
