@@ -104,7 +104,11 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
     # feed's size changes no number) and asked whether runs are over every CHUNK ticks, as sim/run.py does
     feed = max(f for f in range(1, CHUNK + 1) if CHUNK % f == 0 and (f * n <= FEED_POINTS or f == 1))
     buf = np.empty((3, feed, n))
+    filled = 0  # rows of buf not yet fed to the judge
     sim_time = np.zeros(n)
+    # a run ends on the tick its machine enters a terminal state, as in sim/run.py
+    terminal = np.array([spec.states[name].terminal for name in ctrl.names] + [False])
+    any_terminal = bool(terminal.any())
     good = [[] for _ in range(n)]
     # corner statistics, from the transitions each robot takes
     lab = ctrl.labels
@@ -141,36 +145,43 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
                 over_true[j].append(math.degrees(yaw[i] - fleet.t0_true[i] - fleet.turn_angle[i]))
             for i in np.flatnonzero(to_lane[f]):
                 err[fleet.ids[i]].append(abs(math.degrees((yaw[i] + math.pi / 4) % (math.pi / 2) - math.pi / 4)))
+        stopped = terminal[ctrl.si] if any_terminal else None
+        if stopped is not None and not stopped.any():
+            stopped = None
+        at_chunk = k % CHUNK == CHUNK - 1
         if judge is not None:
-            row = k % feed
-            buf[:, row] = fleet.pose
-            if row == feed - 1:
-                judge.feed(buf[0], buf[1], buf[2])
-            if k % CHUNK == CHUNK - 1:  # a multiple of the feed: the buffer has just been fed
-                counts = judge.lap_counts()
-                finished = counts >= laps if laps is not None else np.zeros(len(counts), dtype=bool)
+            buf[:, filled] = fleet.pose
+            filled += 1
+            if filled == feed or at_chunk or stopped is not None:  # where it is split changes no number
+                judge.feed(buf[0, :filled], buf[1, :filled], buf[2, :filled])
+                filled = 0
+        if (at_chunk and judge is not None) or stopped is not None:
+            finished = np.zeros(len(fleet.ids), dtype=bool) if stopped is None else stopped.copy()
+            if at_chunk and judge is not None:
+                if laps is not None:
+                    finished |= judge.lap_counts() >= laps
                 if give_up_after is not None:
                     finished |= t - judge.last_lap_end() > give_up_after
+            if judge is not None:
                 for i in np.flatnonzero(finished):
                     good[fleet.ids[i]] = [lap.good for lap in judge.laps[i][:laps]]
-                sim_time[fleet.ids[finished]] = t
-                if finished.all():
-                    finished_all = True
-                    break
-                if finished.any():  # each robot's numbers are its own: the others run on unchanged
-                    alive = ~finished
-                    for part in (fleet, ctrl, noise, judge):
-                        part.keep(alive)
-                    v, w = v[alive], w[alive]  # this tick's commands, still to drive
-                    buf = np.empty((3, feed, len(fleet.ids)))
+            sim_time[fleet.ids[finished]] = t
+            if finished.all():
+                finished_all = True
+                break
+            if finished.any():  # each robot's numbers are its own: the others run on unchanged
+                alive = ~finished
+                for part in (fleet, ctrl, noise) + ((judge,) if judge is not None else ()):
+                    part.keep(alive)
+                v, w = v[alive], w[alive]  # this tick's commands, still to drive
+                buf = np.empty((3, feed, len(fleet.ids)))
         stamps = noise.j[:, r] if jitter > 0 else fleet.stamp  # without jitter the stamps are not read
         drive(v, w, base, limit, fleet.queue, k % len(fleet.queue), fleet.odo, jitter, stamps, fleet.stamp, period,
               fleet.pose, fleet.acting, delay, noise.u[:, r, :], wn, sub_dt, fleet.trig, fleet.known)
     if not finished_all:
         if judge is not None:
-            rows = k % feed + 1
-            if rows < feed:
-                judge.feed(buf[0, :rows], buf[1, :rows], buf[2, :rows])
+            if filled:
+                judge.feed(buf[0, :filled], buf[1, :filled], buf[2, :filled])
             for i, j in enumerate(fleet.ids):
                 good[j] = [lap.good for lap in judge.laps[i][:laps]] if laps is not None else \
                     [lap.good for lap in judge.laps[i]]

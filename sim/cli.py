@@ -189,6 +189,8 @@ def cmd_run(args) -> int:
     else:
         print(f"track {track.name!r} cannot count laps (no centre-line): {s['sim_time_s']:.0f} s simulated "
               f"in {s['wall_time_s']:.2f} s")
+    if s["stopped_in"]:
+        print(f"the machine stopped in terminal state {s['stopped_in']!r} at t = {s['sim_time_s']:g} s: the run ends there")
     if args.plot:
         print(f"plot: {args.plot}")
     if args.trace:

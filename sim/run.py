@@ -244,6 +244,7 @@ def control_loop(ctrl, world, track: Track, robot: RobotProfile, *, seed, start,
     lag = config.motor_lag
     # the columns' appends, looked up once (the loop's own cost is a good part of a tick: docs/benchmarks.md)
     aT, aX, aY, aYAW, aOD, aRD, aST, aFI, aV, aW = (c.append for c in (T, X, Y, YAW, OD, RD, ST, FI, V, W))
+    terminal = frozenset(name for name, st in ctrl.spec.states.items() if st.terminal)
     for k in range(max_ticks + 1):
         t = k * period
         world.tick()
@@ -261,6 +262,8 @@ def control_loop(ctrl, world, track: Track, robot: RobotProfile, *, seed, start,
         aFI(cmd.fired)
         aV(cmd.v)
         aW(cmd.w)
+        if cmd.state in terminal:  # the machine stops here: the run is over (its last command is this tick's)
+            break
         if judge is not None and k - fed == CHUNK - 1:
             fed = k + 1
             if judge_chunk(judge, X, Y, YAW, fed - CHUNK, t, laps, give_up_after):
@@ -304,5 +307,8 @@ def finish_run(ctrl, track, robot, columns, judge, fed: int, laps, wall: float, 
     if judge is not None:
         judge.feed(X[fed:], Y[fed:], YAW[fed:])
         lap_list = judge.laps[0][:laps] if laps is not None else judge.laps[0]
-    return Run(trace, lap_list, summarize(track, trace, lap_list, wall, laps), seed,
+    summary = summarize(track, trace, lap_list, wall, laps)
+    last = ST[-1] if ST else None
+    summary["stopped_in"] = last if last is not None and ctrl.spec.states[last].terminal else None
+    return Run(trace, lap_list, summary, seed,
                tuple(start if start is not None else track.start), config, track, robot)

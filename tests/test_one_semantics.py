@@ -187,10 +187,14 @@ def test_an_outside_backend_registers_by_name_and_a_wrong_one_fails_conformance(
     try:
         assert isinstance(thymio_fsm.load(SQUARE, backend="shadow"), Controller)
 
-        class Sloppy(Controller):  # an outside backend that rounds its commands
+        # an outside backend that computes its commands in float32 (rounding to 2 decimals, as
+        # this test first did, left the drawn machines' round speeds like 0.05 unchanged: on some
+        # machines' draws no example told it apart)
+        class Sloppy(Controller):
             def step(self, obs):
+                import numpy as np
                 c = super().step(obs)
-                return c._replace(v=round(c.v, 2))
+                return c._replace(v=float(np.float32(c.v)), w=float(np.float32(c.w)))
         with pytest.raises(AssertionError, match="tick"):
             conformance(Sloppy, examples=50, shrink=False)
     finally:
