@@ -189,6 +189,9 @@ def cmd_run(args) -> int:
     else:
         print(f"track {track.name!r} cannot count laps (no centre-line): {s['sim_time_s']:.0f} s simulated "
               f"in {s['wall_time_s']:.2f} s")
+    backwards = wrong_way(track, s)
+    if backwards:
+        print(f"thymio-fsm: warning: {backwards}", file=sys.stderr)
     if s["stopped_in"]:
         print(f"the machine stopped in terminal state {s['stopped_in']!r} at t = {s['sim_time_s']:g} s: the run ends there")
     if args.plot:
@@ -196,6 +199,17 @@ def cmd_run(args) -> int:
     if args.trace:
         print(f"trace: {args.trace} (what it was recorded with: {args.trace}.json)")
     return 0
+
+
+def wrong_way(track, summary) -> str | None:
+    """A warning when the robot went round the track against its direction, where no lap counts."""
+    if not track.can_count_laps or summary["progress_m"] > -0.5 * track.centreline.length:
+        return None
+    way = {"ccw": "counter-clockwise", "cw": "clockwise"}.get(track.direction, "its own way")
+    return (f"the robot went round {track.name!r} the wrong way, {-summary['progress_m']:.1f} m against its "
+            f"direction ({way}), so no lap counts: a machine that turns the other way needs the track the other "
+            "way round ('direction: cw' or 'ccw' for square and rectangle, a lanes track's corners listed in "
+            "its travel order; docs/tracks.md)")
 
 
 def _ref(name_or_path: str) -> str:

@@ -6,6 +6,8 @@ floor of 938 where it expects 1023 reads as nothing, and its safety net never fi
 """
 from __future__ import annotations
 
+import math
+
 from thymio_fsm.errors import ThymioFSMError
 
 
@@ -22,8 +24,35 @@ def read_as(robot, painted):
     return int(round(float(E.response(E.quantised_grey(painted)))))
 
 
-def check_floor(spec, track, robot=None) -> list[str]:
-    """Raise FloorMismatch naming every misread colour; return warnings (close colours, wrong widths)."""
+def corner_turns(track) -> list[float]:
+    """The angle (radians, positive) the path turns at each corner square of a lane track."""
+    c = track.corners
+    out = []
+    for k in range(len(c)):
+        (px, py), (cx, cy), (nx, ny) = c[k - 1], c[k], c[(k + 1) % len(c)]
+        turn = math.atan2(ny - cy, nx - cx) - math.atan2(cy - py, cx - px)
+        out.append(abs((turn + math.pi) % (2 * math.pi) - math.pi))
+    return out
+
+
+def turn_warning(spec, track) -> str | None:
+    """A machine's turn_angle against the corners it will turn at (a hexagon's are 60 deg)."""
+    p = spec.params.get("turn_angle")
+    if p is None or not track.corners:
+        return None
+    turns = sorted({round(math.degrees(t), 1) for t in corner_turns(track)})
+    if all(abs(t - math.degrees(p.value)) <= 2.0 for t in turns):
+        return None
+    fix = f"; run it with --set turn_angle={turns[0]:g}deg" if len(turns) == 1 else \
+        " (they differ: the machine turns the same angle at every corner)"
+    return (f"machine {spec.name!r} has turn_angle {math.degrees(p.value):g} deg but track {track.name!r} turns "
+            f"{' / '.join(f'{t:g}' for t in turns)} deg at its corners{fix}")
+
+
+def check_floor(spec, track, robot=None, deliberate=()) -> list[str]:
+    """Raise FloorMismatch naming every misread colour; return warnings (close colours, wrong widths, a
+    turn_angle the corners do not turn). ``deliberate``: params set on purpose (a stress case's 100 deg
+    turn), not warned about."""
     problems = []
     for name, painted in track.colours.items():
         reading = read_as(robot, painted)
@@ -58,7 +87,12 @@ def check_floor(spec, track, robot=None) -> list[str]:
                 warnings.append(f"machine colours {a!r} ({spec.colours[a]}) and {b!r} ({spec.colours[b]}) are {gap} "
                                 f"apart, less than 2 x tolerance + 3 x sensor noise ({need:g}): noisy readings of "
                                 "one will be classed as the other")
+    turn = turn_warning(spec, track) if "turn_angle" not in deliberate else None
+    if turn:
+        warnings.append(turn)
     for param in ("lane_width", "line_width"):
+        if param in deliberate:
+            continue
         p = spec.params.get(param)
         if p is not None and track.width and abs(p.value - track.width) > 0.001:
             warnings.append(f"machine {spec.name!r} has {param} {p.value:g} m but track {track.name!r} is "

@@ -239,15 +239,25 @@ def good_fraction(good_laps: int, laps_done: int, laps_requested: int | None) ->
     return good_laps / denominator if denominator else 0.0
 
 
+def net_progress(s, on_track, length: float) -> float:
+    """Metres travelled along the centre-line in its direction, net (negative: the wrong way round),
+    over the steps between two ticks on the track. A step across the start (s wraps) is unwrapped."""
+    ds = np.diff(s)
+    ds = (ds + length / 2) % length - length / 2
+    both = on_track[1:] & on_track[:-1]
+    return float(ds[both].sum())
+
+
 def summarize(track: Track, trace, laps: list[LapResult], wall_time: float | None = None,
               laps_requested: int | None = None) -> dict:
     """The run's summary, as ``thymio-fsm run --json`` prints it."""
     good = [lap.good for lap in laps]
     period = float(np.median(np.diff(trace.t))) if len(trace.t) > 1 else 0.0
-    off = 0.0
+    off = progress = 0.0
     if len(trace.t) and track.can_count_laps:
-        _, _, d = track.centreline.project(trace.x, trace.y, trace.yaw)
+        s, _, d = track.centreline.project(trace.x, trace.y, trace.yaw)
         off = float((d > track.capture).sum() * period)
+        progress = net_progress(s, d <= track.capture, track.centreline.length)
     first_good = next((lap for lap in laps if lap.good), None)
     return {
         "laps": len(laps),
@@ -258,5 +268,6 @@ def summarize(track: Track, trace, laps: list[LapResult], wall_time: float | Non
         "off_track_s": round(off, 3),
         "time_to_first_good_lap_s": round(first_good.t_end, 3) if first_good else None,
         "sim_time_s": round(float(trace.t[-1]) if len(trace.t) else 0.0, 3),
+        "progress_m": round(progress, 3),
         "wall_time_s": round(wall_time, 3) if wall_time is not None else None,
     }

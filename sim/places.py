@@ -39,6 +39,20 @@ def _blue_parts(track):
     return out
 
 
+def _box(track, where: str):
+    """The box a place's points are drawn in: the track's extent, cut to where the place can be.
+    Drawn from the whole extent, 'floor_inside' was a tenth of the draws on the square, and
+    hypothesis' filter health check failed on smaller circuits."""
+    x0, x1, y0, y1 = track.extent
+    if where == "anywhere":
+        return x0, x1, y0, y1
+    p = track.centreline.points
+    grow = -track.width / 2 if where == "floor_inside" else track.width / 2 + OUTSIDE_BAND
+    bx0, by0 = p.min(axis=0) - grow
+    bx1, by1 = p.max(axis=0) + grow
+    return max(x0, float(bx0)), min(x1, float(bx1)), max(y0, float(by0)), min(y1, float(by1))
+
+
 def place(track, where: str, u):
     """A point of ``where`` for three uniform numbers ``u``, or None."""
     line, w = track.centreline, track.width
@@ -59,7 +73,7 @@ def place(track, where: str, u):
         da, dl = (b - 0.5) * w, (c - 0.5) * w
         return cx + math.cos(h) * da - math.sin(h) * dl, cy + math.sin(h) * da + math.cos(h) * dl
     if where in ("floor_inside", "floor_outside", "anywhere"):
-        x0, x1, y0, y1 = track.extent
+        x0, x1, y0, y1 = _box(track, where)
         x, y = x0 + a * (x1 - x0), y0 + b * (y1 - y0)
         if where == "anywhere":
             return x, y

@@ -65,6 +65,15 @@ def case_colours(case: Case, lane_track: str, profile: str, sets=None) -> dict:
     return base
 
 
+def _variant(machine: str) -> dict:
+    from .stress_cases import variant_params
+    key = ("variant", machine)
+    if key not in _CACHE:
+        _CACHE[key] = variant_params(machine, MACHINES_DIR) if not os.path.isabs(machine) else {}
+        _CACHE[key] = _CACHE[key] or {}
+    return _CACHE[key]
+
+
 def _spec(machine: str, sets: dict):
     import thymio_fsm
     key = ("spec", machine, tuple(sorted(sets.items())))
@@ -258,7 +267,9 @@ def check_worlds(cases, lane_track: str, profiles=tuple(PROFILES), sets=None) ->
             track, robot = _world(profile, case_track(case, lane_track, profile))
             overrides = {**case_colours(case, lane_track, profile, sets), **case.overrides}
             spec = thymio_fsm.load_spec(os.path.join(MACHINES_DIR, case.machine), overrides=overrides)
-            for w in check_floor(spec, track, robot):
+            # the params a case sets on purpose (Test 2's 100 deg turn) are not warned about
+            deliberate = set(case.overrides) | set(_variant(case.machine))
+            for w in check_floor(spec, track, robot, deliberate):
                 if w not in warnings:
                     warnings.append(w)
     return warnings

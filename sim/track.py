@@ -61,6 +61,19 @@ class Track:
         return self.width
 
     @property
+    def direction(self) -> str | None:
+        """'ccw' or 'cw': the way round its centre-line is travelled, from its signed area; None for a
+        path with no way round (a figure-8, whose loops go opposite ways) or no centre-line."""
+        if self.centreline is None:
+            return None
+        p = self.centreline.points - self.centreline.points.mean(axis=0)
+        area = 0.5 * float(np.sum(p[:, 0] * np.roll(p[:, 1], -1) - np.roll(p[:, 0], -1) * p[:, 1]))
+        loops = 0.5 * float(np.sum(np.abs(p[:, 0] * np.roll(p[:, 1], -1) - np.roll(p[:, 0], -1) * p[:, 1])))
+        if abs(area) < 0.25 * loops:  # most of the area cancels: loops that go opposite ways
+            return None
+        return "ccw" if area > 0 else "cw"
+
+    @property
     def can_count_laps(self) -> bool:
         return self.centreline is not None and bool(self.stretches)
 
@@ -166,6 +179,17 @@ class TrackReader:
             return default
         v = self.quantity(node, "length", key, positive)
         return default if v is None else v
+
+    def direction(self) -> str:
+        """``direction: ccw`` (the default, the report's) or ``cw``: which way the lanes are travelled."""
+        node = self.root.get("direction")
+        if node is None:
+            return "ccw"
+        if isinstance(node, YScalar) and node.value in ("ccw", "cw"):
+            return node.value
+        self.err(node.loc, f"direction must be ccw (counter-clockwise, the report's way round) or cw, got "
+                           f"{describe(node)}")
+        return "ccw"
 
     def resolution(self, default):
         res = self.length("resolution", default)

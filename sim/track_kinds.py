@@ -175,31 +175,34 @@ def lane_track(r, name, kind, corners, width, margin, res, colours, roles):
 
 @register
 class Square(LaneKind):
-    """The report's circuit: four lanes on a square, corner centres ``side`` apart, travelled ccw."""
+    """The report's circuit: four lanes on a square, corner centres ``side`` apart, travelled ccw
+    (or ``direction: cw``)."""
 
     name = "square"
-    keys = LaneKind.keys + ("side",)
+    keys = LaneKind.keys + ("side", "direction")
 
     @classmethod
     def corners(cls, r, width):
         s = r.length("side", 1.0) / 2
-        return box_corners(r, s, s, width, "side")
+        return box_corners(r, s, s, width, "side", r.direction())
 
 
 @register
 class Rectangle(LaneKind):
-    """Four lanes on a rectangle ``width`` x ``height`` between corner centres, travelled ccw."""
+    """Four lanes on a rectangle ``width`` x ``height`` between corner centres, travelled ccw (or cw)."""
 
     name = "rectangle"
-    keys = LaneKind.keys + ("width", "height")
+    keys = LaneKind.keys + ("width", "height", "direction")
 
     @classmethod
     def corners(cls, r, width):
-        return box_corners(r, r.length("width", 2.5) / 2, r.length("height", 1.2) / 2, width, "width")
+        return box_corners(r, r.length("width", 2.5) / 2, r.length("height", 1.2) / 2, width, "width",
+                           r.direction())
 
 
-def box_corners(r, half_w, half_h, width, key):
-    """Corner centres of an axis-aligned box, counter-clockwise from the lower left."""
+def box_corners(r, half_w, half_h, width, key, direction="ccw"):
+    """Corner centres of an axis-aligned box from the lower left, counter-clockwise (``direction: ccw``,
+    the report's way round) or clockwise."""
     if 2 * min(half_w, half_h) <= width:
         r.err(r.loc(key), f"the circuit ({2 * half_w:g} x {2 * half_h:g} m) must be longer on each side than "
                           f"lane_width ({width:g} m)")
@@ -208,7 +211,8 @@ def box_corners(r, half_w, half_h, width, key):
         r.err(r.loc(key), f"the lanes are {400 * (half_w + half_h):.3g} cm round, less than {100 * MIN_LAP:g} cm: a "
                           "lap shorter than a few of the robot's lengths cannot be followed nor judged")
         return None
-    return [(-half_w, -half_h), (half_w, -half_h), (half_w, half_h), (-half_w, half_h)]
+    ccw = [(-half_w, -half_h), (half_w, -half_h), (half_w, half_h), (-half_w, half_h)]
+    return ccw if direction == "ccw" else [ccw[0]] + ccw[:0:-1]
 
 
 @register

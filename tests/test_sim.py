@@ -175,7 +175,8 @@ def test_motor_lag_delays_the_command():
 def test_summary_fields():
     r = run(seed=2, laps=1)
     assert set(r.summary) == {"laps", "laps_requested", "good_laps", "good_fraction", "longest_good_streak", "off_track_s",
-                              "time_to_first_good_lap_s", "sim_time_s", "wall_time_s", "stopped_in"}
+                              "time_to_first_good_lap_s", "sim_time_s", "wall_time_s", "stopped_in",
+                              "progress_m"}
     assert summarize(TRACK, r.trace, r.laps)["laps"] == 1
 
 
