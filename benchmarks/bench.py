@@ -286,8 +286,8 @@ def stress_row() -> list[str]:
     except (OSError, ValueError):
         return []
     wall, jobs = float(doc["wall_s"]), doc.get("jobs")
-    return [f"| `thymio-fsm stress --runs {doc['runs']} --laps {doc['laps']} --jobs {jobs}` ≤ 60 s (its own output, "
-            f"docs/stress.json) | {wall:.0f} s | {'yes' if wall <= 60 and (doc['runs'], doc['laps'], jobs) == (20, 20, 2) else 'no'} |"]
+    return [f"| `thymio-fsm stress --runs {doc['runs']} --laps {doc['laps']} --jobs {jobs}` ≤ 60 s (not measured by "
+            f"this run: the time docs/stress.json's run took, copied from it) | {wall:.0f} s | {'yes' if wall <= 60 and (doc['runs'], doc['laps'], jobs) == (20, 20, 2) else 'no'} |"]
 
 
 def batch_sim_speed(n: int, sim_seconds: float, repeats: int = 3) -> dict:
@@ -394,7 +394,7 @@ def main(argv=None) -> int:
     lines = [
         "# Benchmarks",
         "",
-        f"Produced by `python benchmarks/bench.py --out {args.out}` on {time.strftime('%Y-%m-%d')}: {machine_facts()}.",
+        f"Produced by `python benchmarks/bench.py{' --quick' if args.quick else ''} --out {args.out}` on {time.strftime('%Y-%m-%d')}: {machine_facts()}.",
         "",
         f"## Controller tick: square_track, {n:,} recorded ticks visiting {len(visited)} states",
         "",
@@ -501,7 +501,7 @@ def main(argv=None) -> int:
         f"{'yes' if costs['thymio_fsm backend=transitions'] / hand_tr <= 1.05 else 'no'} |",
         *stress_row(),
         "",
-        "Anchors (../shared/ANCHORS.md, same machine kind): plain Python by hand 0.18 µs/tick, transitions by",
+        "Anchors (the project's reference figures for other libraries and simulators, same machine kind): plain Python by hand 0.18 µs/tick, transitions by",
         "hand 6.3 µs, sismic 43 µs, python-statemachine 85 µs; plain controller vectorised with numpy, 10,000",
         "robots: 19 M robot-ticks/s; Enki stepped from Python ≈ 2,400 simulated s per wall s; IR-SIM ≈ 12,000",
         "steps/s. The hand-written baselines here implement the whole of square_track (12 states, 26 guarded",
@@ -514,10 +514,9 @@ def main(argv=None) -> int:
         lines += profile_lines(MACHINE, sim["sim_s_per_wall_s"], bsim[10_000]["rate"], bsim[10_000]["threads"]) + [""]
     text = "\n".join(lines)
     print(text)
-    if not args.quick:
-        with open(args.out, "w") as fh:
-            fh.write(text)
-        print(f"wrote {args.out}")
+    with open(args.out, "w") as fh:  # --quick too: a smoke run's table is worth keeping, and says it is one
+        fh.write(text)
+    print(f"wrote {args.out}")
     return 0
 
 

@@ -1,6 +1,6 @@
 # yaml-language-server: $schema=../thymio_fsm/lang/schema/machine.schema.json
 #
-# The report's square-track follower (../shared/seed, "Robotics Final Project", §II-§V):
+# The report's square-track follower ("Robotics: Final Project", P. R. Masera and T. Verzegnassi, §II-§V):
 # a Thymio II laps a square of blue lanes with red corner squares, counter-clockwise,
 # with nothing but its two ground sensors and odometry.
 #

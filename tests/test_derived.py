@@ -119,7 +119,7 @@ def test_a_formula_on_a_failed_formula_is_skipped_not_evaluated():
     """Found by the loader-totality property (dev profile): line_follower with its 'black' colour
     deleted made side_margin fail, and line_seen (derived from it) was evaluated on NaN: ValueError."""
     text = (pathlib.Path(__file__).parent.parent / "machines" / "line_follower.yaml").read_text()
-    broken = text.replace("  black: 76                     # Enki's Thymio II over black paper (../shared/THYMIO.md)\n", "")
+    broken = text.replace("  black: 76                     # Enki's Thymio II over black paper (sim/enki_sensor.py)\n", "")
     assert broken != text
     with pytest.raises(DefinitionError) as info:
         thymio_fsm.loads_spec(broken)

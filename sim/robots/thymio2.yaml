@@ -1,4 +1,4 @@
-# Thymio II, Enki-like: the defaults of ../shared/THYMIO.md (sources cited there). Its sensor is a
+# Thymio II, Enki-like: Enki's Thymio2 model and the firmware's rates (each source beside its line). Its sensor is a
 # linear Gaussian blur of the floor, not Enki's response, and a command acts at once: thymio2_enki is exact.
 name: thymio2
 wheel_base: 9.4 cm                 # Enki Thymio2.cpp
