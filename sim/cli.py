@@ -166,11 +166,13 @@ def cmd_run(args) -> int:
                                                             by_state=args.plot_states))
     if args.html:
         from .html import write_html
-        write_via_temp(args.html, lambda tmp: write_html(run, tmp, machine=ctrl.spec.name, overrides=overrides))
+        write_via_temp(args.html, lambda tmp: write_html(run, tmp, machine=ctrl.spec.name, overrides=overrides,
+                                                         colours=ctrl.spec.colours))
     if args.json:
         print(json.dumps(run.summary))
         return 0
-    print(f"{ctrl.spec.name} on {track.name} with {robot.name}, seed {args.seed}, start "
+    world = "in Enki" if run.summary.get("simulator") == "Enki" else "kinematic simulator"
+    print(f"{ctrl.spec.name} on {track.name} with {robot.name} ({world}), seed {args.seed}, start "
           f"({run.start[0]:.3f}, {run.start[1]:.3f}, {math.degrees(run.start[2]):.1f} deg)")
     s = run.summary
     if track.can_count_laps:

@@ -87,6 +87,8 @@ def write_ppm(path: str, rgb: np.ndarray) -> None:
 class EnkiWorld:
     """A pyenki world of one track with one Thymio2, in the track's frame (metres, radians)."""
 
+    name = "Enki"  # the simulator, named on every output
+
     def __init__(self, track: Track, seed: int):
         pyenki = import_pyenki()
         self.track = track

@@ -18,6 +18,7 @@ import zlib
 import numpy as np
 
 from .plot import _floor_rgb, view_limits
+from .robot import THYMIO_HULL
 
 # a state's colour on the trail, the timeline and the legend: tab10, then its lighter half
 STATE_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f",
@@ -42,7 +43,7 @@ def _r(values, digits: int) -> list:
     return [round(float(v), digits) for v in values]
 
 
-def run_data(run, machine: str = "", overrides: dict | None = None, differences=None) -> dict:
+def run_data(run, machine: str = "", overrides: dict | None = None, differences=None, colours=None) -> dict:
     """What the page shows, as plain JSON types: the floor, the trace, the laps, the legend."""
     track, trace = run.track, run.trace
     step = max(1, int(round(PIXEL / track.resolution)))
@@ -59,13 +60,18 @@ def run_data(run, machine: str = "", overrides: dict | None = None, differences=
     x0, x1, y0, y1 = track.extent
     return {
         "title": f"{machine or 'run'} on {track.name}" + (
-            " (" + ", ".join(f"{k}={v}" for k, v in (overrides or {}).items()) + ")" if overrides else ""),
+            " (" + ", ".join(f"{k}={v}" for k, v in (overrides or {}).items()) + ")" if overrides else "")
+        + (f", {run.robot.name}" if run.robot else "") + (
+            ", in Enki" if run.summary.get("simulator") == "Enki" else
+            ", kinematic simulator" if run.summary.get("simulator") else ""),
         "seed": run.seed, "summary": {k: v for k, v in run.summary.items() if isinstance(v, (int, float, str))},
         "extent": [x0, x1, y0, y1], "view": list(view_limits(track, trace.x, trace.y)),
         "floor": png_data_url(floor),
-        "colours": {k: float(v) for k, v in track.colours.items()},
-        "outline": [list(p) for p in (run.robot.outline if run.robot and run.robot.outline
-                                       else ((0.08, 0.0), (-0.03, 0.055), (-0.03, -0.055)))],
+        # the chart's dashed lines: the colours the machine classes readings by, where it is known
+        "colours": {k: float(v) for k, v in (colours if colours is not None else track.colours).items()},
+        "colours_from": f"machine {machine}'s colours" if colours is not None else f"track {track.name}'s colours",
+        "outline": [list(p) for p in (run.robot.outline if run.robot else THYMIO_HULL)],
+        "sensor_xy": [[g.x, g.y] for g in run.robot.sensors] if run.robot else [[0.072, 0.0115], [0.072, -0.0115]],
         "sensors": list(trace.sensors) or [f"s{i}" for i in range(trace.readings.shape[1])],
         "states": [{"name": s, "colour": STATE_COLOURS[i % len(STATE_COLOURS)]} for i, s in enumerate(states)],
         "t": _r(trace.t, 3), "x": _r(trace.x, 4), "y": _r(trace.y, 4), "yaw": _r(trace.yaw, 4),
@@ -97,9 +103,10 @@ def _escape(text: str) -> str:
     return text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;").replace('"', "&quot;")
 
 
-def write_html(run, path: str, machine: str = "", overrides: dict | None = None, differences=None) -> None:
-    """Write the page for ``run`` to ``path``."""
-    data = run_data(run, machine, overrides, differences)
+def write_html(run, path: str, machine: str = "", overrides: dict | None = None, differences=None,
+               colours=None) -> None:
+    """Write the page for ``run`` to ``path``; ``colours``: the machine's, drawn on the chart."""
+    data = run_data(run, machine, overrides, differences, colours)
     for key in ("x", "y", "yaw", "ox", "oy", "oyaw", "v", "w"):
         if any(not math.isfinite(v) for v in data[key]):
             raise ValueError(f"the run's {key} has a value that is not finite; it cannot be drawn")

@@ -5,6 +5,7 @@ import math
 
 import numpy as np
 
+MAX_LAP_ENTRIES = 12  # laps listed one by one in a run's legend; more get a colour bar
 # what a person expects each named colour to look like; other names are drawn as their grey level
 PALETTE = {"blue": (0.35, 0.55, 0.95), "red": (0.9, 0.3, 0.3), "green": (0.3, 0.75, 0.4),
            "black": (0.1, 0.1, 0.1), "white": (0.97, 0.97, 0.95), "floor": (0.96, 0.96, 0.94),
@@ -43,12 +44,17 @@ def _draw_track(ax, track, plt):
             ax.plot(x + side * st.tolerance * nx, y + side * st.tolerance * ny, ":", lw=0.8, color="k", alpha=0.6)
 
 
-def _draw_robot(ax, pose, outline, plt):
+def _draw_robot(ax, pose, robot, plt):
+    """The robot to scale at ``pose``: its body and its ground sensors (a Thymio II's without a profile)."""
+    from .robot import THYMIO_HULL
     sx, sy, syaw = pose
-    outline = outline or ((0.08, 0), (-0.03, 0.05), (-0.03, -0.05))
+    outline = robot.outline if robot is not None else THYMIO_HULL
+    sensors = [(g.x, g.y) for g in robot.sensors] if robot is not None else [(0.072, 0.0115), (0.072, -0.0115)]
     c, s = math.cos(syaw), math.sin(syaw)
     body = [(sx + c * px - s * py, sy + s * px + c * py) for px, py in outline]
     ax.add_patch(plt.Polygon(body, fc="white", ec="k", lw=1.2, alpha=0.9, zorder=5))
+    for gx, gy in sensors:
+        ax.plot(sx + c * gx - s * gy, sy + s * gx + c * gy, "o", ms=2.5, color="k", zorder=6)
     ax.annotate("", xy=(sx + 0.12 * c, sy + 0.12 * s), xytext=(sx, sy),
                 arrowprops=dict(arrowstyle="->", lw=1.5), zorder=6)
 
@@ -105,6 +111,14 @@ def plot_run(run, path: str, title: str | None = None, machine: str = "", overri
              by_state: bool = False) -> None:
     """The run over its track: the path coloured by lap (or by state), the judged bands, a cross
     where each bad lap left a band, the start pose; a legend says which is which."""
+    plt = _pyplot()
+    fig, ax = run_figure(run, title, machine, overrides, by_state)
+    _save(fig, ax, path, plt)
+
+
+def run_figure(run, title: str | None = None, machine: str = "", overrides: dict | None = None,
+               by_state: bool = False):
+    """plot_run's (figure, axes), not yet saved."""
     from matplotlib.lines import Line2D
     plt = _pyplot()
     track, trace = run.track, run.trace
@@ -115,12 +129,15 @@ def plot_run(run, path: str, title: str | None = None, machine: str = "", overri
         states = list(dict.fromkeys(trace.state))
         cmap = plt.get_cmap("tab10" if len(states) <= 10 else "tab20")
         colour = {s: cmap(i % cmap.N) for i, s in enumerate(states)}
+        from matplotlib import patheffects
+        casing = [patheffects.withStroke(linewidth=2.6, foreground="black", alpha=0.55)]  # readable on red too
         a = 0
         for b in range(1, len(trace.t) + 1):
             if b == len(trace.t) or trace.state[b] != trace.state[a]:
-                ax.plot(trace.x[a:b + 1], trace.y[a:b + 1], lw=1.0, color=colour[trace.state[a]])
+                ax.plot(trace.x[a:b + 1], trace.y[a:b + 1], lw=1.2, color=colour[trace.state[a]],
+                        path_effects=casing)
                 a = b
-        handles += [Line2D([], [], color=colour[s], lw=2, label=s) for s in states]
+        handles += [Line2D([], [], color=colour[s], lw=2, label=f"state {s}") for s in states]
     else:
         cmap = plt.get_cmap("viridis")
         bounds = [0] + [lap.tick_end for lap in run.laps] + [len(trace.t) - 1]
@@ -129,9 +146,17 @@ def plot_run(run, path: str, title: str | None = None, machine: str = "", overri
             a, b = bounds[i], bounds[i + 1] + 1
             colour = cmap(i / n_laps) if i < len(run.laps) else "k"
             ax.plot(trace.x[a:b], trace.y[a:b], lw=0.9, color=colour, alpha=0.9)
-        if run.laps:
-            handles += [Line2D([], [], color=cmap(0.0), lw=2, label="path, lap 1"),
-                        Line2D([], [], color=cmap((n_laps - 1) / n_laps), lw=2, label=f"path, lap {n_laps}")]
+        if run.laps and len(run.laps) <= MAX_LAP_ENTRIES:  # every lap named, good or bad
+            handles += [Line2D([], [], color=cmap(i / n_laps), lw=2,
+                               label=f"lap {i + 1}: {'good' if lap.good else 'BAD'}, {lap.time:.0f} s")
+                        for i, lap in enumerate(run.laps)]
+        elif run.laps:  # too many to list: a colour bar of the lap number
+            from matplotlib.cm import ScalarMappable
+            from matplotlib.colors import Normalize
+            bar = fig.colorbar(ScalarMappable(Normalize(1, n_laps + 1), cmap), ax=ax, fraction=0.04, pad=0.02)
+            bar.set_label(f"lap ({sum(lap.good for lap in run.laps)} of {n_laps} good)")
+        if len(bounds) > len(run.laps) + 1 and bounds[-2] < bounds[-1]:
+            handles.append(Line2D([], [], color="k", lw=2, label="after the last lap"))
     crosses = 0
     for lap in run.laps:  # bad stretches: a cross where each bad lap left the band furthest
         for _, tick, _ in lap.worst_points(track, trace.x, trace.y, trace.yaw):
@@ -142,14 +167,18 @@ def plot_run(run, path: str, title: str | None = None, machine: str = "", overri
     if crosses:
         handles.append(Line2D([], [], color="crimson", marker="x", ls="", mew=2, label="where a bad lap left a band"))
     handles.append(Line2D([], [], color="k", marker=">", ls="", label="start pose"))
-    _draw_robot(ax, run.start, run.robot.outline if run.robot else None, plt)
+    _draw_robot(ax, run.start, run.robot, plt)
     summ = run.summary
     asked = summ.get("laps_requested")
     setting = ", ".join(f"{k}={v}" for k, v in (overrides or {}).items())
-    head = f"{machine or 'run'}{f' ({setting})' if setting else ''} on {track.name}"
+    world = summ.get("simulator", "kinematic")
+    head = (f"{machine or 'run'}{f' ({setting})' if setting else ''} on {track.name}, "
+            f"{run.robot.name if run.robot else 'robot'}, {'in Enki' if world == 'Enki' else world + ' simulator'}")
     ax.set_title(title or f"{head}\n{summ['good_laps']}/{max(summ['laps'], asked or 0)} good laps "
                  f"({100 * summ['good_fraction']:.0f} %), seed {run.seed}, {summ['sim_time_s']:.0f} s simulated",
                  fontsize=10)
     _crop(ax, track, trace.x, trace.y)
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
-    _save(fig, ax, path, plt)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    return fig, ax

@@ -33,7 +33,7 @@ class RobotProfile:
     wheel_noise: float  # uniform multiplicative +-fraction per wheel per physics step (Enki: 0.027)
     odometry: str  # "commanded": integrate commanded wheel speeds; "measured": true speeds + noise
     odometry_noise: float  # for "measured": sigma of multiplicative noise on measured speeds
-    outline: tuple[tuple[float, float], ...]  # body outline in m, for plots
+    outline: tuple[tuple[float, float], ...]  # body outline in m, for plots (THYMIO_HULL when a file has none)
     path: str = ""
     actuation_delay: int = 0  # physics steps a new wheel command waits before it acts (Enki: 1)
     control_rate: float | None = None  # Hz the controller is ticked at on this robot (None: the sim's 10 Hz)
@@ -77,6 +77,11 @@ def _range_problem(key: str, value: float) -> str | None:
     return f"{key} must be {'above' if open_low else 'at least'} {low:g} and at most {high:g}{' ' + unit if unit else ''}"
 
 
+# The Thymio II's body seen from above (Enki's hull, as thymio2_enki.yaml lists it): a front arc of
+# radius 8 cm spanning y = +-5.5 cm, and a flat back 3 cm behind the axle. Plots and the viewer
+# draw a profile without an outline as this.
+THYMIO_HULL = ((-0.03, -0.055), (0.0581, -0.055), (0.07, -0.039), (0.077, -0.02), (0.08, 0.0),
+               (0.077, 0.02), (0.07, 0.039), (0.0581, 0.055), (-0.03, 0.055))
 MAX_SENSOR_OFFSET = 0.5  # m from the axle centre, for a ground sensor and an outline point
 
 
@@ -186,6 +191,7 @@ def _build(root, path, problems) -> RobotProfile | None:
             else:
                 problems.append(Problem(item.loc, "an outline point is [x, y]"))
         outline = tuple(pts)
+    outline = outline or THYMIO_HULL  # drawn to scale: a profile without one is a Thymio II
     if vals.get("odometry_jitter") and vals.get("odometry") == "measured":
         problems.append(Problem(root.get("odometry_jitter").loc, "odometry_jitter times commanded odometry's "
                                 "intervals; with 'odometry: measured' use odometry_noise instead"))

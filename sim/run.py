@@ -133,6 +133,8 @@ class KinematicWorld:
     sim/enki.py's EnkiWorld answers the same four.
     """
 
+    name = "kinematic"  # the simulator, named on every output (its summary's "simulator")
+
     def __init__(self, track: Track, robot: RobotProfile, config: SimConfig, seed: int, start):
         config = for_robot(config, robot)
         self.sensors = GroundSensors(track, robot, config.noise)
@@ -158,8 +160,8 @@ class KinematicWorld:
             raise ValueError("an actuation delay is modelled with commanded odometry only")
         self.acting = (0.0, 0.0)  # the wheel speeds the motors apply until a new command acts
         self.walls = track.extent if config.walls else None
-        # a profile without an outline meets walls with the Thymio's nose and back corners (thymio2.yaml)
-        self.outline = robot.outline or ((0.08, 0.0), (-0.03, 0.055), (-0.03, -0.055))
+        # the body meets walls: the profile's outline (the Thymio II's hull, sim/robot.py, where it gives none)
+        self.outline = robot.outline
         if self.walls is not None:
             body = walls_problem(self.x, self.y, self.yaw, self.outline, self.walls)
             if body:  # stop_at_walls would move it in by a jump on the first tick: a run of another start
@@ -284,8 +286,10 @@ def control_loop(ctrl, world, track: Track, robot: RobotProfile, *, seed, start,
             ox, oy, oyaw = arc(ox, oy, oyaw, left, right, base, period + new - stamp)
             stamp = new
         x, y, yaw = world.pose()
-    return finish_run(ctrl, track, robot, (T, X, Y, YAW, OD, RD, ST, FI, V, W), judge, fed, laps,
-                      time.perf_counter() - wall0, seed, start, config)
+    run = finish_run(ctrl, track, robot, (T, X, Y, YAW, OD, RD, ST, FI, V, W), judge, fed, laps,
+                     time.perf_counter() - wall0, seed, start, config)
+    run.summary["simulator"] = getattr(world, "name", type(world).__name__)
+    return run
 
 
 def judge_chunk(judge, X, Y, YAW, fed: int, t: float, laps, give_up_after) -> bool:

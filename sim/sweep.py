@@ -290,8 +290,15 @@ def plot(sweep: Sweep, summary: list[dict], path: str) -> bool:
     names = [n for n, _ in sweep.params]
     if len(names) > 2:
         return False
+    import thymio_fsm
+    from thymio_fsm.lang.dims import UNIT
     plt = _pyplot()
-    title = f"{os.path.basename(sweep.machine)} on {sweep.track}, {sweep.robot}: {sweep.runs} runs x {sweep.laps} laps"
+    spec = thymio_fsm.load_spec(sweep.machine)
+    # each axis in its param's SI unit (the values are SI), the title by the machine's name
+    dims = {n: getattr(spec.params.get(n), "dimension", None) for n in names}
+    label = {n: f"{n} ({UNIT[dims[n]]})" if dims[n] in UNIT else n for n in names}
+    title = (f"{spec.name} on {sweep.track}, {sweep.robot}, kinematic simulator: {sweep.runs} runs x "
+             f"{sweep.laps} laps a point")
     if len(names) == 1:
         fig, ax = plt.subplots(figsize=(7, 4), dpi=110)
         x = [s[names[0]] for s in summary]
@@ -300,7 +307,7 @@ def plot(sweep: Sweep, summary: list[dict], path: str) -> bool:
         hi = np.array([100 * s["high"] for s in summary])
         ax.fill_between(x, lo, hi, alpha=0.25, label="95 % interval (Wilson, laps pooled)")
         ax.plot(x, y, "o-", label="good laps")
-        ax.set_xlabel(names[0])
+        ax.set_xlabel(label[names[0]])
         ax.set_ylabel("good laps (%)")
         ax.set_ylim(-3, 103)
         ax.legend(loc="best", fontsize=8)
@@ -311,8 +318,8 @@ def plot(sweep: Sweep, summary: list[dict], path: str) -> bool:
         im = ax.imshow(grid, origin="lower", cmap="viridis", vmin=0, vmax=100, aspect="auto")
         ax.set_xticks(range(len(b)), [f"{v:g}" for v in b])
         ax.set_yticks(range(len(a)), [f"{v:g}" for v in a])
-        ax.set_xlabel(names[1])
-        ax.set_ylabel(names[0])
+        ax.set_xlabel(label[names[1]])
+        ax.set_ylabel(label[names[0]])
         for i, j in itertools.product(range(len(a)), range(len(b))):
             ax.text(j, i, f"{grid[i, j]:.0f}", ha="center", va="center", fontsize=7,
                     color="white" if grid[i, j] < 60 else "black")

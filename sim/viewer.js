@@ -24,24 +24,47 @@ window.addEventListener("error", function (e) {
   bgChart.width = chart.width; bgChart.height = chart.height;
 
   function drawTrail(g) {
-    g.lineWidth = 1.6;
-    let i = 0;
-    while (i < N - 1) {  // one polyline per run of ticks in the same state
-      const s = D.state[i];
-      g.strokeStyle = D.states[s].colour;
-      g.beginPath();
-      g.moveTo(px(D.x[i]), py(D.y[i]));
-      let j = i + 1;
-      while (j < N && D.state[j - 1] === s) { g.lineTo(px(D.x[j]), py(D.y[j])); j++; }
-      g.stroke();
-      i = j - 1;
-      if (j >= N) break;
+    // twice: a dark casing under every state's colour, so that a red state shows on a red corner
+    for (const pass of ["casing", "colour"]) {
+      g.lineWidth = pass === "casing" ? 3.6 : 1.6;
+      g.lineJoin = "round";
+      let i = 0;
+      while (i < N - 1) {  // one polyline per run of ticks in the same state
+        const s = D.state[i];
+        g.strokeStyle = pass === "casing" ? "rgba(0,0,0,0.5)" : D.states[s].colour;
+        g.beginPath();
+        g.moveTo(px(D.x[i]), py(D.y[i]));
+        let j = i + 1;
+        while (j < N && D.state[j - 1] === s) { g.lineTo(px(D.x[j]), py(D.y[j])); j++; }
+        g.stroke();
+        i = j - 1;
+        if (j >= N) break;
+      }
     }
     g.strokeStyle = "#c00"; g.lineWidth = 2.5;
     for (const lap of D.laps) for (const b of lap.bad) {
       const cx = px(D.x[b.tick]), cy = py(D.y[b.tick]);
       g.beginPath(); g.moveTo(cx - 6, cy - 6); g.lineTo(cx + 6, cy + 6);
       g.moveTo(cx + 6, cy - 6); g.lineTo(cx - 6, cy + 6); g.stroke();
+    }
+  }
+
+  function scaleBar(g) {  // a bar of a round length, about a fifth of the view
+    const want = (x1 - x0) / 5, pow = Math.pow(10, Math.floor(Math.log10(want)));
+    const len = [1, 2, 5, 10].map((k) => k * pow).filter((l) => l <= want).pop() || pow;
+    const bx = 12, by = floor.height - 14, w = len * scale;
+    g.fillStyle = "rgba(255,255,255,0.8)"; g.fillRect(bx - 6, by - 16, w + 12, 24);
+    g.strokeStyle = "#000"; g.lineWidth = 2;
+    g.beginPath(); g.moveTo(bx, by - 4); g.lineTo(bx, by); g.lineTo(bx + w, by); g.lineTo(bx + w, by - 4); g.stroke();
+    g.fillStyle = "#000"; g.font = "11px sans-serif";
+    g.fillText(len >= 1 ? len + " m" : Math.round(len * 100) + " cm", bx + 2, by - 5);
+  }
+
+  function sensorDots(g, x, y, yaw) {
+    const c = Math.cos(yaw), s = Math.sin(yaw);
+    g.fillStyle = "#000";
+    for (const [sx, sy] of D.sensor_xy) {
+      g.beginPath(); g.arc(px(x + c * sx - s * sy), py(y + s * sx + c * sy), 2, 0, 2 * Math.PI); g.fill();
     }
   }
 
@@ -56,34 +79,54 @@ window.addEventListener("error", function (e) {
   }
 
   // the chart: each sensor's reading, the colour table's values, the state timeline below
-  const CH = { top: 8, bottom: 150, band: 162, left: 40, right: chart.width - 8 };
+  const CH = { top: 8, bottom: 140, band: 150, left: 62, right: chart.width - 8 };
   const tMax = Math.max(D.t[N - 1], 1e-9);
-  const cx = (t) => CH.left + (CH.right - CH.left) * t / tMax;
+  let tLo = 0, tHi = tMax;  // the chart's window in time: zoomed by the wheel, panned by dragging
+  const cx = (t) => CH.left + (CH.right - CH.left) * (t - tLo) / (tHi - tLo);
+  const tAt = (ox) => tLo + (ox - CH.left) / (CH.right - CH.left) * (tHi - tLo);
   const lows = D.readings.map((c) => c.reduce((a, b) => Math.min(a, b), 1023)).concat(Object.values(D.colours));
   const vLo = Math.max(0, lows.reduce((a, b) => Math.min(a, b), 1023) - 40), vHi = 1023 + 10;
   const cy = (v) => CH.bottom - (CH.bottom - CH.top) * (v - vLo) / (vHi - vLo);
   function drawChart(g) {
     g.fillStyle = "#fff"; g.fillRect(0, 0, chart.width, chart.height);
-    g.font = "10px sans-serif"; g.fillStyle = "#555";
+    g.save();
+    g.beginPath(); g.rect(CH.left, 0, CH.right - CH.left, chart.height); g.clip();
     for (const [name, value] of Object.entries(D.colours)) {
       g.strokeStyle = "#999"; g.setLineDash([4, 3]); g.lineWidth = 1;
       g.beginPath(); g.moveTo(CH.left, cy(value)); g.lineTo(CH.right, cy(value)); g.stroke();
-      g.setLineDash([]); g.fillText(name + " " + value, 2, cy(value) + 3);
+      g.setLineDash([]);
     }
     const lineColours = ["#1b4f9c", "#d2691e", "#2a9d2a", "#8b008b"];
+    let i0 = 0; while (i0 < N - 1 && D.t[i0 + 1] < tLo) i0++;
+    let i1 = N - 1; while (i1 > 0 && D.t[i1 - 1] > tHi) i1--;
     D.readings.forEach((col, k) => {
       g.strokeStyle = lineColours[k % lineColours.length]; g.lineWidth = 1.2; g.beginPath();
-      for (let i = 0; i < N; i++) { if (i === 0) g.moveTo(cx(D.t[i]), cy(col[i])); else g.lineTo(cx(D.t[i]), cy(col[i])); }
+      for (let i = i0; i <= i1; i++) { if (i === i0) g.moveTo(cx(D.t[i]), cy(col[i])); else g.lineTo(cx(D.t[i]), cy(col[i])); }
       g.stroke();
-      g.fillStyle = g.strokeStyle; g.fillText(D.sensors[k], CH.right - 60 + 30 * k, CH.top + 8);
     });
-    for (let i = 0; i < N; i++) {  // the state timeline: one band, coloured like the trail
+    for (let i = i0; i <= i1; i++) {  // the state timeline: one band, coloured like the trail
       g.fillStyle = D.states[D.state[i]].colour;
       const a = cx(D.t[i]), b = i + 1 < N ? cx(D.t[i + 1]) : CH.right;
       g.fillRect(a, CH.band, Math.max(1, b - a), 14);
     }
+    g.restore();
+    // the axes: readings (raw, 0..1023) and time in seconds, with round ticks
+    g.font = "10px sans-serif"; g.fillStyle = "#555";
+    for (const [name, value] of Object.entries(D.colours)) g.fillText(name + " " + value, 2, cy(value) + 3);
+    D.readings.forEach((col, k) => {
+      g.fillStyle = lineColours[k % lineColours.length]; g.fillText(D.sensors[k], CH.right - 70 + 35 * k, CH.top + 8);
+    });
     g.fillStyle = "#555"; g.fillText("state", 2, CH.band + 11);
-    g.fillText("0 s", CH.left, chart.height - 4); g.fillText(tMax.toFixed(0) + " s", CH.right - 30, chart.height - 4);
+    const span = tHi - tLo, pow = Math.pow(10, Math.floor(Math.log10(span / 5)));
+    const step = [1, 2, 5, 10].map((k) => k * pow).find((d) => span / d <= 8);
+    g.strokeStyle = "#999"; g.lineWidth = 1;
+    for (let t = Math.ceil(tLo / step) * step; t <= tHi + 1e-9; t += step) {
+      const x = cx(t);
+      g.beginPath(); g.moveTo(x, CH.band + 15); g.lineTo(x, CH.band + 19); g.stroke();
+      g.fillText(+t.toFixed(6) + "", x - 8, CH.band + 30);
+    }
+    g.fillText("t (s)", CH.right - 24, CH.band + 40);
+    g.fillText("reading (raw, 0..1023)", CH.left + 4, CH.bottom - 2);
   }
 
   let tick = 0, playing = false, last = null, simTime = 0;
@@ -96,8 +139,10 @@ window.addEventListener("error", function (e) {
     g.fillStyle = "#f4f4f0"; g.fillRect(0, 0, bgFloor.width, bgFloor.height);  // the floor goes on
     g.drawImage(img, px(ex0), py(ey1), (ex1 - ex0) * scale, (ey1 - ey0) * scale);
     drawTrail(g);
+    scaleBar(g);
   }
   drawChart(bgChart.getContext("2d"));
+  $("colours-from").textContent = D.colours_from;
 
   function frame() {
     const g = floor.getContext("2d");
@@ -107,6 +152,7 @@ window.addEventListener("error", function (e) {
     robotPath(g, D.ox[tick], D.oy[tick], D.oyaw[tick]); g.stroke(); g.setLineDash([]);
     g.fillStyle = "rgba(255,255,255,0.9)"; g.strokeStyle = "#000"; g.lineWidth = 1.5;
     robotPath(g, D.x[tick], D.y[tick], D.yaw[tick]); g.fill(); g.stroke();
+    sensorDots(g, D.x[tick], D.y[tick], D.yaw[tick]);
     const c = chart.getContext("2d");
     c.drawImage(bgChart, 0, 0);
     c.strokeStyle = "#000"; c.lineWidth = 1;
@@ -146,8 +192,31 @@ window.addEventListener("error", function (e) {
   });
   $("scrub").max = N - 1;
   $("scrub").addEventListener("input", (e) => seek(Number(e.target.value)));
+  function zoomTo(lo, hi) {  // keep the window inside the run and at least a second wide
+    const w = Math.min(tMax, Math.max(1, hi - lo));
+    lo = Math.max(0, Math.min(tMax - w, lo));
+    tLo = lo; tHi = lo + w;
+    $("window").textContent = tLo.toFixed(1) + " to " + tHi.toFixed(1);
+    drawChart(bgChart.getContext("2d")); frame();
+  }
+  let drag = null;
+  chart.addEventListener("wheel", (e) => {
+    e.preventDefault();
+    const at = tAt(e.offsetX), k = e.deltaY < 0 ? 0.8 : 1.25;
+    zoomTo(at - (at - tLo) * k, at + (tHi - at) * k);
+  }, { passive: false });
+  chart.addEventListener("mousedown", (e) => { drag = { x: e.offsetX, lo: tLo, moved: false }; });
+  chart.addEventListener("mousemove", (e) => {
+    if (!drag || Math.abs(e.offsetX - drag.x) < 3) return;
+    drag.moved = true;
+    const dt = (e.offsetX - drag.x) / (CH.right - CH.left) * (tHi - tLo);
+    zoomTo(drag.lo - dt, drag.lo - dt + (tHi - tLo));
+  });
+  chart.addEventListener("mouseup", () => { setTimeout(() => { drag = null; }, 0); });
+  chart.addEventListener("dblclick", () => zoomTo(0, tMax));
   chart.addEventListener("click", (e) => {
-    const t = (e.offsetX - CH.left) / (CH.right - CH.left) * tMax;
+    if (drag && drag.moved) return;  // the end of a pan, not a seek
+    const t = tAt(e.offsetX);
     let k = 0; while (k < N - 1 && D.t[k + 1] <= t) k++;
     seek(k);
   });
@@ -197,5 +266,7 @@ window.addEventListener("error", function (e) {
   }
   const m = /tick=(\d+)/.exec(window.location.hash);
   seek(m ? Number(m[1]) : 0);
-  window.viewer = { seek: seek, tick: () => tick, length: N };
+  const z = /zoom=([\d.]+),([\d.]+)/.exec(window.location.hash);
+  zoomTo(z ? Number(z[1]) : 0, z ? Number(z[2]) : tMax);
+  window.viewer = { seek: seek, tick: () => tick, length: N, zoom: zoomTo, window: () => [tLo, tHi] };
 })();

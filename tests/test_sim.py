@@ -176,7 +176,7 @@ def test_summary_fields():
     r = run(seed=2, laps=1)
     assert set(r.summary) == {"laps", "laps_requested", "good_laps", "good_fraction", "longest_good_streak", "off_track_s",
                               "time_to_first_good_lap_s", "sim_time_s", "wall_time_s", "stopped_in",
-                              "progress_m"}
+                              "progress_m", "simulator"}
     assert summarize(TRACK, r.trace, r.laps)["laps"] == 1
 
 

@@ -37,9 +37,9 @@ def page(run, tmp_path_factory):
     return path
 
 
-def browse(path, tick: int | None = None):
-    """(DOM after load, Chromium's log) for the page, sent to ``tick`` by its URL."""
-    url = path.resolve().as_uri() + (f"#tick={tick}" if tick is not None else "")
+def browse(path, tick: int | None = None, zoom: str | None = None):
+    """(DOM after load, Chromium's log) for the page, sent to ``tick`` (and its chart zoomed) by its URL."""
+    url = path.resolve().as_uri() + (f"#tick={tick}" if tick is not None else "") + (f"&zoom={zoom}" if zoom else "")
     out = subprocess.run([CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--enable-logging=stderr",
                           "--v=0", "--virtual-time-budget=3000", "--dump-dom", url],
                          capture_output=True, text=True, timeout=120)
@@ -47,7 +47,7 @@ def browse(path, tick: int | None = None):
 
 
 def shown(dom: str, key: str) -> str:
-    m = re.search(rf'<span id="{key}">([^<]*)</span>', dom)
+    m = re.search(rf'<b id="{key}">([^<]*)</b>', dom)
     assert m, f"the page shows no {key}"
     return m.group(1)
 
@@ -72,6 +72,30 @@ def test_the_page_shows_the_pose_and_state_of_the_tick_it_is_sent_to(run, page):
     assert shown(dom, "time") == f"{run.trace.t[k]:.2f}"
     rows = re.findall(r'<tr class="(good|bad)">', dom)
     assert rows == ["good" if lap.good else "bad" for lap in run.laps], "one row per lap"
+
+
+@needs_chromium
+def test_the_chart_zooms_to_a_window_of_time_and_keeps_it_inside_the_run(run, page):
+    # issue 25: a 10-lap run was squashed into 600 px with no way to zoom
+    dom, log = browse(page, 5, zoom="100,150")
+    assert console_problems(log) == [] and re.search(r'<div id="errors">\s*</div>', dom)
+    assert re.search(r'<span id="window">100.0 to 150.0</span>', dom)
+    end = run.trace.t[-1]
+    dom, _ = browse(page, 5, zoom=f"{end - 5},{end + 100}")  # past the end: the window slides back in
+    lo, hi = map(float, re.search(r'<span id="window">([\d.]+) to ([\d.]+)</span>', dom).groups())
+    assert hi == pytest.approx(end, abs=0.05) and lo >= 0 and hi - lo >= 1
+
+
+def test_the_page_draws_the_robot_to_scale_and_the_machines_colours(run):
+    from sim.html import run_data
+    from sim.robot import THYMIO_HULL
+    data = run_data(run, "square_track", colours={"blue": 800, "red": 650, "floor": 938})
+    assert data["outline"] == [list(p) for p in THYMIO_HULL]  # thymio2 gives none: the Thymio II's hull
+    assert data["sensor_xy"] == [[pytest.approx(0.072), pytest.approx(0.0115)], [pytest.approx(0.072), pytest.approx(-0.0115)]]
+    assert data["colours"] == {"blue": 800, "red": 650, "floor": 938}
+    assert data["colours_from"] == "machine square_track's colours"
+    assert run_data(run)["colours_from"] == "track square's colours"
+    assert data["title"].endswith("thymio2, kinematic simulator")
 
 
 @needs_chromium
