@@ -66,7 +66,8 @@ def _check() -> None:
     global _enabled, _checked
     _checked = True
     try:
-        _exercise(_SERIAL)
+        with jit.announce("the simulator's kernels"):
+            _exercise(_SERIAL)
     except Exception as exc:  # noqa: BLE001 - any failure of numba's means: run the fallback
         _enabled = False
         jit.failed("the simulator's kernels", exc)
@@ -85,7 +86,8 @@ def threads_for(n: int) -> bool:
     if not _threads_checked:
         _threads_checked = True
         try:
-            _exercise(_THREADED)
+            with jit.announce("the simulator's threaded kernels"):
+                _exercise(_THREADED)
         except Exception as exc:  # noqa: BLE001 - numba's parallel compiler failing: the serial forms remain
             jit.threads_off()
             jit.failed("the simulator's threaded kernels", exc)

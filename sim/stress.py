@@ -313,7 +313,7 @@ def run_all(runs: int, laps: int, jobs: int = 1, cases=None, profiles=tuple(PROF
             bar.update(1)
     try:
         if jobs > 1:
-            pool_map(fn, tasks, jobs, collect)
+            pool_map(fn, tasks, jobs, collect, ordered=False)  # each run's results are sorted by index below
         else:
             for t in tasks:
                 collect(fn(t))

@@ -41,8 +41,10 @@ def _terminate(ex: ProcessPoolExecutor) -> None:
             p.kill()
 
 
-def pool_map(fn, tasks, jobs: int, on_result, chunksize: int = 1) -> None:
-    """``on_result(fn(task))`` for every task, in order, over ``jobs`` processes."""
+def pool_map(fn, tasks, jobs: int, on_result, chunksize: int = 1, ordered: bool = True) -> None:
+    """``on_result(fn(task))`` for every task, over ``jobs`` processes: in the tasks' order, or with
+    ``ordered=False`` as each finishes (a progress bar then moves with the work, not with the
+    slowest first task)."""
     ex = ProcessPoolExecutor(jobs, initializer=_watch_parent, initargs=(os.getpid(),))
     previous = signal.getsignal(signal.SIGTERM)
 
@@ -52,8 +54,13 @@ def pool_map(fn, tasks, jobs: int, on_result, chunksize: int = 1) -> None:
     if in_main:
         signal.signal(signal.SIGTERM, on_term)
     try:
-        for out in ex.map(fn, tasks, chunksize=chunksize):
-            on_result(out)
+        if ordered:
+            for out in ex.map(fn, tasks, chunksize=chunksize):
+                on_result(out)
+        else:
+            from concurrent.futures import as_completed
+            for future in as_completed([ex.submit(fn, t) for t in tasks]):
+                on_result(future.result())
     except BaseException:
         _terminate(ex)
         raise

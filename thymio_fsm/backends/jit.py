@@ -89,6 +89,34 @@ def threads_off() -> None:
     _threads_on = False
 
 
+ANNOUNCE_AFTER = 1.0  # s: a compile (or a cache load) taking longer than this is said on a terminal
+_announced = []
+
+
+@contextlib.contextmanager
+def announce(what: str):
+    """Say on a terminal's stderr, once a process, that ``what`` is compiling when it takes more than
+    ANNOUNCE_AFTER: numba's first compile in a new environment takes a minute, which looked like a
+    hang (issue 25). Loaded from numba's cache it is over before anything is said; off a terminal
+    (a pipe, --json, the tests) nothing is ever said."""
+    import sys
+    import threading
+    if _announced or not getattr(sys.stderr, "isatty", lambda: False)():
+        yield
+        return
+
+    def say():
+        _announced.append(what)
+        print(f"thymio-fsm: compiling {what} (once: numba keeps them for later runs) ...", file=sys.stderr, flush=True)
+    timer = threading.Timer(ANNOUNCE_AFTER, say)
+    timer.daemon = True
+    timer.start()
+    try:
+        yield
+    finally:
+        timer.cancel()
+
+
 def failed(what: str, exc: BaseException) -> None:
     """Warn that a kernel could not be compiled, and what runs instead (never a traceback mid-run)."""
     import warnings
@@ -98,4 +126,4 @@ def failed(what: str, exc: BaseException) -> None:
                   RuntimeWarning, stacklevel=3)
 
 
-__all__ = ["ENV", "THREADS_MIN", "numba", "prange", "compiled", "wanted", "pure", "failed", "threaded", "threads_for", "threads_off"]
+__all__ = ["announce", "ENV", "THREADS_MIN", "numba", "prange", "compiled", "wanted", "pure", "failed", "threaded", "threads_for", "threads_off"]

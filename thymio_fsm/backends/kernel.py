@@ -360,6 +360,15 @@ def build(plan: TickPlan):
     if source in _compiled:
         return _compiled[source]
     try:
+        return _build_loop(plan, source)
+    except Exception as exc:  # noqa: BLE001 - any failure of numba's means: keep the array form
+        jit.failed(f"the batch kernel of machine {plan.spec.name!r}", exc)
+        _compiled[source] = None
+        return None
+
+
+def _build_loop(plan: TickPlan, source: str):
+    with jit.announce(f"machine {plan.spec.name!r}'s batch loop"):
         folder = cache_dir()
         fn = None
         if folder is not None:
@@ -372,9 +381,6 @@ def build(plan: TickPlan):
             exec(compile(source, f"<thymio_fsm kernel {plan.spec.name}>", "exec"), ns)  # noqa: S102 - generated above
             fn = jit.numba.njit(error_model="numpy")(ns["tick"])
         _warm(fn, plan)
-    except Exception as exc:  # noqa: BLE001 - any failure of numba's means: keep the array form
-        jit.failed(f"the batch kernel of machine {plan.spec.name!r}", exc)
-        fn = None
     _compiled[source] = fn
     return fn
 
