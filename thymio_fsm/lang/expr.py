@@ -216,7 +216,7 @@ class _Parser:
                 for node, pos in ((a, positions[-2]), (b, rpos)):
                     if node.type != NUM:
                         raise ExprError(pos, f"{op_tok.text!r} needs numbers but this is a {node.type}"
-                                        + ("; use raw(sensor) for its reading" if node.type == COLOUR else ""))
+                                        + _colour_hint(node))
             if a.type == NUM:
                 self.compare_dims(a, b, op_tok)
         return Compare(tuple(ops), tuple(operands))
@@ -259,7 +259,7 @@ class _Parser:
             return BoolOp(op, tuple(parts))
         for node, pos in ((left, lpos), (right, rpos)):
             if node.type != NUM:
-                raise ExprError(pos, f"{op!r} needs numbers but this is a {node.type}")
+                raise ExprError(pos, f"{op!r} needs numbers but this is a {node.type}" + _colour_hint(node))
         a, b = self.dim(left), self.dim(right)
         try:
             if op in "+-%":
@@ -428,6 +428,18 @@ class _Parser:
         if node.type != NUM:
             raise ExprError(pos, f"{func}() needs a number here but this is a {node.type}")
         return node
+
+
+def _colour_hint(node) -> str:
+    """How to get a number from a colour where arithmetic wants one (issue 25: 'white - black' in a
+    drive said only that a colour is not a number). In a guard or a drive a sensor is a colour
+    class and a colour name a class to compare with; their readings are numbers elsewhere."""
+    if isinstance(node, ColourConst):
+        return (f" ({node.name!r}, a class to compare a sensor with); a colour is its reading in params: add a "
+                f"param like 'contrast: {node.name} - ...' under params: and use it here")
+    if node.type == COLOUR:
+        return "; use raw(sensor) for its reading (raw(left) - raw(right))"
+    return ""
 
 
 def _constant(node):
