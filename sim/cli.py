@@ -293,6 +293,12 @@ def cmd_calibrate(args) -> int:
     if not stats:
         print("thymio-fsm: error: no readings to calibrate from", file=sys.stderr)
         return 2
+    unseen = [n for n in (track.colours if track is not None and args.trace else ()) if n not in stats]
+    if unseen:  # it left them out of the block without a word (issue 25)
+        print(f"thymio-fsm: warning: the trace has no reading well inside {', '.join(unseen)} of track {track.name!r}: "
+              f"the colours: block leaves {'it' if len(unseen) == 1 else 'them'} out; calibrate from a run that "
+              f"crosses {'it' if len(unseen) == 1 else 'them'}, or from the track itself (--track without --trace)",
+              file=sys.stderr)
     spec = None
     if args.machine:
         import thymio_fsm

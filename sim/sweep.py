@@ -69,6 +69,11 @@ class Sweep:
     track: str = "square"
     robot: str = "thymio2"
     chunk: int = 64  # robots per batch
+    sets: tuple[tuple[str, str], ...] = ()  # --set: overrides every run has
+
+    def spec(self):
+        import thymio_fsm
+        return thymio_fsm.load_spec(self.machine, overrides=dict(self.sets))
 
     def size(self) -> int:
         """The number of grid points, counted without building them."""
@@ -83,8 +88,10 @@ class Sweep:
     def chunks(self) -> list[dict]:
         """The work, as chunks: each a key (for resuming) and its (point index, seed) pairs."""
         pairs = [(p, s) for p in range(len(self.points())) for s in range(self.runs)]
-        with open(self.machine, "rb") as fh:
-            digest = hashlib.sha256(fh.read()).hexdigest()
+        from thymio_fsm.lang.dump import dump
+        # the machine as loaded, its 'extends' and --set resolved: a finished chunk is reused only for
+        # the same machine (hashing its file alone reused chunks after the file it extends changed)
+        digest = hashlib.sha256(dump(self.spec()).encode()).hexdigest()
         out = []
         for i in range(0, len(pairs), self.chunk):
             members = pairs[i:i + self.chunk]
@@ -99,7 +106,7 @@ def check(sweep: Sweep) -> None:
 
     from .robot import load_robot
     from .track import load_track
-    spec = thymio_fsm.load_spec(sweep.machine)
+    spec = sweep.spec()
     track = load_track(sweep.track)  # here, not in a worker: a bad name is the user's error, said once
     load_robot(sweep.robot)
     if not track.can_count_laps:
@@ -119,8 +126,11 @@ def check(sweep: Sweep) -> None:
     # else each param's ends; a DefinitionError says where and why
     points = sweep.points() if len(sweep.points()) <= 200 else \
         [{name: v} for name, values in sweep.params for v in (min(values), max(values))]
+    twice = sorted(n for n, _ in sweep.params if n in dict(sweep.sets))
+    if twice:
+        raise SweepError(f"{twice[0]} is given as --set and as --param; sweep it or fix it, not both")
     for point in points:
-        thymio_fsm.load_spec(sweep.machine, overrides=point)
+        thymio_fsm.load_spec(sweep.machine, overrides={**dict(sweep.sets), **point})
 
 
 def run_chunk(task: dict) -> list[dict]:
@@ -132,7 +142,7 @@ def run_chunk(task: dict) -> list[dict]:
     from .track import load_track
     sweep, members = task["sweep"], task["members"]
     points = sweep.points()
-    spec = thymio_fsm.load_spec(sweep.machine)
+    spec = sweep.spec()
     overrides = {name: [points[p][name] for p, _ in members] for name, _ in sweep.params}
     laps = sweep.laps
     run = simulate_batch(spec, load_track(sweep.track), load_robot(sweep.robot), seeds=[s for _, s in members],
@@ -293,7 +303,7 @@ def plot(sweep: Sweep, summary: list[dict], path: str) -> bool:
     import thymio_fsm
     from thymio_fsm.lang.dims import UNIT
     plt = _pyplot()
-    spec = thymio_fsm.load_spec(sweep.machine)
+    spec = sweep.spec()
     # each axis in its param's SI unit (the values are SI), the title by the machine's name
     dims = {n: getattr(spec.params.get(n), "dimension", None) for n in names}
     label = {n: f"{n} ({UNIT[dims[n]]})" if dims[n] in UNIT else n for n in names}

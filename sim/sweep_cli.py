@@ -22,8 +22,9 @@ def cmd_sweep(args) -> int:
                              "give each param once, with all its values")
         if not params:
             raise SweepError("give at least one --param NAME=START:STOP:COUNT (or NAME=V1,V2,...)")
+        from thymio_fsm.cli import parse_sets
         sweep = Sweep(os.path.abspath(args.machine), tuple((n, tuple(v)) for n, v in params), args.runs, args.laps,
-                      args.track, args.robot, args.chunk)
+                      args.track, args.robot, args.chunk, tuple(parse_sets(args.set).items()))
         check(sweep)
     except SweepError as exc:
         print(f"thymio-fsm: error: {exc}", file=sys.stderr)
@@ -106,6 +107,8 @@ def register_sweep(sub) -> None:
     p.add_argument("machine", metavar="MACHINE")
     p.add_argument("--param", action="append", default=[], metavar="NAME=SPEC",
                    help="NAME=START:STOP:COUNT or NAME=V1,V2,... in SI units (repeatable; the grid is their product)")
+    p.add_argument("--set", action="append", metavar="NAME=VALUE",
+                   help="override a param or colour of every run (repeatable), as run's --set")
     p.add_argument("--runs", type=positive(int, 100_000), default=20, help="seeds per grid point (default 20)")
     p.add_argument("--laps", type=positive(int, 10_000), default=10, help="laps per run (default 10)")
     p.add_argument("--track", default="square", help="track (default square)")

@@ -51,6 +51,17 @@ def test_diagram_names_every_state(fmt, capsys):
     assert out.startswith("stateDiagram-v2" if fmt == "mermaid" else "digraph")
 
 
+@pytest.mark.parametrize("fmt, edge", [("mermaid", " --> "), ("dot", " -> ")])
+def test_a_machine_wide_transition_is_one_edge_not_one_per_state(fmt, edge, capsys):
+    # issue 25: square_track's 'always' safety net was drawn from each of its 9 states (7,589 px of dot)
+    spec = thymio_fsm.load_spec(MACHINES / "square_track.yaml")
+    assert main(["diagram", str(MACHINES / "square_track.yaml"), "--format", fmt]) == 0
+    out = capsys.readouterr().out
+    to_net = [ln for ln in out.splitlines() if edge in ln and "out_of_bounds" in ln.split(edge)[1]]
+    own = sum(1 for st in spec.states.values() for tr in st.transitions if tr.dest == "out_of_bounds")
+    assert len(to_net) == own + len(spec.always) and "any state but look_around, seek, out_of_bounds" in out
+
+
 def test_show_resolves_overrides(capsys):
     assert main(["show", str(MACHINES / "square_track.yaml"), "--set", "exit_speed=0.1", "--source"]) == 0
     out = capsys.readouterr().out
