@@ -7,7 +7,7 @@ import math
 import os
 import sys
 
-from thymio_fsm.cliargs import EXIT_CHECK_FAILED, EXIT_USAGE, atomic_write, number, output_file, write_via_temp
+from thymio_fsm.cliargs import EXIT_USAGE, number, output_file, write_via_temp
 from thymio_fsm.errors import UsageError
 
 
@@ -137,6 +137,8 @@ def cmd_run(args) -> int:
               f"{MAX_RUN_BYTES / 1024 ** 3:.0f} GiB; lower --max-time ({args.max_time:g} s) or --control-rate "
               f"({rate:g} Hz)", file=sys.stderr)
         return EXIT_USAGE
+    for note in track.notes:
+        print(f"thymio-fsm: note: {note}", file=sys.stderr)
     for warning in check_floor(ctrl.spec, track, robot):
         print(f"thymio-fsm: warning: {warning}", file=sys.stderr)
     bar = None
@@ -254,7 +256,7 @@ def register_run(sub) -> None:
     p.set_defaults(func=cmd_run)
 
 
-__all__ = ["register_run", "register_stress", "register_calibrate", "register_track", "parse_start", "replay_line"]
+__all__ = ["register_run", "register_calibrate", "register_track", "parse_start", "replay_line"]
 
 
 def cmd_calibrate(args) -> int:
@@ -367,6 +369,8 @@ def cmd_track(args) -> int:
     else:
         print("no centre-line: this track cannot count laps")
     print(f"default start: ({track.start[0]:.3f}, {track.start[1]:.3f}, {math.degrees(track.start[2]):.1f} deg)")
+    for note in track.notes:
+        print(f"note: {note}")
     if args.preview:
         from .plot import plot_track
         write_via_temp(args.preview, lambda tmp: plot_track(track, tmp))
@@ -382,108 +386,3 @@ def register_track(sub) -> None:
     p.add_argument("--preview", metavar="PNG", type=output_file(".png", ".svg", ".pdf", what="preview"),
                    help="draw the track, its judged bands and its start")
     p.set_defaults(func=cmd_track)
-
-
-def cmd_stress(args) -> int:
-    import json
-    import platform
-    import time
-
-    from thymio_fsm.cli import parse_sets
-
-    from . import stress, stress_report
-    from .stress_cases import ALL, for_machine
-
-    raw = os.path.join(args.out, "stress.json")
-    if args.replot:  # re-render stress.md and stress.png from the measurements of the last run
-        from .stress_json import read_stress_json
-        saved = read_stress_json(raw)
-        results, wall = saved["results"], saved["wall_s"]
-        args.runs, args.laps, args.jobs = saved["runs"], saved["laps"], saved["jobs"]
-        args.track = saved.get("track", "square")
-        args.sim = saved.get("sim", "kinematic")
-        args.machine, sets = saved.get("machine"), saved.get("sets", {})
-        titles = saved.get("titles", {})
-    else:
-        sets = parse_sets(args.set)
-        cases = ALL
-        if args.machine:  # the cases that apply to a user's machine, in square_track's place
-            cases, left_out = for_machine(ALL, args.machine, stress.MACHINES_DIR)
-            for why in left_out:
-                print(f"thymio-fsm: note: left out {why}", file=sys.stderr)
-            if not cases:
-                print(f"thymio-fsm: error: no stress case applies to {args.machine}: the cases stress square_track "
-                      "and its exit_speed and turn_angle", file=sys.stderr)
-                return EXIT_USAGE
-        titles = {c.key: c.title for c in cases}
-        biggest = max(sum(1 for c in cases if c.machine == m and c.track == tr) for m, tr in
-                      {(c.machine, c.track) for c in cases}) * args.runs
-        need = biggest * BATCH_BYTES_PER_ROBOT
-        if need > MAX_RUN_BYTES:
-            print(f"thymio-fsm: error: --runs {args.runs} puts {biggest:,} robots in one batch (~{need / 1024 ** 3:.1f} "
-                  f"GiB), more than {MAX_RUN_BYTES / 1024 ** 3:.0f} GiB; use at most "
-                  f"{args.runs * MAX_RUN_BYTES // need} runs", file=sys.stderr)
-            return EXIT_USAGE
-        os.makedirs(args.out, exist_ok=True)
-        if not os.access(args.out, os.W_OK):
-            raise OSError(13, "folder is not writable", args.out)
-        for warning in stress.check_worlds(cases, args.track, sets=sets):
-            print(f"thymio-fsm: warning: {warning}", file=sys.stderr)
-        t0 = time.perf_counter()
-        if args.sim == "enki":  # Enki has its own sensor: one column, the exact profile's machines in Enki
-            simulator(args)  # the install line, where Enki is missing
-            results = stress.run_all(args.runs, args.laps, args.jobs, cases, progress=not args.json and sys.stderr.isatty(),
-                                     track=args.track, profiles=("exact",), world="enki", sets=sets)
-            results = {"enki_world": results["exact"]}
-        else:
-            results = stress.run_all(args.runs, args.laps, args.jobs, cases,
-                                     progress=not args.json and sys.stderr.isatty(), track=args.track, sets=sets)
-        wall = time.perf_counter() - t0
-        with atomic_write(raw) as fh:
-            json.dump({"runs": args.runs, "laps": args.laps, "jobs": args.jobs, "track": args.track, "wall_s": wall,
-                       "sim": args.sim, "machine": args.machine, "sets": sets, "titles": titles,
-                       "cases": [c.key for c in cases], "results": results}, fh)
-    table = stress_report.rows(results, titles)
-    command = ("thymio-fsm stress" + (f" {args.machine}" if args.machine else "")
-               + f" --runs {args.runs} --laps {args.laps} --jobs {args.jobs}"
-               + (f" --track {args.track}" if args.track != "square" else "")
-               + "".join(f" --set {k}={v}" for k, v in sets.items())
-               + (" --sim enki" if args.sim == "enki" else "") + f" --out {args.out}")
-    machine = f"{platform.machine()} {os.cpu_count()}-core, Python {platform.python_version()}"
-    write_via_temp(os.path.join(args.out, "stress.md"), lambda tmp: stress_report.write_md(
-        results, table, tmp, command, args.runs, args.laps, wall, machine))
-    write_via_temp(os.path.join(args.out, "stress.png"), lambda tmp: stress_report.write_png(results, tmp))
-    if args.json:
-        print(json.dumps(table))
-    else:
-        print(stress_report.table_text(table, list(results)))
-        print(f"\n{wall:.0f} s; wrote {os.path.join(args.out, 'stress.md')} and {os.path.join(args.out, 'stress.png')}")
-    failed = [r["case"] for r in table for p in results if not r[p]["pass"]]
-    return EXIT_CHECK_FAILED if failed else 0
-
-
-def register_stress(sub) -> None:
-    from .stress import PROFILES  # the help counts and names them: it said two when there were three
-    p = sub.add_parser("stress", help="reproduce the report's stress tests, and go beyond them", description=
-                       f"Run every case of the report's stress tests (and ours) over R seeds under {len(PROFILES)} "
-                       f"robot profiles ({', '.join(f'{k}: {v}' for k, v in PROFILES.items())}); print the table; "
-                       "write DIR/stress.md, DIR/stress.png and DIR/stress.json.")
-    p.add_argument("machine", metavar="MACHINE", nargs="?", default=None,
-                   help="stress this machine in square_track's place: the cases that run square_track, and "
-                        "Test 1's and Test 2's params (default: the report's machines, every case)")
-    p.add_argument("--set", action="append", metavar="NAME=VALUE",
-                   help="override a param or colour of the lane cases' machines (repeatable), as run's --set; "
-                        "give a --track's colours this way")
-    p.add_argument("--runs", type=positive(int, 10_000), default=20, help="seeds per case (default 20)")
-    p.add_argument("--laps", type=positive(int, 10_000), default=20, help="laps per run (default 20)")
-    p.add_argument("--jobs", type=positive(int, 256), default=os.cpu_count() or 1, help="worker processes")
-    p.add_argument("--track", default="square",
-                   help="lane track for the square_track cases (default square; the line cases keep their paths)")
-    p.add_argument("--out", default="stress", help="folder for stress.json, .md and .png (default ./stress; "
-                                                  "the committed results were made with --out docs)")
-    p.add_argument("--json", action="store_true", help="print the rows as JSON")
-    p.add_argument("--replot", action="store_true", help="re-render DIR/stress.md and .png from DIR/stress.json")
-    p.add_argument("--sim", choices=("kinematic", "enki"), default="kinematic",
-                   help="kinematic: the three profiles here (default); enki: every run in real Enki, one at a time "
-                        "(Debian's python3-enki2), with the exact profile's machines and tracks")
-    p.set_defaults(func=cmd_stress, noise=1.0, actuation_delay=None)

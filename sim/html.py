@@ -43,7 +43,8 @@ def _r(values, digits: int) -> list:
     return [round(float(v), digits) for v in values]
 
 
-def run_data(run, machine: str = "", overrides: dict | None = None, differences=None, colours=None) -> dict:
+def run_data(run, machine: str = "", overrides: dict | None = None, differences=None, colours=None,
+             other=None) -> dict:
     """What the page shows, as plain JSON types: the floor, the trace, the laps, the legend."""
     track, trace = run.track, run.trace
     step = max(1, int(round(PIXEL / track.resolution)))
@@ -79,6 +80,7 @@ def run_data(run, machine: str = "", overrides: dict | None = None, differences=
         "readings": [list(map(int, col)) for col in np.asarray(trace.readings).T],
         "state": [index[s] for s in trace.state], "fired": [f or "" for f in trace.fired],
         "v": _r(trace.v, 4), "w": _r(trace.w, 4), "laps": laps, "differences": differences or [],
+        "other": other,  # thymio-fsm compare: B's path and pose beside this run's (sim/compare.py)
     }
 
 
@@ -104,9 +106,10 @@ def _escape(text: str) -> str:
 
 
 def write_html(run, path: str, machine: str = "", overrides: dict | None = None, differences=None,
-               colours=None) -> None:
-    """Write the page for ``run`` to ``path``; ``colours``: the machine's, drawn on the chart."""
-    data = run_data(run, machine, overrides, differences, colours)
+               colours=None, other=None) -> None:
+    """Write the page for ``run`` to ``path``; ``colours``: the machine's, drawn on the chart; ``other``:
+    a second run drawn beside it (sim/compare.py's other_path)."""
+    data = run_data(run, machine, overrides, differences, colours, other)
     for key in ("x", "y", "yaw", "ox", "oy", "oyaw", "v", "w"):
         if any(not math.isfinite(v) for v in data[key]):
             raise ValueError(f"the run's {key} has a value that is not finite; it cannot be drawn")

@@ -50,6 +50,7 @@ class Track:
     start: tuple[float, float, float] = (0.0, 0.0, 0.0)
     corners: tuple[tuple[float, float], ...] = ()  # corner-square centres, for lane tracks
     path: str = ""
+    notes: tuple[str, ...] = ()  # what the reader made of the file that a user should know (a photo's unmatched pixels)
     _cache: dict = field(default_factory=dict, repr=False)
 
     @property

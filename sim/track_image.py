@@ -18,7 +18,7 @@ class Image:
 
     name = "image"
     keys = ("kind", "name", "image", "resolution", "origin", "colours", "pixels", "roles", "start",
-            "corners", "lane_width", "from", "segments", "width", "tolerance")
+            "corners", "lane_width", "from", "segments", "width", "tolerance", "pixel_tolerance", "unmatched")
 
     @classmethod
     def build(cls, r: TrackReader):
@@ -51,14 +51,29 @@ class Image:
         distinct = np.stack([(seen >> 16) & 255, (seen >> 8) & 255, seen & 255], axis=1).astype(np.int16)
         d = np.abs(distinct[:, None, :] - keys[None, :, :]).sum(axis=2)
         near, worst = d.argmin(axis=1), d.min(axis=1)
-        if worst.max() > 90:
-            k = int(worst.argmax())
+        tol, unmatched = pixel_rules(r, colours)
+        if r.failed:
+            return None
+        far = worst > tol
+        notes = []
+        if far.any() and unmatched is None:
+            k = int(np.flatnonzero(far)[0])
             flat = int(np.flatnonzero(where == k)[0])
             row, col = divmod(flat, rgb.shape[1])
             px = tuple(int(v) for v in distinct[k])
             r.err(r.loc("pixels"), f"pixel {px} at column {col}, row {row} of {node.value} is like no colour of "
-                                   "'pixels:'; add it, e.g. '#%02x%02x%02x': floor" % px)
+                                   f"'pixels:' (none within pixel_tolerance {tol:g}); add it, e.g. "
+                                   "'#%02x%02x%02x': floor, or for a photo give 'unmatched: floor' (what such "
+                                   "pixels are) and a larger pixel_tolerance" % px)
             return None
+        if far.any():  # a photo: its pixels are never exact; those near no colour become 'unmatched'
+            near = np.where(far, names.index(unmatched) if unmatched in names else len(names), near)
+            if unmatched not in names:
+                names.append(unmatched)
+                values = np.append(values, np.float32(colours[unmatched]))
+            share = float(np.bincount(where, minlength=len(distinct))[far].sum()) / where.size
+            notes.append(f"{100 * share:.2f} % of {node.value}'s pixels are within pixel_tolerance {tol:g} of no "
+                         f"colour of 'pixels:': painted {unmatched}")
         nearest = near[where].reshape(rgb.shape[:2])
         del where
         raster = values[nearest][::-1].copy()  # image row 0 is the top; raster row 0 is the lowest y
@@ -68,7 +83,7 @@ class Image:
             origin = r.point(r.root.get("origin"), "origin") or origin
         painted = {names[i] for i in np.unique(nearest)} | {roles["floor"]}
         track = Track(r.name(), cls.name, raster, res, origin, {c: v for c, v in colours.items() if c in painted},
-                      roles, start=(origin[0] + cols * res / 2, origin[1] + rows * res / 2, 0.0))
+                      roles, start=(origin[0] + cols * res / 2, origin[1] + rows * res / 2, 0.0), notes=tuple(notes))
         if not image_geometry_ok(r, track):
             return None
         if r.root.get("corners") is not None:
@@ -90,6 +105,34 @@ class Image:
         if not r.failed and track.can_count_laps:
             inside_image(r, track)
         return None if r.failed else track
+
+
+PIXEL_TOLERANCE = 90  # default: the largest |dr| + |dg| + |db| from a 'pixels:' colour that is still it
+MAX_PIXEL_TOLERANCE = 765  # the distance from black to white
+
+
+def pixel_rules(r: TrackReader, colours) -> tuple[float, str | None]:
+    """(pixel_tolerance, unmatched): how far a pixel may be from its colour, and what a pixel near
+    none becomes (None: an error, for a drawn image; a colour name, for a photo of a mat)."""
+    tol = PIXEL_TOLERANCE
+    node = r.root.get("pixel_tolerance")
+    if node is not None:
+        v = node.value if isinstance(node, YScalar) else None
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0 <= v <= MAX_PIXEL_TOLERANCE:
+            r.err(node.loc, f"pixel_tolerance is |dr| + |dg| + |db|, a number from 0 to {MAX_PIXEL_TOLERANCE}, like "
+                            f"120 for a photo (default {PIXEL_TOLERANCE}), got {describe(node)}")
+        else:
+            tol = float(v)
+    unmatched = None
+    node = r.root.get("unmatched")
+    if node is not None:
+        v = node.value if isinstance(node, YScalar) else None
+        if not isinstance(v, str) or v not in colours:
+            r.err(node.loc, f"unmatched names the colour a pixel near no colour of 'pixels:' becomes, one of "
+                            f"colours: ({', '.join(colours)}), got {describe(node)}")
+        else:
+            unmatched = v
+    return tol, unmatched
 
 
 # the geometry an image track may give for its laps: one kind, complete (lane_width has a default)

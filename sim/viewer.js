@@ -139,7 +139,27 @@ window.addEventListener("error", function (e) {
     g.fillStyle = "#f4f4f0"; g.fillRect(0, 0, bgFloor.width, bgFloor.height);  // the floor goes on
     g.drawImage(img, px(ex0), py(ey1), (ex1 - ex0) * scale, (ey1 - ey0) * scale);
     drawTrail(g);
+    if (D.other) drawOther(g);
     scaleBar(g);
+  }
+
+  // thymio-fsm compare: B's path beside A's, dashed in orange, and where the two first part
+  const OTHER = "#d2691e";
+  function drawOther(g) {
+    const o = D.other;
+    g.setLineDash([6, 4]); g.lineWidth = 3.2; g.strokeStyle = "rgba(0,0,0,0.45)";
+    for (const pass of [0, 1]) {
+      g.beginPath();
+      o.x.forEach((x, i) => { if (i === 0) g.moveTo(px(x), py(o.y[i])); else g.lineTo(px(x), py(o.y[i])); });
+      g.stroke();
+      g.lineWidth = 1.6; g.strokeStyle = OTHER;
+    }
+    g.setLineDash([]);
+    for (const k of [o.decision, o.path]) {
+      if (k === null || k >= N) continue;
+      g.strokeStyle = "#c00"; g.lineWidth = 2;
+      g.beginPath(); g.arc(px(D.x[k]), py(D.y[k]), 7, 0, 2 * Math.PI); g.stroke();
+    }
   }
   drawChart(bgChart.getContext("2d"));
   $("colours-from").textContent = D.colours_from;
@@ -153,6 +173,11 @@ window.addEventListener("error", function (e) {
     g.fillStyle = "rgba(255,255,255,0.9)"; g.strokeStyle = "#000"; g.lineWidth = 1.5;
     robotPath(g, D.x[tick], D.y[tick], D.yaw[tick]); g.fill(); g.stroke();
     sensorDots(g, D.x[tick], D.y[tick], D.yaw[tick]);
+    if (D.other) {  // B at the same tick (its last pose once its run has ended)
+      const k = Math.min(tick, D.other.x.length - 1);
+      g.strokeStyle = OTHER; g.lineWidth = 1.8;
+      robotPath(g, D.other.x[k], D.other.y[k], D.other.yaw[k]); g.stroke();
+    }
     const c = chart.getContext("2d");
     c.drawImage(bgChart, 0, 0);
     c.strokeStyle = "#000"; c.lineWidth = 1;
@@ -263,6 +288,18 @@ window.addEventListener("error", function (e) {
       tr.append(t0, t1, t2); tb.appendChild(tr);
     }
     table.appendChild(tb); box.appendChild(table);
+  }
+  if (D.other) {
+    const o = D.other, box = $("other");
+    box.innerHTML = "<b>Compared with</b> (orange, dashed): ";
+    box.append(o.label);
+    const when = (k, what) => {
+      const p = document.createElement("div");
+      if (k === null) { p.textContent = what + ": never"; } else { p.append(what + ": "); p.append(seekLink("tick " + k + " (t " + D.t[Math.min(k, N - 1)].toFixed(2) + " s)", k)); }
+      box.appendChild(p);
+    };
+    when(o.decision, "first different decision");
+    when(o.path, "paths part (over 1 cm)");
   }
   const m = /tick=(\d+)/.exec(window.location.hash);
   seek(m ? Number(m[1]) : 0);

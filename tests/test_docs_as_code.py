@@ -131,7 +131,9 @@ def test_every_documented_block_runs_as_written(doc, line, lang, text, directive
         return
     if lang == "python" and how["pytest"]:
         (reader_dir / "test_doc_block.py").write_text(text)
-        done = run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "test_doc_block.py"], reader_dir)
+        # one hypothesis seed: the doc's test draws at random for a reader, the same draws here every time
+        done = run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--hypothesis-seed=0",
+                    "test_doc_block.py"], reader_dir)
     elif lang == "python":
         done = run([sys.executable, "-c", text], reader_dir)
     else:
