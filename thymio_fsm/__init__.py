@@ -11,7 +11,16 @@ from .lang.loader import load_spec, loads_spec
 from .lang.spec import MachineSpec
 from .runtime import Command, Observation, TraceEntry
 
-__version__ = "0.1.0"
+def _version() -> str:
+    """The installed distribution's version (pyproject.toml's, one place); a bare source tree says so."""
+    from importlib.metadata import PackageNotFoundError, version
+    try:
+        return version("thymio_fsm")
+    except PackageNotFoundError:
+        return "0+unknown"
+
+
+__version__ = _version()
 # name -> "module:Class", imported when first asked for. A backend from another package registers
 # itself with register_backend; it is held to the reference by thymio_fsm.testing.conformance.
 _REGISTRY: dict[str, str] = {
@@ -22,13 +31,17 @@ _REGISTRY: dict[str, str] = {
 BACKENDS = tuple(_REGISTRY)
 
 
-def register_backend(name: str, target: str) -> None:
-    """Make ``load(..., backend=name)`` use the class ``target`` ("package.module:Class")."""
+def register_backend(name: str, target: str, *, replace: bool = False) -> None:
+    """Make ``load(..., backend=name)`` use the class ``target`` ("package.module:Class"). A name
+    already registered (a built-in's too) is replaced only with ``replace=True``."""
     global BACKENDS
     if not (isinstance(name, str) and name.isidentifier()):
         raise UsageError(f"a backend name is an identifier, got {name!r}")
     if not (isinstance(target, str) and target.count(":") == 1 and all(target.split(":"))):
         raise UsageError(f"a backend is registered as 'package.module:Class', got {target!r}")
+    if name in _REGISTRY and _REGISTRY[name] != target and not replace:
+        raise UsageError(f"backend {name!r} is registered already ({_REGISTRY[name]}); give it another name, or "
+                         "register_backend(..., replace=True) to replace it")
     _REGISTRY[name] = target
     BACKENDS = tuple(_REGISTRY)
 

@@ -41,7 +41,7 @@ def _scope_of(spec_or_scope) -> E.Scope:
 
 ANY = "any"
 # the dimensions trees are drawn in (thymio_fsm/lang/dims.py); a tree is well-dimensioned by construction
-DIMENSIONS = (None, Dims.LENGTH, Dims.ANGLE, Dims.TIME, Dims.SPEED, Dims.ANGULAR, Dims.READING)
+DIMENSIONS = (None, Dims.LENGTH, Dims.ANGLE, Dims.TIME, Dims.SPEED, Dims.ANGULAR, Dims.READING, Dims.TICKS)
 _SPECIAL_DIM = {"dist": Dims.LENGTH, "turned": Dims.ANGLE}
 
 

@@ -10,7 +10,6 @@ is a _Guard, which calls it as it is.
 from __future__ import annotations
 
 import functools
-import logging
 
 from transitions import Machine, State, Transition
 from transitions.core import Condition
@@ -21,9 +20,17 @@ from .base import Backend
 from .plan import Row, TickPlan
 
 _new = tuple.__new__  # a Command without NamedTuple's keyword handling: this is every tick's return
-# transitions logs several debug lines per trigger; with no handler configured the calls
-# still cost time, so its logger stays above DEBUG unless the user turns it on.
-logging.getLogger("transitions.core").setLevel(logging.WARNING)
+
+
+def _quiet_transitions_log() -> None:
+    """transitions logs many debug lines a trigger, and even discarded they cost about a third of a
+    tick. Its logger is set to WARNING when the first controller is built, and only if nobody has
+    set it: ``logging.getLogger("transitions.core").setLevel(logging.DEBUG)`` first shows them.
+    (Nothing is set at import: importing thymio_fsm changes no one's logging.)"""
+    import logging
+    log = logging.getLogger("transitions.core")
+    if log.level == logging.NOTSET:
+        log.setLevel(logging.WARNING)
 
 
 class _Guard(Condition):
@@ -102,6 +109,7 @@ class Controller(Backend):
     backend = "transitions"
 
     def _build(self, plan: TickPlan) -> None:
+        _quiet_transitions_log()
         # every callable first: a failure here leaves a running machine as it was
         drive = [(codegen.function(s.v, f"{s.name}.v"), codegen.function(s.w, f"{s.name}.w")) for s in plan.states]
         guards = [[codegen.function(r.guard, r.label) for r in s.rows] for s in plan.states]
