@@ -22,7 +22,7 @@ from .metrics import CHUNK, LapJudge, corner_events
 from .robot import RobotProfile
 from .noise import BatchNoise
 from .run import SimConfig, for_robot, sensor_order
-from .track import Track
+from .track import NoCentreline, Track
 
 
 FEED_POINTS = 2**18  # poses the lap judge takes at a time: a bound on its temporary arrays
@@ -99,7 +99,7 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
     # laps: the judge of sim/metrics.py, fed the same chunks of ticks as sim/run.py feeds it
     judge = LapJudge(track, n, period) if track.can_count_laps else None
     if laps is not None and judge is None:
-        raise ValueError(f"track {track.name!r} has no centre-line, so it cannot count laps")
+        raise NoCentreline(track.name)
     # the judge is fed every `feed` ticks (fewer than CHUNK for many robots, to bound its arrays; a
     # feed's size changes no number) and asked whether runs are over every CHUNK ticks, as sim/run.py does
     feed = max(f for f in range(1, CHUNK + 1) if CHUNK % f == 0 and (f * n <= FEED_POINTS or f == 1))

@@ -7,7 +7,7 @@ import math
 import os
 import sys
 
-from thymio_fsm.cliargs import EXIT_USAGE, number, output_file, write_via_temp
+from thymio_fsm.cliargs import number, output_file, write_via_temp
 from thymio_fsm.errors import UsageError
 
 
@@ -121,10 +121,8 @@ def cmd_run(args) -> int:
     track = load_track(args.track)
     robot = load_robot(args.robot)
     if not track.can_count_laps and args.laps is not None:
-        print(f"thymio-fsm: error: track {track.name!r} cannot count laps: it has no centre-line (give it "
-              "'corners:' or 'segments:', docs/tracks.md); run it without --laps, for --max-time seconds",
-              file=sys.stderr)
-        return 2
+        raise UsageError(f"track {track.name!r} cannot count laps: it has no centre-line (give it "
+              "'corners:' or 'segments:', docs/tracks.md); run it without --laps, for --max-time seconds")
     laps = args.laps if args.laps is not None else (10 if track.can_count_laps else None)
     if args.max_time is None:
         args.max_time = default_max_time(track, laps)
@@ -133,10 +131,9 @@ def cmd_run(args) -> int:
     ticks = args.max_time * rate
     need = run_bytes(ticks, rate)
     if need > MAX_RUN_BYTES:
-        print(f"thymio-fsm: error: this run could hold {ticks:,.0f} ticks ({need / 1024 ** 3:.1f} GiB), more than "
+        raise UsageError(f"this run could hold {ticks:,.0f} ticks ({need / 1024 ** 3:.1f} GiB), more than "
               f"{MAX_RUN_BYTES / 1024 ** 3:.0f} GiB; lower --max-time ({args.max_time:g} s) or --control-rate "
-              f"({rate:g} Hz)", file=sys.stderr)
-        return EXIT_USAGE
+              f"({rate:g} Hz)")
     for note in track.notes:
         print(f"thymio-fsm: note: {note}", file=sys.stderr)
     for warning in check_floor(ctrl.spec, track, robot):
@@ -268,17 +265,14 @@ def cmd_calibrate(args) -> int:
 
     sources = [bool(args.trace), bool(args.thymio), bool(args.track) and not args.trace]
     if sum(sources) != 1:
-        print("thymio-fsm: error: calibrate from one source: --track TRACK, --trace CSV [--track TRACK], "
-              "or --thymio --colours blue,red,floor", file=sys.stderr)
-        return 2
+        raise UsageError("calibrate from one source: --track TRACK, --trace CSV [--track TRACK], "
+              "or --thymio --colours blue,red,floor")
     robot = load_robot(args.robot)
     track = load_track(args.track) if args.track else None
     if args.thymio:
         names = [c.strip() for c in (args.colours or "").split(",") if c.strip()]
         if not names:
-            print("thymio-fsm: error: --thymio needs --colours, the names to measure, like blue,red,floor",
-                  file=sys.stderr)
-            return 2
+            raise UsageError("--thymio needs --colours, the names to measure, like blue,red,floor")
         from thymio_fsm.adapters.thymio import calibrate_on_robot
 
         def ask(colour):
@@ -293,22 +287,19 @@ def cmd_calibrate(args) -> int:
         source = f"track {track.name} read by robot {robot.name}, {args.samples} readings a colour, seed {args.seed}"
     stats = C.statistics(samples)
     if not stats:
-        print("thymio-fsm: error: no readings to calibrate from", file=sys.stderr)
-        return 2
+        raise UsageError("no readings to calibrate from")
     unseen = [n for n in (track.colours if track is not None and args.trace else ()) if n not in stats]
     if unseen:  # it left them out of the block without a word (issue 25)
         print(f"thymio-fsm: warning: the trace has no reading well inside {', '.join(unseen)} of track {track.name!r}: "
               f"the colours: block leaves {'it' if len(unseen) == 1 else 'them'} out; calibrate from a run that "
-              f"crosses {'it' if len(unseen) == 1 else 'them'}, or from the track itself (--track without --trace)",
-              file=sys.stderr)
+              f"crosses {'it' if len(unseen) == 1 else 'them'}, or from the track itself (--track without --trace)")
     spec = None
     if args.machine:
         import thymio_fsm
         spec = thymio_fsm.load_spec(args.machine)
     bad = C.label_problem(stats, {s.name for s in robot.sensors} | set(spec.sensors if spec else ()))
     if bad:
-        print(f"thymio-fsm: error: {bad}", file=sys.stderr)
-        return 2
+        raise UsageError(f"{bad}")
     tolerance, why = C.suggest_tolerance(stats)
     block = C.colours_block(stats, tolerance, why, source)
     text = block

@@ -20,6 +20,8 @@ import tempfile
 
 import numpy as np
 
+from thymio_fsm.errors import ThymioFSMError
+
 from . import enki_sensor as E
 from .robot import RobotProfile
 from .run import Run, SimConfig, control_loop, for_robot
@@ -31,7 +33,7 @@ INSTALL = ("Enki is not installed: on Debian or Ubuntu, `apt-get install python3
            "build; thymio-fsm finds it from a venv by itself)")
 
 
-class EnkiMissing(RuntimeError):
+class EnkiMissing(ThymioFSMError, RuntimeError):
     pass
 
 

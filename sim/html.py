@@ -17,6 +17,8 @@ import zlib
 
 import numpy as np
 
+from thymio_fsm.errors import UsageError
+
 from .plot import _floor_rgb, view_limits
 from .robot import THYMIO_HULL
 
@@ -112,7 +114,7 @@ def write_html(run, path: str, machine: str = "", overrides: dict | None = None,
     data = run_data(run, machine, overrides, differences, colours, other)
     for key in ("x", "y", "yaw", "ox", "oy", "oyaw", "v", "w"):
         if any(not math.isfinite(v) for v in data[key]):
-            raise ValueError(f"the run's {key} has a value that is not finite; it cannot be drawn")
+            raise UsageError(f"the run's {key} has a value that is not finite; it cannot be drawn")
     with open(path, "w", encoding="utf-8") as fh:
         fh.write(render(data))
 

@@ -27,7 +27,7 @@ import numpy as np
 
 from . import accel
 from .centreline import wrap_progress
-from .track import Track
+from .track import NoCentreline, Track
 
 CHUNK = 100  # ticks fed to the judge at a time (10 s at 10 Hz); runs stop on chunk boundaries
 MAX_SPEED = 0.5  # m/s, three times a Thymio's top speed: progress faster than this is a jump, not driving
@@ -75,7 +75,7 @@ class LapJudge:
 
     def __init__(self, track: Track, n: int, period: float):
         if not track.can_count_laps:
-            raise ValueError(f"track {track.name!r} has no centre-line, so laps cannot be counted")
+            raise NoCentreline(track.name)
         self.line, self.capture, self.period, self.n = track.centreline, track.capture, period, n
         self.max_step = MAX_SPEED * period + 0.02
         self.length = track.centreline.length

@@ -12,6 +12,10 @@ import math
 
 import numpy as np
 
+from thymio_fsm.errors import UsageError
+
+from .track import NoCentreline
+
 WHERE = ("lane", "corner", "floor_inside", "floor_outside", "near_track", "anywhere")
 HEADING = ("along", "any")
 OUTSIDE_BAND = 0.3  # floor_outside: up to this far beyond the track's outer edge
@@ -65,7 +69,7 @@ def place(track, where: str, u):
         return float(x - math.sin(h) * lat), float(y + math.cos(h) * lat)
     if where == "corner":
         if not track.corners:
-            raise ValueError(f"track {track.name!r} has no corner squares")
+            raise UsageError(f"track {track.name!r} has no corner squares; where='corner' needs a lane track")
         k = min(int(a * len(track.corners)), len(track.corners) - 1)
         cx, cy = track.corners[k]
         px, py = track.corners[k - 1]
@@ -84,8 +88,8 @@ def place(track, where: str, u):
             return (x, y) if inside else None
         return (x, y) if not inside and band_distance(track, x, y) <= OUTSIDE_BAND else None
     if where == "near_track":
-        raise ValueError("near_track takes a distance: use place_near")
-    raise ValueError(f"where must be one of {', '.join(WHERE)}, got {where!r}")
+        raise UsageError("near_track takes a distance: use place_near")
+    raise UsageError(f"where must be one of {', '.join(WHERE)}, got {where!r}")
 
 
 def place_near(track, near: float, u):
@@ -106,7 +110,7 @@ def sample_starts(track, where: str, heading: str, n: int, rng: np.random.Genera
                   near: float = 0.10) -> list[tuple[float, float, float]]:
     """``n`` start poses drawn from a seeded Generator (the stress rows and the recovery sweep)."""
     if not track.can_count_laps:
-        raise ValueError(f"track {track.name!r} has no centre-line to place starts on")
+        raise NoCentreline(track.name, f"place {where} starts")
     out = []
     for _ in range(1000 * n):
         if len(out) == n:
@@ -121,5 +125,5 @@ def sample_starts(track, where: str, heading: str, n: int, rng: np.random.Genera
             yaw = heading_along(track, *p) + math.radians(float(rng.uniform(-spread_deg, spread_deg)))
         out.append((p[0], p[1], yaw))
     if len(out) < n:
-        raise ValueError(f"track {track.name!r} has too little {where.replace('_', ' ')} to place {n} starts")
+        raise UsageError(f"track {track.name!r} has too little {where.replace('_', ' ')} to place {n} starts")
     return out

@@ -18,7 +18,7 @@ from .kinematics import arc, arcs, wheel_speeds
 from .metrics import CHUNK, LapJudge, summarize
 from .noise import TickNoise
 from .robot import RobotProfile
-from .track import Track
+from .track import NoCentreline, Track
 
 from thymio_fsm import Observation
 from thymio_fsm.errors import UsageError
@@ -157,7 +157,8 @@ class KinematicWorld:
         self.base = robot.wheel_base
         self.delay = config.actuation_delay
         if self.measured and self.delay:
-            raise ValueError("an actuation delay is modelled with commanded odometry only")
+            raise UsageError("an actuation delay is modelled with commanded odometry only; with 'odometry: measured' "
+                             "leave actuation_delay out")
         self.acting = (0.0, 0.0)  # the wheel speeds the motors apply until a new command acts
         self.walls = track.extent if config.walls else None
         # the body meets walls: the profile's outline (the Thymio II's hull, sim/robot.py, where it gives none)
@@ -223,8 +224,7 @@ def control_loop(ctrl, world, track: Track, robot: RobotProfile, *, seed, start,
                  progress=None, give_up_after=None) -> Run:
     """The control loop of one robot in a world (KinematicWorld, sim/enki.py's EnkiWorld)."""
     if laps is not None and not track.can_count_laps:
-        raise ValueError(f"track {track.name!r} has no centre-line, so it cannot count laps; give it "
-                         "'corners:' or 'segments:' (docs/tracks.md), or run for a time instead of laps")
+        raise NoCentreline(track.name)
     order = sensor_order(ctrl, robot)
     ctrl.reset()
     x, y, yaw = start

@@ -15,8 +15,10 @@ import math
 
 from hypothesis import strategies as st
 
+from thymio_fsm.errors import UsageError
+
 from .places import HEADING, WHERE, heading_along, place, place_near
-from .track import Track
+from .track import NoCentreline, Track
 
 __all__ = ["start_poses", "describe_start", "WHERE", "HEADING"]
 
@@ -33,13 +35,13 @@ def start_poses(track: Track, where: str = "lane", heading: str = "along", sprea
     +-spread_deg), any.
     """
     if where not in WHERE:
-        raise ValueError(f"where must be one of {', '.join(WHERE)}, got {where!r}")
+        raise UsageError(f"where must be one of {', '.join(WHERE)}, got {where!r}")
     if heading not in HEADING:
-        raise ValueError(f"heading must be one of {', '.join(HEADING)}, got {heading!r}")
+        raise UsageError(f"heading must be one of {', '.join(HEADING)}, got {heading!r}")
     if not track.can_count_laps:
-        raise ValueError(f"track {track.name!r} has no centre-line to place starts on")
+        raise NoCentreline(track.name, f"place {where} starts")
     if where == "corner" and not track.corners:
-        raise ValueError(f"track {track.name!r} has no corner squares; where='corner' needs a lane track")
+        raise UsageError(f"track {track.name!r} has no corner squares; where='corner' needs a lane track")
     unit = st.floats(0.0, 1.0)
     draws = st.tuples(unit, unit, unit)
     if where == "near_track":

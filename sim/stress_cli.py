@@ -5,7 +5,8 @@ from __future__ import annotations
 import os
 import sys
 
-from thymio_fsm.cliargs import EXIT_CHECK_FAILED, EXIT_USAGE, atomic_write, write_via_temp
+from thymio_fsm.cliargs import EXIT_CHECK_FAILED, atomic_write, write_via_temp
+from thymio_fsm.errors import UsageError
 
 from .cli import BATCH_BYTES_PER_ROBOT, MAX_RUN_BYTES, positive, simulator
 
@@ -38,18 +39,16 @@ def cmd_stress(args) -> int:
             for why in left_out:
                 print(f"thymio-fsm: note: left out {why}", file=sys.stderr)
             if not cases:
-                print(f"thymio-fsm: error: no stress case applies to {args.machine}: the cases stress square_track "
-                      "and its exit_speed and turn_angle", file=sys.stderr)
-                return EXIT_USAGE
+                raise UsageError(f"no stress case applies to {args.machine}: the cases stress square_track "
+                      "and its exit_speed and turn_angle")
         titles = {c.key: c.title for c in cases}
         biggest = max(sum(1 for c in cases if c.machine == m and c.track == tr) for m, tr in
                       {(c.machine, c.track) for c in cases}) * args.runs
         need = biggest * BATCH_BYTES_PER_ROBOT
         if need > MAX_RUN_BYTES:
-            print(f"thymio-fsm: error: --runs {args.runs} puts {biggest:,} robots in one batch (~{need / 1024 ** 3:.1f} "
+            raise UsageError(f"--runs {args.runs} puts {biggest:,} robots in one batch (~{need / 1024 ** 3:.1f} "
                   f"GiB), more than {MAX_RUN_BYTES / 1024 ** 3:.0f} GiB; use at most "
-                  f"{args.runs * MAX_RUN_BYTES // need} runs", file=sys.stderr)
-            return EXIT_USAGE
+                  f"{args.runs * MAX_RUN_BYTES // need} runs")
         os.makedirs(args.out, exist_ok=True)
         if not os.access(args.out, os.W_OK):
             raise OSError(13, "folder is not writable", args.out)

@@ -16,6 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from thymio_fsm.errors import ThymioFSMError
+
 from .stress import GIVE_UP_AFTER, LAP_TIME_BUDGET, good_before_first_bad, wilson
 
 MAX_POINTS = 10_000  # grid points: a typo like 0:1:1e6 must not start a million batches
@@ -23,7 +25,7 @@ MAX_RUNS = 1_000_000  # grid points x seeds: about a day of batches on 2 cores; 
 CHUNK_VERSION = 1  # the schema of a kept chunk (chunk_rows); a file of another version is recomputed
 
 
-class SweepError(ValueError):
+class SweepError(ThymioFSMError, ValueError):
     """A bad sweep request: the message says what was wrong and what would be right."""
 
 

@@ -7,7 +7,8 @@ import re
 import sys
 import time
 
-from thymio_fsm.cliargs import EXIT_OK, EXIT_USAGE, write_via_temp
+from thymio_fsm.cliargs import EXIT_OK, write_via_temp
+from thymio_fsm.errors import UsageError
 
 from .cli import positive
 
@@ -27,36 +28,30 @@ def cmd_sweep(args) -> int:
                       args.track, args.robot, args.chunk, tuple(parse_sets(args.set).items()))
         check(sweep)
     except SweepError as exc:
-        print(f"thymio-fsm: error: {exc}", file=sys.stderr)
-        return EXIT_USAGE
+        raise UsageError(str(exc)) from None
     if args.scheduler not in ("local", "synchronous", "serial"):
         scheme = re.match(r"([a-z0-9+]+)://", args.scheduler)
         if scheme and scheme.group(1) != "tcp":
             # tls:// needs certificates this command is not given, inproc:// reaches only this process's
             # schedulers and ucx:// an extra driver: each failed deep inside Dask's connect
-            print(f"thymio-fsm: error: --scheduler {args.scheduler!r}: this command connects to a Dask scheduler "
+            raise UsageError(f"--scheduler {args.scheduler!r}: this command connects to a Dask scheduler "
                   f"over tcp:// only, not {scheme.group(1)}://; give tcp://HOST:PORT (from 'dask scheduler'), or "
-                  "local, synchronous or serial", file=sys.stderr)
-            return EXIT_USAGE
+                  "local, synchronous or serial")
         if not re.fullmatch(r"tcp://[^\s/:]+(:\d{1,5})?|[^\s/:]+:\d{1,5}", args.scheduler):
-            print(f"thymio-fsm: error: --scheduler {args.scheduler!r}: expected local, synchronous, serial or a "
-                  "Dask scheduler address such as tcp://10.0.0.2:8786", file=sys.stderr)
-            return EXIT_USAGE
+            raise UsageError(f"--scheduler {args.scheduler!r}: expected local, synchronous, serial or a "
+                  "Dask scheduler address such as tcp://10.0.0.2:8786")
         try:
             import distributed  # noqa: F401
         except ImportError:
-            print("thymio-fsm: error: --scheduler ADDRESS needs Dask distributed: pip install -e '.[sweep]'",
-                  file=sys.stderr)
-            return EXIT_USAGE
+            raise UsageError("--scheduler ADDRESS needs Dask distributed: pip install -e '.[sweep]'")
     elif args.scheduler != "serial":
         try:
             import dask  # noqa: F401
             if args.scheduler == "local":
                 import distributed  # noqa: F401
         except ImportError:
-            print("thymio-fsm: error: the sweep runs on Dask, which is not installed: pip install -e '.[sweep]' "
-                  "(or --scheduler serial to run without it)", file=sys.stderr)
-            return EXIT_USAGE
+            raise UsageError("the sweep runs on Dask, which is not installed: pip install -e '.[sweep]' "
+                  "(or --scheduler serial to run without it)")
     os.makedirs(args.out, exist_ok=True)
     chunks = sweep.chunks()
     bar = None
@@ -70,10 +65,9 @@ def cmd_sweep(args) -> int:
     except (OSError, TimeoutError) as exc:
         if args.scheduler in ("local", "synchronous", "serial"):
             raise
-        print(f"thymio-fsm: error: cannot reach the Dask scheduler at {args.scheduler} ({exc}); start one with "
+        raise UsageError(f"cannot reach the Dask scheduler at {args.scheduler} ({exc}); start one with "
               "'dask scheduler' and workers with 'dask worker ADDRESS', or leave --scheduler out to run here. "
-              f"Finished chunks are kept in {os.path.join(args.out, 'chunks')}", file=sys.stderr)
-        return EXIT_USAGE
+              f"Finished chunks are kept in {os.path.join(args.out, 'chunks')}") from None
     finally:
         if bar is not None:
             bar.close()

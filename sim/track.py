@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from thymio_fsm.errors import DefinitionError, Location, Problem, did_you_mean
+from thymio_fsm.errors import DefinitionError, Location, Problem, ThymioFSMError, did_you_mean
 from thymio_fsm.lang.loader import NAME
 from thymio_fsm.lang.units import UnitError, parse_quantity
 from thymio_fsm.lang.yamlio import YMap, YScalar, YSeq, describe
@@ -32,6 +32,18 @@ class Stretch:
     lo: float
     hi: float
     tolerance: float
+
+
+class NoCentreline(ThymioFSMError, ValueError):
+    """A track without a centre-line was asked for what needs one: laps, or places along its lanes."""
+
+    def __init__(self, name: str, wants: str = "count laps"):
+        self.track, self.wants = name, wants
+        super().__init__(f"track {name!r} has no centre-line, so it cannot {wants}; give it 'corners:' or "
+                         "'segments:' (docs/tracks.md), or run for a time instead of laps")
+
+    def __reduce__(self):
+        return (type(self), (self.track, self.wants))
 
 
 @dataclass

@@ -51,3 +51,67 @@ def test_the_fuzzed_machines_use_every_variable_of_the_language():
         seen.update(v for v in E.VARIABLES if v in doc)
     collect()
     assert seen == set(E.VARIABLES)
+
+
+def _modules():
+    import importlib
+    import pkgutil
+
+    import sim
+    for pkg in (thymio_fsm, sim):
+        for info in pkgutil.walk_packages(pkg.__path__, pkg.__name__ + "."):
+            try:
+                yield importlib.import_module(info.name)
+            except ImportError:  # an optional extra that is not installed
+                continue
+
+
+def test_every_error_the_library_and_the_simulator_define_is_a_thymio_fsm_error():
+    from thymio_fsm.errors import ThymioFSMError
+    outside = [f"{m.__name__}.{name}" for m in _modules() for name, obj in vars(m).items()
+               if isinstance(obj, type) and issubclass(obj, BaseException) and obj.__module__ == m.__name__
+               and not name.startswith("_")  # private control flow, caught where it is raised (yamlio._Abort)
+               and not issubclass(obj, ThymioFSMError)]
+    assert outside == []  # ExprError, DimensionError, UnitError, SweepError, EnkiMissing were
+
+
+def test_one_place_prints_an_error_and_picks_its_code():
+    import pathlib
+    root = pathlib.Path(thymio_fsm.__file__).parent.parent
+    printers = [str(p.relative_to(root)) for d in ("thymio_fsm", "sim") for p in (root / d).rglob("*.py")
+                if 'print(f"thymio-fsm: error:' in p.read_text() or "print(\"thymio-fsm: error:" in p.read_text()]
+    assert printers == ["thymio_fsm/cli.py"]
+
+
+def test_an_internal_error_has_its_own_exit_code(monkeypatch, capsys):
+    from thymio_fsm import cli
+    from thymio_fsm.cliargs import EXIT_INTERNAL
+
+    def broken(args):
+        raise RuntimeError("a bug")
+    real = cli.build_parser
+
+    def parser():
+        p = real()
+        p._subparsers._group_actions[0].choices["validate"].set_defaults(func=broken)
+        return p
+    monkeypatch.setattr(cli, "build_parser", parser)
+    assert cli.main(["validate", "x.yaml"]) == EXIT_INTERNAL == 70
+    assert "internal error: RuntimeError: a bug" in capsys.readouterr().err
+
+
+def test_a_track_without_a_centre_line_says_so_in_one_way():
+    import numpy as np
+
+    from sim.batch import simulate_batch
+    from sim.places import sample_starts
+    from sim.robot import load_robot
+    from sim.track import NoCentreline, load_track
+    from tests.conftest import MACHINES
+    track = load_track("mat")
+    track.centreline, track.stretches = None, ()
+    spec = thymio_fsm.load_spec(MACHINES / "square_track.yaml")
+    for call in (lambda: simulate_batch(spec, track, load_robot("thymio2"), seeds=[0], laps=1),
+                 lambda: sample_starts(track, "lane", "any", 1, np.random.default_rng(0))):
+        with pytest.raises(NoCentreline, match="has no centre-line, so it cannot"):
+            call()

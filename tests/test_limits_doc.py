@@ -26,9 +26,10 @@ def test_each_limit_is_its_constant(what, limit, constant):
 
 
 def test_the_exit_codes_are_the_commands():
-    from thymio_fsm.cliargs import EXIT_CHECK_FAILED, EXIT_OK, EXIT_USAGE
+    from thymio_fsm.cliargs import EXIT_CHECK_FAILED, EXIT_INTERNAL, EXIT_OK, EXIT_USAGE
     codes = dict(re.findall(r"^\| (\d+) \| ([^|]+) \|$", DOC, re.M))
-    assert set(codes) == {str(EXIT_OK), str(EXIT_CHECK_FAILED), str(EXIT_USAGE), "130"}
+    assert set(codes) == {str(EXIT_OK), str(EXIT_CHECK_FAILED), str(EXIT_USAGE), str(EXIT_INTERNAL), "130"}
+    assert "internal error" in codes[str(EXIT_INTERNAL)]
     assert codes[str(EXIT_OK)] == "ok" and "check failed" in codes[str(EXIT_CHECK_FAILED)]
 
 

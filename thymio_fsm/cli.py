@@ -9,13 +9,15 @@ import argparse
 import sys
 
 from .lang import expr as E
-from .cliargs import EXIT_CHECK_FAILED, EXIT_OK, EXIT_USAGE, check_outputs, number, output_file
+from .cliargs import EXIT_CHECK_FAILED, EXIT_INTERNAL, EXIT_OK, EXIT_USAGE, check_outputs, number, output_file
 from .errors import DefinitionError, ThymioFSMError, UsageError
 
 EXIT_CODES = """exit codes:
   0  ok
   1  a check failed: validate found an error, replay found a different decision, a stress claim failed
-  2  usage or input error: a bad option, a file that cannot be read, an invalid machine, track or trace"""
+  2  usage or input error: a bad option, a file that cannot be read, an invalid machine, track or trace
+ 70  internal error: a bug in thymio-fsm (please report it with the command line)
+130  interrupted (Ctrl-C)"""
 
 
 def parse_sets(items) -> dict:
@@ -129,9 +131,8 @@ def cmd_replay(args) -> int:
     recorded_spec = load_spec(args.recorded_with) if args.recorded_with else None
     page = _page_writer("replay") if args.html else None
     if args.html and page is None:
-        print("thymio-fsm: error: --html needs the simulator's viewer (the sim package, installed with this "
-              "project: pip install -e .)", file=sys.stderr)
-        return EXIT_USAGE
+        raise UsageError("--html needs the simulator's viewer (the sim package, installed with this "
+              "project: pip install -e .)")
     diffs = replay(ctrl, ticks)
     if page is not None:  # the page first: the printout below may be cut short by a closed pipe
         page(args.trace, args.html, args.track, ctrl.spec.name, [
@@ -264,7 +265,7 @@ def main(argv=None) -> int:
     except Exception as exc:  # a bug: say so in one line rather than a traceback a user cannot act on
         print(f"thymio-fsm: internal error: {type(exc).__name__}: {exc} (a bug in thymio-fsm; please report it "
               "with the command line)", file=sys.stderr)
-        return EXIT_USAGE
+        return EXIT_INTERNAL
 
 
 def _quiet_stdout() -> None:

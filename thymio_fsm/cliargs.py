@@ -14,6 +14,7 @@ import tempfile
 from contextlib import contextmanager
 
 EXIT_OK, EXIT_CHECK_FAILED, EXIT_USAGE = 0, 1, 2
+EXIT_INTERNAL = 70  # sysexits' EX_SOFTWARE: a bug in thymio-fsm, not the user's mistake
 
 
 def number(low: float | None = None, high: float | None = None, *, integer: bool = False, open_low: bool = False,

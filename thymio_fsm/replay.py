@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from .lang import expr as E
 from .runtime import Observation
 from .traces import RecordedTick
+from .errors import UsageError
 
 
 @dataclass
@@ -32,7 +33,7 @@ def replay(ctrl, ticks: list[RecordedTick], tolerance: float = 1e-9) -> list[Dif
         try:
             ground = tuple(rec.ground[s] for s in sensors)
         except KeyError as exc:
-            raise ValueError(f"the trace has no ground_{exc.args[0]} column, which the machine reads") from None
+            raise UsageError(f"the trace has no ground_{exc.args[0]} column, which the machine reads") from None
         cmd = ctrl.step(Observation(rec.t, ground, rec.pose))
         if (cmd.state != rec.state or cmd.fired != rec.fired or abs(cmd.v - rec.v) > tolerance
                 or abs(cmd.w - rec.w) > tolerance):

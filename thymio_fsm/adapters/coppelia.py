@@ -19,6 +19,7 @@ import time
 from ..runtime import Observation
 from .odometry import Odometry
 from .safety import STALE_PERIODS, Watchdog, saturate
+from ..errors import UsageError
 
 WHEEL_RADIUS = 0.022  # m (ros-aseba URDF)
 WHEEL_BASE = 0.094  # m
@@ -40,7 +41,7 @@ def joint_speed_to_mps(omega: float, wheel_radius: float = WHEEL_RADIUS) -> floa
 
 def mps_to_joint_speed(v: float, wheel_radius: float = WHEEL_RADIUS) -> float:
     if not math.isfinite(v):
-        raise ValueError(f"wheel speed must be finite, got {v}")
+        raise UsageError(f"wheel speed must be finite, got {v}")
     return v / wheel_radius
 
 
@@ -50,7 +51,7 @@ class CoppeliaLink:
                  max_wheel_speed: float = MAX_WHEEL_SPEED, period: float = 0.1, stale_periods: int = STALE_PERIODS,
                  say=None):
         if len(ground_sensors) != len(ctrl.spec.sensors):
-            raise ValueError(f"machine reads {len(ctrl.spec.sensors)} ground sensors, {len(ground_sensors)} given")
+            raise UsageError(f"machine reads {len(ctrl.spec.sensors)} ground sensors, {len(ground_sensors)} given")
         self.ctrl, self.sim = ctrl, sim
         self.left_motor, self.right_motor, self.ground_sensors = left_motor, right_motor, list(ground_sensors)
         self.wheel_radius, self.wheel_base = wheel_radius, wheel_base

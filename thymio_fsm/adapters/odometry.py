@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+from ..errors import UsageError
 
 
 class Odometry:
@@ -9,7 +10,7 @@ class Odometry:
 
     def __init__(self, wheel_base: float, pose=(0.0, 0.0, 0.0)):
         if not wheel_base > 0:
-            raise ValueError(f"wheel_base must be positive, got {wheel_base}")
+            raise UsageError(f"wheel_base must be positive, got {wheel_base}")
         self.wheel_base = wheel_base
         self.x, self.y, self.yaw = (float(v) for v in pose)
 
@@ -20,7 +21,7 @@ class Odometry:
     def update(self, left: float, right: float, dt: float) -> tuple[float, float, float]:
         """Advance by dt seconds at constant wheel speeds; returns the new pose."""
         if dt < 0:
-            raise ValueError(f"dt must not be negative, got {dt}")
+            raise UsageError(f"dt must not be negative, got {dt}")
         v = 0.5 * (left + right)
         dth = (right - left) / self.wheel_base * dt
         if abs(dth) < 1e-12:

@@ -6,7 +6,7 @@ while nothing has arrived yet, when the watchdog finds the data stale, or on a b
 """
 from __future__ import annotations
 
-from ..errors import ObservationError
+from ..errors import ObservationError, UsageError
 from ..runtime import Observation
 from .safety import STALE_PERIODS, Watchdog, saturate_twist
 
@@ -19,7 +19,7 @@ class Ros2Logic:
                  stale_periods: int = STALE_PERIODS, wheel_base: float = WHEEL_BASE,
                  max_wheel_speed: float = MAX_WHEEL_SPEED, log=None):
         if not ground_max > ground_min:
-            raise ValueError(f"ground_max ({ground_max}) must be above ground_min ({ground_min})")
+            raise UsageError(f"ground_max ({ground_max}) must be above ground_min ({ground_min})")
         self.ctrl, self.period = ctrl, period
         self.ground_min, self.ground_max = ground_min, ground_max
         self.wheel_base, self.max_wheel_speed = wheel_base, max_wheel_speed

@@ -3,6 +3,7 @@ saturation that keeps the curvature the machine asked for. Pure logic, used by e
 from __future__ import annotations
 
 import math
+from ..errors import UsageError
 
 STALE_PERIODS = 3  # control periods without a fresh reading (or odometry) before the motors stop
 
@@ -18,7 +19,7 @@ class Watchdog:
     def __init__(self, period: float, inputs=("ground", "odometry"), periods: int = STALE_PERIODS,
                  on_stale=None, on_fresh=None):
         if not (isinstance(periods, int) and periods >= 1) or not period > 0:
-            raise ValueError(f"a watchdog needs a positive period and a whole number of periods >= 1, "
+            raise UsageError(f"a watchdog needs a positive period and a whole number of periods >= 1, "
                              f"got {period!r} and {periods!r}")
         self.period, self.periods, self.limit = period, periods, period * periods
         self.last = {name: None for name in inputs}
@@ -54,7 +55,7 @@ def saturate(left: float, right: float, limit: float) -> tuple[float, float]:
     curvature (v / w) the machine asked for and only goes slower, where clipping each wheel on
     its own would turn it onto another arc."""
     if not (math.isfinite(left) and math.isfinite(right)):
-        raise ValueError(f"wheel speeds must be finite, got {left}, {right}")
+        raise UsageError(f"wheel speeds must be finite, got {left}, {right}")
     biggest = max(abs(left), abs(right))
     if biggest <= limit or biggest == 0.0:
         return left, right

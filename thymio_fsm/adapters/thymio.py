@@ -16,6 +16,7 @@ import time
 from ..runtime import Command, Observation
 from .odometry import Odometry
 from .safety import STALE_PERIODS, Watchdog, saturate
+from ..errors import UsageError
 
 SPEED_PER_UNIT = 0.000332  # m/s per motor unit: 500 -> 16.6 cm/s (THYMIO.md; calibrate on the robot)
 WHEEL_BASE = 0.094  # m
@@ -32,7 +33,7 @@ def units_to_mps(units: float, scale: float = SPEED_PER_UNIT) -> float:
 def mps_to_target(speed: float, scale: float = SPEED_PER_UNIT, limit: int = TARGET_LIMIT) -> int:
     """m/s to a motor target: rounded to the nearest unit and clipped to +-limit."""
     if not math.isfinite(speed):
-        raise ValueError(f"wheel speed must be finite, got {speed}")
+        raise UsageError(f"wheel speed must be finite, got {speed}")
     return int(max(-limit, min(limit, round(speed / scale))))
 
 
@@ -50,7 +51,7 @@ class ThymioLink:
     def __init__(self, ctrl, *, period: float = 0.1, wheel_base: float = WHEEL_BASE, scale: float = SPEED_PER_UNIT,
                  ground: str = "delta", clock=time.monotonic, stale_periods: int = STALE_PERIODS, say=None):
         if ground not in ("delta", "reflected"):
-            raise ValueError("ground must be 'delta' or 'reflected'")
+            raise UsageError("ground must be 'delta' or 'reflected'")
         self.ctrl, self.period, self.wheel_base, self.scale = ctrl, period, wheel_base, scale
         self.ground_var = f"prox.ground.{ground}"
         self.odometry = Odometry(wheel_base)

@@ -14,6 +14,8 @@ The rules, stated once:
 """
 from __future__ import annotations
 
+from ..errors import ThymioFSMError
+
 LENGTH, SPEED, ANGLE, ANGULAR, TIME, TICKS, READING = (
     "length", "speed", "angle", "angular_speed", "time", "ticks", "reading")
 COUNTS = (READING, TICKS)
@@ -23,7 +25,7 @@ _NAME = {v: k for k, v in _VEC.items()}
 UNIT = {LENGTH: "m", SPEED: "m/s", ANGLE: "rad", ANGULAR: "rad/s", TIME: "s", TICKS: "ticks"}
 
 
-class DimensionError(Exception):
+class DimensionError(ThymioFSMError):
     pass
 
 

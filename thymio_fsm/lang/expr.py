@@ -12,7 +12,7 @@ import math
 import re
 from dataclasses import dataclass
 
-from ..errors import did_you_mean
+from ..errors import ThymioFSMError, did_you_mean
 from . import dims as D
 from . import functions as _F
 
@@ -38,7 +38,7 @@ FIELD_DIMS = {"x": D.LENGTH, "y": D.LENGTH, "yaw": D.ANGLE, "t": D.TIME}
 KEYWORDS = ("and", "or", "not", "true", "false")
 
 
-class ExprError(Exception):
+class ExprError(ThymioFSMError):
     """A problem at character ``offset`` of the expression text."""
 
     def __init__(self, offset: int, message: str):

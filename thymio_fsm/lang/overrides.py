@@ -18,14 +18,14 @@ import numpy as np
 from . import derived as D
 from . import dims as Dims
 from . import expr as E
-from ..errors import UsageError, did_you_mean
+from ..errors import ThymioFSMError, UsageError, did_you_mean
 from .spec import MachineSpec, ParamSpec
 from .units import UnitError, parse_quantity, short
 
 MAX_ROBOTS = 1_000_000  # a batch's rows: a robot of square_track holds ~300 bytes of state; 1 M is ~300 MB
 
 
-class OverrideProblem(ValueError):
+class OverrideProblem(ThymioFSMError, ValueError):
     """An override's value is wrong for its param; the message says what would be right."""
 
 

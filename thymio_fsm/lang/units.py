@@ -5,6 +5,8 @@ import math
 import re
 from dataclasses import dataclass
 
+from ..errors import ThymioFSMError
+
 # unit -> (dimension, factor to SI). Angles are in radians; 'ticks' is a count, not a time.
 UNITS: dict[str, tuple[str, float]] = {
     "m": ("length", 1.0),
@@ -37,7 +39,7 @@ class Quantity:
         return f"{self.value:g}{unit}"
 
 
-class UnitError(ValueError):
+class UnitError(ThymioFSMError, ValueError):
     pass
 
 
