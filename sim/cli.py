@@ -108,7 +108,7 @@ def default_max_time(track, laps) -> float:
 
 def cmd_run(args) -> int:
     import thymio_fsm
-    from thymio_fsm.cli import parse_sets
+    from thymio_fsm.cliargs import parse_sets
 
     from .robot import load_robot
     from .track import load_track

@@ -16,7 +16,7 @@ def cmd_stress(args) -> int:
     import platform
     import time
 
-    from thymio_fsm.cli import parse_sets
+    from thymio_fsm.cliargs import parse_sets
 
     from . import stress, stress_report
     from .stress_cases import ALL, for_machine

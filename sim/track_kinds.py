@@ -14,7 +14,7 @@ import numpy as np
 from thymio_fsm.lang.yamlio import YMap, YSeq, describe
 
 from .centreline import Centreline, polyline_from_segments
-from .track import Stretch, Track, TrackReader
+from .track_model import Stretch, Track, TrackReader
 
 KINDS: dict[str, type] = {}
 
@@ -363,6 +363,5 @@ def read_segment(r: TrackReader, item):
     return None
 
 
-from . import track_image  # noqa: E402,F401 - registers the image kind, which builds on the ones above
 
-__all__ = ["KINDS", "register", "track_image"]
+__all__ = ["KINDS", "register"]

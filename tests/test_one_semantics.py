@@ -160,7 +160,7 @@ def test_one_function_table_feeds_the_parser_the_translators_the_strategies_and_
     doc = (ROOT / "docs" / "language.md").read_text()
     for name in (*F.TABLE, *F.SPECIAL):
         assert f"`{name}(" in doc, f"docs/language.md does not list {name}()"
-    import thymio_fsm.backends.codegen as C
+    import thymio_fsm.lang.codegen as C
     import thymio_fsm.backends.numpy as N
     for name in F.TABLE:
         assert C.HELPERS[F.helper(name)] is F.TABLE[name].scalar and N.NP_HELPERS[F.helper(name)] is F.TABLE[name].vector

@@ -6,7 +6,7 @@ import math
 import pytest
 from hypothesis import example, given, strategies as st
 
-from thymio_fsm.backends import codegen
+from thymio_fsm.lang import codegen
 from thymio_fsm.lang import expr as E
 from thymio_fsm.testing import condition_trees, number_trees, render
 from tests.budget import budget

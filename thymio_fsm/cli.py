@@ -10,6 +10,7 @@ import sys
 
 from .lang import expr as E
 from .cliargs import EXIT_CHECK_FAILED, EXIT_INTERNAL, EXIT_OK, EXIT_USAGE, check_outputs, number, output_file
+from .cliargs import parse_sets  # noqa: F401 - thymio_fsm.cli.parse_sets, as it was
 from .errors import DefinitionError, ThymioFSMError, UsageError
 
 EXIT_CODES = """exit codes:
@@ -18,17 +19,6 @@ EXIT_CODES = """exit codes:
   2  usage or input error: a bad option, a file that cannot be read, an invalid machine, track or trace
  70  internal error: a bug in thymio-fsm (please report it with the command line)
 130  interrupted (Ctrl-C)"""
-
-
-def parse_sets(items) -> dict:
-    """``['exit_speed=0.1', 'turn_angle=100 deg']`` -> dict; a malformed item is a UsageError."""
-    out = {}
-    for item in items or ():
-        name, sep, value = item.partition("=")
-        if not sep or not name.strip() or not value.strip():
-            raise UsageError(f"--set takes NAME=VALUE (like exit_speed=0.1), got {item!r}")
-        out[name.strip()] = value.strip()
-    return out
 
 
 def _load_spec(path, sets):
@@ -54,7 +44,7 @@ def cmd_validate(args) -> int:
 
 
 def cmd_show(args) -> int:
-    from .backends import codegen
+    from .lang import codegen
 
     spec = _load_spec(args.file, args.set)
     print(f"machine {spec.name}  ({spec.path})")

@@ -150,3 +150,15 @@ def atomic_path(path: str):
         elif os.path.exists(tmp):
             os.unlink(tmp)
     return tmp, commit
+
+
+def parse_sets(items) -> dict:
+    """``['exit_speed=0.1', 'turn_angle=100 deg']`` -> dict; a malformed item is a UsageError."""
+    from .errors import UsageError
+    out = {}
+    for item in items or ():
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip() or not value.strip():
+            raise UsageError(f"--set takes NAME=VALUE (like exit_speed=0.1), got {item!r}")
+        out[name.strip()] = value.strip()
+    return out

@@ -185,7 +185,7 @@ def register(sub) -> None:
 
     def go(args):
         from .. import load
-        from ..cli import parse_sets
+        from ..cliargs import parse_sets
         import sys
         ctrl = load(args.machine, parse_sets(args.set))
         run_on_robot(ctrl, args.period, wheel_base=args.wheel_base, scale=args.speed_per_unit, ground=args.ground,

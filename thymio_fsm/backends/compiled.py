@@ -16,7 +16,8 @@ import types
 from ..errors import ObservationError
 from ..lang.spec import MachineSpec
 from ..runtime import Command, Observation, TraceEntry
-from . import codegen, reading, scalar
+from ..lang import codegen
+from . import reading, scalar
 from .base import Backend
 from .plan import TickPlan, lower
 

@@ -28,7 +28,7 @@ from ..lang import functions as F
 from ..observe import READING_MAX, READING_MIN
 from . import jit
 from . import scalar
-from . import translate as T
+from ..lang import translate as T
 from .plan import TickPlan
 
 _NAN = math.nan

@@ -21,7 +21,7 @@ from ..lang.spec import MachineSpec
 from ..observe import check_batch
 from ..runtime import Command, Observation
 from . import kernel as K
-from . import translate as T
+from ..lang import translate as T
 from .base import Backend
 from .plan import TickPlan, lower
 
@@ -45,7 +45,7 @@ _VARS = T.LOCAL_VAR
 
 
 def to_numpy(node, param_names: dict) -> ast.expr:
-    """A checked tree as a numpy expression over the batch step's locals (thymio_fsm/backends/translate.py)."""
+    """A checked tree as a numpy expression over the batch step's locals (thymio_fsm/lang/translate.py)."""
     return T.BatchLocals(param_names).visit(node)
 
 

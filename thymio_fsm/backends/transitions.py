@@ -15,7 +15,7 @@ from transitions import Machine, State, Transition
 from transitions.core import Condition
 
 from ..runtime import Command, Observation
-from . import codegen
+from ..lang import codegen
 from .base import Backend
 from .plan import Row, TickPlan
 

@@ -12,7 +12,6 @@ import re
 from collections.abc import Mapping
 from dataclasses import replace
 
-from . import derived as D
 from . import dims as Dims
 from . import expr as E
 from . import overrides as O
@@ -20,9 +19,10 @@ from ..inputs import not_a_file
 from ..errors import DefinitionError, Location, Problem, UsageError, did_you_mean
 from .spec import Action, Debounce, MachineSpec, ParamSpec, StateSpec, TransitionSpec
 from .overrides import range_text
+from .resolve import resolve
 from .units import UnitError, parse_quantity, short
 from .validate import validate
-from .yamlio import YMap, YScalar, YSeq, describe, read_yaml
+from .yamlio import YMap, YScalar, YSeq, describe, expr_loc, read_yaml
 
 MAX_EXTENDS_DEPTH = 8
 MAX_STATES = 500
@@ -159,13 +159,6 @@ def merge(base: YMap, child: YMap, problems: list[Problem], where: tuple = ()) -
         else:
             out[key] = (kloc, value)
     return YMap(out, child.loc if child.loc else base.loc)
-
-
-def _expr_loc(node: YScalar, offset: int) -> Location:
-    text = node.value if isinstance(node.value, str) else ""
-    if "\n" in text[:offset]:
-        return node.loc
-    return Location(node.loc.path, node.loc.line, node.loc.col + offset + (1 if node.quoted else 0))
 
 
 class Builder:
@@ -424,7 +417,7 @@ class Builder:
 
     def derive(self, out: dict) -> dict:
         """Evaluate the derived params in dependency order (thymio_fsm/lang/derived.py)."""
-        return D.resolve(self, out, getattr(self, "colour_values", {}))
+        return resolve(self, out, getattr(self, "colour_values", {}))
 
     in_range = staticmethod(O.in_range)
 
@@ -531,11 +524,11 @@ class Builder:
         try:
             tree, dim = E.parse_typed(node.value, self.scope, want)
         except E.ExprError as exc:
-            self.error(_expr_loc(node, exc.offset), f"{what}: {exc.message}")
+            self.error(expr_loc(node, exc.offset), f"{what}: {exc.message}")
             return None
         if place is not None and not Dims.accepts(place, dim):
             other = "v" if place == Dims.ANGULAR else "w"
-            self.error(_expr_loc(node, 0), f"{what}: {E.to_text(tree)} is {Dims.name(dim)}, but {what} takes "
+            self.error(expr_loc(node, 0), f"{what}: {E.to_text(tree)} is {Dims.name(dim)}, but {what} takes "
                        f"{Dims.name(place)}; is it meant for '{other}', or should its param be in "
                        f"{'rad/s or deg/s' if place == Dims.ANGULAR else 'm/s'}?")
             return None
@@ -563,7 +556,7 @@ class Builder:
                 continue
             target = parts[1]
             if target not in self.scope.snapshots:
-                self.error(_expr_loc(item, text.index(target)), f"unknown snapshot {target!r}; "
+                self.error(expr_loc(item, text.index(target)), f"unknown snapshot {target!r}; "
                            + did_you_mean(target, self.scope.snapshots, "snapshots")
                            + (" (declare it under 'snapshots:')" if not self.scope.snapshots else ""))
                 continue

@@ -1,6 +1,6 @@
 """The typed tree of an expression: its node kinds, walking it, and its canonical text.
 
-The parser (thymio_fsm/lang/expr.py) builds these; translators (thymio_fsm/backends/translate.py),
+The parser (thymio_fsm/lang/expr.py) builds these; translators (thymio_fsm/lang/translate.py),
 dump and the diagrams read them. Every node is frozen, so equal trees compare equal.
 """
 from __future__ import annotations

@@ -230,3 +230,12 @@ def read_yaml(text: str, path: str, problems: list[Problem]) -> YNode | None:
         return None
     finally:
         loader.dispose()
+
+
+def expr_loc(node: YScalar, offset: int) -> Location:
+    """Where character ``offset`` of a scalar's text is in its file (the scalar's own place when its
+    text spans lines, or the offset is past a line break), for a problem inside an expression."""
+    text = node.value if isinstance(node.value, str) else ""
+    if "\n" in text[:offset]:
+        return node.loc
+    return Location(node.loc.path, node.loc.line, node.loc.col + offset + (1 if node.quoted else 0))

@@ -36,7 +36,7 @@ HELPERS = {"_div": _div, "_mod": _mod, "_hypot": math.hypot, "_wrap": F.wrap, **
 
 
 def to_py(node, local: bool = False) -> ast.expr:
-    """Translate one checked tree into a Python expression (thymio_fsm/backends/translate.py).
+    """Translate one checked tree into a Python expression (thymio_fsm/lang/translate.py).
 
     By default it reads the controller ``c`` (``c.x``, ``c.colour[0]``, ``c.snap[1][2]``); with
     ``local=True`` it reads the locals of the compiled backend's step (``x``, ``g0``, ``snap[1][2]``).
