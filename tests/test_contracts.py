@@ -115,3 +115,28 @@ def test_a_track_without_a_centre_line_says_so_in_one_way():
                  lambda: sample_starts(track, "lane", "any", 1, np.random.default_rng(0))):
         with pytest.raises(NoCentreline, match="has no centre-line, so it cannot"):
             call()
+
+
+def test_every_function_has_a_loop_form_or_a_reason(monkeypatch):
+    from thymio_fsm.backends import kernel as K
+    from thymio_fsm.lang import functions as F
+    assert set(K.FORMS) | set(K.NO_LOOP_FORM) == set(F.TABLE)
+    # a function added to the table without a loop form is an error at import, not a silent array code
+    monkeypatch.setitem(F.TABLE, "cube", F.TABLE["abs"]._replace(name="cube", scalar=lambda a: a ** 3))
+    with pytest.raises(RuntimeError, match="cube has no loop form in FORMS and no reason in NO_LOOP_FORM"):
+        K._check_forms()
+    monkeypatch.delitem(F.TABLE, "cube")
+    monkeypatch.setitem(K.FORMS, "abs", lambda a: a)  # a loop form that parts from the scalar form
+    with pytest.raises(RuntimeError, match="the loop form of 'abs' gives"):
+        K._check_forms()
+
+
+def test_asking_for_the_loop_of_a_machine_that_cannot_have_one_warns():
+    from thymio_fsm.backends import jit
+    if jit.numba is None:
+        pytest.skip("numba is not installed: there is no loop to ask for")
+    doc = "states:\n  s:\n    drive: {v: 0.01 * tan(0.3), w: 0}\n    terminal: true\n"
+    spec = thymio_fsm.loads_spec(doc)
+    with pytest.warns(UserWarning, match=r"calls tan, which have no loop form \(numpy's SVML tangent"):
+        batch = thymio_fsm.backends.numpy.BatchController(spec, 2, kernel=True)
+    assert batch.kernel is False

@@ -73,6 +73,7 @@ def agree(spec, traces, switch_at=None):
 
 @budget(ci=5, dev=40, soak=400)  # each new machine costs numba 1 to 4 s to compile
 @given(st.data())
+@pytest.mark.filterwarnings("ignore:machine .* which have no loop form")  # a drawn machine may call tan
 def test_the_loop_is_the_array_code_on_random_machines(data):
     spec = thymio_fsm.loads_spec(data.draw(machines(max_states=4)))
     traces = [data.draw(sensor_traces(spec, length=60)) for _ in range(3)]
@@ -176,7 +177,8 @@ def test_a_machine_calling_a_function_without_a_loop_form_keeps_the_array_code(n
     call = f"{name}(yaw)" if len(F.TABLE[name].args) == 1 else f"{name}(y, x)"
     spec = thymio_fsm.loads_spec(f"states:\n  q0:\n    drive: {{v: 0.05, w: 0}}\n    transitions:\n"
                                  f"      - {{to: q0, when: \"{call} > 0.5\"}}\n")
-    assert not BatchController(spec, 2, kernel=True).kernel
+    with pytest.warns(UserWarning, match=f"calls {name}, which have no loop form"):  # asked for, and said why not
+        assert not BatchController(spec, 2, kernel=True).kernel
     assert set(K.FORMS) < set(F.TABLE) and {"cos", "sin", "hypot", "wrap_angle"} <= set(K.FORMS)
 
 

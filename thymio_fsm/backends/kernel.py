@@ -94,6 +94,31 @@ FORMS = {"cos": _cos, "sin": _sin, "abs": _abs, "min": F.TABLE["min"].scalar, "m
          "clamp": _clamp, "hypot": _hypot,
          "sqrt": _sqrt, "wrap_angle": _wrap, "deg": _deg}
 _OPS = {"_div": _div, "_mod": _mod, "_hypot": _hypot, "_wrap": _wrap}
+NO_LOOP_FORM = {"tan": "numpy's SVML tangent parts from libm's in the last bit",
+                "atan2": "numpy's SVML atan2 parts from libm's in the last bit"}
+
+
+def _check_forms() -> None:
+    """FORMS is held to the one function table at import, as the table holds its own forms: every
+    function has a loop form or a reason in NO_LOOP_FORM (a new function without either used to
+    leave every machine that calls it on the array code, silently), and each loop form gives the
+    scalar form's number, to the bit, on a few values."""
+    missing = sorted(set(F.TABLE) - set(FORMS) - set(NO_LOOP_FORM))
+    stray = sorted((set(FORMS) | set(NO_LOOP_FORM)) - set(F.TABLE))
+    if missing or stray:
+        raise RuntimeError(f"thymio_fsm.backends.kernel: {', '.join(missing or stray)} "
+                           + ("has no loop form in FORMS and no reason in NO_LOOP_FORM" if missing else
+                              "is in FORMS or NO_LOOP_FORM but not in the function table"))
+    for name, form in FORMS.items():
+        f = F.TABLE[name]
+        for args in ((0.3, -1.2, 2.0), (-2.5, 0.7, 0.1)):
+            got, want = form(*args[:len(f.args)]), f.scalar(*args[:len(f.args)])
+            if not (got == want or (got != got and want != want)):
+                raise RuntimeError(f"thymio_fsm.backends.kernel: the loop form of {name!r} gives {got}, the "
+                                   f"scalar form {want}")
+
+
+_check_forms()
 
 
 class KernelLocals(T.StepLocals):
@@ -345,10 +370,15 @@ def compiled(plan: TickPlan) -> bool:
     return jit.wanted() and _compiled.get(generate(plan)) is not None
 
 
-def loopable(plan: TickPlan) -> bool:
-    """Whether every function the plan's trees call has a loop form (FORMS)."""
+def unlooped(plan: TickPlan) -> set:
+    """The functions the plan's trees call that have no loop form."""
     trees = [t for st in plan.states for t in (st.v, st.w, *(row.guard for row in st.rows))]
-    return all(n.func in FORMS for tree in trees for n in E.walk(tree) if isinstance(n, E.Call))
+    return {n.func for tree in trees for n in E.walk(tree) if isinstance(n, E.Call) and n.func not in FORMS}
+
+
+def loopable(plan: TickPlan) -> bool:
+    """Whether every function the plan's trees call has a loop form (FORMS; NO_LOOP_FORM says why not)."""
+    return not unlooped(plan)
 
 
 def build(plan: TickPlan):
@@ -385,4 +415,4 @@ def _build_loop(plan: TickPlan, source: str):
     return fn
 
 
-__all__ = ["generate", "build", "FORMS", "KernelLocals"]
+__all__ = ["generate", "build", "FORMS", "NO_LOOP_FORM", "KernelLocals", "loopable", "unlooped"]

@@ -20,6 +20,7 @@ from ..lang.overrides import check_robots, per_robot
 from ..lang.spec import MachineSpec
 from ..observe import check_batch
 from ..runtime import Command, Observation
+from . import jit
 from . import kernel as K
 from ..lang import translate as T
 from .base import Backend
@@ -202,6 +203,12 @@ class BatchController:
         self._all_ok = K.observation_check()  # with the loop: the observation's checks in one call too
         self._kernel = K.build(plan) if kernel or (kernel is None and (K.compiled(plan) or K.on_disk(plan))) \
             else None
+        if kernel and self._kernel is None and jit.wanted() and not K.loopable(plan):
+            import warnings
+            calls = sorted(K.unlooped(plan))
+            warnings.warn(f"machine {spec.name!r} calls {', '.join(calls)}, which have no loop form "
+                          f"({'; '.join(K.NO_LOOP_FORM.get(c, 'none yet') for c in calls)}): it ticks with the array "
+                          "code, with the same numbers", stacklevel=2)
         self.reset()
 
     @property
