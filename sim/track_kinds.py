@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 
+from thymio_fsm.lang.loader import DEFAULT_COLOURS
 from thymio_fsm.lang.yamlio import YMap, YSeq, describe
 
 from .centreline import Centreline, polyline_from_segments
@@ -25,7 +26,7 @@ MIDDLE = 1.0 / 6.0
 MIN_LAP = 0.3  # m: the shortest centre-line a track may have (the Thymio is 11 cm long; square_20cm's is 80 cm)
 MIN_TURN_DEG = 5  # a lanes track's corners turn at least this much (and at most 180 less it)
 SENSOR_REACH = 0.075  # the ground sensors lead the axle by 7.2 cm: what a robot turning in place can see
-LANE_COLOURS = {"blue": 862, "red": 730, "floor": 1023}  # report §II (CoppeliaSim)
+LANE_COLOURS = dict(DEFAULT_COLOURS)  # report §II (CoppeliaSim): the machines' defaults, named once
 LANE_ROLES = {"lane": "blue", "corner": "red", "floor": "floor"}
 LINE_COLOURS = {"black": 76, "white": 938}  # Enki's Thymio over black and white paper (THYMIO.md)
 LINE_ROLES = {"line": "black", "floor": "white"}

@@ -1,0 +1,22 @@
+"""A machine document's vocabulary: its keys, the names it may use, the bounds on what it may ask."""
+from __future__ import annotations
+
+import re
+
+from . import expr as E
+
+MAX_EXTENDS_DEPTH = 8
+MAX_STATES = 500
+MAX_TRANSITIONS = 5000
+# '0.2 m', '-3', '1e-3 rad/s' (or a unit mistake like '0.2 metres'): a quantity; anything else is a formula
+_LOOKS_LIKE_QUANTITY = re.compile(r"^\s*[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?\s*[A-Za-z/]*\s*$")
+NAME = re.compile(r"^[a-z][a-z0-9_]{0,63}$")
+RESERVED = set(E.KEYWORDS) | set(E.VARIABLES) | set(E.FUNCTIONS) | {"unknown", "tick", "state", "machine"}
+
+DEFAULT_COLOURS = {"blue": 862, "red": 730, "floor": 1023}  # report §II (its green served one test only)
+DEFAULT_TOLERANCE = 50.0
+TOP_KEYS = ("name", "description", "extends", "sensors", "colours", "colour_tolerance", "params",
+            "snapshots", "initial", "limits", "on_bad_input", "reload_state", "always", "states")
+STATE_KEYS = ("description", "drive", "on_enter", "on_exit", "every_tick", "transitions", "terminal", "tags")
+TRANSITION_KEYS = ("to", "when", "for", "do", "description")
+ALWAYS_KEYS = TRANSITION_KEYS + ("except",)
