@@ -292,7 +292,8 @@ def cmd_calibrate(args) -> int:
     if unseen:  # it left them out of the block without a word (issue 25)
         print(f"thymio-fsm: warning: the trace has no reading well inside {', '.join(unseen)} of track {track.name!r}: "
               f"the colours: block leaves {'it' if len(unseen) == 1 else 'them'} out; calibrate from a run that "
-              f"crosses {'it' if len(unseen) == 1 else 'them'}, or from the track itself (--track without --trace)")
+              f"crosses {'it' if len(unseen) == 1 else 'them'}, or from the track itself (--track without --trace)",
+              file=sys.stderr)
     spec = None
     if args.machine:
         import thymio_fsm
