@@ -33,8 +33,8 @@ import math
 
 import numpy as np
 
-from thymio_fsm.backends import jit
-from thymio_fsm.backends.jit import numba
+from thymio_fsm.toolkit import jit
+from thymio_fsm.toolkit import numba
 
 from . import streams
 from .kinematics import arc_from, arcs_from, wheel_speeds

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from thymio_fsm.backends.numpy import BatchController
+from thymio_fsm.toolkit import BatchController
 
 from . import accel
 from .floor import GroundSensors

@@ -19,8 +19,8 @@ import numpy as np
 
 from thymio_fsm import traces
 from thymio_fsm.errors import DefinitionError, Location, Problem
-from thymio_fsm.inputs import not_a_file
-from thymio_fsm.lang.units import finite_float
+from thymio_fsm.toolkit import not_a_file
+from thymio_fsm.toolkit import finite_float
 
 EDGE_CLEARANCE = 0.015  # m: readings closer than this to another colour are blends, not the colour
 MAX_TRACE_ROWS = 2_000_000
@@ -185,7 +185,7 @@ MAX_TOLERANCE = 511  # the language takes a colour_tolerance below 512 (lang/loa
 def label_problem(names, sensors=()) -> str | None:
     """Why the colour names measured cannot be a machine's colours, or None. A label becomes a key of
     'colours:', so it must be a name the language takes (not a sensor's, which reads a colour)."""
-    from thymio_fsm.lang.loader import NAME, RESERVED
+    from thymio_fsm.toolkit import NAME, RESERVED
     for name in names:
         if not isinstance(name, str) or not NAME.match(name):
             return (f"colour label {name!r} is not a colour name: a colour is named in lower-case letters, digits "

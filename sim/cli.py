@@ -7,7 +7,7 @@ import math
 import os
 import sys
 
-from thymio_fsm.cliargs import number, output_file, write_via_temp
+from thymio_fsm.toolkit import number, output_file, write_via_temp
 from thymio_fsm.errors import UsageError
 
 
@@ -108,7 +108,7 @@ def default_max_time(track, laps) -> float:
 
 def cmd_run(args) -> int:
     import thymio_fsm
-    from thymio_fsm.cliargs import parse_sets
+    from thymio_fsm.toolkit import parse_sets
 
     from .robot import load_robot
     from .track import load_track

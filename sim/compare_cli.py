@@ -4,7 +4,7 @@ from __future__ import annotations
 import json
 import sys
 
-from thymio_fsm.cliargs import EXIT_USAGE, number, output_file, write_via_temp
+from thymio_fsm.toolkit import EXIT_USAGE, number, output_file, write_via_temp
 
 from .cli import parse_start, positive
 
@@ -40,7 +40,7 @@ def _trace_side(path: str, args):
 def _machine_side(path: str, args, meta: dict | None):
     """A machine's run: under a trace's recorded conditions (``meta``), else the command's options."""
     import thymio_fsm
-    from thymio_fsm.cliargs import parse_sets
+    from thymio_fsm.toolkit import parse_sets
 
     from .cli import default_max_time
     from .compare import Side

@@ -4,8 +4,8 @@ from __future__ import annotations
 import os
 
 from thymio_fsm.errors import DefinitionError, Location, Problem, did_you_mean
-from thymio_fsm.inputs import not_a_file
-from thymio_fsm.lang.yamlio import read_yaml
+from thymio_fsm.toolkit import not_a_file
+from thymio_fsm.toolkit import read_yaml
 
 MAX_BYTES = 256 * 1024  # a track or robot file is a page of YAML; an image track's pixels are in its PNG
 

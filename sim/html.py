@@ -122,7 +122,7 @@ def write_html(run, path: str, machine: str = "", overrides: dict | None = None,
 def replay_page(trace_path: str, out: str, track_name: str, machine: str, differences: list) -> None:
     """``thymio-fsm replay ... --html``: the recorded trace played back on its track, with the
     recorded and the replayed decision side by side at every tick where they differ."""
-    from thymio_fsm.cliargs import write_via_temp
+    from thymio_fsm.toolkit import write_via_temp
 
     from .run import Run
     from .traceio import read_trace

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from thymio_fsm.backends import jit
+from thymio_fsm.toolkit import jit
 
 prange = jit.prange
 

@@ -5,9 +5,9 @@ import os
 from dataclasses import dataclass, replace
 
 from thymio_fsm.errors import DefinitionError, Location, Problem, did_you_mean
-from thymio_fsm.lang.loader import NAME  # a sensor is named as a machine's 'sensors:' name it
-from thymio_fsm.lang.units import UnitError, parse_quantity
-from thymio_fsm.lang.yamlio import YMap, YScalar, YSeq, describe
+from thymio_fsm.toolkit import NAME  # a sensor is named as a machine's 'sensors:' name it
+from thymio_fsm.toolkit import UnitError, parse_quantity
+from thymio_fsm.toolkit import YMap, YScalar, YSeq, describe
 
 ROBOTS_DIR = os.path.join(os.path.dirname(__file__), "robots")
 

@@ -19,8 +19,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from thymio_fsm.backends import jit
-from thymio_fsm.backends.jit import numba
+from thymio_fsm.toolkit import jit
+from thymio_fsm.toolkit import numba
 
 _MASK = (1 << 64) - 1
 MULTIPLIER = 0x2360ED051FC65DA44385DF649FCCF645  # PCG's default 128-bit LCG multiplier (numpy's PCG64)

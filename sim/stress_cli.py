@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 import sys
 
-from thymio_fsm.cliargs import EXIT_CHECK_FAILED, atomic_write, write_via_temp
+from thymio_fsm.toolkit import EXIT_CHECK_FAILED, atomic_write, write_via_temp
 from thymio_fsm.errors import UsageError
 
 from .cli import BATCH_BYTES_PER_ROBOT, MAX_RUN_BYTES, positive, simulator
@@ -16,7 +16,7 @@ def cmd_stress(args) -> int:
     import platform
     import time
 
-    from thymio_fsm.cliargs import parse_sets
+    from thymio_fsm.toolkit import parse_sets
 
     from . import stress, stress_report
     from .stress_cases import ALL, for_machine

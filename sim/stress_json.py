@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import os
 
-from thymio_fsm.inputs import not_a_file
+from thymio_fsm.toolkit import not_a_file
 
 
 def read_stress_json(path: str) -> dict:

@@ -90,7 +90,7 @@ class Sweep:
     def chunks(self) -> list[dict]:
         """The work, as chunks: each a key (for resuming) and its (point index, seed) pairs."""
         pairs = [(p, s) for p in range(len(self.points())) for s in range(self.runs)]
-        from thymio_fsm.lang.dump import dump
+        from thymio_fsm.toolkit import dump
         # the machine as loaded, its 'extends' and --set resolved: a finished chunk is reused only for
         # the same machine (hashing its file alone reused chunks after the file it extends changed)
         digest = hashlib.sha256(dump(self.spec()).encode()).hexdigest()
@@ -166,7 +166,7 @@ def run_sweep(sweep: Sweep, out: str, scheduler: str = "local", workers: int = 2
     ``scheduler``: "local" (a Dask LocalCluster of ``workers`` processes), "synchronous" (Dask's
     in-process scheduler), "serial" (no Dask), or a scheduler address (tcp://host:8786).
     """
-    from thymio_fsm.cliargs import atomic_write
+    from thymio_fsm.toolkit import atomic_write
     folder = os.path.join(out, "chunks")
     os.makedirs(folder, exist_ok=True)
     chunks = sweep.chunks()
@@ -278,7 +278,7 @@ def write_rows(rows: list[dict], out: str) -> list[str]:
     """runs.csv, and runs.parquet where pyarrow is installed; the paths written."""
     import csv
 
-    from thymio_fsm.cliargs import atomic_write
+    from thymio_fsm.toolkit import atomic_write
     cols = list(rows[0]) if rows else []
     path = os.path.join(out, "runs.csv")
     with atomic_write(path, newline="") as fh:
@@ -291,7 +291,7 @@ def write_rows(rows: list[dict], out: str) -> list[str]:
         import pyarrow.parquet as pq
     except ImportError:
         return written
-    from thymio_fsm.cliargs import write_via_temp
+    from thymio_fsm.toolkit import write_via_temp
     write_via_temp(os.path.join(out, "runs.parquet"), lambda tmp: pq.write_table(pa.Table.from_pylist(rows), tmp))
     return written + [os.path.join(out, "runs.parquet")]
 
@@ -303,7 +303,7 @@ def plot(sweep: Sweep, summary: list[dict], path: str) -> bool:
     if len(names) > 2:
         return False
     import thymio_fsm
-    from thymio_fsm.lang.dims import UNIT
+    from thymio_fsm.toolkit import UNIT
     plt = _pyplot()
     spec = sweep.spec()
     # each axis in its param's SI unit (the values are SI), the title by the machine's name

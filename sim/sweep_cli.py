@@ -7,7 +7,7 @@ import re
 import sys
 import time
 
-from thymio_fsm.cliargs import EXIT_OK, write_via_temp
+from thymio_fsm.toolkit import EXIT_OK, write_via_temp
 from thymio_fsm.errors import UsageError
 
 from .cli import positive
@@ -23,7 +23,7 @@ def cmd_sweep(args) -> int:
                              "give each param once, with all its values")
         if not params:
             raise SweepError("give at least one --param NAME=START:STOP:COUNT (or NAME=V1,V2,...)")
-        from thymio_fsm.cliargs import parse_sets
+        from thymio_fsm.toolkit import parse_sets
         sweep = Sweep(os.path.abspath(args.machine), tuple((n, tuple(v)) for n, v in params), args.runs, args.laps,
                       args.track, args.robot, args.chunk, tuple(parse_sets(args.set).items()))
         check(sweep)

@@ -7,7 +7,7 @@ paints the raster and gives the centre-line and the stretches that lap quality i
 from __future__ import annotations
 
 from thymio_fsm.errors import DefinitionError, Location, Problem, did_you_mean
-from thymio_fsm.lang.yamlio import YMap, YScalar, describe
+from thymio_fsm.toolkit import YMap, YScalar, describe
 
 from .files import read_builtin
 from . import track_image  # noqa: F401 - registers the image kind, which builds on track_kinds

@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from thymio_fsm.inputs import not_a_file
-from thymio_fsm.lang.yamlio import YMap, YScalar, describe
+from thymio_fsm.toolkit import not_a_file
+from thymio_fsm.toolkit import YMap, YScalar, describe
 
 from .track_model import MAX_PIXELS, Track, TrackReader
 from .track_kinds import SENSOR_REACH, lane_geometry, read_corners, read_path, register

@@ -11,8 +11,8 @@ import math
 
 import numpy as np
 
-from thymio_fsm.lang.loader import DEFAULT_COLOURS
-from thymio_fsm.lang.yamlio import YMap, YSeq, describe
+from thymio_fsm.toolkit import DEFAULT_COLOURS
+from thymio_fsm.toolkit import YMap, YSeq, describe
 
 from .centreline import Centreline, polyline_from_segments
 from .track_model import Stretch, Track, TrackReader

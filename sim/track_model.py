@@ -11,9 +11,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from thymio_fsm.errors import Problem, ThymioFSMError, did_you_mean
-from thymio_fsm.lang.loader import NAME
-from thymio_fsm.lang.units import UnitError, parse_quantity
-from thymio_fsm.lang.yamlio import YMap, YScalar, YSeq, describe
+from thymio_fsm.toolkit import NAME
+from thymio_fsm.toolkit import UnitError, parse_quantity
+from thymio_fsm.toolkit import YMap, YScalar, YSeq, describe
 
 from .centreline import Centreline
 
