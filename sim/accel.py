@@ -33,8 +33,7 @@ import math
 
 import numpy as np
 
-from thymio_fsm.toolkit import jit
-from thymio_fsm.toolkit import numba
+from thymio_fsm.toolkit import READING_HIGH, READING_LOW, jit, numba
 
 from . import streams
 from .kinematics import arc_from, arcs_from, wheel_speeds
@@ -201,13 +200,16 @@ def _reading(x, y, c, s, bx, by, g, image, consts):
     return _reported_jit(v, noise, g)
 
 
+_TOP = float(READING_HIGH)  # the clip's float, as the kernels return it
+
+
 def _reported(v, noise, g):
     """A footprint's value as the robot reports it: plus its noise (``noise`` times the N(0, 1)
     draw ``g``), rounded half up, clipped to 0..1023."""
     if noise:
         v += noise * g
     r = math.floor(v + 0.5)
-    return 0.0 if r < 0 else 1023.0 if r > 1023 else r
+    return 0.0 if r < READING_LOW else _TOP if r > READING_HIGH else r
 
 
 def _read(x, y, yaw, gauss, offsets, image, consts, out):

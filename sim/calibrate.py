@@ -19,7 +19,7 @@ import numpy as np
 
 from thymio_fsm import traces
 from thymio_fsm.errors import DefinitionError, Location, Problem
-from thymio_fsm.toolkit import not_a_file
+from thymio_fsm.toolkit import READING_HIGH, READING_LOW, not_a_file
 from thymio_fsm.toolkit import finite_float
 
 EDGE_CLEARANCE = 0.015  # m: readings closer than this to another colour are blends, not the colour
@@ -151,7 +151,7 @@ def from_trace(path: str, track=None, robot=None) -> dict:
                 if len(row) != len(head):
                     fail(line, f"{len(row)} fields, expected {len(head)}")
                 values = {i: finite_float(row[i]) for i in ground}
-                bad = next((i for i, v in values.items() if v is None or not 0 <= v <= 1023), None)
+                bad = next((i for i, v in values.items() if v is None or not READING_LOW <= v <= READING_HIGH), None)
                 if bad is not None:
                     fail(line, f"column {head[bad]}: a reading is a number 0..1023, got {row[bad][:40]!r}")
                 if labelled:

@@ -21,6 +21,7 @@ import tempfile
 import numpy as np
 
 from thymio_fsm.errors import ThymioFSMError
+from thymio_fsm.toolkit import READING_HIGH, READING_LOW
 
 from . import enki_sensor as E
 from .robot import RobotProfile
@@ -119,7 +120,7 @@ class EnkiWorld:
     stamp = 0.0  # its stamps are exact: Enki is stepped in lockstep with the control loop
 
     def readings(self) -> list[int]:
-        return [min(1023, max(0, int(math.floor(v + 0.5)))) for v in self.robot.groundSensorValues]
+        return [min(READING_HIGH, max(READING_LOW, int(math.floor(v + 0.5)))) for v in self.robot.groundSensorValues]
 
     def period(self, config: SimConfig) -> None:
         """Drive in control periods of ``config``: its physics steps, of ``config.physics_dt``."""

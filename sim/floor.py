@@ -6,6 +6,8 @@ from bisect import bisect_right
 
 import numpy as np
 
+from thymio_fsm.toolkit import READING_HIGH, READING_LOW
+
 from . import accel
 from . import enki_sensor as E
 from .robot import RobotProfile
@@ -159,7 +161,7 @@ class GroundSensors:
                 v = np.where(inside, flat[idx], self._floor).astype(float)
             if self.noise:
                 v = v + self.noise * gauss[i]
-            out.append(np.clip(np.floor(v + 0.5), 0, 1023))
+            out.append(np.clip(np.floor(v + 0.5), READING_LOW, READING_HIGH))
         return out
 
     def read_into(self, x, y, yaw, gauss, order, out) -> None:
@@ -189,5 +191,5 @@ class GroundSensors:
             if noise:
                 v += noise * gauss[i]
             r = int(math.floor(v + 0.5))
-            out.append(0 if r < 0 else 1023 if r > 1023 else r)
+            out.append(READING_LOW if r < READING_LOW else READING_HIGH if r > READING_HIGH else r)
         return tuple(out)

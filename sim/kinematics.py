@@ -11,6 +11,10 @@ from math import cos, sin
 
 import numpy as np
 
+# a turn this small (rad over one step) is a straight line: below it the arc's formula divides by ~0
+# and the series of the straight line is exact to ~1e-18 (numba reads it as a constant)
+STRAIGHT = 1e-9
+
 
 def wheel_speeds(v: float, w: float, wheel_base: float, limit: float) -> tuple[float, float]:
     """(left, right) wheel speeds for a command, each clipped to +-limit as the Thymio firmware does."""
@@ -45,7 +49,7 @@ def arc_from(x, y, yaw, s0, c0, known, left, right, wheel_base, dt):
     v = 0.5 * (left + right)
     w = (right - left) / wheel_base
     dth = w * dt
-    if abs(dth) < 1e-9:  # straight (the series below is exact to ~1e-18 here)
+    if abs(dth) < STRAIGHT:  # straight (the series below is exact to ~1e-18 here)
         c, s = math.cos(yaw + 0.5 * dth), math.sin(yaw + 0.5 * dth)
         return x + v * dt * c, y + v * dt * s, yaw + dth, s0, c0, known and dth == 0.0 and yaw != 0.0
     if not known:
@@ -62,7 +66,7 @@ def arc_batch(x, y, yaw, left, right, wheel_base, dt):
     w = (right - left) / wheel_base
     dth = w * dt
     yaw2 = yaw + dth
-    straight = np.abs(dth) < 1e-9
+    straight = np.abs(dth) < STRAIGHT
     safe_w = np.where(straight, 1.0, w)
     r = v / safe_w
     mid = yaw + 0.5 * dth
@@ -98,7 +102,7 @@ def arcs_from(x, y, yaw, s0, c0, left, right, before_left, before_right, delay, 
         tr = rw * (1.0 + wheel_noise * u[2 * i + 1])
         v = 0.5 * (tl + tr)
         dth = (tr - tl) / wheel_base * sub_dt
-        if -1e-9 < dth < 1e-9:
+        if -STRAIGHT < dth < STRAIGHT:
             mid = yaw + 0.5 * dth
             x += v * sub_dt * cos(mid)
             y += v * sub_dt * sin(mid)
@@ -133,7 +137,7 @@ def physics_steps_batch(x, y, yaw, left, right, u, wheel_noise: float, wheel_bas
     dth = (tr - tl) / wheel_base * sub_dt
     yaws = np.cumsum(np.vstack([yaw[None, :], dth]), axis=0)
     sy, cy = np.sin(yaws), np.cos(yaws)
-    straight = (dth > -1e-9) & (dth < 1e-9)
+    straight = (dth > -STRAIGHT) & (dth < STRAIGHT)
     mid = yaws[:-1] + 0.5 * dth
     with np.errstate(divide="ignore", invalid="ignore"):  # r is not used where the step is straight
         r = vv * sub_dt / dth
@@ -151,7 +155,7 @@ def _one_step_batch(x, y, yaw, left, right, u, wheel_noise, wheel_base, sub_dt):
     vv = 0.5 * (tl + tr)
     dth = (tr - tl) / wheel_base * sub_dt
     yaw2 = yaw + dth
-    straight = (dth > -1e-9) & (dth < 1e-9)
+    straight = (dth > -STRAIGHT) & (dth < STRAIGHT)
     mid = yaw + 0.5 * dth
     with np.errstate(divide="ignore", invalid="ignore"):  # r is not used where the step is straight
         r = vv * sub_dt / dth

@@ -5,6 +5,8 @@ import math
 
 import numpy as np
 
+from thymio_fsm.toolkit import READING_HIGH
+
 MAX_LAP_ENTRIES = 12  # laps listed one by one in a run's legend; more get a colour bar
 # what a person expects each named colour to look like; other names are drawn as their grey level
 PALETTE = {"blue": (0.35, 0.55, 0.95), "red": (0.9, 0.3, 0.3), "green": (0.3, 0.75, 0.4),
@@ -16,7 +18,7 @@ def _floor_rgb(track):
     """The raster in the colours its names say (blue lanes, red corners), not as grey values."""
     r = track.raster
     img = np.empty(r.shape + (3,), dtype=np.float32)
-    img[:] = (r / 1023.0)[..., None] * 0.9
+    img[:] = (r / float(READING_HIGH))[..., None] * 0.9
     for name, value in track.colours.items():
         if name in PALETTE:
             img[r == value] = PALETTE[name]

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from thymio_fsm.errors import Problem, ThymioFSMError, did_you_mean
-from thymio_fsm.toolkit import NAME
+from thymio_fsm.toolkit import NAME, READING_HIGH, READING_LOW
 from thymio_fsm.toolkit import UnitError, parse_quantity
 from thymio_fsm.toolkit import YMap, YScalar, YSeq, describe
 
@@ -205,7 +205,7 @@ class TrackReader:
                                "letter, as a machine names its colours (like blue or dark_red)")
                 continue
             if not (isinstance(val, YScalar) and isinstance(val.value, int) and not isinstance(val.value, bool)
-                    and 0 <= val.value <= 1023):
+                    and READING_LOW <= val.value <= READING_HIGH):
                 self.err(val.loc, f"colour {key!r} must be a reading 0..1023, got {describe(val)}")
                 continue
             same = next((c for c, v in out.items() if v == val.value), None)

@@ -11,8 +11,9 @@ import math
 
 from .errors import ObservationError
 from .lang.units import short
+from .runtime import READING_HIGH, READING_LOW
 
-READING_MIN, READING_MAX = 0.0, 1023.0  # a Thymio ground sensor's range (THYMIO.md)
+READING_MIN, READING_MAX = float(READING_LOW), float(READING_HIGH)  # as floats, for the checks
 
 
 def readings_ok(v):

@@ -4,6 +4,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Mapping, NamedTuple, Sequence
 
+# a Thymio ground sensor's range (THYMIO.md): every reading the language, a trace or a simulator holds
+READING_LOW, READING_HIGH = 0, 1023
+
 
 @dataclass(frozen=True, slots=True)  # slots: made every tick, and a frozen one with slots costs 0.4 µs less
 class Observation:

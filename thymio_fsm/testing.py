@@ -21,6 +21,7 @@ from .lang import expr as E
 from .lang import functions as F
 from .runtime import Observation
 from .lang.spec import MachineSpec
+from .runtime import READING_HIGH, READING_LOW
 
 # every function of the one table is fuzzed: number_trees draws each (unit rule, arity) below
 _DRAWN = {("same", 1), ("same", 2), ("same", 3), ("of_angle", 1), ("sqrt", 1), ("plain", 1), ("to_angle", 2),
@@ -222,8 +223,8 @@ def render(tree) -> str:
 
 def _readings(spec: MachineSpec):
     values = list(spec.colours.values())
-    near = st.tuples(st.sampled_from(values), st.integers(-60, 60)).map(lambda p: min(1023, max(0, p[0] + p[1])))
-    return st.one_of(st.sampled_from(values), near, st.integers(0, 1023))
+    near = st.tuples(st.sampled_from(values), st.integers(-60, 60)).map(lambda p: min(READING_HIGH, max(READING_LOW, p[0] + p[1])))
+    return st.one_of(st.sampled_from(values), near, st.integers(READING_LOW, READING_HIGH))
 
 
 def observations(spec: MachineSpec, t=st.floats(0, 1e4, allow_nan=False)):

@@ -5,6 +5,7 @@ this and nothing else of the library's insides (.importlinter holds it to that),
   ``describe`` (a node in words, for a message);
 - quantities with units: ``parse_quantity``, ``UnitError``, ``finite_float``, ``short``, and ``UNIT``,
   each dimension's SI unit;
+- a reading's range, ``READING_LOW`` and ``READING_HIGH`` (0 and 1023);
 - the language's names: ``NAME`` (a colour, param or sensor name), ``RESERVED``, ``DEFAULT_COLOURS``
   (the report's readings);
 - ``dump``: a MachineSpec as the YAML that loads back to it;
@@ -27,8 +28,9 @@ from .lang.dump import dump
 from .lang.loader import DEFAULT_COLOURS, NAME, RESERVED
 from .lang.units import UnitError, finite_float, parse_quantity, short
 from .lang.yamlio import YMap, YScalar, YSeq, describe, read_yaml
+from .runtime import READING_HIGH, READING_LOW
 
 __all__ = ["read_yaml", "YMap", "YScalar", "YSeq", "describe", "parse_quantity", "UnitError", "finite_float",
            "short", "UNIT", "NAME", "RESERVED", "DEFAULT_COLOURS", "dump", "jit", "numba", "BatchController",
            "parse_sets", "number", "output_file", "write_via_temp", "atomic_write", "not_a_file", "size_of",
-           "EXIT_OK", "EXIT_CHECK_FAILED", "EXIT_USAGE", "EXIT_INTERNAL"]
+           "EXIT_OK", "EXIT_CHECK_FAILED", "EXIT_USAGE", "EXIT_INTERNAL", "READING_LOW", "READING_HIGH"]

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 from .errors import DefinitionError, Location, Problem
 from .inputs import not_a_file, size_of
+from .runtime import READING_HIGH, READING_LOW
 
 REQUIRED = ("t", "odom_x", "odom_y", "odom_yaw", "state", "fired", "v", "w")
 MAX_ROWS = 1_000_000  # 28 hours at 10 Hz; a replay holds every row (~0.5 KB each)
@@ -95,7 +96,7 @@ def read_trace(path: str, sensors=None) -> list[RecordedTick]:
                     if not math.isfinite(nums[key]):
                         fail(line, col[key] + 1, f"column {key}: expected a finite number, got {cell[:40]!r}")
                 for key in ground:
-                    if not 0 <= nums[key] <= 1023:
+                    if not READING_LOW <= nums[key] <= READING_HIGH:
                         fail(line, col[key] + 1, f"column {key}: a reading is 0..1023, got {row[col[key]][:40]!r}")
                 if nums["t"] < last_t:
                     fail(line, col["t"] + 1, f"time goes backwards: t={nums['t']:g} after t={last_t:g}; rows must "

@@ -20,6 +20,7 @@ from ..runtime import Observation
 from .odometry import Odometry
 from .safety import STALE_PERIODS, Watchdog, saturate
 from ..errors import UsageError
+from ..runtime import READING_HIGH
 
 WHEEL_RADIUS = 0.022  # m (ros-aseba URDF)
 WHEEL_BASE = 0.094  # m
@@ -32,7 +33,7 @@ def vision_intensity(sim, handle) -> float:
     packet = result[1] if isinstance(result, (list, tuple)) and len(result) > 1 else None
     if not packet or len(packet) < 11:
         raise RuntimeError(f"vision sensor {handle} returned no image data: {result!r}")
-    return max(0.0, min(1023.0, 1023.0 * float(packet[10])))
+    return max(0.0, min(float(READING_HIGH), READING_HIGH * float(packet[10])))
 
 
 def joint_speed_to_mps(omega: float, wheel_radius: float = WHEEL_RADIUS) -> float:

@@ -9,6 +9,7 @@ from __future__ import annotations
 from ..errors import ObservationError, UsageError
 from ..runtime import Observation
 from .safety import STALE_PERIODS, Watchdog, saturate_twist
+from ..runtime import READING_HIGH
 
 MAX_WHEEL_SPEED = 0.166  # m/s, the Thymio's (motor target 500)
 WHEEL_BASE = 0.094
@@ -34,7 +35,7 @@ class Ros2Logic:
 
     def on_range(self, name: str, value: float, now: float) -> None:
         lo, hi = self.ground_min, self.ground_max
-        self.readings[name] = min(1023.0, max(0.0, 1023.0 * (value - lo) / (hi - lo)))
+        self.readings[name] = min(float(READING_HIGH), max(0.0, READING_HIGH * (value - lo) / (hi - lo)))
         self._ground_fresh(now)
 
     def _ground_fresh(self, now):

@@ -11,6 +11,7 @@ from .resolve import resolve
 from .spec import ParamSpec
 from .units import UnitError, parse_quantity, short
 from .yamlio import YMap, YScalar, describe
+from ..runtime import READING_HIGH, READING_LOW
 
 
 class ValuesSection:
@@ -30,7 +31,7 @@ class ValuesSection:
             raw = self.scalar(value, int, f"colour {name!r}")
             if raw is None:
                 continue
-            if not 0 <= raw <= 1023:
+            if not READING_LOW <= raw <= READING_HIGH:
                 self.error(value.loc, f"colour {name!r} must be a reading in 0..1023, got {short(raw)}")
                 continue
             out[name] = int(raw)

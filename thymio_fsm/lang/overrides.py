@@ -21,6 +21,7 @@ from . import expr as E
 from ..errors import ThymioFSMError, UsageError, did_you_mean
 from .spec import MachineSpec, ParamSpec
 from .units import UnitError, parse_quantity, short
+from ..runtime import READING_HIGH, READING_LOW
 
 MAX_ROBOTS = 1_000_000  # a batch's rows: a robot of square_track holds ~300 bytes of state; 1 M is ~300 MB
 
@@ -89,7 +90,7 @@ def colour_value(name: str, raw) -> int:
             value = float(raw.strip()) if isinstance(raw, str) else float(raw)
         except (TypeError, ValueError, OverflowError):
             value = math.nan
-    if not (math.isfinite(value) and value.is_integer() and 0 <= value <= 1023):
+    if not (math.isfinite(value) and value.is_integer() and READING_LOW <= value <= READING_HIGH):
         raise OverrideProblem(f"override {name}={short(raw)}: colour {name!r} takes a reading, a whole number 0..1023")
     return int(value)
 
