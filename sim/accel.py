@@ -325,3 +325,7 @@ def project(line, x, y, yaw, weight: float):
     else:
         kernel("project_grid", n)(*args, *grid)
     return s_out, lat_out, d_out
+
+
+__all__ = ["available", "enabled", "threads_for", "pure", "kernel", "read_many", "read_enki_many", "judge",
+           "drive_many", "project"]

@@ -187,3 +187,6 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
                     [lap.good for lap in judge.laps[i]]
         sim_time[fleet.ids] = k * period
     return BatchRun(good, sim_time, over, over_true, err, time.perf_counter() - wall0, robot_ticks)
+
+
+__all__ = ["FEED_POINTS", "BatchRun", "simulate_batch"]

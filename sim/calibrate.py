@@ -240,3 +240,8 @@ def check_loads(path: str | None, text: str, machine: bool) -> None:
         thymio_fsm.load_spec(path)
     else:
         thymio_fsm.loads_spec(text + "states:\n  s:\n    drive: {v: 0, w: 0}\n", "<the colours block>")
+
+
+__all__ = ["EDGE_CLEARANCE", "MAX_TRACE_ROWS", "ColourStats", "statistics", "suggest_tolerance", "interior",
+           "from_track", "from_trace", "MAX_TOLERANCE", "label_problem", "colours_block", "machine_file",
+           "machine_name", "check_loads"]

@@ -211,3 +211,7 @@ def polyline_from_segments(start, segments, max_step: float = 0.005):
     pts = np.array(pts)
     chord = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))])
     return pts, (x, y, h), [(float(chord[a]), float(chord[b])) for a, b in bounds]
+
+
+__all__ = ["HEADING_WEIGHT", "GRID_REACH", "GRID_MIN_SEGMENTS", "SearchGrid", "Centreline", "wrap_progress",
+           "polyline_from_segments"]

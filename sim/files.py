@@ -34,3 +34,6 @@ def read_builtin(name_or_path: str, folder: str, what: str, problems: list[Probl
         raise DefinitionError([Problem(Location(path, 1, 1), f"a {what} file is at most {MAX_BYTES // 1024} KiB; "
                                                              "this one is larger")])
     return path, read_yaml(data, path, problems)
+
+
+__all__ = ["MAX_BYTES", "read_builtin"]

@@ -193,3 +193,6 @@ class GroundSensors:
             r = int(math.floor(v + 0.5))
             out.append(READING_LOW if r < READING_LOW else READING_HIGH if r > READING_HIGH else r)
         return tuple(out)
+
+
+__all__ = ["MAX_TAPS", "gaussian_kernel", "blurred", "enki_images", "GroundSensors"]

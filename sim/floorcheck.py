@@ -98,3 +98,6 @@ def check_floor(spec, track, robot=None, deliberate=()) -> list[str]:
             warnings.append(f"machine {spec.name!r} has {param} {p.value:g} m but track {track.name!r} is "
                             f"{track.width:g} m wide; run it with --set {param}={track.width:g}m")
     return warnings
+
+
+__all__ = ["FloorMismatch", "read_as", "corner_turns", "turn_warning", "check_floor"]

@@ -198,3 +198,7 @@ def body_to_world(x: float, y: float, yaw: float, bx: float, by: float) -> tuple
     """World position of a point fixed on the robot at (bx, by) in the body frame (x forward, y left)."""
     c, s = math.cos(yaw), math.sin(yaw)
     return x + c * bx - s * by, y + s * bx + c * by
+
+
+__all__ = ["STRAIGHT", "wheel_speeds", "wheel_speeds_batch", "arc", "arc_from", "arc_batch", "physics_steps", "arcs",
+           "arcs_from", "physics_steps_batch", "drive_batch", "body_to_world"]

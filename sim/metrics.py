@@ -271,3 +271,7 @@ def summarize(track: Track, trace, laps: list[LapResult], wall_time: float | Non
         "progress_m": round(progress, 3),
         "wall_time_s": round(wall_time, 3) if wall_time is not None else None,
     }
+
+
+__all__ = ["CHUNK", "MAX_SPEED", "LapResult", "LapJudge", "judge_trace", "corner_events", "longest_streak",
+           "good_fraction", "net_progress", "summarize"]

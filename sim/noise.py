@@ -188,3 +188,6 @@ class BatchNoise:
             self._cu[i].random(out=u[i])
             if j is not None:
                 self._cj[i].standard_normal(out=j[i])
+
+
+__all__ = ["BLOCK", "COMPILED_BUDGET", "TickNoise", "BatchNoise"]

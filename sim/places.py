@@ -127,3 +127,7 @@ def sample_starts(track, where: str, heading: str, n: int, rng: np.random.Genera
     if len(out) < n:
         raise UsageError(f"track {track.name!r} has too little {where.replace('_', ' ')} to place {n} starts")
     return out
+
+
+__all__ = ["WHERE", "HEADING", "OUTSIDE_BAND", "band_distance", "where_is", "place", "place_near", "heading_along",
+           "sample_starts"]

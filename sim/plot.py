@@ -184,3 +184,6 @@ def run_figure(run, title: str | None = None, machine: str = "", overrides: dict
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     return fig, ax
+
+
+__all__ = ["MAX_LAP_ENTRIES", "PALETTE", "plot_track", "view_limits", "plot_run", "run_figure"]

@@ -210,3 +210,6 @@ def _build(root, path, problems) -> RobotProfile | None:
         odometry_noise=vals.get("odometry_noise") or 0.0, outline=outline, path=path,
         actuation_delay=delay, control_rate=vals.get("control_rate"),
         odometry_jitter=vals.get("odometry_jitter") or 0.0)
+
+
+__all__ = ["ROBOTS_DIR", "GroundSensor", "RobotProfile", "THYMIO_HULL", "MAX_SENSOR_OFFSET", "load_robot"]

@@ -316,3 +316,7 @@ def finish_run(ctrl, track, robot, columns, judge, fed: int, laps, wall: float, 
     summary["stopped_in"] = last if last is not None and ctrl.spec.states[last].terminal else None
     return Run(trace, lap_list, summary, seed,
                tuple(start if start is not None else track.start), config, track, robot)
+
+
+__all__ = ["SimConfig", "DEFAULT_RATE", "for_robot", "Trace", "Run", "sensor_order", "stop_at_walls", "walls_problem",
+           "KinematicWorld", "simulate", "control_loop", "judge_chunk", "finish_run"]

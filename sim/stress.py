@@ -322,3 +322,8 @@ def run_all(runs: int, laps: int, jobs: int = 1, cases=None, profiles=tuple(PROF
             bar.close()
     return {p: {c.key: measure(c, sorted(results[p][c.key], key=lambda r: r["index"])) for c in cases}
             for p in profiles}
+
+
+__all__ = ["MACHINES_DIR", "PROFILES", "LAP_TIME_BUDGET", "GIVE_UP_AFTER", "case_track", "case_colours", "case_start",
+           "corner_stats", "run_task", "CASES", "run_group", "wilson", "mean_interval",
+           "good_before_first_bad", "measure", "check_worlds", "run_all"]

@@ -179,3 +179,8 @@ def for_machine(cases, machine: str, machines_dir: str) -> tuple[list[Case], lis
         kept.append(replace(case, machine=os.path.abspath(machine), overrides=overrides,
                             title=case.title.replace("square_track", spec.name)))
     return kept, left_out
+
+
+__all__ = ["STRANGE_STARTS", "OUTSIDE_STARTS", "STARTS", "REPORT_SQUARES", "starts_on", "EXIT_SPEEDS", "CRUISE_SPEEDS",
+           "TURN_RATES", "Case", "REPORT", "BEYOND", "LINE_SPEEDS", "sweeps", "ALL", "BASE_MACHINE",
+           "variant_params", "for_machine"]

@@ -112,3 +112,6 @@ def register_stress(sub) -> None:
                    help="kinematic: the three profiles here (default); enki: every run in real Enki, one at a time "
                         "(Debian's python3-enki2), with the exact profile's machines and tracks")
     p.set_defaults(func=cmd_stress, noise=1.0, actuation_delay=None)
+
+
+__all__ = ["cmd_stress", "register_stress"]

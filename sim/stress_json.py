@@ -75,3 +75,6 @@ def _result_problem(result) -> str | None:
             and all(isinstance(n, int) and not isinstance(n, bool) and n >= 0 for n in result["before_first_bad"])):
         return "its counts do not add up (good laps, laps, runs)"
     return None
+
+
+__all__ = ["read_stress_json"]

@@ -409,3 +409,9 @@ def write_short_md(results: dict, table: list[dict], path: str, command: str, ru
           ""]
     with open(path, "w", encoding="utf-8") as fh:
         fh.write("\n".join(L) + "\n")
+
+
+__all__ = ["SENSOR_SPACING", "SENSOR_PERIOD", "TURN_RATE", "LANE_TOLERANCE_DEG", "timing", "overshoot_theory", "fmt",
+           "other_speeds", "LABELS", "SHORT", "COLOURS", "rows", "table_text", "enki_table", "write_png",
+           "write_md", "CALIBRATION", "exit_sweep_text", "beyond_text", "line_text", "fail_text", "EXPLAIN",
+           "write_short_md"]

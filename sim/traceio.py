@@ -30,3 +30,6 @@ def read_trace(path: str) -> Trace:
     return Trace(num("t"), num("x"), num("y"), num("yaw"), odom, readings.reshape(len(body), len(sensors)),
                  [r[col["state"]] for r in body], [r[col["fired"]] or None for r in body], num("v"), num("w"),
                  sensors)
+
+
+__all__ = ["write_trace", "read_trace"]

@@ -264,3 +264,7 @@ def png_size(path: str):
     if len(head) < 24 or head[:8] != b"\x89PNG\r\n\x1a\n" or head[12:16] != b"IHDR":
         return None
     return struct.unpack(">II", head[16:24])
+
+
+__all__ = ["Image", "PIXEL_TOLERANCE", "MAX_PIXEL_TOLERANCE", "pixel_rules", "image_geometry_ok", "inside_image",
+           "read_png", "read_pixels", "png_size"]

@@ -277,3 +277,6 @@ class TrackReader:
                                     f"{MAX_PIXELS:,}); use a coarser resolution or a smaller margin")
             return False
         return True
+
+
+__all__ = ["TRACKS_DIR", "MAX_PIXELS", "Stretch", "NoCentreline", "Track", "TrackReader"]

@@ -69,3 +69,6 @@ def pool_map(fn, tasks, jobs: int, on_result, chunksize: int = 1, ordered: bool 
     finally:
         if in_main:
             signal.signal(signal.SIGTERM, previous)
+
+
+__all__ = ["PARENT_CHECK_S", "pool_map"]

@@ -28,6 +28,7 @@ def ticks(b: BatchController, traces, start, stop, rows):
     return out
 
 
+@pytest.mark.slow  # over 15 s of the default run: -m "not slow" leaves it out of a quick loop
 @pytest.mark.parametrize("kernel", KERNELS)
 @budget(ci=15, dev=60, soak=600)
 @given(name=st.sampled_from(sorted(SHIPPED)), data=st.data(), drop_at=st.integers(1, 99),

@@ -140,3 +140,13 @@ def test_asking_for_the_loop_of_a_machine_that_cannot_have_one_warns():
     with pytest.warns(UserWarning, match=r"calls tan, which have no loop form \(numpy's SVML tangent"):
         batch = thymio_fsm.backends.numpy.BatchController(spec, 2, kernel=True)
     assert batch.kernel is False
+
+
+def test_every_module_says_what_it_exports():
+    modules = list(_modules())
+    lacking = [m.__name__ for m in modules if not hasattr(m, "__all__") and not m.__name__.endswith("__init__")
+               and any(not n.startswith("_") and getattr(v, "__module__", None) == m.__name__
+                       for n, v in vars(m).items())]
+    assert lacking == []
+    undefined = [f"{m.__name__}.{n}" for m in modules for n in getattr(m, "__all__", ()) if not hasattr(m, n)]
+    assert undefined == []

@@ -24,6 +24,7 @@ import sys
 
 import pytest
 
+pytestmark = pytest.mark.slow  # a minute of subprocesses: -m "not slow" leaves it out of a quick loop
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DOCS = ["README.md"] + sorted(os.path.relpath(p, ROOT) for p in glob.glob(os.path.join(ROOT, "docs", "*.md")))
 MARKER = re.compile(r"^<!-- doc-test: (.*) -->$")

@@ -5,6 +5,8 @@ simulated runs from fuzzed start poses at up to three times the default noise.
 """
 from __future__ import annotations
 
+import pytest
+
 from collections import Counter
 
 from hypothesis import example, given, strategies as st, target
@@ -60,6 +62,7 @@ def report(name, seen) -> str:
     return "\n".join(lines)
 
 
+@pytest.mark.slow  # over 15 s of the default run: -m "not slow" leaves it out of a quick loop
 def test_every_transition_of_square_track_is_exercised(capsys):
     seen = exercise("square_track.yaml", n_traces=600, n_runs=30)
     with capsys.disabled():

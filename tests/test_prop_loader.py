@@ -1,6 +1,8 @@
 """The loader is total: any text loads or raises DefinitionError with a place, fast; dump round-trips."""
 from __future__ import annotations
 
+import pytest
+
 import time
 
 from hypothesis import example, given
@@ -16,6 +18,7 @@ from tests.conftest import MACHINES
 BASES = tuple(p.read_text() for p in sorted(MACHINES.glob("*.yaml")) if "extends:" not in p.read_text())
 
 
+@pytest.mark.slow  # over 15 s of the default run: -m "not slow" leaves it out of a quick loop
 @budget(ci=300, dev=2000, soak=20000)
 @given(documents(BASES))
 @example("states:\n  a: {transitions: [{to: a, when: 'x' }]}\n")

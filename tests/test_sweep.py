@@ -42,6 +42,7 @@ def test_local_cluster_and_synchronous_scheduler_give_the_serial_rows(tmp_path):
     assert rows_of(SMALL, tmp_path / "cluster", "local", workers=2) == serial
 
 
+@pytest.mark.slow  # over 15 s of the default run: -m "not slow" leaves it out of a quick loop
 def test_a_killed_sweep_resumes_to_the_same_result(tmp_path):
     args = ["--param", "exit_speed=0.03,0.05", "--runs", "2", "--laps", "1", "--chunk", "1",
             "--scheduler", "serial"]

@@ -268,3 +268,6 @@ def _quiet_stdout() -> None:
 
 if __name__ == "__main__":  # pragma: no cover
     sys.exit(main())
+
+
+__all__ = ["EXIT_CODES", "cmd_validate", "cmd_show", "cmd_diagram", "cmd_replay", "build_parser", "main"]

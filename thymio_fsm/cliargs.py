@@ -162,3 +162,7 @@ def parse_sets(items) -> dict:
             raise UsageError(f"--set takes NAME=VALUE (like exit_speed=0.1), got {item!r}")
         out[name.strip()] = value.strip()
     return out
+
+
+__all__ = ["EXIT_INTERNAL", "number", "output_file", "OutputPath", "check_outputs", "atomic_write", "write_via_temp",
+           "atomic_path", "parse_sets"]

@@ -55,3 +55,6 @@ def dot(spec: MachineSpec) -> str:
             lines.append(f"    {q(name)} -> {q(tr.dest)} [label={q(_label(tr))}];")
     lines.append("}")
     return "\n".join(lines) + "\n"
+
+
+__all__ = ["mermaid", "dot"]

@@ -81,3 +81,6 @@ def did_you_mean(word: str, choices, kind: str) -> str:
         return f"{hint}no {kind} are defined"
     listed = ", ".join(choices[:12]) + (", ..." if len(choices) > 12 else "")
     return f"{hint}{kind} are: {listed}"
+
+
+__all__ = ["Location", "Problem", "ThymioFSMError", "DefinitionError", "UsageError", "ObservationError", "did_you_mean"]

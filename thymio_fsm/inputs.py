@@ -32,3 +32,6 @@ def size_of(path) -> int:
         return os.stat(path).st_size
     except (OSError, ValueError, TypeError):
         return 0
+
+
+__all__ = ["not_a_file", "size_of"]

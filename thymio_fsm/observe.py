@@ -124,3 +124,6 @@ def _bad_rows(t, ground, pose, ground_ok, pose_ok, stop: bool):
         raise ObservationError(field, f"robots {which.tolist()[:10]}: "
                                       + ("a reading outside 0..1023 or NaN" if field == "ground" else "a non-finite pose"))
     return t, np.where(bad[:, None], 0.0, ground), np.where(bad[:, None], 0.0, pose), bad
+
+
+__all__ = ["readings_ok", "finite", "check_time", "check_ground", "check_pose", "check_batch"]

@@ -55,3 +55,6 @@ def describe(diff: Difference, spec_new, spec_old=None) -> str:
             f"  recorded: {r.state:<14} fired {r.fired or '-'}{guard(spec_old, r.fired)}  v={r.v:.4g} w={r.w:.4g}\n"
             f"  replayed: {diff.state:<14} fired {diff.fired or '-'}{guard(spec_new, diff.fired)}  "
             f"v={diff.v:.4g} w={diff.w:.4g}")
+
+
+__all__ = ["Difference", "replay", "describe"]

@@ -42,3 +42,6 @@ class TraceEntry(NamedTuple):
     fired: str | None
     v: float
     w: float
+
+
+__all__ = ["Observation", "Command", "TraceEntry"]

@@ -448,3 +448,7 @@ def conformance(backend, examples: int = 50, length: int = 80, shrink: bool = Tr
         spec = loads_spec(data.draw(machines()))
         agrees(candidate, spec, data.draw(sensor_traces(spec, length=length)))
     run()
+
+
+__all__ = ["ANY", "DIMENSIONS", "number_trees", "condition_trees", "render", "observations", "sensor_traces",
+           "machines", "mutate", "documents", "outcome", "same", "agrees", "conformance"]

@@ -73,3 +73,6 @@ def describe(meta: dict) -> str:
             f"{meta.get('track', '?')}, robot {meta.get('robot', '?')}, seed {meta.get('seed', '?')}"
             + (f", sim {meta['sim']}" if meta.get("sim", "kinematic") != "kinematic" else "")
             + (f", overrides {sets}" if sets else ""))
+
+
+__all__ = ["MAX_BYTES", "FIELDS", "meta_path", "write_meta", "read_meta", "describe"]

@@ -125,3 +125,6 @@ def write_trace(path: str, sensors, rows) -> None:
             tx = [repr(float(c)) for c in true] if true is not None else ["", "", ""]
             out.writerow([repr(float(t)), *tx, *(repr(float(c)) for c in odom), *(int(r) for r in readings), state,
                           fired or "", repr(float(v)), repr(float(w))])
+
+
+__all__ = ["REQUIRED", "MAX_ROWS", "MAX_BYTES", "RecordedTick", "header_problem", "read_trace", "write_trace"]

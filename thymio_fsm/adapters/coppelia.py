@@ -107,3 +107,7 @@ class CoppeliaLink:
                     client.step()
         finally:
             self.stop()
+
+
+__all__ = ["WHEEL_RADIUS", "WHEEL_BASE", "MAX_WHEEL_SPEED", "vision_intensity", "joint_speed_to_mps",
+           "mps_to_joint_speed", "CoppeliaLink"]

@@ -33,3 +33,6 @@ class Odometry:
             self.y -= r * (math.cos(self.yaw + dth) - math.cos(self.yaw))
         self.yaw += dth
         return self.pose
+
+
+__all__ = ["Odometry"]

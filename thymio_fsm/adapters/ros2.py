@@ -56,3 +56,6 @@ class Ros2Logic:
             self.log(f"{exc}: robot stopped")
             return 0.0, 0.0
         return saturate_twist(cmd.v, cmd.w, self.wheel_base, self.max_wheel_speed)
+
+
+__all__ = ["MAX_WHEEL_SPEED", "WHEEL_BASE", "Ros2Logic"]

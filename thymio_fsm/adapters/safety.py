@@ -67,3 +67,6 @@ def saturate_twist(v: float, w: float, wheel_base: float, limit: float) -> tuple
     """(v, w) scaled together so that both wheels stay within ``limit``."""
     left, right = saturate(v - 0.5 * wheel_base * w, v + 0.5 * wheel_base * w, limit)
     return 0.5 * (left + right), (right - left) / wheel_base
+
+
+__all__ = ["STALE_PERIODS", "Watchdog", "saturate", "saturate_twist"]

@@ -192,3 +192,8 @@ def register(sub) -> None:
                      stale_periods=args.stale_periods, say=lambda m: print(f"thymio-fsm: {m}", file=sys.stderr))
         return 0
     p.set_defaults(func=go)
+
+
+__all__ = ["SPEED_PER_UNIT", "WHEEL_BASE", "TARGET_LIMIT", "VARIABLES", "INSTALL", "units_to_mps", "mps_to_target",
+           "targets", "ThymioLink", "sample_ground", "calibrate_colours", "calibrate_on_robot",
+           "run_on_robot", "register"]

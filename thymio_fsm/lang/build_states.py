@@ -169,3 +169,6 @@ class StatesSection:
         if v is None or w is None:
             return None
         return st
+
+
+__all__ = ["StatesSection"]

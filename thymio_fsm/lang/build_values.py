@@ -188,3 +188,6 @@ class ValuesSection:
                 continue
             out[key] = q.value
         return out
+
+
+__all__ = ["ValuesSection"]

@@ -58,3 +58,6 @@ def function(node, name: str = "expr"):
     code = compile(ast.fix_missing_locations(body), f"<thymio_fsm {name}>", "eval")
     namespace = {"__builtins__": {}, **HELPERS}
     return eval(code, namespace)  # noqa: S307 - a tree we built ourselves, with an empty builtins
+
+
+__all__ = ["HELPERS", "to_py", "source", "function"]

@@ -62,3 +62,6 @@ def order(formulas: dict, known: set):
         if cycle:
             return out, cycle
     return out, None
+
+
+__all__ = ["dependencies", "not_constant", "evaluate", "value_of", "order"]

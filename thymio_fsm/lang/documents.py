@@ -128,3 +128,6 @@ def merge(base: YMap, child: YMap, problems: list[Problem], where: tuple = ()) -
         else:
             out[key] = (kloc, value)
     return YMap(out, child.loc if child.loc else base.loc)
+
+
+__all__ = ["read_document", "extends_chain", "read_text", "merge"]

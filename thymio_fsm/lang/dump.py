@@ -90,3 +90,6 @@ def dump(spec: MachineSpec) -> str:
         return dumper.represent_scalar("tag:yaml.org,2002:str", text, style=style)
     Dumper.add_representer(str, str_rep)
     return yaml.dump(to_data(spec), Dumper=Dumper, sort_keys=False, allow_unicode=True, width=120)
+
+
+__all__ = ["SI_UNIT", "to_data", "dump"]

@@ -492,3 +492,7 @@ def parse_typed(text, scope: Scope, want: str | None = None):
         raise ExprError(0, f"expected a number (m/s or rad/s) but this is a {node.type}")
     dim = parser.dim(node) if node.type == NUM else None
     return node, dim
+
+
+__all__ = ["MAX_LENGTH", "MAX_DEPTH", "FUNCTIONS", "VARIABLES", "SNAPSHOT_FIELDS", "VARIABLE_DIMS", "FIELD_DIMS",
+           "KEYWORDS", "ExprError", "Scope", "parse", "parse_typed"]

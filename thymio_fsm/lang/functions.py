@@ -179,3 +179,7 @@ def _check_table() -> None:
 
 
 _check_table()
+
+
+__all__ = ["DEG", "Function", "Special", "wrap", "wrap_np", "TABLE", "SPECIAL", "DIM_RULES", "helper",
+           "SCALAR_HELPERS", "VECTOR_HELPERS"]

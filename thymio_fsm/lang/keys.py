@@ -20,3 +20,7 @@ TOP_KEYS = ("name", "description", "extends", "sensors", "colours", "colour_tole
 STATE_KEYS = ("description", "drive", "on_enter", "on_exit", "every_tick", "transitions", "terminal", "tags")
 TRANSITION_KEYS = ("to", "when", "for", "do", "description")
 ALWAYS_KEYS = TRANSITION_KEYS + ("except",)
+
+
+__all__ = ["MAX_EXTENDS_DEPTH", "MAX_STATES", "MAX_TRANSITIONS", "NAME", "RESERVED", "DEFAULT_COLOURS",
+           "DEFAULT_TOLERANCE", "TOP_KEYS", "STATE_KEYS", "TRANSITION_KEYS", "ALWAYS_KEYS"]

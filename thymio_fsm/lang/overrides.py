@@ -214,3 +214,7 @@ def per_robot(spec: MachineSpec, n: int, overrides) -> dict:
             values[name] = value
             results[name][r] = value
     return {**out, **{name: results[name][which] for name in moved}}
+
+
+__all__ = ["MAX_ROBOTS", "OverrideProblem", "range_text", "in_range", "quantity", "value_of", "colour_value",
+           "check_robots", "per_robot"]

@@ -118,3 +118,6 @@ def _tree(b, name, p, out, colours):
         b.error(node.loc, f"param {name!r} is derived from itself")
         return None
     return tree
+
+
+__all__ = ["resolve"]

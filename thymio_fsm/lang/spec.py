@@ -107,3 +107,6 @@ class MachineSpec:
         for st in self.states.values():
             out.extend(st.transitions)
         return out
+
+
+__all__ = ["ParamSpec", "Action", "Debounce", "TransitionSpec", "StateSpec", "MachineSpec"]

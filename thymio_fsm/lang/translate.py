@@ -182,3 +182,7 @@ class BatchLocals(StepLocals):
 
     def param(self, node):
         return name(self.param_names[node.name])
+
+
+__all__ = ["FIELD_INDEX", "LOCAL_VAR", "ATTR_VAR", "name", "attr", "sub", "call", "const", "Translator",
+           "ControllerAttrs", "StepLocals", "BatchLocals"]

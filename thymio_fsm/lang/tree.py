@@ -179,3 +179,7 @@ def to_text(node, parent_prec: int = 0) -> str:
         p = _PREC[node.op]
         return wrap(f" {node.op} ".join(to_text(o, p + 1) for o in node.operands), p)
     raise TypeError(node)  # pragma: no cover
+
+
+__all__ = ["Num", "Bool", "Var", "Param", "SensorColour", "ColourConst", "Field", "Call", "SensorRaw", "SnapshotFn",
+           "Neg", "Arith", "Compare", "Not", "BoolOp", "walk", "children", "to_text"]

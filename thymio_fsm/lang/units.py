@@ -88,3 +88,6 @@ def parse_quantity(text) -> Quantity:
         raise UnitError(f"unknown unit {unit!r}; " + did_you_mean(unit, UNITS, "units"))
     dim, factor = UNITS[unit]
     return Quantity(value * factor, dim)
+
+
+__all__ = ["UNITS", "Quantity", "UnitError", "finite_float", "short", "parse_quantity"]

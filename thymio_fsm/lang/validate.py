@@ -125,3 +125,6 @@ def _traps(spec: MachineSpec) -> list[Problem]:
                                                "...); add a way out, or mark one 'terminal: true' if the machine "
                                                "is meant to stay", "warning"))
     return problems
+
+
+__all__ = ["validate"]

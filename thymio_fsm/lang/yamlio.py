@@ -239,3 +239,7 @@ def expr_loc(node: YScalar, offset: int) -> Location:
     if "\n" in text[:offset]:
         return node.loc
     return Location(node.loc.path, node.loc.line, node.loc.col + offset + (1 if node.quoted else 0))
+
+
+__all__ = ["MAX_DOCUMENT_BYTES", "MAX_NODES", "MAX_DEPTH", "YScalar", "YSeq", "YMap", "describe", "read_yaml",
+           "expr_loc"]
