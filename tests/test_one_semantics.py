@@ -180,6 +180,13 @@ def test_every_backend_passes_the_public_conformance_suite(backend):
     conformance(backend, examples=25)
 
 
+@pytest.mark.conformance  # CI runs it (.ci/run): 200 derandomised machines a backend, about half a minute each
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_every_backend_passes_the_conformance_suite_at_200_machines(backend):
+    from thymio_fsm.testing import conformance
+    conformance(backend, examples=200)
+
+
 def test_an_outside_backend_registers_by_name_and_a_wrong_one_fails_conformance():
     from thymio_fsm.backends.transitions import Controller
     from thymio_fsm.testing import conformance
