@@ -9,14 +9,14 @@ from thymio_fsm.toolkit import not_a_file
 from thymio_fsm.toolkit import YMap, YScalar, describe
 
 from .track_model import MAX_PIXELS, Track, TrackReader
-from .track_kinds import SENSOR_REACH, lane_geometry, read_corners, read_path, register
+from .track_kinds import SENSOR_REACH, TrackKind, lane_geometry, read_corners, read_path
 
 
-@register
-class Image:
+class Image(TrackKind):
     """A PNG painted with colours, each pixel colour named in ``pixels:``; geometry optional."""
 
     name = "image"
+    default_roles, default_resolution = {"floor": "floor"}, 0.002
     keys = ("kind", "name", "image", "resolution", "origin", "colours", "pixels", "roles", "start",
             "corners", "lane_width", "from", "segments", "width", "tolerance", "pixel_tolerance", "unmatched")
 
@@ -28,11 +28,9 @@ class Image:
         if not isinstance(node, YScalar) or not isinstance(node.value, str):
             r.err(r.loc("image"), "an image track needs 'image: file.png' (relative to the track file)")
             return None
-        colours = r.colours({})
+        colours, roles, res = cls.common(r, check_keys=False)
         if not colours:
             r.err(r.loc("colours"), "an image track needs 'colours:', readings by name, like {blue: 862, floor: 1023}")
-        roles = r.roles(colours, {"floor": "floor"})
-        res = r.resolution(0.002)
         table = read_pixels(r, colours)
         if r.failed or table is None:
             return None

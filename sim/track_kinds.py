@@ -33,8 +33,39 @@ LINE_ROLES = {"line": "black", "floor": "white"}
 
 
 def register(cls):
+    """Register a kind written without TrackKind (a subclass of TrackKind registers itself)."""
     KINDS[cls.name] = cls
     return cls
+
+
+class TrackKind:
+    """One kind of track file: its ``name`` (the file's ``kind:``), the ``keys`` it may have, and
+    ``build(reader) -> Track | None``. A subclass with a ``name`` registers itself in KINDS, so a new
+    kind is one class (docs/tracks.md lists the keys of each)."""
+
+    name = ""
+    keys: tuple = ()
+    default_colours: dict = {}
+    default_roles: dict = {}
+    default_resolution = 0.001
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        if cls.__dict__.get("name"):
+            KINDS[cls.name] = cls
+
+    @classmethod
+    def common(cls, r: TrackReader, check_keys: bool = True):
+        """What every kind reads the same way: its keys checked, then (colours, roles, resolution)."""
+        if check_keys:
+            r.check_keys(cls.keys)
+        colours = r.colours(cls.default_colours)
+        roles = r.roles(colours, cls.default_roles)
+        return colours, roles, r.resolution(cls.default_resolution)
+
+    @classmethod
+    def build(cls, r: TrackReader):  # pragma: no cover - each kind has its own
+        raise NotImplementedError
 
 
 # ---------------------------------------------------------------- painting
@@ -136,10 +167,11 @@ def paint_line(canvas, points, width, value):
 
 
 # ---------------------------------------------------------------- kinds
-class LaneKind:
+class LaneKind(TrackKind):
     """Shared by the lane kinds: corner points -> painted lanes and corner squares."""
 
     keys = ("kind", "name", "lane_width", "margin", "resolution", "colours", "roles", "start")
+    default_colours, default_roles = LANE_COLOURS, LANE_ROLES
 
     @classmethod
     def corners(cls, r: TrackReader):  # pragma: no cover - each kind has its own
@@ -147,12 +179,9 @@ class LaneKind:
 
     @classmethod
     def build(cls, r: TrackReader):
-        r.check_keys(cls.keys)
-        colours = r.colours(LANE_COLOURS)
-        roles = r.roles(colours, LANE_ROLES)
+        colours, roles, res = cls.common(r)
         width = r.length("lane_width", 0.25)
         margin = r.length("margin", 0.5)
-        res = r.resolution(0.001)
         corners = cls.corners(r, width)
         if r.failed or corners is None:
             return None
@@ -174,7 +203,6 @@ def lane_track(r, name, kind, corners, width, margin, res, colours, roles):
                  tuple(tuple(map(float, c)) for c in corners))
 
 
-@register
 class Square(LaneKind):
     """The report's circuit: four lanes on a square, corner centres ``side`` apart, travelled ccw
     (or ``direction: cw``)."""
@@ -188,7 +216,6 @@ class Square(LaneKind):
         return box_corners(r, s, s, width, "side", r.direction())
 
 
-@register
 class Rectangle(LaneKind):
     """Four lanes on a rectangle ``width`` x ``height`` between corner centres, travelled ccw (or cw)."""
 
@@ -216,7 +243,6 @@ def box_corners(r, half_w, half_h, width, key, direction="ccw"):
     return ccw if direction == "ccw" else [ccw[0]] + ccw[:0:-1]
 
 
-@register
 class Lanes(LaneKind):
     """Any closed polygon of straight lanes: ``corners`` in travel order."""
 
@@ -265,21 +291,18 @@ def read_corners(r, width):
     return pts
 
 
-@register
-class Path:
+class Path(TrackKind):
     """A line (or band) along a closed walk of straights and arcs, for line-following behaviours."""
 
     name = "path"
     keys = ("kind", "name", "from", "segments", "width", "tolerance", "margin", "resolution", "colours",
             "roles", "start")
+    default_colours, default_roles = LINE_COLOURS, LINE_ROLES
 
     @classmethod
     def build(cls, r: TrackReader):
-        r.check_keys(cls.keys)
-        colours = r.colours(LINE_COLOURS)
-        roles = r.roles(colours, LINE_ROLES)
+        colours, roles, res = cls.common(r)
         margin = r.length("margin", 0.3)
-        res = r.resolution(0.001)
         geometry = read_path(r)
         if r.failed or geometry is None:
             return None
@@ -365,4 +388,4 @@ def read_segment(r: TrackReader, item):
 
 
 
-__all__ = ["KINDS", "register"]
+__all__ = ["KINDS", "TrackKind", "register"]
