@@ -2,10 +2,11 @@
 every profile, case and field the report renders, of its kind, or a located error that says so."""
 from __future__ import annotations
 
-import json
 import os
 
-from thymio_fsm.toolkit import not_a_file
+from thymio_fsm.toolkit import read_json
+
+MAX_BYTES = 64 * 2**20  # a stress run's stress.json is a few hundred KiB
 
 
 def read_stress_json(path: str) -> dict:
@@ -16,14 +17,9 @@ def read_stress_json(path: str) -> dict:
         raise DefinitionError([Problem(Location(path, 1, 1), message)])
     if not os.path.exists(path):
         fail("no stress.json here: run 'thymio-fsm stress' with this --out first, then --replot re-renders it")
-    why = not_a_file(path)
-    if why:
-        fail(f"cannot read stress.json: it {why}")
-    try:
-        with open(path, encoding="utf-8") as fh:
-            saved = json.load(fh)
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        fail(f"not the JSON a stress run writes: {exc}")
+    saved = read_json(path, fail, MAX_BYTES, unreadable="cannot read stress.json: it {why}",
+                      too_big="stress.json is over {limit} KiB; a stress run writes a few hundred KiB",
+                      not_json="not the JSON a stress run writes: {error}")
     need = {"runs": int, "laps": int, "jobs": int, "wall_s": (int, float), "results": dict}
     if not isinstance(saved, dict):
         fail("not the JSON a stress run writes: expected an object")

@@ -89,3 +89,17 @@ def test_a_bad_sidecar_is_an_error_at_its_path(rect_trace, capsys, text, says):
     assert main(["replay", SQUARE, str(rect_trace)]) == 2
     err = capsys.readouterr().err
     assert f"{rect_trace}.json:1:1:" in err and says in err and "Traceback" not in err
+
+
+def test_a_huge_sidecar_or_stress_json_is_refused_before_it_is_read(rect_trace, tmp_path, capsys, monkeypatch):
+    from sim import stress_json
+    from thymio_fsm import trace_meta
+    monkeypatch.setattr(trace_meta, "MAX_BYTES", 100)
+    with open(f"{rect_trace}.json", "a") as fh:
+        fh.write(" " * 200)
+    assert main(["replay", SQUARE, str(rect_trace)]) == 2
+    assert "the trace's sidecar is over 0 KiB" in capsys.readouterr().err
+    monkeypatch.setattr(stress_json, "MAX_BYTES", 1024)
+    (tmp_path / "stress.json").write_text("{" + " " * 2000 + "}")
+    assert main(["stress", "--replot", "--out", str(tmp_path)]) == 2
+    assert "stress.json is over 1 KiB" in capsys.readouterr().err

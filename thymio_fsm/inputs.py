@@ -6,6 +6,7 @@ name, with the path, before anything reads it.
 """
 from __future__ import annotations
 
+import json
 import os
 import stat
 
@@ -34,4 +35,20 @@ def size_of(path) -> int:
         return 0
 
 
-__all__ = ["not_a_file", "size_of"]
+
+def read_json(path, fail, max_bytes: int, unreadable: str, too_big: str, not_json: str):
+    """The JSON of an input file, read as every input is: refused unless a regular file, bounded in
+    size before it is read, and a decode error said. ``fail(message)`` raises; the messages are the
+    caller's, with ``{why}``, ``{limit}`` (KiB) and ``{error}`` filled in."""
+    why = not_a_file(path)
+    if why:
+        fail(unreadable.format(why=why))
+    if size_of(path) > max_bytes:
+        fail(too_big.format(limit=max_bytes // 1024))
+    try:
+        with open(path, encoding="utf-8") as fh:
+            return json.load(fh)
+    except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
+        fail(not_json.format(error=exc))
+
+__all__ = ["read_json", "not_a_file", "size_of"]

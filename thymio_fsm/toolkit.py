@@ -22,7 +22,7 @@ from .backends.jit import numba
 from .backends.numpy import BatchController
 from .cliargs import (EXIT_CHECK_FAILED, EXIT_INTERNAL, EXIT_OK, EXIT_USAGE, atomic_write, number, output_file,
                       parse_sets, write_via_temp)
-from .inputs import not_a_file, size_of
+from .inputs import not_a_file, read_json, size_of
 from .lang.dims import UNIT
 from .lang.dump import dump
 from .lang.loader import DEFAULT_COLOURS, NAME, RESERVED
@@ -32,5 +32,5 @@ from .runtime import READING_HIGH, READING_LOW
 
 __all__ = ["read_yaml", "YMap", "YScalar", "YSeq", "describe", "parse_quantity", "UnitError", "finite_float",
            "short", "UNIT", "NAME", "RESERVED", "DEFAULT_COLOURS", "dump", "jit", "numba", "BatchController",
-           "parse_sets", "number", "output_file", "write_via_temp", "atomic_write", "not_a_file", "size_of",
+           "parse_sets", "number", "output_file", "write_via_temp", "atomic_write", "not_a_file", "read_json", "size_of",
            "EXIT_OK", "EXIT_CHECK_FAILED", "EXIT_USAGE", "EXIT_INTERNAL", "READING_LOW", "READING_HIGH"]

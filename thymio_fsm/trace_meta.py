@@ -12,7 +12,7 @@ import json
 import os
 
 from .errors import DefinitionError, Location, Problem
-from .inputs import not_a_file, size_of
+from .inputs import read_json
 
 FORMAT, VERSION = "thymio-fsm trace", 1
 MAX_BYTES = 64 * 1024
@@ -43,16 +43,9 @@ def read_meta(trace_path: str) -> dict | None:
 
     def fail(message):
         raise DefinitionError([Problem(Location(path, 1, 1), message + " (delete it, or run again with --trace)")])
-    why = not_a_file(path)
-    if why:
-        fail(f"the trace's sidecar {why}")
-    if size_of(path) > MAX_BYTES:
-        fail(f"the trace's sidecar is over {MAX_BYTES // 1024} KiB; thymio-fsm writes a few hundred bytes")
-    try:
-        with open(path, encoding="utf-8") as fh:
-            meta = json.load(fh)
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        fail(f"the trace's sidecar is not JSON: {exc}")
+    meta = read_json(path, fail, MAX_BYTES, unreadable="the trace's sidecar {why}",
+                     too_big="the trace's sidecar is over {limit} KiB; thymio-fsm writes a few hundred bytes",
+                     not_json="the trace's sidecar is not JSON: {error}")
     if not isinstance(meta, dict) or meta.get("format") != FORMAT:
         fail(f"not a trace's sidecar: expected an object with \"format\": \"{FORMAT}\"")
     if meta.get("version") != VERSION:
