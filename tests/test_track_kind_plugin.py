@@ -14,28 +14,35 @@ from sim.track_kinds import KINDS, LaneKind, box_corners  # noqa: F401 - box_cor
 from tests.conftest import MACHINES
 
 
-class Octagon(LaneKind):
-    """Eight lanes on a regular octagon of corner-centre ``radius``: the recipe's example kind."""
+def define_octagon():
+    class Octagon(LaneKind):
+        """Eight lanes on a regular octagon of corner-centre ``radius``: the recipe's example kind."""
 
-    name = "octagon"
-    keys = LaneKind.keys + ("radius",)
+        name = "octagon"
+        keys = LaneKind.keys + ("radius",)
 
-    @classmethod
-    def corners(cls, r, width):
-        radius = r.length("radius", 0.8)
-        return [(radius * math.cos(k * math.pi / 4 - math.pi * 5 / 8), radius * math.sin(k * math.pi / 4 - math.pi * 5 / 8))
-                for k in range(8)]
+        @classmethod
+        def corners(cls, r, width):
+            radius = r.length("radius", 0.8)
+            return [(radius * math.cos(k * math.pi / 4 - math.pi * 5 / 8),
+                     radius * math.sin(k * math.pi / 4 - math.pi * 5 / 8)) for k in range(8)]
+    return Octagon
 
 
 @pytest.fixture
 def octagon(tmp_path):
+    """The kind defined (which registers it) and a file of it; unregistered after, since the
+    package's own checks (every shipped kind documented) go over KINDS."""
+    kind = define_octagon()
     path = tmp_path / "octagon.yaml"
     path.write_text("kind: octagon\nradius: 0.8 m\nlane_width: 25 cm\n")
-    yield str(path)
+    yield str(path), kind
+    KINDS.pop("octagon", None)
 
 
 def test_a_kind_defined_outside_registers_itself_and_loads(octagon):
-    assert KINDS["octagon"] is Octagon
+    octagon, kind = octagon
+    assert KINDS["octagon"] is kind
     track = load_track(octagon)
     assert track.kind == "octagon" and track.direction == "ccw" and len(track.corners) == 8
     assert track.centreline.length == pytest.approx(8 * 2 * 0.8 * math.sin(math.pi / 8))
@@ -43,6 +50,7 @@ def test_a_kind_defined_outside_registers_itself_and_loads(octagon):
 
 def test_it_runs_and_its_corners_are_checked_against_the_machine(octagon, capsys):
     from thymio_fsm.cli import main
+    octagon, _ = octagon
     assert main(["run", str(MACHINES / "square_track.yaml"), "--track", octagon, "--laps", "1",
                  "--set", "turn_angle=45deg", "--max-time", "400"]) == 0
     assert "turn_angle" not in capsys.readouterr().err  # an octagon turns 45 deg: no warning
