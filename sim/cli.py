@@ -167,32 +167,14 @@ def cmd_run(args) -> int:
         from .html import write_html
         write_via_temp(args.html, lambda tmp: write_html(run, tmp, machine=ctrl.spec.name, overrides=overrides,
                                                          colours=ctrl.spec.colours))
+    backwards = wrong_way(track, run.summary)
+    if backwards:  # on stderr, with --json too
+        print(f"thymio-fsm: warning: {backwards}", file=sys.stderr)
     if args.json:
         print(json.dumps(run.summary))
         return 0
-    world = "in Enki" if run.summary.get("simulator") == "Enki" else "kinematic simulator"
-    print(f"{ctrl.spec.name} on {track.name} with {robot.name} ({world}), seed {args.seed}, start "
-          f"({run.start[0]:.3f}, {run.start[1]:.3f}, {math.degrees(run.start[2]):.1f} deg)")
+    print_laps(ctrl, track, robot, run, args.seed)
     s = run.summary
-    if track.can_count_laps:
-        limits = sorted({round(100 * st.tolerance, 1) for st in track.stretches})
-        print(f"{'lap':>4} {'time s':>8} {'good':>5}   max |offset| per judged stretch (cm), limit "
-              f"{' / '.join(f'{v:.1f}' for v in limits)}")
-        for lap in run.laps:
-            offs = "  ".join(f"{100 * m:5.1f}" if math.isfinite(m) else "  n/a" for m in lap.max_offset)
-            print(f"{lap.index + 1:>4} {lap.time:>8.1f} {'yes' if lap.good else 'NO':>5}   {offs}"
-                  + ("   left the track" if lap.off_track else ""))
-        asked = s["laps_requested"]
-        print(f"{s['good_laps']}/{max(s['laps'], asked or 0)} good laps ({100 * s['good_fraction']:.0f} %)"
-              + (f", {s['laps']} of {asked} laps done" if asked and s["laps"] < asked else "")
-              + f", longest good streak {s['longest_good_streak']}, {s['off_track_s']:.1f} s off the track, "
-              f"{s['sim_time_s']:.0f} s simulated in {s['wall_time_s']:.2f} s")
-    else:
-        print(f"track {track.name!r} cannot count laps (no centre-line): {s['sim_time_s']:.0f} s simulated "
-              f"in {s['wall_time_s']:.2f} s")
-    backwards = wrong_way(track, s)
-    if backwards:
-        print(f"thymio-fsm: warning: {backwards}", file=sys.stderr)
     if s["stopped_in"]:
         print(f"the machine stopped in terminal state {s['stopped_in']!r} at t = {s['sim_time_s']:g} s: the run ends there")
     if args.plot:
@@ -200,6 +182,30 @@ def cmd_run(args) -> int:
     if args.trace:
         print(f"trace: {args.trace} (what it was recorded with: {args.trace}.json)")
     return 0
+
+
+def print_laps(ctrl, track, robot, run, seed) -> None:
+    """run's text: what ran where, the lap table and the summary line."""
+    world = "in Enki" if run.summary.get("simulator") == "Enki" else "kinematic simulator"
+    print(f"{ctrl.spec.name} on {track.name} with {robot.name} ({world}), seed {seed}, start "
+          f"({run.start[0]:.3f}, {run.start[1]:.3f}, {math.degrees(run.start[2]):.1f} deg)")
+    s = run.summary
+    if not track.can_count_laps:
+        print(f"track {track.name!r} cannot count laps (no centre-line): {s['sim_time_s']:.0f} s simulated "
+              f"in {s['wall_time_s']:.2f} s")
+        return
+    limits = sorted({round(100 * st.tolerance, 1) for st in track.stretches})
+    print(f"{'lap':>4} {'time s':>8} {'good':>5}   max |offset| per judged stretch (cm), limit "
+          f"{' / '.join(f'{v:.1f}' for v in limits)}")
+    for lap in run.laps:
+        offs = "  ".join(f"{100 * m:5.1f}" if math.isfinite(m) else "  n/a" for m in lap.max_offset)
+        print(f"{lap.index + 1:>4} {lap.time:>8.1f} {'yes' if lap.good else 'NO':>5}   {offs}"
+              + ("   left the track" if lap.off_track else ""))
+    asked = s["laps_requested"]
+    print(f"{s['good_laps']}/{max(s['laps'], asked or 0)} good laps ({100 * s['good_fraction']:.0f} %)"
+          + (f", {s['laps']} of {asked} laps done" if asked and s["laps"] < asked else "")
+          + f", longest good streak {s['longest_good_streak']}, {s['off_track_s']:.1f} s off the track, "
+          f"{s['sim_time_s']:.0f} s simulated in {s['wall_time_s']:.2f} s")
 
 
 def wrong_way(track, summary) -> str | None:
