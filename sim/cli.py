@@ -98,6 +98,16 @@ def replay_line(machine, args_like, seed, start, laps=None, max_time=None, track
             + (f" --max-time {max_time:g}" if max_time else "") + sets)
 
 
+def check_run_size(max_time: float, rate: float) -> None:
+    """Refuse, before it starts, a run whose trace could not fit in memory (run, compare)."""
+    ticks = max_time * rate
+    need = run_bytes(ticks, rate)
+    if need > MAX_RUN_BYTES:
+        raise UsageError(f"this run could hold {ticks:,.0f} ticks ({need / 1024 ** 3:.1f} GiB), more than "
+                         f"{MAX_RUN_BYTES / 1024 ** 3:.0f} GiB; lower --max-time ({max_time:g} s) or --control-rate "
+                         f"({rate:g} Hz)")
+
+
 def default_max_time(track, laps) -> float:
     """Simulated seconds a run may take: a lap of slow exits takes ~30 s a metre on the square."""
     if laps is None:
@@ -127,13 +137,7 @@ def cmd_run(args) -> int:
     if args.max_time is None:
         args.max_time = default_max_time(track, laps)
     from .run import for_robot
-    rate = for_robot(config_from(args), robot).control_rate
-    ticks = args.max_time * rate
-    need = run_bytes(ticks, rate)
-    if need > MAX_RUN_BYTES:
-        raise UsageError(f"this run could hold {ticks:,.0f} ticks ({need / 1024 ** 3:.1f} GiB), more than "
-              f"{MAX_RUN_BYTES / 1024 ** 3:.0f} GiB; lower --max-time ({args.max_time:g} s) or --control-rate "
-              f"({rate:g} Hz)")
+    check_run_size(args.max_time, for_robot(config_from(args), robot).control_rate)
     for note in track.notes:
         print(f"thymio-fsm: note: {note}", file=sys.stderr)
     for warning in check_floor(ctrl.spec, track, robot):

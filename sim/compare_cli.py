@@ -4,7 +4,7 @@ from __future__ import annotations
 import json
 import sys
 
-from thymio_fsm.toolkit import EXIT_USAGE, number, output_file, write_via_temp
+from thymio_fsm.toolkit import number, output_file, write_via_temp
 
 from .cli import parse_start, positive
 
@@ -27,7 +27,15 @@ def _trace_side(path: str, args):
     from .robot import load_robot
     from .traceio import read_trace
     from .track import load_track
+    from thymio_fsm.errors import DefinitionError, Location, Problem
+    from thymio_fsm.traces import read_trace as check_trace
     meta = read_meta(path)
+    check_trace(path)  # every row and column checked, a bad one named at path:line:col
+    with open(path, newline="", encoding="utf-8") as fh:
+        head = fh.readline().strip().split(",")
+    if not {"x", "y", "yaw"} <= set(head):
+        raise DefinitionError([Problem(Location(path, 1, 1), "compare draws and judges the true path: the trace "
+                                       "needs x, y and yaw columns, as 'thymio-fsm run --trace' writes them")])
     trace = read_trace(path)
     track = load_track(args.track or (meta or {}).get("track", "square"))
     robot = load_robot((meta or {}).get("robot", args.robot))
@@ -42,7 +50,8 @@ def _machine_side(path: str, args, meta: dict | None):
     import thymio_fsm
     from thymio_fsm.toolkit import parse_sets
 
-    from .cli import default_max_time
+    from .cli import check_run_size, default_max_time
+    from .run import for_robot
     from .compare import Side
     from .robot import load_robot
     from .track import load_track
@@ -56,13 +65,15 @@ def _machine_side(path: str, args, meta: dict | None):
     robot = load_robot(m.get("robot", args.robot))
     laps = m["laps"] if "laps" in m else (args.laps if args.laps is not None else (10 if track.can_count_laps else None))
     max_time = m.get("max_time") or args.max_time or default_max_time(track, laps)
+    config = _config(meta, args)
+    check_run_size(max_time, for_robot(config, robot).control_rate)
     start = tuple(m["start"]) if "start" in m else args.start
     if m.get("sim") == "enki":
         from .enki import simulate_enki as simulate
     else:
         from .run import simulate
     run = simulate(ctrl, track, robot, seed=m.get("seed", args.seed), start=start, laps=laps, max_time=max_time,
-                   config=_config(meta, args))
+                   config=config)
     return Side(f"{path} ({ctrl.spec.name})", run), ctrl
 
 

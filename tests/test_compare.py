@@ -77,3 +77,21 @@ def test_the_table_plot_and_page(tmp_path, edit, capsys):
     assert out_png.stat().st_size > 10_000
     page = out_html.read_text()
     assert '"other":{"label":' in page and "my_edit" in page
+
+
+@pytest.mark.parametrize("text, says", [
+    ("t,odom_x\n1,2\n", "trace header lacks odom_y"),  # it was an internal error (KeyError)
+    ("t,odom_x,odom_y,odom_yaw,ground_left,ground_right,state,fired,v,w\n0,0,0,0,900,900,forward,,0.1,0\n",
+     "needs x, y and yaw columns"),  # a robot's log: no true path to draw or judge
+])
+def test_a_trace_compare_cannot_use_is_an_error_at_its_place(tmp_path, capsys, text, says):
+    bad = tmp_path / "bad.csv"
+    bad.write_text(text)
+    assert main(["compare", str(bad), SQUARE]) == 2
+    err = capsys.readouterr().err
+    assert f"{bad}:1:1:" in err and says in err and "internal error" not in err
+
+
+def test_a_compared_run_too_big_for_memory_is_refused_before_it_starts(capsys):
+    assert main(["compare", SQUARE, SQUARE, "--max-time", "1e7", "--control-rate", "1000"]) == 2
+    assert "this run could hold 10,000,000,000 ticks" in capsys.readouterr().err
