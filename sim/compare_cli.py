@@ -31,12 +31,11 @@ def _trace_side(path: str, args):
     from thymio_fsm.traces import read_trace as check_trace
     meta = read_meta(path)
     check_trace(path)  # every row and column checked, a bad one named at path:line:col
-    with open(path, newline="", encoding="utf-8") as fh:
-        head = fh.readline().strip().split(",")
-    if not {"x", "y", "yaw"} <= set(head):
+    try:
+        trace = read_trace(path)
+    except (KeyError, ValueError):  # the checked trace has no true pose (a robot's log)
         raise DefinitionError([Problem(Location(path, 1, 1), "compare draws and judges the true path: the trace "
-                                       "needs x, y and yaw columns, as 'thymio-fsm run --trace' writes them")])
-    trace = read_trace(path)
+                                       "needs x, y and yaw columns, as 'thymio-fsm run --trace' writes them")]) from None
     track = load_track(args.track or (meta or {}).get("track", "square"))
     robot = load_robot((meta or {}).get("robot", args.robot))
     run = judged(track, trace, robot, (meta or {}).get("seed", 0), (meta or {}).get("start"), _config(meta, args))

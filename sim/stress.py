@@ -69,8 +69,8 @@ def _variant(machine: str) -> dict:
     from .stress_cases import variant_params
     key = ("variant", machine)
     if key not in _CACHE:
-        _CACHE[key] = variant_params(machine, MACHINES_DIR) if not os.path.isabs(machine) else {}
-        _CACHE[key] = _CACHE[key] or {}
+        # a user's machine (an absolute path, stress_cases.for_machine) has its params in its overrides
+        _CACHE[key] = (variant_params(machine, MACHINES_DIR) if not os.path.isabs(machine) else None) or {}
     return _CACHE[key]
 
 
