@@ -27,10 +27,10 @@ import numpy as np  # noqa: E402
 import thymio_fsm  # noqa: E402
 from baselines import STATES, PlainController, TransitionsModel, VectorPlain  # noqa: E402
 from paths import profile_lines  # noqa: E402
-from sim import accel  # noqa: E402
-from sim.robot import load_robot  # noqa: E402
-from sim.run import SimConfig, simulate  # noqa: E402
-from sim.track import load_track  # noqa: E402
+from sim._jit import accel  # noqa: E402
+from sim.world.robot import load_robot  # noqa: E402
+from sim.engine.run import SimConfig, simulate  # noqa: E402
+from sim.world.track import load_track  # noqa: E402
 from thymio_fsm import Observation  # noqa: E402
 from thymio_fsm.backends import jit  # noqa: E402
 
@@ -216,7 +216,7 @@ def exact_speeds(sim_seconds):
     simulate(ctrl, track, robot, seed=0, laps=1)  # warm: the grid images cached
     ours = simulate(ctrl, track, robot, seed=7, laps=10_000, max_time=sim_seconds).summary
     out = {"exact": ours["sim_time_s"] / ours["wall_time_s"], "enki": None}
-    from sim.enki import available, simulate_enki
+    from sim.engine.enki import available, simulate_enki
     if available():
         enki = simulate_enki(ctrl, track, robot, seed=7, laps=10_000, max_time=sim_seconds).summary
         out["enki"] = enki["sim_time_s"] / enki["wall_time_s"]
@@ -291,12 +291,12 @@ def stress_row() -> list[str]:
 
 
 def batch_sim_speed(n: int, sim_seconds: float, repeats: int = 3) -> dict:
-    """n robots in sim/batch.py, controller included: robot-ticks per second (the median of
+    """n robots in sim/engine/batch.py, controller included: robot-ticks per second (the median of
     ``repeats`` runs, and their range), peak MiB allocated, and, where numba would share the work
     out over its threads, the median rate with one thread (``threads`` is the count used)."""
     import tracemalloc
 
-    from sim.batch import simulate_batch
+    from sim.engine.batch import simulate_batch
     track, robot = load_track("square"), load_robot("thymio2")
     spec = thymio_fsm.load_spec(MACHINE)
     simulate_batch(spec, track, robot, seeds=range(2), laps=1, max_time=1.0)  # warm: floor cached
@@ -425,7 +425,7 @@ def main(argv=None) -> int:
         "",
         "## Simulator: one Thymio, 10 Hz control, 10 ms physics steps, Enki-like sensors",
         "",
-        f"Physics steps {'compiled by numba (sim/accel.py, the fast extra)' if accel.enabled() else 'in Python (numba is not installed)'}.",
+        f"Physics steps {'compiled by numba (sim/_jit/accel.py, the fast extra)' if accel.enabled() else 'in Python (numba is not installed)'}.",
         "",
         "| what | value |",
         "|---|---|",

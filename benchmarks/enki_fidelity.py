@@ -14,9 +14,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from sim.enki import available, INSTALL  # noqa: E402
-from sim.fidelity import CHECKED, compare, table  # noqa: E402
-from sim.stress_cases import BEYOND, REPORT, sweeps  # noqa: E402
+from sim.engine.enki import available, INSTALL  # noqa: E402
+from sim.studies.fidelity import CHECKED, compare, table  # noqa: E402
+from sim.studies.stress_cases import BEYOND, REPORT, sweeps  # noqa: E402
 
 
 def main(argv=None) -> int:
@@ -37,12 +37,12 @@ def main(argv=None) -> int:
         f"Produced by `python benchmarks/enki_fidelity.py --runs {args.runs} --laps {args.laps} --out {args.out}` "
         f"on {time.strftime('%Y-%m-%d')} in {time.time() - t0:.0f} s.", "",
         "Every stress case, run with the same machine, seeds 1..N and starts in this simulator with the",
-        "`thymio2_enki` profile (sim/enki_sensor.py, one physics step of actuation delay) and in Enki",
+        "`thymio2_enki` profile (sim/physics/enki_sensor.py, one physics step of actuation delay) and in Enki",
         "itself (`--sim enki`, Debian's python3-enki2). The lane cases run on `enki_square`, the report's",
         "square painted in colours Enki reads (blue 800, red 650, floor 938), with the machines given those",
         "colours. Each cell is the good-lap fraction over all laps asked for (a run that stops early counts",
         "its missing laps as bad). The standard error treats each run's fraction as one sample.",
-        f"CI checks the rows {', '.join(CHECKED)} within 5 points (tests/test_fidelity.py), with 150",
+        f"CI checks the rows {', '.join(CHECKED)} within 5 points (tests/sim/test_fidelity.py), with 150",
         "runs on the fast exits, where a run's fraction varies from run to run: at the runs of this table their",
         "standard error is about 5 points, so their differences here are within noise.", "",
         table(rows), "",

@@ -13,14 +13,14 @@ import timeit
 import numpy as np
 
 import thymio_fsm
-from sim import accel
-from sim.floor import GroundSensors
-from sim.kinematics import arc, drive_batch, physics_steps, wheel_speeds
-from sim.metrics import CHUNK, LapJudge
-from sim.noise import BLOCK, BatchNoise, TickNoise
-from sim.robot import load_robot
-from sim.run import simulate
-from sim.track import load_track
+from sim._jit import accel
+from sim.body.floor import GroundSensors
+from sim.physics.kinematics import arc, drive_batch, physics_steps, wheel_speeds
+from sim.judge.metrics import CHUNK, LapJudge
+from sim.body.noise import BLOCK, BatchNoise, TickNoise
+from sim.world.robot import load_robot
+from sim.engine.run import simulate
+from sim.world.track import load_track
 from thymio_fsm import Observation
 
 MACHINE_FILE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "machines", "square_track.yaml")
@@ -32,7 +32,7 @@ def _per_call(fn, number: int) -> float:
 
 
 def single_parts(machine: str) -> dict:
-    """µs per tick of each part of sim/run.py's loop for one Thymio (thymio2, 10 Hz, 10 physics steps)."""
+    """µs per tick of each part of sim/engine/run.py's loop for one Thymio (thymio2, 10 Hz, 10 physics steps)."""
     track, robot = load_track("square"), load_robot("thymio2")
     ctrl = thymio_fsm.load(machine, backend="compiled")
     run = simulate(ctrl, track, robot, seed=7, laps=10_000, max_time=600.0)
@@ -77,7 +77,7 @@ def single_parts(machine: str) -> dict:
 
 
 def batch_parts(machine: str, n: int = 10_000) -> dict:
-    """ms per tick of each part of sim/batch.py's loop for n robots, and floors beside them."""
+    """ms per tick of each part of sim/engine/batch.py's loop for n robots, and floors beside them."""
     track, robot = load_track("square"), load_robot("thymio2")
     spec = thymio_fsm.load_spec(machine)
     rng = np.random.default_rng(2)
@@ -100,7 +100,7 @@ def batch_parts(machine: str, n: int = 10_000) -> dict:
         k = next(k0)
         noise.refill(k)
 
-    def motion(fn):  # one tick of drive_batch on sim/batch.py's arrays, the robots moving on each call
+    def motion(fn):  # one tick of drive_batch on sim/engine/batch.py's arrays, the robots moving on each call
         queue, odo, true, acting = np.zeros((1, 2, n)), pose.copy(), np.stack([x, y, yaw]), np.zeros((2, n))
         stamps, stamp = np.zeros(n), np.zeros(n)
         return lambda: fn(v, w, 0.095, 0.2, queue, 0, odo, 0.0, stamps, stamp, 0.1, true, acting, 0,
@@ -122,7 +122,7 @@ def batch_parts(machine: str, n: int = 10_000) -> dict:
         parts["ground sensors read, numba kernel (into the reading)"] = _per_call(
             lambda: gs.read_into(x, y, yaw, noise.g[:, 0, :].T, order, reading), 50)
     judge = LapJudge(track, n, 0.1)
-    feed = 25  # as sim/batch.py feeds 10,000 robots
+    feed = 25  # as sim/engine/batch.py feeds 10,000 robots
     xs, ys, yws = (np.broadcast_to(a, (feed, n)).copy() for a in (x, y, yaw))
     parts["lap judge (per tick)"] = _per_call(lambda: judge.feed(xs, ys, yws), 5) / feed
     if accel.available():
@@ -139,8 +139,8 @@ def batch_parts(machine: str, n: int = 10_000) -> dict:
     buf = np.empty((16, 20))
     floors[f"one robot's uniform draws for 16 ticks (one Generator call), x {n:,} robots, per tick"] = \
         _per_call(lambda: one.random(out=buf), 20_000) * n / 16
-    if noise.compiled:  # the same count of draws, compiled (sim/streams.py), on one thread
-        from sim import streams
+    if noise.compiled:  # the same count of draws, compiled (sim/_jit/streams.py), on one thread
+        from sim._jit import streams
         st, ug = streams.states(range(n)), np.empty((n, 1, 20))
         floors[f"every robot's uniform draws for a tick, compiled, one thread, x {n:,} robots"] = \
             _per_call(lambda: streams.uniforms(st, ug, 2.0, -1.0), 50)
@@ -188,7 +188,7 @@ def profile_lines(machine: str, single_rate: float, batch_rate: float, threads: 
     batch_ms = 10_000 / batch_rate * 1e3
     lines += [
         "",
-        f"10,000 Thymios (sim/batch.py): a whole tick is {batch_ms:.1f} ms in the run above"
+        f"10,000 Thymios (sim/engine/batch.py): a whole tick is {batch_ms:.1f} ms in the run above"
         + (f", its kernels on {threads} threads (the parts here too; the floors on one)." if threads > 1 else "."),
         "",
         "| part | ms per tick |",
@@ -214,15 +214,15 @@ def profile_lines(machine: str, single_rate: float, batch_rate: float, threads: 
     lines.append(f"- Batch noise: every robot has its own stream (a robot of a batch is the single run of its "
                  f"seed): {draws:.2f} ms a tick. Through numpy's Generators, a refill is a Python call per "
                  f"robot and part, and the uniform draws' calls alone cost {gen:.2f} ms a tick"
-                 + (f"; drawn in compiled code from each robot's PCG64 state (sim/streams.py, the same numbers) "
-                    f"they cost {comp:.2f} ms on one thread, and sim/noise.py holds one tick of them at 10,000 "
+                 + (f"; drawn in compiled code from each robot's PCG64 state (sim/_jit/streams.py, the same numbers) "
+                    f"they cost {comp:.2f} ms on one thread, and sim/body/noise.py holds one tick of them at 10,000 "
                     "robots, which stays in cache until the motion reads it." if comp is not None else "."))
     judge = p["lap judge (per tick)"]
     numpy_judge = p.get("lap judge, numpy (no kernels)")
     lines.append(f"- Lap judging: {judge:.2f} ms a tick"
                  + (f" ({numpy_judge:.2f} ms in numpy)" if numpy_judge is not None else "")
-                 + ": projecting every pose on the centre-line (sim/centreline.py), then the progress sums and "
-                 "per-stretch maxima (sim/metrics.py), both compiled (sim/lap_kernels.py) with numpy's rules written "
+                 + ": projecting every pose on the centre-line (sim/world/centreline.py), then the progress sums and "
+                 "per-stretch maxima (sim/judge/metrics.py), both compiled (sim/_jit/lap_kernels.py) with numpy's rules written "
                  "out, so laps stay identical.")
     used = "motion, numba kernel" if kern is not None else "motion: wheel speeds, odometry arc, 10 physics steps, numpy"
     skip = ("motion", "lap judge, numpy") + (("controller step (numpy backend, array code)",)
@@ -257,9 +257,9 @@ def stress_bound() -> list[str]:
     with one robot (the fixed cost) and each robot more (at 400)."""
     import json
 
-    from sim.batch import simulate_batch
-    from sim.run import SimConfig, for_robot
-    from sim.stress import ALL, CASES, PROFILES, _world, case_colours, case_track
+    from sim.engine.batch import simulate_batch
+    from sim.engine.run import SimConfig, for_robot
+    from sim.studies.stress import ALL, CASES, PROFILES, _world, case_colours, case_track
     with open(os.path.join(os.path.dirname(MACHINE_FILE), "..", "docs", "stress.json"), encoding="utf-8") as fh:
         results = json.load(fh)["results"]
     base = CASES["baseline"]

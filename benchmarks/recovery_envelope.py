@@ -2,7 +2,7 @@
 
     python benchmarks/recovery_envelope.py --starts 2000 --out docs/recovery.md [--track square]
 
-"Recovers" is the property of tests/test_prop_sim.py: the robot's centre back on the track within
+"Recovers" is the property of tests/sim/test_prop_sim.py: the robot's centre back on the track within
 60 s, and never more than 10 s with both sensors on the floor after that. Starts are drawn from a
 seeded numpy Generator (seed 2026): uniformly over the band within 10 cm of the track, any heading.
 """
@@ -21,7 +21,7 @@ sys.path.insert(0, ROOT)
 
 
 def classify(track, x, y):
-    from sim.places import band_distance, where_is
+    from sim.judge.places import band_distance, where_is
     where = where_is(track, x, y)
     if where == "on the track":
         return where
@@ -31,7 +31,7 @@ def classify(track, x, y):
 def one(args):
     machine, start, seed, track = args
     sys.path.insert(0, ROOT)
-    from tests.test_prop_sim import recovery
+    from tests.sim.test_prop_sim import recovery
     back, longest = recovery(os.path.join(ROOT, "machines", machine), start, seed, track=track)
     return back <= 60.0 and longest <= 10.0
 
@@ -44,8 +44,8 @@ def main(argv=None):
     ap.add_argument("--out", default="recovery.md",
                     help="where to write the table (default ./recovery.md; docs/recovery.md was made with --out)")
     args = ap.parse_args(argv)
-    from sim.places import sample_starts
-    from sim.track import load_track
+    from sim.judge.places import sample_starts
+    from sim.world.track import load_track
     track = load_track(args.track)
     starts = sample_starts(track, "near_track", "any", args.starts, np.random.default_rng(2026), near=0.10)
     groups = [classify(track, x, y) for x, y, _ in starts]
@@ -56,7 +56,7 @@ def main(argv=None):
              "10 cm of the track (seeded), any heading, Enki-like robot. Recovered = the robot's centre back on "
              "the track within 60 s, then never more than 10 s with both sensors on the floor.", "",
              "| where the robot starts | starts | square_track recovers | lost_robot recovers |", "|---|---|---|---|"]
-    from sim.workers import pool_map
+    from sim.engine.workers import pool_map
     res = {}
     for m in ("square_track.yaml", "lost_robot.yaml"):
         res[m] = []

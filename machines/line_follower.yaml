@@ -13,7 +13,7 @@ description: Two-sensor line follower - steer towards the darker sensor; search 
 
 sensors: [left, right]
 colours:
-  black: 76                     # Enki's Thymio II over black paper (sim/enki_sensor.py)
+  black: 76                     # Enki's Thymio II over black paper (sim/physics/enki_sensor.py)
   white: 938                    # ... and over white paper
 colour_tolerance: 300           # readings between the classes (a sensor half over the line's edge) are neither
 

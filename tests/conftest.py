@@ -7,8 +7,7 @@ import pathlib
 import pytest
 from hypothesis import HealthCheck, Phase, settings
 
-ROOT = pathlib.Path(__file__).resolve().parent.parent
-MACHINES = ROOT / "machines"
+from tests.support import MACHINES, ROOT  # noqa: F401 - the paths, for fixtures and old imports
 
 # the numpy backend's compiled loops (thymio_fsm/backends/kernel.py) are kept on disk; the random
 # machines the tests compile go to a folder of this run's, not to the user's cache

@@ -29,6 +29,7 @@ _REGISTRY: dict[str, str] = {
     "numpy": "thymio_fsm.backends.numpy:NumpyController",
 }
 BACKENDS = tuple(_REGISTRY)
+_BUILT_IN = frozenset(_REGISTRY)
 
 
 def register_backend(name: str, target: str, *, replace: bool = False) -> None:
@@ -43,6 +44,16 @@ def register_backend(name: str, target: str, *, replace: bool = False) -> None:
         raise UsageError(f"backend {name!r} is registered already ({_REGISTRY[name]}); give it another name, or "
                          "register_backend(..., replace=True) to replace it")
     _REGISTRY[name] = target
+    BACKENDS = tuple(_REGISTRY)
+
+
+def unregister_backend(name: str) -> None:
+    """Take a backend registered with register_backend out again (a built-in stays)."""
+    global BACKENDS
+    if name in _BUILT_IN or name not in _REGISTRY:
+        raise UsageError(f"{name!r} is {'a built-in backend' if name in _BUILT_IN else 'not a registered backend'}; "
+                         "only a backend register_backend added can be unregistered")
+    del _REGISTRY[name]
     BACKENDS = tuple(_REGISTRY)
 
 
@@ -80,5 +91,6 @@ def loads(text: str, path: str = "<string>", overrides: dict | None = None, *,
 
 
 __all__ = ["load", "load_batch", "loads", "load_spec", "loads_spec", "Controller", "Observation", "Command",
+           "unregister_backend",
            "TraceEntry", "MachineSpec", "DefinitionError", "ObservationError", "ThymioFSMError",
            "Problem", "Location", "UsageError", "BACKENDS", "register_backend", "backend_class"]

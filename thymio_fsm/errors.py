@@ -43,7 +43,7 @@ class DefinitionError(ThymioFSMError, ValueError):
 
     def __init__(self, problems: list[Problem]):
         if not problems:
-            raise ValueError("DefinitionError needs at least one problem")
+            raise UsageError("DefinitionError needs at least one problem")
         self.problems = list(problems)
         super().__init__("\n".join(str(p) for p in self.problems))
 

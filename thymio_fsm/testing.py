@@ -23,12 +23,6 @@ from .runtime import Observation
 from .lang.spec import MachineSpec
 from .runtime import READING_HIGH, READING_LOW
 
-# every function of the one table is fuzzed: number_trees draws each (unit rule, arity) below
-_DRAWN = {("same", 1), ("same", 2), ("same", 3), ("of_angle", 1), ("sqrt", 1), ("plain", 1), ("to_angle", 2),
-          ("angle", 1), ("degrees", 1)}
-_UNDRAWN = [f.name for f in F.TABLE.values() if (f.dims, len(f.args)) not in _DRAWN]
-if _UNDRAWN:  # pragma: no cover - a function of a new shape
-    raise RuntimeError(f"thymio_fsm.testing: no strategy draws {_UNDRAWN}; extend number_trees and _DRAWN")
 _CMP = ("==", "!=", "<", "<=", ">", ">=")
 
 
@@ -43,6 +37,30 @@ def _scope_of(spec_or_scope) -> E.Scope:
 ANY = "any"
 # the dimensions trees are drawn in (thymio_fsm/lang/dims.py); a tree is well-dimensioned by construction
 DIMENSIONS = (None, Dims.LENGTH, Dims.ANGLE, Dims.TIME, Dims.SPEED, Dims.ANGULAR, Dims.READING, Dims.TICKS)
+_CALL = {1: "call", 2: "call2", 3: "call3"}  # the tuple trees' call kinds, by arity
+
+
+def _calls(dim):
+    """[(arity, argument dimensions, names)]: the calls number_trees may draw for a tree of ``dim``,
+    each unit rule's ``draws`` giving the argument dimensions (thymio_fsm/lang/functions.py)."""
+    groups: dict = {}
+    for f in F.TABLE.values():
+        for arg_dims in F.RULES[f.dims].draws(dim, len(f.args)):
+            groups.setdefault((len(f.args), tuple(arg_dims)), []).append(f.name)
+    return [(n, dims, tuple(names)) for (n, dims), names in groups.items()]
+
+
+def _check_drawn(name: str | None = None) -> None:
+    """Every function of the one table is fuzzed: a RuntimeError at import (or when a function is
+    added) if no dimension draws one, or if its arity has no tree form."""
+    for f in F.TABLE.values() if name is None else [F.TABLE[name]] if name in F.TABLE else []:
+        if len(f.args) not in _CALL or not any(f.name in names for d in DIMENSIONS for *_, names in _calls(d)):
+            raise RuntimeError(f"thymio_fsm.testing: no strategy draws {f.name!r}: its unit rule "
+                               f"{f.dims!r} draws it for none of {DIMENSIONS} at {len(f.args)} argument(s) (1 to 3)")
+
+
+_check_drawn()
+F.watch(_check_drawn)
 _SPECIAL_DIM = {"dist": Dims.LENGTH, "turned": Dims.ANGLE}
 
 
@@ -74,10 +92,6 @@ _PRODUCTS = {Dims.SPEED: [("/", Dims.LENGTH, Dims.TIME)], Dims.ANGULAR: [("/", D
              Dims.LENGTH: [("*", Dims.SPEED, Dims.TIME)], Dims.ANGLE: [("*", Dims.ANGULAR, Dims.TIME)]}
 
 
-def _by_rule(rule, arity):
-    return tuple(f.name for f in F.TABLE.values() if f.dims == rule and len(f.args) == arity)
-
-
 def number_trees(scope, max_leaves: int = 12, dim=ANY):
     """Tuple trees of type number and of one dimension (``ANY``: each draw picks one of DIMENSIONS):
     ('num', 1.5), ('var', 'x'), ('bin', '+', a, b), ('call', 'cos', a) ... Every tree type-checks."""
@@ -100,15 +114,10 @@ def number_trees(scope, max_leaves: int = 12, dim=ANY):
                 st.tuples(st.just("bin"), st.just("*"), plain, sub),
                 st.tuples(st.just("bin"), st.just("/"), sub, plain),
                 st.tuples(st.just("neg"), sub)]
-        for arity, kind in ((1, "call"), (2, "call2"), (3, "call3")):
-            names = _by_rule("same", arity)
-            if names:
-                ways.append(st.tuples(st.just(kind), st.sampled_from(names), *([sub] * arity)))
+        for arity, arg_dims, names in _calls(d):  # every function, by its unit rule's draws
+            ways.append(st.tuples(st.just(_CALL[arity]), st.sampled_from(names),
+                                  *[sub if a == d else typed(a, k - 1) for a in arg_dims]))
         if d is None:
-            angle = typed(Dims.ANGLE, k - 1)
-            ways.append(st.tuples(st.just("call"), st.sampled_from(_by_rule("of_angle", 1)), st.one_of(angle, plain)))
-            ways.append(st.tuples(st.just("call"), st.sampled_from(_by_rule("sqrt", 1) + _by_rule("plain", 1)),
-                                  plain))
             # a ratio of one dimension is plain: both sides strictly of it (a tree drawn for a
             # dimension may come out plain, and 1 / length is not), so leaves that are not numbers
             for o in DIMENSIONS[1:]:
@@ -119,11 +128,6 @@ def number_trees(scope, max_leaves: int = 12, dim=ANY):
             sa, sb = _leaves(scope, a)[1:], _leaves(scope, b)[1:]
             if sa and sb:
                 ways.append(st.tuples(st.just("bin"), st.just(op), st.one_of(sa), st.one_of(sb)))
-        if d == Dims.ANGLE:
-            length = typed(Dims.LENGTH, k - 1)
-            ways.append(st.tuples(st.just("call2"), st.sampled_from(_by_rule("to_angle", 2)), length, length))
-            ways.append(st.tuples(st.just("call"), st.sampled_from(_by_rule("angle", 1)), sub))
-            ways.append(st.tuples(st.just("call"), st.sampled_from(_by_rule("degrees", 1)), plain))
         cache[(d, k)] = st.one_of(ways)
         return cache[(d, k)]
 
@@ -204,12 +208,8 @@ def render(tree) -> str:
         return f"({render(tree[2])} {tree[1]} {render(tree[3])})"
     if kind == "neg":
         return f"(-{render(tree[1])})"
-    if kind == "call":
-        return f"{tree[1]}({render(tree[2])})"
-    if kind == "call2":
-        return f"{tree[1]}({render(tree[2])}, {render(tree[3])})"
-    if kind == "call3":
-        return f"{tree[1]}({render(tree[2])}, {render(tree[3])}, {render(tree[4])})"
+    if kind in ("call", "call2", "call3"):
+        return f"{tree[1]}({', '.join(render(a) for a in tree[2:])})"
     if kind == "cmp":
         return f"({render(tree[2])} {tree[1]} {render(tree[3])})"
     if kind == "colour":
@@ -218,7 +218,8 @@ def render(tree) -> str:
         return f"({render(tree[1])} {kind} {render(tree[2])})"
     if kind == "not":
         return f"(not {render(tree[1])})"
-    raise ValueError(kind)
+    from .errors import UsageError
+    raise UsageError(f"render: {kind!r} is no kind of tree the strategies draw")
 
 
 def _readings(spec: MachineSpec):

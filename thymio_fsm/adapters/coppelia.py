@@ -9,7 +9,7 @@
 Ground sensors are read as vision sensors (average intensity x 1023, CoppeliaSim's floor reading
 1023 as in the report) unless ``read_ground`` is given; odometry integrates the wheel joints'
 velocities. The simulation is stepped in lock-step with the controller; both wheels are set to
-0 on every way out. Tested against a fake ``sim`` (tests/test_adapters.py).
+0 on every way out. Tested against a fake ``sim`` (tests/backends/test_adapters.py).
 """
 from __future__ import annotations
 

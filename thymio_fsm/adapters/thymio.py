@@ -6,7 +6,7 @@ Reads ``prox.ground.delta`` [left, right] and ``motor.left/right.speed`` every c
 integrates odometry from the measured speeds, writes ``motor.left/right.target``. Both targets
 are set to 0 on every way out: normal end, Ctrl-C, an exception, a lost connection.
 No robot was available when this was written: the loop is tested against a fake node
-(tests/test_adapters.py) that offers the part of tdmclient's node interface used here.
+(tests/backends/test_adapters.py) that offers the part of tdmclient's node interface used here.
 """
 from __future__ import annotations
 

@@ -1,35 +1,69 @@
-"""``Backend``: what every single-robot backend shares, and the contract a new one implements.
+"""``Backend``: the tick every single-robot backend runs, and the few methods a new one writes.
 
 A backend turns a tick plan (thymio_fsm/backends/plan.py) into ``step(observation) -> Command``.
-The base reads and checks observations (thymio_fsm/observe.py), runs the first tick, keeps the
-public fields (``t``, ``x``, ``y``, ``yaw``, ``raw``, ``colour``, ``snap``, ``time_in_state``,
-``coverage``, ``faults``, ``trace``), stops on faults, resets and reloads. A subclass implements:
+``Backend.step`` is a template method: it runs the plan's five steps, and owns everything that is
+the same in every backend: reading and checking the observation (thymio_fsm/observe.py), the
+first tick, the state clocks (``time_in_state``, ``ticks_in_state``), the debounce counters, the
+coverage counts, the limits, faults and the trace. A backend says only what differs, in five
+abstract methods:
 
-``backend``          its registry name (``thymio_fsm.register_backend``)
-``_build(plan)``     make the tick from the plan; called at start and on reload, and it must not
-                     change anything the running machine uses before it can no longer fail
-``state``            the current state's name
-``_state_index()``   the current state's index in ``plan.states``
-``_set_state(i)``    put the machine in state ``i`` without running any action
-``step(obs)``        one tick, in the plan's order: ``self._take(obs)`` first (it returns the stop
-                     command of a bad observation), ``self._start()`` on the first tick, and
-                     ``self._finish(state, fired, v, w)`` last (faults, limits, trace)
+``build(plan)``           make the plan's expressions callable; called at start and on reload, it
+                          must not change anything the running machine uses before it can no
+                          longer fail
+``guard(row)``            this tick's value of a row's guard (a plan.Row), on the current memory
+``drive(state)``          the current state's (v, w) (a plan.StatePlan), before the limits
+``state_index()``         the current state's index in ``plan.states``
+``set_state_index(i)``    put the machine in state ``i``, running no action
+
+``fire_rows()`` tries the current state's rows in order, each through ``guard`` and the row's
+debounce (``waited``), and fires the first that holds (``take``); a backend with its own machinery
+overrides it (the transitions backend fires its Machine's trigger, whose callbacks call ``take``'s
+parts). A backend may also replace ``step`` on its instances with one fused function for speed
+(compiled: generated source; numpy: its batch's tick); the conformance suite holds it to the
+reference, and the compiled backend's fused step to its own template step.
 
 ``thymio_fsm.testing.conformance(name)`` holds a new backend to the transitions backend.
 """
 from __future__ import annotations
 
+import abc
 from collections import Counter
 
 from ..errors import DefinitionError, Location, ObservationError, Problem, ThymioFSMError, UsageError
+from ..lang import codegen
 from ..lang.spec import MachineSpec
 from ..observe import check_ground, check_pose, check_time
 from ..runtime import Command, Observation, TraceEntry
 from . import reading
-from .plan import UNKNOWN, TickPlan, lower
+from .plan import UNKNOWN, Row, StatePlan, TickPlan, lower
 
 
-class Backend:
+def evaluators(plan: TickPlan):
+    """(guards by row number, (v, w) drives by state index): each a callable ``f(ctrl)`` of a
+    checked tree (lang/codegen.py), reading the controller's public fields. A backend's ``guard``
+    and ``drive`` can answer through them."""
+    guards = {r.number: codegen.function(r.guard, r.label) for s in plan.states for r in s.rows}
+    drives = [(codegen.function(s.v, f"{s.name}.v"), codegen.function(s.w, f"{s.name}.w")) for s in plan.states]
+    return guards, drives
+
+
+class Evaluated:
+    """``guard`` and ``drive`` answered by the library's own evaluators of the plan (``evaluators``),
+    for a backend that has no form of its own for them: its ``build`` calls ``self.evaluate(plan)``.
+    Listed before Backend among the bases: ``class Mine(Evaluated, Backend)``."""
+
+    def evaluate(self, plan: TickPlan) -> None:
+        self._guards, self._drives = evaluators(plan)
+
+    def guard(self, row: Row) -> bool:
+        return bool(self._guards[row.number](self))
+
+    def drive(self, state: StatePlan) -> tuple[float, float]:
+        fv, fw = self._drives[state.index]
+        return fv(self), fw(self)
+
+
+class Backend(abc.ABC):
     """One robot's behaviour, ticked once per control step; see the module doc for the contract."""
 
     backend = ""
@@ -42,24 +76,96 @@ class Backend:
         self.reset()
 
     # ---------------------------------------------------------------- the contract
-    def _build(self, plan: TickPlan) -> None:  # pragma: no cover - abstract
-        raise NotImplementedError
+    @abc.abstractmethod
+    def build(self, plan: TickPlan) -> None:
+        """Make the plan's guards and drives callable (at start, and on reload before anything changes)."""
+
+    @abc.abstractmethod
+    def guard(self, row: Row) -> bool:
+        """This tick's value of ``row``'s guard, on the current readings and memory."""
+
+    @abc.abstractmethod
+    def drive(self, state: StatePlan) -> tuple[float, float]:
+        """``state``'s drive (v, w) on this tick, before the limits."""
+
+    @abc.abstractmethod
+    def state_index(self) -> int:
+        """The current state's index in ``plan.states``."""
+
+    @abc.abstractmethod
+    def set_state_index(self, index: int) -> None:
+        """Put the machine in state ``index``, running no action."""
 
     # ``state``, the current state's name, is an attribute or a property of the subclass: the
     # transitions backend's Machine sets it on its model, so the base cannot declare it
 
-    def _state_index(self) -> int:  # pragma: no cover - abstract
-        raise NotImplementedError
+    # ---------------------------------------------------------------- the tick (the plan's five steps)
+    def step(self, obs: Observation) -> Command:
+        """Advance one control tick and return what the motors should do until the next one."""
+        if not self._fast_read(self, obs):  # plan step 1: the common observation, checked inline (reading.py)
+            stopped = self._take(obs)
+            if stopped is not None:
+                return stopped
+        self.ticks += 1
+        if not self._started:  # plan step 2
+            self._start()
+        self.time_in_state = self.t - self._entered_t
+        self.ticks_in_state = self.ticks - self._entered_tick
+        row = self.fire_rows()  # plan step 3
+        fired = self.fired = None if row is None else row.label
+        if fired is not None:  # counted even if the new state's drive turns out to be a fault: it did fire
+            self.coverage[fired] += 1
+        state = self.plan.states[self.state_index()]
+        if state.every_tick:  # plan step 4
+            self._snapshots(state.every_tick)
+        v, w = self.drive(state)  # plan step 5
+        return self._finish(state.name, fired, v, w)
 
-    def _set_state(self, index: int) -> None:  # pragma: no cover - abstract
-        raise NotImplementedError
+    def fire_rows(self) -> Row | None:
+        """Plan step 3: the first of the current state's rows whose guard holds, for long enough,
+        fires (``take``); the row, or None."""
+        state = self.plan.states[self.state_index()]
+        for row in state.rows:
+            if self.waited(row, self.guard(row)):
+                self.take(state, row)
+                return row
+        return None
 
-    def step(self, obs: Observation) -> Command:  # pragma: no cover - abstract
-        raise NotImplementedError
+    def waited(self, row: Row, holds: bool) -> bool:
+        """Whether ``row`` may fire, its guard holding (``holds``) on this tick: for a debounced row
+        (plan.Wait), whether it has held for its ticks or seconds, counted in its counter."""
+        wait = row.wait
+        if wait is None:
+            return bool(holds)
+        held, slot = self.held, wait.slot
+        if not holds:
+            held[slot] = None
+            return False
+        if wait.unit == "ticks":
+            held[slot] = (held[slot] or 0) + 1
+            return held[slot] >= wait.need
+        if held[slot] is None:
+            held[slot] = self.t
+        return self.t - held[slot] >= wait.need
+
+    def take(self, state: StatePlan, row: Row) -> None:
+        """Fire ``row`` out of ``state``: its ``do`` snapshots, the state's ``exit`` ones, then enter
+        the destination (its clocks restart, its debounce counters clear, its ``entry`` snapshots)."""
+        effects, dest = self.plan.fires(state, row)
+        self._snapshots(effects)
+        self.set_state_index(dest)
+        self._entered()
+        self._snapshots(self.plan.states[dest].entry)
+
+    def _snapshots(self, indices) -> None:
+        """Copy the current odometry pose into each snapshot (report §III 'deepcopies')."""
+        snap = self.snap
+        for i in indices:
+            snap[i] = [self.x, self.y, self.yaw, self.t]
 
     # ---------------------------------------------------------------- shared
     def _install(self, plan: TickPlan) -> None:
-        self._build(plan)  # first: a failure leaves the running machine as it was
+        self.build(plan)  # first: a failure leaves the running machine as it was
         self.plan = plan
         self.spec = plan.spec
         self._sensors = plan.spec.sensors
@@ -73,7 +179,7 @@ class Backend:
 
     def reset(self) -> None:
         """Back to the initial state, as if never ticked; coverage counts are kept."""
-        self._set_state(self.plan.initial)
+        self.set_state_index(self.plan.initial)
         self.t = self.x = self.y = self.yaw = 0.0
         self.dt = 0.0
         self.raw = [0.0] * self._n_sensors
@@ -131,7 +237,7 @@ class Backend:
         self.time_in_state = 0.0
         self.ticks_in_state = 0
         held = self.held
-        for i in self._slots[self._state_index()]:
+        for i in self._slots[self.state_index()]:
             held[i] = None
 
     def _start(self) -> None:
@@ -150,14 +256,8 @@ class Backend:
                 return self._stop(msg)
             raise ThymioFSMError(msg + " (set 'on_bad_input: stop' to stop the robot instead)")
         lim_v, lim_w = self._lim_v, self._lim_w
-        if v > lim_v:
-            v = lim_v
-        elif v < -lim_v:
-            v = -lim_v
-        if w > lim_w:
-            w = lim_w
-        elif w < -lim_w:
-            w = -lim_w
+        v = lim_v if v > lim_v else -lim_v if v < -lim_v else v
+        w = lim_w if w > lim_w else -lim_w if w < -lim_w else w
         if self.trace is not None:
             self.trace.append(TraceEntry(self.t, state, fired, v, w))
         return Command(v, w, state, fired)
@@ -209,7 +309,7 @@ class Backend:
             setattr(self, k, v)
         snap = [list(snaps.get(n, pose)) for n in spec.snapshots]
         index = self.plan.index(state)
-        self._set_state(index)
+        self.set_state_index(index)
         if state != old_state:
             self._entered()
             for i in self.plan.states[index].entry:
@@ -218,4 +318,4 @@ class Backend:
         return state
 
 
-__all__ = ["Backend", "UNKNOWN"]
+__all__ = ["Backend", "Evaluated", "UNKNOWN", "evaluators"]

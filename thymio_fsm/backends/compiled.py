@@ -15,10 +15,10 @@ import types
 
 from ..errors import ObservationError
 from ..lang.spec import MachineSpec
-from ..runtime import Command, Observation, TraceEntry
+from ..runtime import Command, TraceEntry
 from ..lang import codegen
 from . import reading, scalar
-from .base import Backend
+from .base import Backend, Evaluated, evaluators
 from .plan import TickPlan, lower
 
 
@@ -31,20 +31,10 @@ class _Controller(scalar.Dialect):
 
     expr = staticmethod(_expr)
 
-    def snap(self, k):
-        return f"snap[{k}] = [x, y, yaw, t]"
-
-    def entered(self):
-        return "self._entered_t = t; self._entered_tick = ticks; tis = 0.0; kis = 0"
-
-    def clear(self, k):
-        return f"held[{k}] = None"
-
-    def held(self, wait, ind):
-        k, need = wait.slot, wait.need
-        if wait.unit == "ticks":
-            return [f"{ind}held[{k}] = (held[{k}] or 0) + 1", f"{ind}ok = held[{k}] >= {need!r}"]
-        return [f"{ind}if held[{k}] is None:", f"{ind}    held[{k}] = t", f"{ind}ok = t - held[{k}] >= {need!r}"]
+    SNAP = "snap[{k}] = [x, y, yaw, t]"
+    ENTERED = "self._entered_t = t; self._entered_tick = ticks; tis = 0.0; kis = 0"
+    CLEAR, COUNTER = "held[{k}] = None", "held[{k}]"
+    UNSET, ZERO, ONE = "h is None", "0", "1"
 
 
 def _clamp(name: str, limit: float) -> list[str]:
@@ -95,8 +85,7 @@ def generate(plan: TickPlan) -> str:
          "    s = self._si",
          "    f = -1"]
     d = _Controller()
-    L += scalar.rows(plan, d, "    ") + ["    self._si = s"]
-    L += scalar.every_tick(plan, d, "    ") + scalar.drives(plan, d, "    ")
+    L += scalar.steps(plan, d, "    ", ["    self._si = s"])
     L += ["    self.time_in_state = tis; self.ticks_in_state = kis",
           "    state = NAMES[s]",
           "    fired = None",
@@ -113,13 +102,13 @@ def generate(plan: TickPlan) -> str:
     return "\n".join(L) + "\n"
 
 
-class CompiledController(Backend):
+class CompiledController(Evaluated, Backend):
     """The same behaviour as Controller, as generated straight-line Python: no transitions Machine."""
 
     backend = "compiled"
     machine = None  # the transitions Machine exists only in the transitions backend
 
-    def _build(self, plan: TickPlan) -> None:
+    def build(self, plan: TickPlan) -> None:
         source = generate(plan)
         namespace = {"__builtins__": {}, **codegen.HELPERS, "NAMES": plan.names, "LABELS": plan.labels,
                      "Command": Command,
@@ -129,25 +118,25 @@ class CompiledController(Backend):
                      "TABLE": plan.colour_table, "NEW": tuple.__new__}
         code = compile(source, f"<thymio_fsm compiled {plan.spec.name}>", "exec")
         exec(code, namespace)  # noqa: S102 - source generated above from checked trees; no user text
+        # the template's methods, for Backend.step (which the tests hold the fused step to)
+        guards, drives = evaluators(plan)
         self.source = source
-        self._step = namespace["step"]
-        # the generated function itself, bound, answers ctrl.step(obs): no second frame a tick
-        self.step = types.MethodType(self._step, self)
+        self._guards, self._drives = guards, drives
+        # the fused step: the generated function itself, bound, answers ctrl.step(obs), with no
+        # second frame a tick; Backend.step(ctrl, obs) is the template's tick of the same memory
+        self.step = types.MethodType(namespace["step"], self)
         self._names = plan.names
 
     @property
     def state(self) -> str:
         return self._names[self._si]
 
-    def _state_index(self) -> int:
+
+    def state_index(self) -> int:
         return self._si
 
-    def _set_state(self, index: int) -> None:
+    def set_state_index(self, index: int) -> None:
         self._si = index
-
-    def step(self, obs: Observation) -> Command:
-        """Advance one control tick and return what the motors should do until the next one."""
-        return self._step(self, obs)
 
 
 def source_of(spec: MachineSpec) -> str:

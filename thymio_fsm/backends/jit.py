@@ -2,7 +2,7 @@
 
 numba is optional (the ``fast`` extra, which ``dev`` includes). Without it, or with the
 environment variable ``THYMIO_FSM_NUMBA=0``, every caller runs its Python or numpy form, which
-gives the same numbers. The simulator's kernels (sim/accel.py) and the numpy backend's batch
+gives the same numbers. The simulator's kernels (sim/_jit/accel.py) and the numpy backend's batch
 kernel (thymio_fsm/backends/kernel.py) read this one switch.
 """
 from __future__ import annotations

@@ -6,7 +6,7 @@ switch between them at any tick. This form is the compiled backend's step (the p
 3-5, thymio_fsm/backends/plan.py) with every robot's locals read from and written back to those
 arrays, and its numbers are the array form's to the last bit: constants are floats as in the
 array code, the helpers below repeat the array forms' operations, and there is no fast-math.
-tests/test_kernel.py holds the two forms to each other on random and shipped machines.
+tests/backends/test_kernel.py holds the two forms to each other on random and shipped machines.
 
 The source is built from the plan's checked trees like the other emitters' (codegen: no user
 text, only our names, numbers and indices). A compiled loop is kept between processes in the
@@ -53,72 +53,29 @@ def _hypot(a, b):
     return math.hypot(a, b)
 
 
-def _wrap(a):  # functions.wrap_np
-    a = float(a)
-    r = np.fmod(a + _PI, _TWO_PI) if a - a == 0.0 else _NAN
-    if r <= 0.0:
-        r = r + _TWO_PI
-    return r - _PI
+_wrap = F.wrap_loop  # the wrap operator's loop form is wrap_angle's
+
+# the loop forms of the one table's functions (thymio_fsm/lang/functions.py: each Function's
+# ``loop``), and why the rest have none: a machine that calls one of those keeps the array code
+FORMS: dict = {}
+NO_LOOP_FORM: dict = {}
 
 
-def _cos(a):
-    return math.cos(a)
+def _follow(name: str) -> None:
+    """Keep FORMS and NO_LOOP_FORM to the function table, at import and whenever it changes."""
+    global _HELPERS
+    FORMS.pop(name, None)
+    NO_LOOP_FORM.pop(name, None)
+    f = F.TABLE.get(name)
+    if f is not None:
+        (FORMS if callable(f.loop) else NO_LOOP_FORM)[name] = f.loop
+    _HELPERS = None  # the jitted helpers are made again, with it (or without it)
 
 
-def _sin(a):
-    return math.sin(a)
-
-
-def _abs(a):
-    return abs(a)
-
-
-def _clamp(v, lo, hi):  # functions._clamp: min(max(v, lo), hi), written out (a loop form calls no other)
-    m = v if (v >= lo or v != v) else lo
-    return m if (m <= hi or m != m) else hi
-
-
-def _sqrt(a):  # functions._sqrt_np
-    return math.sqrt(a) if a >= 0.0 else _NAN
-
-
-def _deg(a):
-    return a * F.DEG
-
-
-# the loop forms of the one table's functions (thymio_fsm/lang/functions.py). tan and atan2 have
-# none: numpy's array forms of them (SVML, on AVX-512 CPUs) part from libm's, the only forms numba
-# has, in the last bit (measured: 231 of 40,000 tangents, 3,104 of 40,000 atan2s), so a machine
-# that calls them keeps the array code, and so does one calling a function added to the table later
-FORMS = {"cos": _cos, "sin": _sin, "abs": _abs, "min": F.TABLE["min"].scalar, "max": F.TABLE["max"].scalar,
-         "clamp": _clamp, "hypot": _hypot,
-         "sqrt": _sqrt, "wrap_angle": _wrap, "deg": _deg}
+for _name in F.TABLE:
+    _follow(_name)
+F.watch(_follow)
 _OPS = {"_div": _div, "_mod": _mod, "_hypot": _hypot, "_wrap": _wrap}
-NO_LOOP_FORM = {"tan": "numpy's SVML tangent parts from libm's in the last bit",
-                "atan2": "numpy's SVML atan2 parts from libm's in the last bit"}
-
-
-def _check_forms() -> None:
-    """FORMS is held to the one function table at import, as the table holds its own forms: every
-    function has a loop form or a reason in NO_LOOP_FORM (a new function without either used to
-    leave every machine that calls it on the array code, silently), and each loop form gives the
-    scalar form's number, to the bit, on a few values."""
-    missing = sorted(set(F.TABLE) - set(FORMS) - set(NO_LOOP_FORM))
-    stray = sorted((set(FORMS) | set(NO_LOOP_FORM)) - set(F.TABLE))
-    if missing or stray:
-        raise RuntimeError(f"thymio_fsm.backends.kernel: {', '.join(missing or stray)} "
-                           + ("has no loop form in FORMS and no reason in NO_LOOP_FORM" if missing else
-                              "is in FORMS or NO_LOOP_FORM but not in the function table"))
-    for name, form in FORMS.items():
-        f = F.TABLE[name]
-        for args in ((0.3, -1.2, 2.0), (-2.5, 0.7, 0.1)):
-            got, want = form(*args[:len(f.args)]), f.scalar(*args[:len(f.args)])
-            if not (got == want or (got != got and want != want)):
-                raise RuntimeError(f"thymio_fsm.backends.kernel: the loop form of {name!r} gives {got}, the "
-                                   f"scalar form {want}")
-
-
-_check_forms()
 
 
 class KernelLocals(T.StepLocals):
@@ -168,22 +125,10 @@ class _Robot(scalar.Dialect):
     def expr(self, tree):
         return ast.unparse(ast.fix_missing_locations(self.translator.visit(tree)))
 
-    def snap(self, k):
-        return f"SNAP[{k}, 0, i] = x; SNAP[{k}, 1, i] = y; SNAP[{k}, 2, i] = yaw; SNAP[{k}, 3, i] = t"
-
-    def entered(self):
-        return "ET[i] = t; EK[i] = ticks; tis = 0.0; kis = 0"
-
-    def clear(self, k):
-        return f"HELD[{k}, i] = NAN"
-
-    def held(self, wait, ind):  # as the array code: NaN is 0 ticks, or the first time it held
-        k, need = wait.slot, wait.need
-        if wait.unit == "ticks":
-            return [f"{ind}h = HELD[{k}, i]", f"{ind}h = (0.0 if h != h else h) + 1.0", f"{ind}HELD[{k}, i] = h",
-                    f"{ind}ok = h >= {need!r}"]
-        return [f"{ind}h = HELD[{k}, i]", f"{ind}h = t if h != h else h", f"{ind}HELD[{k}, i] = h",
-                f"{ind}ok = t - h >= {need!r}"]
+    SNAP = "SNAP[{k}, 0, i] = x; SNAP[{k}, 1, i] = y; SNAP[{k}, 2, i] = yaw; SNAP[{k}, 3, i] = t"
+    ENTERED = "ET[i] = t; EK[i] = ticks; tis = 0.0; kis = 0"
+    CLEAR, COUNTER = "HELD[{k}, i] = NAN", "HELD[{k}, i]"
+    UNSET, ZERO, ONE = "h != h", "0.0", "1.0"  # as the array code: NaN is 0 ticks, or the first time it held
 
 
 def generate(plan: TickPlan) -> str:
@@ -203,9 +148,8 @@ def generate(plan: TickPlan) -> str:
          "        " + "; ".join(f"r{j} = R[i, {j}]; g{j} = TABLE[int(r{j} + 0.5)]" for j in range(n_s)),
          "        s = SI[i]; f = -1",
          "        tis = t - ET[i]; kis = ticks - EK[i]"]
-    L += scalar.rows(plan, d, "        ") + ["        SI[i] = s; FIRED[i] = f", "        if f >= 0:",
-                                            "            fires += 1"]
-    L += scalar.every_tick(plan, d, "        ") + scalar.drives(plan, d, "        ")
+    L += scalar.steps(plan, d, "        ", ["        SI[i] = s; FIRED[i] = f", "        if f >= 0:",
+                                           "            fires += 1"])
     # plan step 5's limits, as np.clip; a non-finite drive is left for the caller's fault handling
     L += ["        if v - v == 0.0 and w - w == 0.0:",
           "            v = LIM_V if v > LIM_V else -LIM_V if v < -LIM_V else v",
@@ -276,16 +220,28 @@ def cache_dir() -> str | None:
 _HERE: str | None = None  # this module's text, read once: part of every cached loop's key
 
 
+def _added_forms() -> str:
+    """The loop forms of functions added at run time (functions.add), as code: numba compiles a
+    global helper as a constant, so a changed one must change the key."""
+    return "\0".join(f"{n}:{f.__module__}.{f.__qualname__}:{f.__code__.co_code.hex()}:{f.__code__.co_consts!r}"
+                     for n, f in sorted(FORMS.items()) if n not in F.BUILT_IN)
+
+
 def _module(source: str, folder: str) -> tuple[str, str, str]:
     """(text, key, path) of the module that keeps ``source``'s loop in ``folder``. The key hashes the
-    text, this module and the versions, so a changed helper never meets stale code."""
+    text, this module, the function table's module (the built-in loop forms), the added loop forms and
+    the versions, so a changed helper never meets stale code."""
     import hashlib
     global _HERE
     if _HERE is None:
-        with open(__file__, encoding="utf-8") as fh:
-            _HERE = fh.read()
+        texts = []
+        for path in (__file__, F.__file__):
+            with open(path, encoding="utf-8") as fh:
+                texts.append(fh.read())
+        _HERE = "\0".join(texts)
     text = _MODULE.format(source=source)
-    key = hashlib.sha256("\0".join((text, _HERE, jit.numba.__version__, np.__version__)).encode()).hexdigest()[:32]
+    key = hashlib.sha256("\0".join((text, _HERE, _added_forms(), jit.numba.__version__,
+                                    np.__version__)).encode()).hexdigest()[:32]
     return text, key, os.path.join(folder, f"loop_{key}.py")
 
 

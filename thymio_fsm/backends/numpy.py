@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 
-from ..errors import ThymioFSMError
+from ..errors import ThymioFSMError, UsageError
 from ..lang import expr as E
 from ..lang import functions as F
 from ..lang.overrides import check_robots, per_robot
@@ -23,7 +23,7 @@ from ..runtime import Command, Observation
 from . import jit
 from . import kernel as K
 from ..lang import translate as T
-from .base import Backend
+from .base import Backend, Evaluated
 from .plan import TickPlan, lower
 
 
@@ -42,6 +42,15 @@ def _b(value, like):
 # the operators' array forms, and every function of the one table (thymio_fsm/lang/functions.py)
 NP_HELPERS = {"_b": _b, "_take": _take, "_div": np.divide, "_mod": np.fmod, "_hypot": np.hypot, "_wrap": F.wrap_np,
               "_and": np.logical_and, "_or": np.logical_or, "_not": np.logical_not, **F.VECTOR_HELPERS}
+
+
+def _follow(name: str) -> None:  # a function added to (or removed from) the table at run time
+    NP_HELPERS.pop(F.helper(name), None)
+    if name in F.TABLE:
+        NP_HELPERS[F.helper(name)] = F.TABLE[name].vector
+
+
+F.watch(_follow)
 _VARS = T.LOCAL_VAR
 
 
@@ -70,6 +79,53 @@ def _used(trees) -> set:
     return names
 
 
+def _gather(trees, ind: str, pnames: dict) -> list[str]:
+    """Lines gathering what ``trees`` read, for the robots ``ix`` of one state (``x = Fx[ix]``)."""
+    out = []
+    for name in sorted(_used(trees), key=str):
+        if name in ("t", "dt"):
+            continue  # one clock for the whole batch: scalars, already in scope
+        if isinstance(name, tuple):
+            v = pnames[name[1]]
+            out.append(f"{ind}{v} = _take(F{v}, ix)")
+        elif name == "snap":
+            out.append(f"{ind}snap = SNAP[:, :, ix]")
+        elif name in ("tis", "kis"):
+            src = "self.entered_t" if name == "tis" else "self.entered_tick"
+            base = "t" if name == "tis" else "ticks"
+            out.append(f"{ind}{name} = {base} - {src}[ix]")
+        else:
+            out.append(f"{ind}{name} = F{name}[ix]")
+    return out
+
+
+def _snaps(indices, who: str, ind: str) -> list[str]:
+    return [f"{ind}SNAP[{i}][:, {who}] = POSE4[:, {who}]" for i in indices]
+
+
+def _row(plan: TickPlan, st, row, guard: str) -> list[str]:
+    """Plan step 3 for one row, over the robots of ``st`` that have not fired yet (``left``): its
+    guard, its debounce (plan.Wait) as the scalar rule over arrays, and the firing."""
+    L = [f"        c = _b({guard}, left)"]
+    wait = row.wait
+    if wait is None:
+        L.append("        ok = left & c")
+    else:
+        start = "np.where(np.isnan(h), 0.0, h) + 1.0" if wait.unit == "ticks" else "np.where(np.isnan(h), t, h)"
+        held = "h" if wait.unit == "ticks" else "t - h"
+        L += [f"        h = HELD[{wait.slot}, ix]",
+              f"        h = np.where(left & c, {start}, np.where(left, np.nan, h))",
+              f"        HELD[{wait.slot}, ix] = h",
+              f"        ok = left & c & ({held} >= {wait.need!r})"]
+    effects, dest = plan.fires(st, row)
+    L += ["        if ok.any():", "            who = ix[ok]", f"            fired[who] = {row.number}; left &= ~ok"]
+    L += _snaps(effects, "who", "            ")
+    L.append(f"            si[who] = {dest}; self.entered_t[who] = t; self.entered_tick[who] = ticks")
+    L += [f"            HELD[{k}, who] = np.nan" for k in plan.states[dest].slots]
+    L += _snaps(plan.states[dest].entry, "who", "            ")
+    return L
+
+
 def generate(plan: TickPlan) -> str:
     """Source of ``tick(self, t)`` for a batch: the plan's steps 3-5 over arrays of robots.
 
@@ -85,25 +141,7 @@ def generate(plan: TickPlan) -> str:
         return ast.unparse(ast.fix_missing_locations(to_numpy(tree, pnames)))
 
     def gather(trees, ind):
-        out = []
-        for name in sorted(_used(trees), key=str):
-            if name in ("t", "dt"):
-                continue  # one clock for the whole batch: scalars, already in scope
-            if isinstance(name, tuple):
-                v = pnames[name[1]]
-                out.append(f"{ind}{v} = _take(F{v}, ix)")
-            elif name == "snap":
-                out.append(f"{ind}snap = SNAP[:, :, ix]")
-            elif name in ("tis", "kis"):
-                src = "self.entered_t" if name == "tis" else "self.entered_tick"
-                base = "t" if name == "tis" else "ticks"
-                out.append(f"{ind}{name} = {base} - {src}[ix]")
-            else:
-                out.append(f"{ind}{name} = F{name}[ix]")
-        return out
-
-    def snaps(indices, who, ind):
-        return [f"{ind}SNAP[{i}][:, {who}] = POSE4[:, {who}]" for i in indices]
+        return _gather(trees, ind, pnames)
 
     n_s = len(plan.spec.sensors)
     L = ["def tick(self, t):",
@@ -121,31 +159,13 @@ def generate(plan: TickPlan) -> str:
         L += gather([row.guard for row in st.rows], "        ")
         L.append("        left = np.ones(ix.size, dtype=bool)  # not yet fired")
         for row in st.rows:
-            L.append(f"        c = _b({ex(row.guard)}, left)")
-            wait = row.wait
-            if wait is None:
-                L.append("        ok = left & c")
-            else:
-                start = "np.where(np.isnan(h), 0.0, h) + 1.0" if wait.unit == "ticks" else "np.where(np.isnan(h), t, h)"
-                held = "h" if wait.unit == "ticks" else "t - h"
-                L += [f"        h = HELD[{wait.slot}, ix]",
-                      f"        h = np.where(left & c, {start}, np.where(left, np.nan, h))",
-                      f"        HELD[{wait.slot}, ix] = h",
-                      f"        ok = left & c & ({held} >= {wait.need!r})"]
-            effects, dest = plan.fires(st, row)
-            L.append("        if ok.any():")
-            L.append("            who = ix[ok]")
-            L.append(f"            fired[who] = {row.number}; left &= ~ok")
-            L += snaps(effects, "who", "            ")
-            L.append(f"            si[who] = {dest}; self.entered_t[who] = t; self.entered_tick[who] = ticks")
-            L += [f"            HELD[{k}, who] = np.nan" for k in plan.states[dest].slots]
-            L += snaps(plan.states[dest].entry, "who", "            ")
+            L += _row(plan, st, row, ex(row.guard))
     L += ["    counts = np.bincount(si, minlength=NSTATES)"]
     for st in plan.states:  # plan step 4
         if st.every_tick:
             L.append(f"    if counts[{st.index}]:")
             L.append(f"        ix = np.flatnonzero(si == {st.index})")
-            L += snaps(st.every_tick, "ix", "        ")
+            L += _snaps(st.every_tick, "ix", "        ")
     L.append("    v = self.v; w = self.w")
     for st in plan.states:  # plan step 5
         L.append(f"    if counts[{st.index}]:  # {st.name}")
@@ -235,7 +255,7 @@ class BatchController:
         the robots kept tick on exactly as they would have."""
         alive = np.asarray(alive, dtype=bool)
         if alive.shape != (self.n,) or not alive.any():
-            raise ValueError(f"keep: expected a bool per robot ({self.n}), with at least one True")
+            raise UsageError(f"keep: expected a bool per robot ({self.n}), with at least one True")
         self.n = int(alive.sum())
         for name in ("si", "entered_t", "entered_tick", "v", "w", "fired", "robots"):
             setattr(self, name, getattr(self, name)[alive])
@@ -308,7 +328,7 @@ class BatchController:
         return v, w
 
 
-class NumpyController(Backend):
+class NumpyController(Evaluated, Backend):
     """One robot through the numpy backend, with the Controller API: for tests and small embeddings.
 
     Its memory (state, snapshots, state clocks, debounce counters) lives in a batch of one.
@@ -317,22 +337,26 @@ class NumpyController(Backend):
     backend = "numpy"
     machine = None
 
-    def _build(self, plan: TickPlan) -> None:
+    def build(self, plan: TickPlan) -> None:
         batch = BatchController(plan.spec, 1, plan=plan)
         old = getattr(self, "batch", None)
         if old is not None:  # a reload: the clock runs on
             batch.t, batch.ticks, batch._started = old.t, old.ticks, old._started
         self.batch = batch
+        self.evaluate(plan)
 
     @property
     def state(self) -> str:
         return self.batch.names[int(self.batch.si[0])]
 
-    def _state_index(self) -> int:
+    def state_index(self) -> int:
         return int(self.batch.si[0])
 
-    def _set_state(self, index: int) -> None:
+    def set_state_index(self, index: int) -> None:
         self.batch.si[0] = index
+
+    # the template's evaluations, on the batch's memory (read through the properties below); this
+    # backend's tick is its batch's (the fused ``step`` below), which conformance holds to the reference
 
     def reset(self) -> None:
         self.batch.reset()
@@ -366,7 +390,7 @@ class NumpyController(Backend):
 
     def _entered(self) -> None:
         super()._entered()
-        for k in self.plan.states[self._state_index()].slots:
+        for k in self.plan.states[self.state_index()].slots:
             self.batch.held[k, 0] = np.nan
 
     def step(self, obs: Observation) -> Command:

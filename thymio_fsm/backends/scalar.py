@@ -12,26 +12,35 @@ from .plan import TickPlan
 
 
 class Dialect:
-    """Where one robot's memory lives, as source text; a subclass fills in every method."""
+    """Where one robot's memory lives, as source text. A subclass gives ``expr(tree)`` and these
+    lines of source, as format strings of ``k`` (a snapshot's or a debounce counter's index):
+    - ``SNAP``: take snapshot k of the pose (x, y, yaw, t);
+    - ``ENTERED``: the state clocks restart (and the locals ``tis``, ``kis`` with them);
+    - ``CLEAR``: debounce counter k stops;
+    - ``COUNTER``: counter k's cell; ``UNSET``, the test that the local ``h`` (a counter's value)
+      is not counting; ``ZERO`` and ``ONE``: 0 and 1, or 0.0 and 1.0."""
+
+    SNAP = ENTERED = CLEAR = COUNTER = UNSET = ZERO = ONE = ""
 
     def expr(self, tree) -> str:  # pragma: no cover - abstract
         raise NotImplementedError
 
-    def snap(self, k: int) -> str:  # pragma: no cover - abstract
-        """Take snapshot ``k`` of the pose (x, y, yaw, t)."""
-        raise NotImplementedError
+    def snap(self, k: int) -> str:
+        return self.SNAP.format(k=k)
 
-    def entered(self) -> str:  # pragma: no cover - abstract
-        """The state clocks restart (and the locals ``tis``, ``kis`` with them)."""
-        raise NotImplementedError
+    def entered(self) -> str:
+        return self.ENTERED
 
-    def clear(self, k: int) -> str:  # pragma: no cover - abstract
-        """Debounce counter ``k`` stops."""
-        raise NotImplementedError
+    def clear(self, k: int) -> str:
+        return self.CLEAR.format(k=k)
 
-    def held(self, wait, ind: str) -> list[str]:  # pragma: no cover - abstract
-        """Lines for a guard that holds: count it in the wait's counter and set ``ok``."""
-        raise NotImplementedError
+    def held(self, wait, ind: str) -> list[str]:
+        """Lines for a guard that holds: count it in the wait's counter and set ``ok`` (plan.Wait:
+        ``need`` ticks in a row, or ``need`` seconds since it began to hold)."""
+        cell, unset = self.COUNTER.format(k=wait.slot), self.UNSET
+        counted = f"({self.ZERO} if {unset} else h) + {self.ONE}" if wait.unit == "ticks" else f"t if {unset} else h"
+        ok = "h" if wait.unit == "ticks" else "t - h"
+        return [f"{ind}h = {cell}", f"{ind}h = {counted}", f"{ind}{cell} = h", f"{ind}ok = {ok} >= {wait.need!r}"]
 
 
 def _wait(d: Dialect, row, ind: str) -> list[str]:
@@ -78,4 +87,10 @@ def drives(plan: TickPlan, d: Dialect, ind: str) -> list[str]:
     return L
 
 
-__all__ = ["Dialect", "rows", "every_tick", "drives"]
+def steps(plan: TickPlan, d: Dialect, ind: str, after_rows: list[str]) -> list[str]:
+    """Plan steps 3 to 5 before the limits: the rows, ``after_rows`` (where the emitter keeps the
+    state and the fired row), the every-tick snapshots and the drive."""
+    return rows(plan, d, ind) + after_rows + every_tick(plan, d, ind) + drives(plan, d, ind)
+
+
+__all__ = ["Dialect", "rows", "every_tick", "drives", "steps"]

@@ -35,6 +35,15 @@ _NAN = float("nan")
 HELPERS = {"_div": _div, "_mod": _mod, "_hypot": math.hypot, "_wrap": F.wrap, **F.SCALAR_HELPERS}
 
 
+def _follow(name: str) -> None:  # a function added to (or removed from) the table at run time
+    HELPERS.pop(F.helper(name), None)
+    if name in F.TABLE:
+        HELPERS[F.helper(name)] = F.TABLE[name].scalar
+
+
+F.watch(_follow)
+
+
 def to_py(node, local: bool = False) -> ast.expr:
     """Translate one checked tree into a Python expression (thymio_fsm/lang/translate.py).
 

@@ -29,6 +29,16 @@ FUNCTIONS: dict[str, tuple[tuple[str, ...], str]] = {
     **{f.name: (f.args, NUM) for f in _F.TABLE.values()},
     **{f.name: (f.args, NUM) for f in _F.SPECIAL.values()},
 }
+
+
+def _follow(name: str) -> None:  # a function added to (or removed from) the table at run time
+    if name in _F.TABLE:
+        FUNCTIONS[name] = (_F.TABLE[name].args, NUM)
+    else:
+        FUNCTIONS.pop(name, None)
+
+
+_F.watch(_follow)
 VARIABLES = ("x", "y", "yaw", "t", "dt", "time_in_state", "ticks_in_state")
 SNAPSHOT_FIELDS = ("x", "y", "yaw", "t")
 # the dimension of every name the language gives (thymio_fsm/lang/dims.py)
@@ -388,31 +398,17 @@ class _Parser:
         return self.postfix_check(node, tok.pos)
 
     def call_dim(self, f, args, pos):
-        """The dimension of a call of table function ``f``, by its unit rule (functions.DIM_RULES)."""
+        """The dimension of a call of table function ``f``, by its unit rule (functions.RULES)."""
         dims = [self.dim(a) for a in args]
         where = f"{f.name}()"
         try:
-            if f.dims in ("same", "to_angle"):
-                one = dims[0]
-                for d in dims[1:]:
-                    one = D.unify(one, d, where)
-                return one if f.dims == "same" else D.ANGLE
+            return _F.RULES[f.dims].result(dims, where)
+        except _F.Misfit as bad:
+            raise ExprError(pos, f"{where} takes {bad.wants}, but {to_text(args[bad.index])} is "
+                                 f"{D.name(dims[bad.index])}") from None
         except D.DimensionError as exc:
             raise ExprError(pos, f"{exc}: " + ", ".join(f"{to_text(a)} is {D.name(d)}" for a, d in zip(args, dims))) \
                 from None
-        if f.dims in ("of_angle", "angle"):
-            if dims[0] not in (None, D.ANGLE):
-                raise ExprError(pos, f"{where} takes an angle, but {to_text(args[0])} is {D.name(dims[0])}")
-            return None if f.dims == "of_angle" else D.ANGLE
-        if f.dims == "sqrt":
-            try:
-                return D.root(dims[0])
-            except D.DimensionError as exc:
-                raise ExprError(pos, f"{exc}: {to_text(args[0])}") from None
-        if dims[0] is not None and not (f.dims == "plain" and dims[0] in D.COUNTS):
-            what = "a plain number of degrees" if f.dims == "degrees" else "plain numbers"
-            raise ExprError(pos, f"{where} takes {what}, but {to_text(args[0])} is {D.name(dims[0])}")
-        return D.ANGLE if f.dims == "degrees" else None
 
     def argument(self, func, k, arg_types):
         want = arg_types[k] if k < len(arg_types) else NUM

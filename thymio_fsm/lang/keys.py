@@ -4,6 +4,7 @@ from __future__ import annotations
 import re
 
 from . import expr as E
+from . import functions as _F
 
 MAX_EXTENDS_DEPTH = 8
 MAX_STATES = 500
@@ -11,7 +12,16 @@ MAX_TRANSITIONS = 5000
 # '0.2 m', '-3', '1e-3 rad/s' (or a unit mistake like '0.2 metres'): a quantity; anything else is a formula
 _LOOKS_LIKE_QUANTITY = re.compile(r"^\s*[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?\s*[A-Za-z/]*\s*$")
 NAME = re.compile(r"^[a-z][a-z0-9_]{0,63}$")
-RESERVED = set(E.KEYWORDS) | set(E.VARIABLES) | set(E.FUNCTIONS) | {"unknown", "tick", "state", "machine"}
+_WORDS = set(E.KEYWORDS) | set(E.VARIABLES) | {"unknown", "tick", "state", "machine"}
+RESERVED = _WORDS | set(E.FUNCTIONS)
+
+
+def _follow(name: str) -> None:  # a function added to (or removed from) the language at run time
+    RESERVED.clear()
+    RESERVED.update(_WORDS | set(E.FUNCTIONS))
+
+
+_F.watch(_follow)
 
 DEFAULT_COLOURS = {"blue": 862, "red": 730, "floor": 1023}  # report §II (its green served one test only)
 DEFAULT_TOLERANCE = 50.0

@@ -105,45 +105,19 @@ class Builder(ValuesSection, StatesSection):
             os.path.basename(self.path))[0]
         description = self._text(r.get("description"), "'description'")
 
-        sensors = [s for s, _ in self.name_list(r.get("sensors"), "sensors")] if r.get("sensors") else []
-        if r.get("sensors") is None:
-            sensors = ["left", "right"]  # the Thymio's two ground sensors, report §II
-        elif not sensors and not any(p.severity == "error" for p in self.problems):
-            self.error(r.get("sensors").loc, "'sensors' must name at least one ground sensor")
-
+        sensors = self._sensors(r)
         colours = self.colours(r.get("colours"))
-        tol_node = r.get("colour_tolerance")
-        tolerance = DEFAULT_TOLERANCE
-        if tol_node is not None:
-            tolerance = self.scalar(tol_node, (int, float), "'colour_tolerance'")
-            if tolerance is not None and not (0 < tolerance <= 512):
-                self.error(tol_node.loc, f"'colour_tolerance' must be between 0 and 512, got {short(tolerance)}")
-            tolerance = float(tolerance or DEFAULT_TOLERANCE)
-
+        tolerance = self._tolerance(r)
         self.close_colours(colours, tolerance, r.get("colours"))
         params = self.params(r.get("params"))
         snapshots = [s for s, _ in self.name_list(r.get("snapshots"), "snapshots")]
         self.snapshot_locs = {s: loc for s, loc in self.name_list(r.get("snapshots"), "snapshots")} \
             if r.get("snapshots") is not None else {}
-        # names must not collide across kinds: 'red' cannot be both a colour and a param
-        seen: dict[str, str] = {}
-        for kind, names in (("sensor", sensors), ("colour", list(colours)), ("param", list(params)),
-                            ("snapshot", snapshots)):
-            for n in names:
-                if n in seen:
-                    self.error(r.loc, f"{n!r} is both a {seen[n]} and a {kind}; names must be unique")
-                seen.setdefault(n, kind)
+        self._unique(r, sensors, colours, params, snapshots)
         self.scope = E.Scope(tuple(sensors), tuple(colours), {k: p.value for k, p in params.items()},
                              tuple(snapshots), {k: p.dimension for k, p in params.items()})
 
-        on_bad = r.get("on_bad_input")
-        on_bad_input = "raise"
-        if on_bad is not None:
-            val = self.scalar(on_bad, str, "'on_bad_input'")
-            if val is not None and val not in ("raise", "stop"):
-                self.error(on_bad.loc, f"'on_bad_input' must be 'raise' or 'stop', got {val!r}")
-            elif val:
-                on_bad_input = val
+        on_bad_input = self._on_bad_input(r)
         limits = self.limits(r.get("limits"))
 
         states_node = r.get("states")
@@ -172,6 +146,59 @@ class Builder(ValuesSection, StatesSection):
         reload_state = self.state_ref(r.get("reload_state"), "'reload_state'") \
             if r.get("reload_state") is not None else None
 
+        self._unused(r, params, snapshots)
+        if any(p.severity == "error" for p in self.problems):
+            return None
+        return MachineSpec(
+            name=name or "machine", path=self.path, sensors=tuple(sensors), colours=colours,
+            colour_tolerance=tolerance, params=params, snapshots=tuple(snapshots), initial=initial,
+            states=states, always=tuple(always), on_bad_input=on_bad_input, limits=limits,
+            reload_state=reload_state, description=description)
+
+    def _sensors(self, r):
+        """The machine's ground sensors (default: the Thymio's two, report §II)."""
+        sensors = [s for s, _ in self.name_list(r.get("sensors"), "sensors")] if r.get("sensors") else []
+        if r.get("sensors") is None:
+            sensors = ["left", "right"]  # the Thymio's two ground sensors, report §II
+        elif not sensors and not any(p.severity == "error" for p in self.problems):
+            self.error(r.get("sensors").loc, "'sensors' must name at least one ground sensor")
+        return sensors
+
+    def _tolerance(self, r):
+        """How far (in counts) a reading may be from its colour."""
+        tol_node = r.get("colour_tolerance")
+        tolerance = DEFAULT_TOLERANCE
+        if tol_node is not None:
+            tolerance = self.scalar(tol_node, (int, float), "'colour_tolerance'")
+            if tolerance is not None and not (0 < tolerance <= 512):
+                self.error(tol_node.loc, f"'colour_tolerance' must be between 0 and 512, got {short(tolerance)}")
+            tolerance = float(tolerance or DEFAULT_TOLERANCE)
+        return tolerance
+
+    def _unique(self, r, sensors, colours, params, snapshots):
+        """Names must not collide across kinds: 'red' cannot be both a colour and a param."""
+        seen: dict[str, str] = {}
+        for kind, names in (("sensor", sensors), ("colour", list(colours)), ("param", list(params)),
+                            ("snapshot", snapshots)):
+            for n in names:
+                if n in seen:
+                    self.error(r.loc, f"{n!r} is both a {seen[n]} and a {kind}; names must be unique")
+                seen.setdefault(n, kind)
+
+    def _on_bad_input(self, r):
+        """'raise' (the default) or 'stop'."""
+        on_bad = r.get("on_bad_input")
+        on_bad_input = "raise"
+        if on_bad is not None:
+            val = self.scalar(on_bad, str, "'on_bad_input'")
+            if val is not None and val not in ("raise", "stop"):
+                self.error(on_bad.loc, f"'on_bad_input' must be 'raise' or 'stop', got {val!r}")
+            elif val:
+                on_bad_input = val
+        return on_bad_input
+
+    def _unused(self, r, params, snapshots):
+        """Warnings: params never used, snapshots never taken or never read."""
         for pname, p in params.items():
             if pname not in self.used_params:
                 self.warn(p.loc, f"param {pname!r} is never used")
@@ -182,13 +209,6 @@ class Builder(ValuesSection, StatesSection):
                                "it keeps the pose of the first tick")
             elif s not in self.read_snapshots:
                 self.warn(loc, f"snapshot {s!r} is taken but never read")
-        if any(p.severity == "error" for p in self.problems):
-            return None
-        return MachineSpec(
-            name=name or "machine", path=self.path, sensors=tuple(sensors), colours=colours,
-            colour_tolerance=tolerance, params=params, snapshots=tuple(snapshots), initial=initial,
-            states=states, always=tuple(always), on_bad_input=on_bad_input, limits=limits,
-            reload_state=reload_state, description=description)
 
     def _text(self, node, what) -> str:
         if node is None:

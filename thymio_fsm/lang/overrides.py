@@ -5,7 +5,7 @@ There is one path for every override, single or batch:
   the value's kind, its unit against the param's dimension, and the param's documented range;
 - a batch's derived params are evaluated robot by robot with the loader's own evaluation
   (``derived.value_of``), so ``b: a * 2`` moves with a per-robot ``a``. A batch robot's params
-  are then those of the single controller loaded with the same overrides (tests/test_overrides.py).
+  are then those of the single controller loaded with the same overrides (tests/lang/test_overrides.py).
 """
 from __future__ import annotations
 

@@ -40,7 +40,7 @@ def call(fn: str, *args) -> ast.expr:
 
 def const(v) -> ast.expr:
     if isinstance(v, float) and not math.isfinite(v):  # pragma: no cover - the parser rejects them
-        raise ValueError("non-finite constant")
+        raise AssertionError("non-finite constant")
     return ast.Constant(v) if v >= 0 else ast.UnaryOp(op=ast.USub(), operand=ast.Constant(-v))
 
 

@@ -1,0 +1,1 @@
+"""The backends and the controller: one semantics, conformance, kernels, adapters."""

@@ -1,0 +1,100 @@
+"""The adapters' conversions and odometry as pure functions, and their I/O loops against fakes."""
+from __future__ import annotations
+
+import asyncio
+import math
+
+import pytest
+
+import thymio_fsm
+from thymio_fsm import Command
+from thymio_fsm.adapters import coppelia, thymio
+from thymio_fsm.adapters.odometry import Odometry
+from tests.support import MACHINES
+from tests.support.fakes import FakeClient, FakeCoppeliaClient, FakeNode, FakeSim, clock
+
+SQUARE = MACHINES / "square_track.yaml"
+
+
+# ---------------------------------------------------------------- pure functions
+def test_units_and_targets():
+    assert thymio.units_to_mps(500) == pytest.approx(0.166)
+    assert thymio.mps_to_target(0.166) == 500
+    assert thymio.mps_to_target(0.5) == 500 and thymio.mps_to_target(-0.5) == -500, "clipped to +-500"
+    assert thymio.mps_to_target(0.0001) == 0
+    with pytest.raises(ValueError):
+        thymio.mps_to_target(math.nan)
+    assert thymio.targets(Command(0.1, 0.0, "s")) == (301, 301)
+    left, right = thymio.targets(Command(0.0, 1.0, "s"))
+    assert left == -right == -round(0.047 / 0.000332)
+
+
+def test_coppelia_conversions():
+    assert coppelia.joint_speed_to_mps(10.0) == pytest.approx(0.22)
+    assert coppelia.mps_to_joint_speed(0.22) == pytest.approx(10.0)
+
+
+def test_odometry_on_a_straight_line_and_a_closed_form_arc():
+    o = Odometry(0.094)
+    for _ in range(10):
+        o.update(0.1, 0.1, 0.1)
+    assert o.pose == pytest.approx((0.1, 0.0, 0.0))
+    o = Odometry(0.094)
+    left, right, dt, n = 0.05, 0.1, 0.05, 200
+    for _ in range(n):
+        o.update(left, right, dt)
+    w = (right - left) / 0.094
+    r = 0.5 * (left + right) / w
+    T = n * dt
+    assert o.pose == pytest.approx((r * math.sin(w * T), r * (1 - math.cos(w * T)), w * T), abs=1e-12)
+    o = Odometry(0.094)
+    o.update(-0.047, 0.047, 1.0)
+    assert o.pose == pytest.approx((0.0, 0.0, 1.0)), "turning in place"
+
+
+def test_thymio_loop_reads_drives_and_stops_at_the_end():
+    node = FakeNode()
+    link = thymio.ThymioLink(thymio_fsm.load(SQUARE), clock=clock())
+    asyncio.run(link.run(FakeClient(node=node), node, max_ticks=5))
+    assert node.watched == set(thymio.VARIABLES)
+    assert node.flushed[:5] == [(301, 301)] * 5, "forward on blue at the cruise speed"
+    assert node.flushed[-1] == (0, 0), "stopped at the end"
+    assert link.odometry.pose[0] == pytest.approx(5 * 0.1 * 300 * 0.000332), "odometry: 5 ticks of 0.1 s at the measured speed"
+
+
+@pytest.mark.parametrize("how", ["ctrl-c", "exception", "lost-connection"])
+def test_thymio_loop_stops_the_motors_on_every_way_out(how):
+    node = FakeNode(fail_after=2 if how == "lost-connection" else None)
+    client = FakeClient(interrupt_after=3 if how == "ctrl-c" else None, node=node)
+    ctrl = thymio_fsm.load(SQUARE)
+    if how == "exception":
+        node.v.prox.ground.delta = [862, float("nan")]  # a broken reading: ObservationError
+    expected = {"ctrl-c": KeyboardInterrupt, "exception": thymio_fsm.ObservationError,
+                "lost-connection": ConnectionError}[how]
+    link = thymio.ThymioLink(ctrl, clock=clock())
+    with pytest.raises(expected):
+        asyncio.run(link.run(client, node))
+    assert node.flushed[-1] == (0, 0)
+
+
+def test_coppelia_loop_drives_and_stops():
+    sim = FakeSim()
+    link = coppelia.CoppeliaLink(thymio_fsm.load(SQUARE), sim, left_motor=1, right_motor=2, ground_sensors=[3, 4])
+    link.run(FakeCoppeliaClient(sim), max_ticks=4)
+    assert sim.sets[0] == (1, pytest.approx(0.1 / 0.022))
+    assert sim.sets[-2:] == [(1, 0.0), (2, 0.0)]
+    assert link.odometry.pose[0] > 0
+
+
+def test_coppelia_loop_stops_on_a_lost_connection():
+    sim = FakeSim()
+    link = coppelia.CoppeliaLink(thymio_fsm.load(SQUARE), sim, left_motor=1, right_motor=2, ground_sensors=[3, 4])
+    with pytest.raises(ConnectionError):
+        link.run(FakeCoppeliaClient(sim, fail_at=3))
+    assert sim.sets[-2:] == [(1, 0.0), (2, 0.0)]
+
+
+def test_coppelia_reads_vision_sensors_as_the_report_did():
+    assert coppelia.vision_intensity(FakeSim(1.0), 3) == 1023.0
+    with pytest.raises(RuntimeError, match="no image data"):
+        coppelia.vision_intensity(type("S", (), {"readVisionSensor": lambda self, h: (0, [], [])})(), 3)

@@ -1,0 +1,83 @@
+"""Which declared transitions the property runs exercise, per shipped machine; all of square_track's.
+
+Coverage comes from two sources: random sensor traces fed straight to each controller, and
+simulated runs from fuzzed start poses at up to three times the default noise.
+"""
+from __future__ import annotations
+
+import pytest
+
+from collections import Counter
+
+from hypothesis import example, given, strategies as st, target
+
+import thymio_fsm
+from sim.world.robot import load_robot
+from sim.engine.run import SimConfig, simulate
+from sim.judge.strategies import start_poses
+from sim.world.track import load_track
+from thymio_fsm.testing import sensor_traces
+from tests.support.budget import budget
+from tests.support import MACHINES
+
+TRACK = load_track("square")
+SHIPPED = {p.name: thymio_fsm.load_spec(p) for p in sorted(MACHINES.glob("*.yaml"))}
+
+
+def exercise(name: str, n_traces: int, n_runs: int) -> Counter:
+    spec = SHIPPED[name]
+    seen: Counter = Counter()
+
+    @budget(ci=n_traces, dev=4 * n_traces, soak=10 * n_traces)
+    @given(sensor_traces(spec, length=300))
+    def traces(trace):
+        ctrl = thymio_fsm.Controller(spec)
+        for obs in trace:
+            ctrl.step(obs)
+        target(float(len(ctrl.coverage)), label="distinct transitions fired")  # steer to deep traces
+        seen.update(ctrl.coverage)
+
+    @budget(ci=n_runs, dev=4 * n_runs, soak=10 * n_runs)
+    @given(st.one_of(start_poses(TRACK, where="near_track", heading="any", near=0.1),
+                     start_poses(TRACK, where="floor_inside", heading="any"),
+                     start_poses(TRACK, where="anywhere", heading="any")),
+           st.integers(0, 10**6), st.floats(1.0, 3.0), st.sampled_from(["thymio2", "thymio2_point"]))
+    @example((0.85, 0.85, -2.356), 1, 1.0, "thymio2")  # far off, facing a corner: seek meets red first
+    def runs(start, seed, noise, robot):
+        ctrl = thymio_fsm.Controller(spec)
+        simulate(ctrl, TRACK, load_robot(robot), seed=seed, start=start, laps=2, max_time=200,
+                 config=SimConfig(noise=noise))
+        target(float(len(set(ctrl.coverage) - set(seen))), label="new transitions")
+        seen.update(ctrl.coverage)
+
+    traces()
+    runs()
+    return seen
+
+
+def report(name, seen) -> str:
+    declared = [tr.label for tr in SHIPPED[name].all_transitions()]
+    lines = [f"{name}: {sum(1 for d in declared if seen[d])}/{len(declared)} transitions exercised"]
+    lines += [f"  {'x' if seen[d] else ' '} {d} ({seen[d]})" for d in declared]
+    return "\n".join(lines)
+
+
+@pytest.mark.slow  # over 15 s of the default run: -m "not slow" leaves it out of a quick loop
+def test_every_transition_of_square_track_is_exercised(capsys):
+    seen = exercise("square_track.yaml", n_traces=600, n_runs=30)
+    with capsys.disabled():
+        print("\n" + report("square_track.yaml", seen))
+    declared = {tr.label for tr in SHIPPED["square_track.yaml"].all_transitions()}
+    assert declared - set(seen) == set(), report("square_track.yaml", seen)
+
+
+def test_coverage_of_the_other_shipped_machines_is_reported(capsys):
+    out = []
+    for name in SHIPPED:
+        if name == "square_track.yaml":
+            continue
+        seen = exercise(name, n_traces=25, n_runs=3)
+        out.append(report(name, seen))
+        assert seen, f"{name}: no transition fired at all"
+    with capsys.disabled():
+        print("\n" + "\n".join(out))

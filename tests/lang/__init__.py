@@ -1,0 +1,1 @@
+"""The language: loading, validation, the parser, units and derived params."""

@@ -1,0 +1,1 @@
+"""The simulator: tracks, sensors, physics, lap judging, runs, studies and pictures."""
