@@ -15,7 +15,7 @@ abstract methods:
 ``state_index()``         the current state's index in ``plan.states``
 ``set_state_index(i)``    put the machine in state ``i``, running no action
 
-``fire_rows()`` tries the current state's rows in order, each through ``guard`` and the row's
+``fire_rows(state)`` tries the current state's rows in order, each through ``guard`` and the row's
 debounce (``waited``), and fires the first that holds (``take``); a backend with its own machinery
 overrides it (the transitions backend fires its Machine's trigger, whose callbacks call ``take``'s
 parts). A backend may also replace ``step`` on its instances with one fused function for speed
@@ -61,6 +61,9 @@ class Evaluated:
     def drive(self, state: StatePlan) -> tuple[float, float]:
         fv, fw = self._drives[state.index]
         return fv(self), fw(self)
+
+
+_new = tuple.__new__  # a Command without NamedTuple's keyword handling: the common tick's return
 
 
 class Backend(abc.ABC):
@@ -111,20 +114,25 @@ class Backend(abc.ABC):
             self._start()
         self.time_in_state = self.t - self._entered_t
         self.ticks_in_state = self.ticks - self._entered_tick
-        row = self.fire_rows()  # plan step 3
-        fired = self.fired = None if row is None else row.label
-        if fired is not None:  # counted even if the new state's drive turns out to be a fault: it did fire
+        state = self._states[self.state_index()]
+        row = self.fire_rows(state)  # plan step 3
+        if row is None:
+            fired = self.fired = None
+        else:  # counted even if the new state's drive turns out to be a fault: it did fire
+            fired = self.fired = row.label
             self.coverage[fired] += 1
-        state = self.plan.states[self.state_index()]
+            state = self._states[row.dest]
         if state.every_tick:  # plan step 4
             self._snapshots(state.every_tick)
         v, w = self.drive(state)  # plan step 5
+        if -self._lim_v <= v <= self._lim_v and -self._lim_w <= w <= self._lim_w and v - v == 0.0 and w - w == 0.0 \
+                and self.trace is None:  # finite (an infinite drive passes an infinite limit) and within the limits
+            return _new(Command, (v, w, state.name, fired, None))  # the common tick: nothing to clamp or record
         return self._finish(state.name, fired, v, w)
 
-    def fire_rows(self) -> Row | None:
-        """Plan step 3: the first of the current state's rows whose guard holds, for long enough,
-        fires (``take``); the row, or None."""
-        state = self.plan.states[self.state_index()]
+    def fire_rows(self, state: StatePlan) -> Row | None:
+        """Plan step 3: the first of the current ``state``'s rows whose guard holds, for long
+        enough, fires (``take``); the row, or None."""
         for row in state.rows:
             if self.waited(row, self.guard(row)):
                 self.take(state, row)
@@ -167,6 +175,7 @@ class Backend(abc.ABC):
     def _install(self, plan: TickPlan) -> None:
         self.build(plan)  # first: a failure leaves the running machine as it was
         self.plan = plan
+        self._states = plan.states
         self.spec = plan.spec
         self._sensors = plan.spec.sensors
         self._n_sensors = len(plan.spec.sensors)

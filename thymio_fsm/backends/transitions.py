@@ -15,7 +15,7 @@ from transitions import Machine, State, Transition
 from transitions.core import Condition
 
 from .base import Backend, Evaluated, evaluators
-from .plan import Row, TickPlan
+from .plan import Row, StatePlan, TickPlan
 
 def _quiet_transitions_log() -> None:
     """transitions logs many debug lines a trigger, and even discarded they cost about a third of a
@@ -105,10 +105,10 @@ class Controller(Evaluated, Backend):
     def set_state_index(self, index: int) -> None:
         self.machine.set_state(self.plan.states[index].name, model=self)
 
-    def fire_rows(self) -> Row | None:
+    def fire_rows(self, state: StatePlan) -> Row | None:
         """The transitions trigger: the first row whose condition holds fires, through the Machine."""
         self._row = None
-        if self.plan.states[self._index[self.state]].rows:
+        if state.rows:
             self.tick()
         return self._row
 
