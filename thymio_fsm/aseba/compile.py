@@ -1,0 +1,255 @@
+"""A machine's tick plan as an Aseba program for the Thymio's virtual machine.
+
+The program runs the plan's steps (thymio_fsm/backends/plan.py) in 16-bit fixed point
+(fixed.py, expressions.py): the colour of each reading, the rows of the current state in order
+(debounced where they wait), the firing's snapshots (do, exit, entry), the every-tick snapshots
+and the drive, clamped to the limits.
+
+This first form is the **test mode** the conformance harness drives (thymio_fsm/aseba/vm.py):
+each observation arrives as the event ``obs`` [dt in 10 ms, the readings, x and y in mm, yaw in
+binary angle units], and the program answers with the event ``dec`` [state index, fired row
+number or -1, v in mm/s, w in mrad/s]. The program that runs on the robot by itself, with its own
+odometry at the motor event's rate, is the next step (docs/aseba.md).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from xml.sax.saxutils import escape
+
+from ..backends.plan import UNKNOWN, TickPlan, lower
+from ..errors import DefinitionError, Location, Problem
+from ..lang.spec import MachineSpec
+from . import fixed as X
+from .expressions import Emitter, NotCompiled
+from .fixed import Fx, Overflow
+
+USER_WORDS = 620  # EPFL's Thymio II description: words of user variables
+
+
+@dataclass
+class Program:
+    """The compiled program: its source (an .aesl document), and what the compiler proved."""
+
+    source: str  # the .aesl document (the code XML-escaped inside it)
+    code: str  # the Aseba code itself
+    words: int  # user variable words
+    notes: list[str] = field(default_factory=list)  # each threshold's quantisation
+    drive_error: dict = field(default_factory=dict)  # state -> (v error m/s, w error rad/s), worst case
+    sensors: tuple = ()
+
+
+def compile_machine(spec: MachineSpec) -> Program:
+    """The test-mode program of a machine, or DefinitionError at the construct that has no form."""
+    plan = lower(spec)
+    em = Emitter(spec.sensors)
+    body, errors = [], {}
+    try:
+        rows = _rows(plan, em)
+        every = _every_tick(plan)
+        drive, errors = _drive(plan, em)
+    except Overflow as exc:
+        raise DefinitionError([Problem(_where(spec, str(exc)), f"cannot compile to Aseba: {exc}")]) from None
+    n, s, h = len(spec.sensors), max(1, len(spec.snapshots)), max(1, plan.n_slots)
+    decl = [f"var st = {plan.initial}", "var s0 = 0", "var started = 0", "var tis = 0", "var kis = 0",
+            "var f = -1", "var ok = 0", f"var r[{n}]", f"var g[{n}]", "var x = 0", "var y = 0", "var yaw = 0",
+            "var dt = 0", f"var sx[{s}]", f"var sy[{s}]", f"var sa[{s}]", f"var held[{h}]", "var v = 0", "var w = 0",
+            "var i = 0", "var k = 0"] + [f"var {name}[{size}]" for name, size in em.temps.items()]
+    words = sum(_size(d) for d in decl)
+    if words > USER_WORDS:
+        raise DefinitionError([Problem(Location(spec.path, 1, 1), f"the program needs {words} words of variables, "
+                                                                  f"more than the Thymio's {USER_WORDS}")])
+    body += ["onevent obs", "    dt = event.args[0]"]
+    body += [f"    r[{i}] = event.args[{1 + i}]" for i in range(n)]
+    body += [f"    x = event.args[{1 + n}]", f"    y = event.args[{2 + n}]", f"    yaw = event.args[{3 + n}]"]
+    body += [f"    for i in 0:{n - 1} do", "        callsub classify", "    end"]
+    body += ["    if started == 0 then  # plan step 2: every snapshot starts at the first pose",
+             "        started = 1", "        dt = 0", "        tis = 0", "        kis = 0",
+             f"        for i in 0:{s - 1} do", "            sx[i] = x", "            sy[i] = y", "            sa[i] = yaw",
+             "        end", f"        for i in 0:{h - 1} do", "            held[i] = -1", "        end",
+             "    else",
+             f"        if tis > {X.INT_MAX} - dt then", f"            tis = {X.INT_MAX}", "        else",
+             "            tis = tis + dt", "        end",
+             f"        if kis < {X.INT_MAX} then", "            kis = kis + 1", "        end",
+             "    end", "    f = -1", "    s0 = st"]
+    body += rows + every + drive + _limits(plan)
+    body += ["    emit dec [st, f, v, w]", "", "sub snap  # the pose into snapshot k", "    sx[k] = x",
+             "    sy[k] = y", "    sa[k] = yaw", "", "sub enter  # a state's clocks restart", "    tis = 0", "    kis = 0",
+             "", *_classify(plan, n)]
+    code = "\n".join([f"# {spec.name}: compiled by thymio-fsm from {spec.path} (test mode: obs in, dec out)",
+                      "# states: " + ", ".join(f"{i} {st.name}" for i, st in enumerate(plan.states)),
+                      *decl, "", *body])
+    source = "\n".join(["<!DOCTYPE aseba-source-code>", "<network>",
+                        f'<event size="{n + 4}" name="obs"/>', '<event size="4" name="dec"/>',
+                        '<node nodeId="1" name="thymio-II">', escape(code), "</node>", "</network>", ""])
+    return Program(source, code, words, em.notes, errors, tuple(spec.sensors))
+
+
+def _where(spec: MachineSpec, message: str) -> Location:
+    """The place of the construct a message names first ('a->b: ...' a transition, 'state.v: ...' a drive)."""
+    head = message.split(":", 1)[0]
+    for tr in spec.all_transitions():
+        if tr.label == head:
+            return tr.loc
+    state = head.rsplit(".", 1)[0]
+    if state in spec.states:
+        return spec.states[state].loc
+    return Location(spec.path, 1, 1)
+
+
+def _size(decl: str) -> int:
+    name = decl.split()[1]
+    return int(name[name.index("[") + 1:name.index("]")]) if "[" in name else 1
+
+
+def _classify(plan: TickPlan, n: int) -> list[str]:
+    """Plan step 1: each reading's colour, from the colour table's runs (UNKNOWN is -1)."""
+    runs, table = [], plan.colour_table
+    for r in range(1024):
+        if runs and runs[-1][1] == table[r]:
+            runs[-1][0] = r
+        else:
+            runs.append([r, table[r]])
+    out = ["sub classify  # reading r[i] -> colour g[i] (-1: none within tolerance)"]
+    for k, (hi, colour) in enumerate(runs):
+        word = "if" if k == 0 else "elseif"
+        if k == len(runs) - 1:
+            out += ["    else", f"        g[i] = {colour if colour != UNKNOWN else -1}"]
+        else:
+            out += [f"    {word} r[i] <= {hi} then", f"        g[i] = {colour if colour != UNKNOWN else -1}"]
+    return out + ["    end"]
+
+
+def _snaps(indices, ind: str) -> list[str]:
+    """Take snapshots: one subroutine call each (``sub snap``: the pose into snapshot k)."""
+    return [f"{ind}k = {k}\n{ind}callsub snap" for k in indices]
+
+
+def _fire(plan: TickPlan, effects, dest: int, number: int, label: str, ind: str) -> list[str]:
+    to = plan.states[dest]
+    return ([f"{ind}f = {number}  # {label}"] + _snaps(effects, ind) + [f"{ind}st = {dest}", f"{ind}callsub enter"]
+            + [f"{ind}held[{k}] = -1" for k in to.slots] + _snaps(to.entry, ind))
+
+
+def _row(plan: TickPlan, em: Emitter, st, row, ind: str, where: str = "") -> list[str]:
+    """One row: its guard (and the statements it needs first), its debounce, its firing."""
+    em.pre = []
+    cond = _condition(em, row.guard, row.label)
+    effects, dest = plan.fires(st, row)
+    fire = _fire(plan, effects, dest, row.number, row.label, ind + "    " * (2 if em.pre or row.wait else 1))
+    if row.wait is None and not em.pre:
+        return [f"{ind}if f == -1{where} and ({cond}) then", *fire, f"{ind}end"]
+    i2 = ind + "    "
+    out = [f"{ind}if f == -1{where} then", *[f"{i2}{line}" for line in em.pre]]
+    if row.wait is None:
+        return out + [f"{i2}if {cond} then", *fire, f"{i2}end", f"{ind}end"]
+    out += [f"{i2}ok = 0", f"{i2}if {cond} then", *_held(row, i2 + "    "), f"{i2}else",
+            f"{i2}    held[{row.wait.slot}] = -1", f"{i2}end", f"{i2}if ok == 1 then", *fire, f"{i2}end", f"{ind}end"]
+    return out
+
+
+def _shared(plan: TickPlan):
+    """The rows every state of a group has alike ('always' rows without a debounce or exit snapshots):
+    label -> (the states that have it, a row, its state), emitted once before the states' own rows."""
+    seen: dict = {}
+    for st in plan.states:
+        for row in st.rows:
+            if row.wait is None:
+                key = (row.label, plan.fires(st, row))
+                seen.setdefault(key, []).append((st, row))
+    return {key: group for key, group in seen.items() if len(group) > 1}
+
+
+def _rows(plan: TickPlan, em: Emitter) -> list[str]:
+    """Plan step 3: the rows of the state the tick began in, in order; the first that holds fires.
+    A row many states share (an 'always' row) is one block, tested first, as it is first in each."""
+    out, done = [], set()
+    shared = _shared(plan)
+    for group in shared.values():
+        states = [st.index for st, _ in group]
+        if any(st.rows[0:len(st.rows)] and st.rows.index(row) != 0 for st, row in group):
+            continue  # only a row that is first in every state it is in keeps its order this way
+        where = " and (" + " or ".join(f"s0 == {i}" for i in states) + ")"
+        st, row = group[0]
+        out += _row(plan, em, st, row, "    ", where)
+        done |= {(s.index, r.number) for s, r in group}
+    for st in plan.states:
+        rows = [row for row in st.rows if (st.index, row.number) not in done]
+        if not rows:
+            continue
+        out.append(f"    if s0 == {st.index} then  # {st.name}")
+        for row in rows:
+            out += _row(plan, em, st, row, "        ")
+        out.append("    end")
+    return out
+
+
+def _condition(em: Emitter, tree, what: str) -> str:
+    try:
+        return em.condition(tree, what)
+    except ZeroDivisionError:
+        raise NotCompiled(f"{what}: a division by zero in its constants") from None
+
+
+def _held(row, ind: str) -> list[str]:
+    """A debounced row's counter: ticks held in a row, or 10 ms units since it began to hold."""
+    k = row.wait.slot
+    if row.wait.unit == "ticks":
+        need = int(row.wait.need)
+        step = [f"{ind}if held[{k}] == -1 then", f"{ind}    held[{k}] = 1",
+                f"{ind}elseif held[{k}] < {X.INT_MAX} then", f"{ind}    held[{k}] = held[{k}] + 1", f"{ind}end"]
+    else:
+        need = math.ceil(row.wait.need / X.CENTISECOND)
+        if need > X.INT_MAX:
+            raise NotCompiled(f"{row.label}: a debounce of {row.wait.need:g} s is more than 327 s, the VM's "
+                              "longest in 10 ms units")
+        step = [f"{ind}if held[{k}] == -1 then", f"{ind}    held[{k}] = 0",
+                f"{ind}elseif held[{k}] > {X.INT_MAX} - dt then", f"{ind}    held[{k}] = {X.INT_MAX}",
+                f"{ind}else", f"{ind}    held[{k}] = held[{k}] + dt", f"{ind}end"]
+    return step + [f"{ind}if held[{k}] >= {need} then", f"{ind}    ok = 1", f"{ind}end"]
+
+
+def _every_tick(plan: TickPlan) -> list[str]:
+    out = []
+    for st in plan.states:
+        if st.every_tick:
+            out += [f"    if st == {st.index} then", *_snaps(st.every_tick, "        "), "    end"]
+    return out
+
+
+def _out(em: Emitter, tree, unit: float, what: str) -> tuple[str, float]:
+    """A drive as an integer in ``unit`` (mm/s, mrad/s), and its worst-case error in real units."""
+    value = em.number(tree, what)
+    if isinstance(value, float):
+        k = X.const_int(value, unit, what) if math.isfinite(value) else None
+        if k is None:
+            raise NotCompiled(f"{what}: the drive is the constant {value}, which no motor command is")
+        return str(k), abs(value - k * unit)
+    out = X.rescale(value, unit, what)
+    return out.code, out.err + unit / 2
+
+
+def _drive(plan: TickPlan, em: Emitter):
+    """Plan step 5: the current state's drive, in mm/s and mrad/s."""
+    out, errors = [], {}
+    for st in plan.states:
+        em.pre = []
+        v, ev = _out(em, st.v, X.UNIT_SPEED, f"{st.name}.v")
+        w, ew = _out(em, st.w, X.UNIT_ANGULAR, f"{st.name}.w")
+        out += [f"    if st == {st.index} then  # {st.name}", *[f"        {line}" for line in em.pre],
+                f"        v = {v}", f"        w = {w}", "    end"]
+        errors[st.name] = (ev, ew)
+    return out, errors
+
+
+def _limits(plan: TickPlan) -> list[str]:
+    out = []
+    for name, limit, unit in (("v", plan.limits[0], X.UNIT_SPEED), ("w", plan.limits[1], X.UNIT_ANGULAR)):
+        if math.isfinite(limit) and limit / unit < X.INT_MAX:
+            k = int(math.floor(limit / unit))
+            out += [f"    if {name} > {k} then", f"        {name} = {k}", f"    elseif {name} < -{k} then",
+                    f"        {name} = -{k}", "    end"]
+    return out
+
+
+__all__ = ["USER_WORDS", "Program", "compile_machine", "Fx"]

@@ -1,0 +1,303 @@
+"""A checked expression tree as Aseba source, in fixed point (fixed.py), or an error saying why not.
+
+Numbers become ``Fx`` (run-time) or floats (constants: params and literals, folded). A
+comparison of a run-time quantity with a constant is exact: the constant is compared in the
+quantity's integer units with the rounding that keeps ``i * scale >= c`` true exactly when it
+is. ``dist(s)`` compiles where it is compared with a constant, as a comparison of squares
+(``math.dot``, 32-bit), each coordinate first clamped to twice the constant so the squares fit.
+Native calls (``math.cos``, ``math.sin``, ``math.dot``) are statements in Aseba, so they go into
+``pre``, the lines run before the expression that reads their result.
+"""
+from __future__ import annotations
+
+import math
+
+from ..lang import tree as T
+from . import fixed as X
+from .fixed import Fx, Overflow
+
+_SNAP = {"x": "sx", "y": "sy", "yaw": "sa"}  # a snapshot's fields on the VM: arrays over snapshots
+
+
+class NotCompiled(Overflow):
+    """A construct the Aseba compiler cannot (yet) express, with why and the way out."""
+
+
+class Emitter:
+    """Translates the trees of one machine; ``pre`` collects the statements an expression needs,
+    ``temps`` the scratch arrays it declares, ``notes`` each threshold's quantisation."""
+
+    def __init__(self, sensors):
+        self.sensors = sensors
+        self.pre: list[str] = []
+        self.temps: dict[str, int] = {}  # name -> size of each scratch array
+        self.notes: list[str] = []
+
+    def temp(self, size: int = 1) -> str:
+        name = f"tmp{len(self.temps) + 1}"
+        self.temps[name] = size
+        return name
+
+    # ------------------------------------------------------------ numbers
+    def number(self, n, what: str):
+        """A number tree: a float (a constant) or an Fx."""
+        if isinstance(n, T.Num):
+            return float(n.value)
+        if isinstance(n, T.Param):
+            return float(n.value)
+        if isinstance(n, T.Var):
+            return self.var(n.name, what)
+        if isinstance(n, T.SensorRaw):
+            return Fx(f"r[{n.index}]", X.COUNT, 0, 1023)
+        if isinstance(n, T.Field):
+            if n.field == "t":
+                raise NotCompiled(f"{what}: a snapshot's time {n.snapshot}.t is an absolute time, which outgrows 16 "
+                                  "bits after 327 s on the VM; compare time_in_state, or a debounce 'for:', instead")
+            return (Fx(f"sx[{n.index}]", X.MM, -16383, 16383) if n.field == "x" else
+                    Fx(f"sy[{n.index}]", X.MM, -16383, 16383) if n.field == "y" else
+                    Fx(f"sa[{n.index}]", X.BINARY_ANGLE, X.INT_MIN, X.INT_MAX))
+        if isinstance(n, T.SnapshotFn):
+            if n.func == "turned":  # the 16-bit difference of binary angles wraps as the angle does
+                return Fx(f"(yaw - sa[{n.index}])", X.BINARY_ANGLE, X.INT_MIN, X.INT_MAX)
+            raise NotCompiled(f"{what}: dist({n.snapshot}) compiles only compared with a constant "
+                              f"(dist({n.snapshot}) >= 0.2); its value itself has no 16-bit form")
+        if isinstance(n, T.Neg):
+            v = self.number(n.operand, what)
+            return -v if isinstance(v, float) else X.times(v, -1.0)
+        if isinstance(n, T.Arith):
+            return self.arith(n, what)
+        if isinstance(n, T.Call):
+            return self.call(n, what)
+        raise NotCompiled(f"{what}: {T.to_text(n)} has no Aseba form yet")
+
+    def var(self, name: str, what: str) -> Fx:
+        if name == "t":
+            raise NotCompiled(f"{what}: t, the absolute time, outgrows 16 bits after 327 s on the VM; compare "
+                              "time_in_state instead")
+        return {"x": Fx("x", X.MM, -16383, 16383), "y": Fx("y", X.MM, -16383, 16383),
+                "yaw": Fx("yaw", X.BINARY_ANGLE, X.INT_MIN, X.INT_MAX),
+                "time_in_state": Fx("tis", X.CENTISECOND, 0, X.INT_MAX),
+                "ticks_in_state": Fx("kis", X.COUNT, 0, X.INT_MAX),
+                "dt": Fx("dt", X.CENTISECOND, 0, X.INT_MAX)}[name]
+
+    def arith(self, n: T.Arith, what: str):
+        a, b = self.number(n.left, what), self.number(n.right, what)
+        if isinstance(a, float) and isinstance(b, float):
+            return {"+": a + b, "-": a - b, "*": a * b, "/": a / b if b else math.copysign(math.inf, a) if a else
+                    math.nan, "%": math.fmod(a, b) if b else math.nan}[n.op]
+        if n.op in "+-":
+            sign = 1 if n.op == "+" else -1
+            if isinstance(a, float):  # c - x is -(x - c)
+                return X.add(X.times(b, float(sign)), a, what)
+            return X.add(a, b, what, sign)
+        if n.op == "*":
+            if isinstance(a, float) or isinstance(b, float):
+                return X.times(b, a) if isinstance(a, float) else X.times(a, b)
+            raise NotCompiled(f"{what}: {T.to_text(n)} multiplies two run-time quantities; write one of them as "
+                              "a param, or the product has no 16-bit form here yet")
+        if n.op == "/":
+            if isinstance(b, float) and b != 0:
+                return X.times(a, 1.0 / b)
+            if isinstance(b, Fx):
+                return self.divide(a, b, T.to_text(n), what)
+            raise NotCompiled(f"{what}: {T.to_text(n)} divides by zero")
+        raise NotCompiled(f"{what}: '%' of a run-time quantity has no Aseba form yet")
+
+    def divide(self, a, b: Fx, text: str, what: str) -> Fx:
+        """``a / b`` by math.muldiv (a 32-bit product): a * K / b, K as large as the result allows,
+        for a divisor whose interval excludes 0 (a divisor that can be 0 is refused)."""
+        if b.lo <= 0 <= b.hi:
+            raise NotCompiled(f"{what}: {text} divides by a quantity that can be 0 ({b.lo * b.scale:g} to "
+                              f"{b.hi * b.scale:g}); keep the divisor away from 0, e.g. 1 + ... or a max(.., c)")
+        if isinstance(a, float):
+            k = X.const_int(a, 1.0, what) if abs(a) >= 1 else None
+            a = Fx(str(k), 1.0, k, k, abs(a - k)) if k is not None else None
+            if a is None:
+                raise NotCompiled(f"{what}: {text}: a constant below 1 over a run-time quantity has no form yet")
+        amax, bmin = max(abs(a.lo), abs(a.hi), 1), min(abs(b.lo), abs(b.hi))
+        k = min(X.INT_MAX, (X.INT_MAX * bmin) // amax)
+        if k < 1:
+            raise Overflow(f"{what}: {text} can exceed 16 bits ({amax} over {bmin} units)")
+        num, den, out = self.temp(), self.temp(), self.temp()
+        self.pre += [f"{num}[0] = {a.code}", f"{den}[0] = {b.code}", f"{out}[0] = {k}",
+                     f"call math.muldiv({out}, {num}, {out}, {den})"]
+        scale = a.scale / b.scale / k
+        lo, hi = -((amax * k) // bmin), (amax * k) // bmin  # |a| * K / |b| at most
+        real_b = bmin * b.scale
+        err = scale + a.err / real_b + amax * a.scale * b.err / real_b ** 2
+        return Fx(f"{out}[0]", scale, lo, hi, err).fits(what)
+
+    def call(self, n: T.Call, what: str):
+        if n.func in ("cos", "sin") and not _constant(n.args[0]):
+            angle = self.periodic(n.args[0], what)
+            src, dst = self.temp(), self.temp()
+            self.pre += [f"{src}[0] = {angle.code}", f"call math.{n.func}({dst}, {src})"]
+            return Fx(f"{dst}[0]", X.TRIG, -32767, 32767, angle.err)
+        args = [self.number(a, what) for a in n.args]
+        if all(isinstance(a, float) for a in args):
+            from ..lang import functions as F
+            return float(F.TABLE[n.func].scalar(*args))
+        if n.func in ("min", "max", "clamp"):
+            return self.bounded(n.func, args, what)
+        if n.func == "abs":
+            a = args[0]
+            return Fx(f"abs({a.code})", a.scale, 0 if a.lo <= 0 <= a.hi else min(abs(a.lo), abs(a.hi)),
+                      max(abs(a.lo), abs(a.hi)), a.err).fits(what)
+        raise NotCompiled(f"{what}: {n.func}() of a run-time quantity has no Aseba form yet (the VM has cos and "
+                          "sin; the others are to come)")
+
+    def periodic(self, tree, what: str) -> Fx:
+        """An angle as the argument of cos or sin, in binary angle units, where sums and differences
+        may wrap: the functions are periodic, so the wrapped angle gives the same value."""
+        if isinstance(tree, T.Arith) and tree.op in "+-":
+            a, b = self.periodic_term(tree.left, what), self.periodic_term(tree.right, what)
+            if isinstance(a, Fx) or isinstance(b, Fx):
+                if isinstance(a, float):
+                    a, b = b, (a if tree.op == "+" else -a)
+                    sign = 1 if tree.op == "+" else -1
+                    a = a if sign > 0 else X.times(a, -1.0)
+                    k = X.const_int(b, X.BINARY_ANGLE, what) if abs(b) < math.pi * 2 else None
+                    if k is None:
+                        raise NotCompiled(f"{what}: an angle constant beyond 2 pi in cos or sin")
+                    return Fx(f"({a.code} + {k})", X.BINARY_ANGLE, X.INT_MIN, X.INT_MAX, a.err)
+                if isinstance(b, float):
+                    k = X.const_int(((b if tree.op == "+" else -b) + math.pi) % (2 * math.pi) - math.pi,
+                                    X.BINARY_ANGLE, what)
+                    return Fx(f"({a.code} + {k})", X.BINARY_ANGLE, X.INT_MIN, X.INT_MAX, a.err)
+                return Fx(f"({a.code} {tree.op} {b.code})", X.BINARY_ANGLE, X.INT_MIN, X.INT_MAX, a.err + b.err)
+        value = self.number(tree, what)
+        if isinstance(value, float):
+            raise AssertionError("a constant argument is folded before")
+        return value if math.isclose(value.scale, X.BINARY_ANGLE) else X.rescale(value, X.BINARY_ANGLE, what)
+
+    def periodic_term(self, tree, what: str):
+        value = self.number(tree, what)
+        if isinstance(value, float):
+            return value
+        if math.isclose(value.scale, X.BINARY_ANGLE):
+            return value
+        return X.rescale(value, X.BINARY_ANGLE, what)
+
+    def bounded(self, func: str, args, what: str) -> Fx:
+        """min, max and clamp, as statements on a scratch variable, in the first run-time argument's units."""
+        ref = next(a for a in args if isinstance(a, Fx))
+        ints, err = [], 0.0
+        for a in args:
+            if isinstance(a, float):
+                k = X.const_int(a, ref.scale, what)
+                ints.append((str(k), k, k))
+                err = max(err, abs(a - k * ref.scale))
+            else:
+                a = X.rescale(a, ref.scale, what)
+                ints.append((a.code, a.lo, a.hi))
+                err = max(err, a.err)
+        out = self.temp()
+        first = ints[0]
+        self.pre.append(f"{out}[0] = {first[0]}")
+        lo, hi = first[1], first[2]
+        tests = [(">", ints[1]), ("<", ints[2])] if func == "clamp" else [("<" if func == "min" else ">", ints[1])]
+        for op, (code, c_lo, c_hi) in tests:  # max(.., b): below b becomes b; min: above b becomes b
+            keep = "<" if op == ">" else ">"
+            self.pre += [f"if {out}[0] {keep} {code} then", f"    {out}[0] = {code}", "end"]
+            lo, hi = (max(lo, c_lo), max(hi, c_hi)) if op == ">" else (min(lo, c_lo), min(hi, c_hi))
+        return Fx(f"{out}[0]", ref.scale, lo, hi, err)
+
+    # ------------------------------------------------------------ conditions
+    def condition(self, n, what: str) -> str:
+        if isinstance(n, T.Bool):
+            return "1 == 1" if n.value else "1 == 0"
+        if isinstance(n, T.Not):
+            return f"not ({self.condition(n.operand, what)})"
+        if isinstance(n, T.BoolOp):
+            return f" {n.op} ".join(f"({self.condition(o, what)})" for o in n.operands)
+        if isinstance(n, T.Compare):
+            parts = [self.compare(n.operands[i], op, n.operands[i + 1], what) for i, op in enumerate(n.ops)]
+            return " and ".join(f"({p})" for p in parts)
+        raise NotCompiled(f"{what}: {T.to_text(n)} is no condition the compiler knows")
+
+    def compare(self, a, op: str, b, what: str) -> str:
+        if a.type == T.COLOUR:
+            ia, ib = self.colour(a), self.colour(b)
+            return f"{ia} {'==' if op == '==' else '!='} {ib}"
+        if isinstance(a, T.SnapshotFn) and a.func == "dist" or isinstance(b, T.SnapshotFn) and b.func == "dist":
+            return self.dist(a, op, b, what)
+        x, y = self.number(a, what), self.number(b, what)
+        if isinstance(x, float) and isinstance(y, float):
+            return "1 == 1" if _cmp(x, op, y) else "1 == 0"
+        if isinstance(x, float):  # c op y is y (flipped op) c
+            x, y, op = y, x, _FLIP[op]
+        if isinstance(y, float):
+            return self.against(x, op, y, what)
+        d = X.add(x, y, what, -1)  # x op y is (x - y) op 0
+        return f"{d.code} {op} 0"
+
+    def against(self, x: Fx, op: str, c: float, what: str) -> str:
+        """``x op c`` exactly, in x's integer units: i * s >= c iff i >= ceil(c / s), and so on."""
+        q = c / x.scale
+        lo, hi = x.lo, x.hi
+        if op in (">=", ">"):
+            k = math.ceil(q) if op == ">=" else math.floor(q) + 1
+            k = min(max(k, lo), hi + 1)
+            self.notes.append(_note(what, c, x, k, q))
+            return "1 == 0" if k > hi else "1 == 1" if k <= lo else f"{x.code} >= {k}"
+        if op in ("<=", "<"):
+            k = math.floor(q) if op == "<=" else math.ceil(q) - 1
+            k = min(max(k, lo - 1), hi)
+            self.notes.append(_note(what, c, x, k, q))
+            return "1 == 0" if k < lo else "1 == 1" if k >= hi else f"{x.code} <= {k}"
+        if not float(q).is_integer():
+            return "1 == 0" if op == "==" else "1 == 1"
+        return f"{x.code} {op} {int(q)}"
+
+    def colour(self, n) -> str:
+        if isinstance(n, T.SensorColour):
+            return f"g[{n.index}]"
+        return str(n.index)
+
+    def dist(self, a, op: str, b, what: str) -> str:
+        if isinstance(b, T.SnapshotFn):
+            a, b, op = b, a, _FLIP[op]
+        c = self.number(b, what)
+        if not isinstance(c, float):
+            raise NotCompiled(f"{what}: dist({a.snapshot}) compiles only compared with a constant")
+        if op not in (">=", ">", "<=", "<"):
+            raise NotCompiled(f"{what}: dist({a.snapshot}) {op} ... : only <, <=, > and >= compile")
+        if c < 0 or (c == 0 and op in (">=", "<")):  # a distance is never below 0
+            return "1 == 1" if op in (">=", ">") else "1 == 0"
+        cm = c / X.MM  # the threshold in mm
+        lim = int(min(16383, math.ceil(2 * cm) + 1))  # beyond it on either axis the answer is already known
+        shift = max(0, math.ceil(math.log2(max(1.0, 2 * lim * lim / X.INT_MAX))))
+        d, q = self.temp(2), self.temp()
+        k = a.index
+        self.pre += [f"{d}[0] = x - sx[{k}]", f"{d}[1] = y - sy[{k}]"]
+        for i in (0, 1):
+            self.pre += [f"if {d}[{i}] > {lim} then", f"    {d}[{i}] = {lim}", "end",
+                         f"if {d}[{i}] < -{lim} then", f"    {d}[{i}] = -{lim}", "end"]
+        self.pre.append(f"call math.dot({q}, {d}, {d}, {shift})")
+        square = cm * cm / 2 ** shift
+        self.notes.append(f"{what}: dist({a.snapshot}) {op} {c:g} m -> {cm:.1f} mm, compared as squares in units of "
+                          f"{2 ** shift} mm^2 (error under {math.sqrt(2 ** shift) + 1:.1f} mm)")
+        k2 = math.ceil(square) if op in (">=", ">") else math.floor(square)
+        return f"{q}[0] {op} {k2}"
+
+
+def _constant(tree) -> bool:
+    """Whether a tree reads nothing of the run: params and literals only."""
+    return not any(isinstance(n, (T.Var, T.SensorRaw, T.Field, T.SnapshotFn)) for n in T.walk(tree))
+
+
+_FLIP = {"<": ">", "<=": ">=", ">": "<", ">=": "<=", "==": "==", "!=": "!="}
+
+
+def _cmp(a, op, b) -> bool:
+    return {"<": a < b, "<=": a <= b, ">": a > b, ">=": a >= b, "==": a == b, "!=": a != b}[op]
+
+
+def _note(what, c, x: Fx, k, q) -> str:
+    """A threshold's quantisation: exact when the quantity itself is (an input on the VM's grid), since
+    the constant is rounded the way that keeps the comparison's answer; else within the quantity's error."""
+    how = "exact" if x.err == 0 else f"within {x.err:.3g} of the real value"
+    return f"{what}: {c:g} -> {k} units of {x.scale:.6g} ({q:.3f}), {how}"
+
+
+__all__ = ["NotCompiled", "Emitter"]

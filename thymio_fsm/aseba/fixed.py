@@ -1,0 +1,102 @@
+"""Fixed-point arithmetic for the Aseba VM's 16-bit integers, with every bound proved at compile time.
+
+A run-time quantity on the VM is an integer ``i`` standing for the real value ``i * scale``,
+known to lie in ``[lo, hi]``. Each operation below returns the same for its result, checks that
+the result and every intermediate fit 16 bits (32 for ``math.dot``'s
+products, as the VM computes them), and adds to ``err``, a bound on the absolute error of the
+real value against exact arithmetic. Constants (a machine's params, folded at compile time) stay
+floats until they meet a run-time quantity, so an expression of params costs nothing and loses
+nothing.
+
+The scales the inputs come in (docs/aseba.md): lengths in mm, angles as binary angles (32768 is pi
+rad, so that 16-bit wrap-around is the angle's own wrap), times in units of 10 ms, readings and
+ticks as counts; the drive goes out in mm/s and mrad/s.
+"""
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+from ..errors import ThymioFSMError
+
+INT_MIN, INT_MAX = -32768, 32767
+MM, BINARY_ANGLE, CENTISECOND, COUNT = 0.001, math.pi / 32768, 0.01, 1.0
+UNIT_SPEED, UNIT_ANGULAR = 0.001, 0.001  # what the drive is emitted in: mm/s, mrad/s
+TRIG = 1.0 / 32767  # math.cos and math.sin give their value times 32767
+
+
+class Overflow(ThymioFSMError):
+    """A quantity or an intermediate that does not fit the VM's 16-bit integers."""
+
+
+class Fx(NamedTuple):
+    """A run-time quantity: the VM integer ``code`` stands for ``code * scale``, in ``[lo, hi]``."""
+
+    code: str
+    scale: float
+    lo: int
+    hi: int
+    err: float = 0.0  # a bound on the real value's absolute error
+
+    def fits(self, what: str) -> Fx:
+        if self.lo < INT_MIN or self.hi > INT_MAX:
+            raise Overflow(f"{what}: it can reach {self.lo}..{self.hi} on the VM, outside its 16-bit range "
+                           f"{INT_MIN}..{INT_MAX}")
+        return self
+
+
+def const_int(c: float, scale: float, what: str) -> int:
+    """A constant in a quantity's units (rounded to the nearest), checked to fit."""
+    q = c / scale
+    if not math.isfinite(q) or not INT_MIN <= round(q) <= INT_MAX:
+        raise Overflow(f"{what}: the constant {c:g} is {q:g} in the VM's units, outside 16 bits")
+    return int(round(q))
+
+
+def add(a: Fx, b, what: str, sign: int = 1) -> Fx:
+    """``a + b`` (``a - b`` with sign -1); ``b`` a float constant or an Fx of the same scale."""
+    if not isinstance(b, Fx):
+        k = const_int(sign * b, a.scale, what)
+        err = a.err + abs(sign * b - k * a.scale)
+        return Fx(f"({a.code} + {k})" if k >= 0 else f"({a.code} - {-k})", a.scale, a.lo + k, a.hi + k,
+                  err).fits(what)
+    b = rescale(b, a.scale, what)
+    lo, hi = (a.lo + b.lo, a.hi + b.hi) if sign > 0 else (a.lo - b.hi, a.hi - b.lo)
+    return Fx(f"({a.code} {'+' if sign > 0 else '-'} {b.code})", a.scale, lo, hi, a.err + b.err).fits(what)
+
+
+def times(a: Fx, c: float) -> Fx:
+    """``a * c`` for a constant: the scale takes it, the integer is unchanged (and exact)."""
+    if c == 0:
+        return Fx("0", a.scale, 0, 0, 0.0)
+    if c > 0:
+        return Fx(a.code, a.scale * c, a.lo, a.hi, a.err * c)
+    return Fx(f"(-{a.code})", a.scale * -c, -a.hi, -a.lo, a.err * -c)
+
+
+def rescale(a: Fx, scale: float, what: str) -> Fx:
+    """``a`` in units of ``scale``: exact when the ratio is an integer, else by a rational ratio."""
+    r = a.scale / scale
+    if math.isclose(r, 1.0, rel_tol=1e-12):
+        return a
+    if math.isclose(r, round(r), rel_tol=1e-12) and round(r) != 0:
+        k = int(round(r))
+        return Fx(f"({a.code} * {k})", scale, min(a.lo * k, a.hi * k), max(a.lo * k, a.hi * k),
+                  a.err).fits(what)
+    span = max(abs(a.lo), abs(a.hi), 1)
+    for q in (16384, 8192, 4096, 2048, 1024, 512, 256, 128, 64, 32, 16, 8, 4, 2, 1):
+        p = round(r * q)
+        if p != 0 and span * abs(p) <= INT_MAX:  # the product (a * p) fits before the division
+            lo, hi = sorted((math.floor(a.lo * p / q), math.ceil(a.hi * p / q)))
+            return Fx(f"({a.code} * {p} / {q})", scale, lo, hi,
+                      a.err + scale + span * abs(a.scale - p / q * scale)).fits(what)
+    raise Overflow(f"{what}: no 16-bit product rescales {span} units by {r:g}")
+
+
+def bounds_of(a: Fx) -> tuple[float, float]:
+    """The real interval ``a`` stands for."""
+    return a.lo * a.scale, a.hi * a.scale
+
+
+__all__ = ["INT_MIN", "INT_MAX", "MM", "BINARY_ANGLE", "CENTISECOND", "COUNT", "UNIT_SPEED", "UNIT_ANGULAR", "TRIG",
+           "Overflow", "Fx", "const_int", "add", "times", "rescale", "bounds_of"]
