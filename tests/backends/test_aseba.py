@@ -20,7 +20,7 @@ from thymio_fsm.testing import sensor_traces
 from tests.support import MACHINES
 from tests.support.budget import budget
 
-COMPILED = ["square_track", "line_follower", "no_adjust", "stress_exit_fast", "stress_turn_100"]
+COMPILED = ["square_track", "line_follower", "no_adjust", "fast_exit", "stress_exit_fast", "stress_turn_100"]
 
 
 @pytest.mark.parametrize("name", COMPILED)
@@ -39,13 +39,22 @@ def test_the_compiler_reports_each_thresholds_quantisation():
 
 
 @pytest.mark.parametrize("name, where, why", [
-    ("lost_robot", "machines/lost_robot.yaml:36:9", "t, the absolute time, outgrows 16 bits after 327 s on the VM; "
-                                                    "compare time_in_state instead"),
-    ("fast_exit", "machines/fast_exit.yaml:20:3", "turn.w: it can reach -16383..49152 on the VM, outside its 16-bit"),
+    ("lost_robot", "machines/lost_robot.yaml:36:9", "t, the absolute time, outgrows 16 bits after 327 s on the VM, "
+                                                    "so it compiles only compared with a constant; compare "
+                                                    "time_in_state instead"),
+    ("product.yaml", "product.yaml:3:3", "s.v: 1e-06 * raw(left) * raw(left) multiplies two run-time quantities"),
+    ("mod.yaml", "mod.yaml:3:3", "s.v: raw(left) % 7.5: '%' compiles only of an exact quantity by a constant "
+                                 "that is a whole number of its units (raw(left) % 100)"),
 ])
 def test_what_cannot_be_compiled_is_an_error_at_its_place_saying_why(name, where, why):
+    inline = {"product.yaml": "sensors: [left]\nstates:\n  s:\n    drive: {v: \"0.000001 * raw(left) * raw(left)\", w: 0}\n"
+                            "    terminal: true\n",
+              "mod.yaml": "sensors: [left]\nstates:\n  s:\n    drive: {v: 0.001 * (raw(left) % 7.5), w: 0}\n"
+                          "    terminal: true\n"}
     with pytest.raises(DefinitionError) as info:
-        compile_machine(thymio_fsm.load_spec(MACHINES / f"{name}.yaml"))
+        spec = thymio_fsm.loads_spec(inline[name], name) if name in inline else \
+            thymio_fsm.load_spec(MACHINES / f"{name}.yaml")
+        compile_machine(spec)
     message = str(info.value)
     assert message.endswith(f"{where}: cannot compile to Aseba: " + message.split(": cannot compile to Aseba: ")[1])
     assert why in message
@@ -68,10 +77,11 @@ def test_a_comparison_with_a_constant_is_exact_in_the_vms_integers(scale, c, op,
         assert got == want, (code, i * scale, c)
 
 
-def test_a_sum_that_can_outgrow_16_bits_is_refused_not_wrapped():
+def test_a_sum_that_would_outgrow_16_bits_is_computed_in_coarser_units_never_wrapped():
     a = X.Fx("a", X.MM, 0, 30000)
-    with pytest.raises(X.Overflow, match="v: it can reach 0..60000 on the VM, outside its 16-bit range"):
-        X.add(a, a, "v")
+    out = X.add(a, a, "v")
+    assert (out.code, out.scale, out.lo, out.hi) == ("((a / 2) + (a / 2))", 2 * X.MM, 0, 30000)
+    assert out.err == pytest.approx(4 * X.MM)  # a unit of 2 mm lost on each side
 
 
 needs_playground = pytest.mark.skipif(missing() is not None, reason=str(missing()))
@@ -95,8 +105,8 @@ def _decide(spec, program, traces):
 
 
 @needs_playground
-@pytest.mark.slow
-@pytest.mark.parametrize("name", ["square_track", "line_follower", "no_adjust"])
+@pytest.mark.conformance  # CI runs it (.ci/run): 2,880 ticks on the VM, about a minute
+@pytest.mark.parametrize("name", ["square_track", "line_follower", "no_adjust", "fast_exit"])
 def test_on_the_real_vm_a_machine_takes_the_references_states_and_transitions_on_every_tick(name):
     spec = thymio_fsm.load_spec(MACHINES / f"{name}.yaml")
     program = compile_machine(spec)
@@ -109,7 +119,7 @@ def test_on_the_real_vm_a_machine_takes_the_references_states_and_transitions_on
     draw()
     labels = lower(spec).labels  # the VM reports a fired row by its number in the tick plan
     rows = _decide(spec, program, traces)
-    assert len(rows) >= 600  # three machines: at least 1,800 ticks on the VM in all
+    assert len(rows) >= 600  # four machines: at least 2,400 ticks on the VM in all
     for k, (obs, cmd, state, fired, v, w) in enumerate(rows):
         where = f"tick {k} at t={obs.t:.2f} with readings {obs.ground}"
         assert state == cmd.state, f"{where}: the VM is in {state}, the reference in {cmd.state}"
@@ -117,3 +127,133 @@ def test_on_the_real_vm_a_machine_takes_the_references_states_and_transitions_on
         ev, ew = program.drive_error[cmd.state]
         assert abs(v - cmd.v) <= ev + 1e-9 and abs(w - cmd.w) <= ew + 1e-9, \
             f"{where}: command ({v}, {w}) against ({cmd.v}, {cmd.w}) beyond the bound ({ev:g}, {ew:g})"
+
+
+class CInt(int):
+    """An integer with the VM's arithmetic: division and % truncate toward zero, as C's do."""
+
+    def _wrap(self, v):
+        return CInt(v)
+
+    def __add__(self, o): return CInt(int(self) + int(o))
+    def __radd__(self, o): return CInt(int(o) + int(self))
+    def __sub__(self, o): return CInt(int(self) - int(o))
+    def __rsub__(self, o): return CInt(int(o) - int(self))
+    def __mul__(self, o): return CInt(int(self) * int(o))
+    def __rmul__(self, o): return CInt(int(o) * int(self))
+    def __neg__(self): return CInt(-int(self))
+    def __truediv__(self, o): return CInt(int(math.copysign(abs(int(self)) // abs(int(o)), int(self) * int(o))))
+    def __mod__(self, o): return CInt(int(math.fmod(int(self), int(o))))
+
+
+@budget(ci=300, dev=2000, soak=20000)
+@given(lo=st.integers(-32768, 32767), span=st.integers(0, 65535), scale=st.sampled_from([X.MM, X.BINARY_ANGLE, 0.003]),
+       target=st.sampled_from([X.MM, X.BINARY_ANGLE, X.CENTISECOND, 0.0005, 0.01, 7e-5]), data=st.data())
+def test_a_rescale_stays_in_its_proved_bounds_and_within_its_error(lo, span, scale, target, data):
+    """The integer code a rescale emits, run with the VM's arithmetic on any value of its input,
+    lands in the bounds the compiler proved, and within ``err`` of the exact real value."""
+    hi = min(32767, lo + span)
+    try:
+        out = X.rescale(X.Fx("a", scale, lo, hi), target, "q")
+    except X.Overflow:
+        return  # refused, with its reason: nothing to check
+    i = data.draw(st.integers(lo, hi))
+    got = int(eval(out.code, {"a": CInt(i)}))  # noqa: S307 - the compiler's own arithmetic, on one integer
+    assert out.lo <= got <= out.hi and -32768 <= got <= 32767, (out, i, got)
+    assert abs(got * out.scale - i * scale) <= out.err + 1e-12, (out, i, got)
+
+
+@budget(ci=300, dev=2000, soak=20000)
+@given(a=st.tuples(st.integers(-32768, 32767), st.integers(0, 65535)),
+       b=st.tuples(st.integers(-32768, 32767), st.integers(0, 65535)), sign=st.sampled_from([1, -1]), data=st.data())
+def test_a_sum_stays_in_16_bits_whatever_its_inputs_by_coarser_units_never_by_wrapping(a, b, sign, data):
+    (alo, aspan), (blo, bspan) = a, b
+    x = X.Fx("a", X.MM, alo, min(32767, alo + aspan))
+    y = X.Fx("b", X.MM, blo, min(32767, blo + bspan))
+    out = X.add(x, y, "q", sign)
+    i, j = data.draw(st.integers(x.lo, x.hi)), data.draw(st.integers(y.lo, y.hi))
+    got = int(eval(out.code, {"a": CInt(i), "b": CInt(j)}))  # noqa: S307
+    assert out.lo <= got <= out.hi and -32768 <= got <= 32767
+    assert abs(got * out.scale - (i + sign * j) * X.MM) <= out.err + 1e-12
+
+
+@needs_playground
+@pytest.mark.conformance  # CI runs it (.ci/run): random machines of the compiled subset, about a minute
+def test_on_the_real_vm_random_machines_take_the_references_states_and_transitions():
+    from thymio_fsm.testing import machines
+    found = []
+
+    @settings(max_examples=300, database=None, deadline=None, derandomize=True,
+              suppress_health_check=list(__import__("hypothesis").HealthCheck))
+    @given(st.data())
+    def draw(data):
+        spec = thymio_fsm.loads_spec(data.draw(machines()))
+        trace = data.draw(sensor_traces(spec, length=120))
+        try:
+            found.append((spec, compile_machine(spec), trace))
+        except DefinitionError:
+            pass  # outside the compiled subset: said, at its place, by the compiler
+    draw()
+    assert len(found) >= 12
+    ticks = 0
+    with Playground() as pg:
+        for spec, program, trace in found:
+            pg.load(program.source)
+            grid = on_the_grid(trace)
+            with pg.link() as link:
+                decisions = run_trace(link, grid)
+            ref, names, labels = thymio_fsm.Controller(spec), list(spec.states), lower(spec).labels
+            for k, (obs, (state, fired, v, w)) in enumerate(zip(grid, decisions)):
+                try:
+                    cmd = ref.step(obs)
+                except thymio_fsm.ThymioFSMError:
+                    break  # the reference faults (a non-finite drive): the VM has no such tick
+                ticks += 1
+                ev, ew = program.drive_error[cmd.state]
+                assert (names[state], labels[fired] if fired >= 0 else None) == (cmd.state, cmd.fired), (spec.name, k)
+                assert abs(v * X.UNIT_SPEED - cmd.v) <= ev + 1e-9 and abs(w * X.UNIT_ANGULAR - cmd.w) <= ew + 1e-9
+    assert ticks >= 1500
+
+
+@budget(ci=60, dev=1000, soak=10000)
+@given(st.data())
+def test_any_machine_compiles_or_is_refused_at_its_place_never_a_crash(data):
+    """The compiler is total over the language: a Program, or a DefinitionError at a place of the
+    machine's file (the conformance suite's random machines draw every construct)."""
+    from thymio_fsm.testing import machines
+    spec = thymio_fsm.loads_spec(data.draw(machines()), "random.yaml")
+    try:
+        program = compile_machine(spec)
+    except DefinitionError as exc:
+        assert all(p.loc.path == "random.yaml" and p.loc.line >= 1 for p in exc.problems)
+        assert "cannot compile to Aseba: " in str(exc)
+        return
+    assert program.words <= 620 and program.code.count("onevent obs") == 1
+
+
+def test_a_killed_harness_leaves_no_playground_behind():
+    """Playground ends with the process that started it (PR_SET_PDEATHSIG), and at exit."""
+    if missing() is not None:
+        pytest.skip(missing())
+    import subprocess
+    import sys
+    import time
+    code = ("from thymio_fsm.aseba.vm import Playground\nimport os, sys, time\npg = Playground(speed_up=None)\n"
+            "print(pg.proc.pid, flush=True)\ntime.sleep(60)\n")
+    child = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    try:
+        pid = int(child.stdout.readline())
+    finally:
+        child.kill()
+        child.wait(timeout=10)
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline:
+        try:
+            with open(f"/proc/{pid}/stat") as fh:
+                if fh.read().split()[2] == "Z":
+                    break  # a zombie of a dead parent: it has exited
+        except FileNotFoundError:
+            break
+        time.sleep(0.1)
+    else:
+        pytest.fail(f"Playground {pid} outlived the killed harness")

@@ -6,8 +6,8 @@ The program runs the plan's steps (thymio_fsm/backends/plan.py) in 16-bit fixed 
 and the drive, clamped to the limits.
 
 This first form is the **test mode** the conformance harness drives (thymio_fsm/aseba/vm.py):
-each observation arrives as the event ``obs`` [dt in 10 ms, the readings, x and y in mm, yaw in
-binary angle units], and the program answers with the event ``dec`` [state index, fired row
+each observation arrives as the event ``obs`` [dt and t in 10 ms (t saturating at 327.67 s), the
+readings, x and y in mm, yaw in binary angle units], and the program answers with the event ``dec`` [state index, fired row
 number or -1, v in mm/s, w in mrad/s]. The program that runs on the robot by itself, with its own
 odometry at the motor event's rate, is the next step (docs/aseba.md).
 """
@@ -53,19 +53,20 @@ def compile_machine(spec: MachineSpec) -> Program:
     n, s, h = len(spec.sensors), max(1, len(spec.snapshots)), max(1, plan.n_slots)
     decl = [f"var st = {plan.initial}", "var s0 = 0", "var started = 0", "var tis = 0", "var kis = 0",
             "var f = -1", "var ok = 0", f"var r[{n}]", f"var g[{n}]", "var x = 0", "var y = 0", "var yaw = 0",
-            "var dt = 0", f"var sx[{s}]", f"var sy[{s}]", f"var sa[{s}]", f"var held[{h}]", "var v = 0", "var w = 0",
+            "var dt = 0", "var tt = 0", f"var sx[{s}]", f"var sy[{s}]", f"var sa[{s}]", f"var st_t[{s}]", f"var held[{h}]", "var v = 0", "var w = 0",
             "var i = 0", "var k = 0"] + [f"var {name}[{size}]" for name, size in em.temps.items()]
     words = sum(_size(d) for d in decl)
     if words > USER_WORDS:
         raise DefinitionError([Problem(Location(spec.path, 1, 1), f"the program needs {words} words of variables, "
                                                                   f"more than the Thymio's {USER_WORDS}")])
-    body += ["onevent obs", "    dt = event.args[0]"]
-    body += [f"    r[{i}] = event.args[{1 + i}]" for i in range(n)]
-    body += [f"    x = event.args[{1 + n}]", f"    y = event.args[{2 + n}]", f"    yaw = event.args[{3 + n}]"]
+    body += ["onevent obs", "    dt = event.args[0]", "    tt = event.args[1]"]
+    body += [f"    r[{i}] = event.args[{2 + i}]" for i in range(n)]
+    body += [f"    x = event.args[{2 + n}]", f"    y = event.args[{3 + n}]", f"    yaw = event.args[{4 + n}]"]
     body += [f"    for i in 0:{n - 1} do", "        callsub classify", "    end"]
     body += ["    if started == 0 then  # plan step 2: every snapshot starts at the first pose",
              "        started = 1", "        dt = 0", "        tis = 0", "        kis = 0",
              f"        for i in 0:{s - 1} do", "            sx[i] = x", "            sy[i] = y", "            sa[i] = yaw",
+             "            st_t[i] = tt",
              "        end", f"        for i in 0:{h - 1} do", "            held[i] = -1", "        end",
              "    else",
              f"        if tis > {X.INT_MAX} - dt then", f"            tis = {X.INT_MAX}", "        else",
@@ -74,13 +75,13 @@ def compile_machine(spec: MachineSpec) -> Program:
              "    end", "    f = -1", "    s0 = st"]
     body += rows + every + drive + _limits(plan)
     body += ["    emit dec [st, f, v, w]", "", "sub snap  # the pose into snapshot k", "    sx[k] = x",
-             "    sy[k] = y", "    sa[k] = yaw", "", "sub enter  # a state's clocks restart", "    tis = 0", "    kis = 0",
+             "    sy[k] = y", "    sa[k] = yaw", "    st_t[k] = tt", "", "sub enter  # a state's clocks restart", "    tis = 0", "    kis = 0",
              "", *_classify(plan, n)]
     code = "\n".join([f"# {spec.name}: compiled by thymio-fsm from {spec.path} (test mode: obs in, dec out)",
                       "# states: " + ", ".join(f"{i} {st.name}" for i, st in enumerate(plan.states)),
                       *decl, "", *body])
     source = "\n".join(["<!DOCTYPE aseba-source-code>", "<network>",
-                        f'<event size="{n + 4}" name="obs"/>', '<event size="4" name="dec"/>',
+                        f'<event size="{n + 5}" name="obs"/>', '<event size="4" name="dec"/>',
                         '<node nodeId="1" name="thymio-II">', escape(code), "</node>", "</network>", ""])
     return Program(source, code, words, em.notes, errors, tuple(spec.sensors))
 

@@ -52,7 +52,8 @@ class Emitter:
         if isinstance(n, T.Field):
             if n.field == "t":
                 raise NotCompiled(f"{what}: a snapshot's time {n.snapshot}.t is an absolute time, which outgrows 16 "
-                                  "bits after 327 s on the VM; compare time_in_state, or a debounce 'for:', instead")
+                                  "bits after 327 s on the VM, so it compiles only compared with a constant; compare "
+                                  "time_in_state, or a debounce 'for:', instead")
             return (Fx(f"sx[{n.index}]", X.MM, -16383, 16383) if n.field == "x" else
                     Fx(f"sy[{n.index}]", X.MM, -16383, 16383) if n.field == "y" else
                     Fx(f"sa[{n.index}]", X.BINARY_ANGLE, X.INT_MIN, X.INT_MAX))
@@ -72,8 +73,8 @@ class Emitter:
 
     def var(self, name: str, what: str) -> Fx:
         if name == "t":
-            raise NotCompiled(f"{what}: t, the absolute time, outgrows 16 bits after 327 s on the VM; compare "
-                              "time_in_state instead")
+            raise NotCompiled(f"{what}: t, the absolute time, outgrows 16 bits after 327 s on the VM, so it "
+                              "compiles only compared with a constant; compare time_in_state instead")
         return {"x": Fx("x", X.MM, -16383, 16383), "y": Fx("y", X.MM, -16383, 16383),
                 "yaw": Fx("yaw", X.BINARY_ANGLE, X.INT_MIN, X.INT_MAX),
                 "time_in_state": Fx("tis", X.CENTISECOND, 0, X.INT_MAX),
@@ -101,7 +102,14 @@ class Emitter:
             if isinstance(b, Fx):
                 return self.divide(a, b, T.to_text(n), what)
             raise NotCompiled(f"{what}: {T.to_text(n)} divides by zero")
-        raise NotCompiled(f"{what}: '%' of a run-time quantity has no Aseba form yet")
+        if isinstance(b, float) and isinstance(a, Fx) and b != 0:
+            k = b / a.scale
+            if math.isclose(k, round(k), rel_tol=1e-9) and 0 < abs(round(k)) <= X.INT_MAX and a.err == 0:
+                k = abs(int(round(k)))  # the VM's % truncates as fmod does: the result has the dividend's sign
+                return Fx(f"({a.code} % {k})", a.scale, max(a.lo, -(k - 1)) if a.lo < 0 else 0,
+                          min(a.hi, k - 1) if a.hi > 0 else 0)
+        raise NotCompiled(f"{what}: {T.to_text(n)}: '%' compiles only of an exact quantity by a constant that is a "
+                          "whole number of its units (raw(left) % 100)")
 
     def divide(self, a, b: Fx, text: str, what: str) -> Fx:
         """``a / b`` by math.muldiv (a 32-bit product): a * K / b, K as large as the result allows,
@@ -216,6 +224,9 @@ class Emitter:
         raise NotCompiled(f"{what}: {T.to_text(n)} is no condition the compiler knows")
 
     def compare(self, a, op: str, b, what: str) -> str:
+        for x, y, o in ((a, b, op), (b, a, _FLIP[op])):
+            if _is_clock(x) and _constant(y):
+                return self.clock_against(x, o, float(self.number(y, what)), what)
         if a.type == T.COLOUR:
             ia, ib = self.colour(a), self.colour(b)
             return f"{ia} {'==' if op == '==' else '!='} {ib}"
@@ -230,6 +241,16 @@ class Emitter:
             return self.against(x, op, y, what)
         d = X.add(x, y, what, -1)  # x op y is (x - y) op 0
         return f"{d.code} {op} 0"
+
+    def clock_against(self, n, op: str, c: float, what: str) -> str:
+        """``t`` or a snapshot's ``.t`` against a constant: the VM's clock saturates at 327.67 s, after
+        which ``t > c`` stays true and ``t < c`` false, the right answers, for any c below it."""
+        limit = X.INT_MAX * X.CENTISECOND
+        if not c < limit:
+            raise NotCompiled(f"{what}: {T.to_text(n)} compared with {c:g} s: the VM's clock saturates at "
+                              f"{limit:g} s; compare time_in_state, or a debounce 'for:', instead")
+        code = "tt" if isinstance(n, T.Var) else f"st_t[{n.index}]"
+        return self.against(Fx(code, X.CENTISECOND, X.INT_MIN, X.INT_MAX), op, c, what)
 
     def against(self, x: Fx, op: str, c: float, what: str) -> str:
         """``x op c`` exactly, in x's integer units: i * s >= c iff i >= ceil(c / s), and so on."""
@@ -279,6 +300,10 @@ class Emitter:
                           f"{2 ** shift} mm^2 (error under {math.sqrt(2 ** shift) + 1:.1f} mm)")
         k2 = math.ceil(square) if op in (">=", ">") else math.floor(square)
         return f"{q}[0] {op} {k2}"
+
+
+def _is_clock(n) -> bool:
+    return isinstance(n, T.Var) and n.name == "t" or isinstance(n, T.Field) and n.field == "t"
 
 
 def _constant(tree) -> bool:

@@ -54,15 +54,35 @@ def const_int(c: float, scale: float, what: str) -> int:
 
 
 def add(a: Fx, b, what: str, sign: int = 1) -> Fx:
-    """``a + b`` (``a - b`` with sign -1); ``b`` a float constant or an Fx of the same scale."""
+    """``a + b`` (``a - b`` with sign -1); ``b`` a float constant or an Fx. Both are brought to the
+    coarser of the two scales (a rescale divides, never multiplies past 16 bits); a sum that would
+    still leave 16 bits is computed in units 2, 4, ... 256 times coarser, its error growing to match."""
     if not isinstance(b, Fx):
-        k = const_int(sign * b, a.scale, what)
-        err = a.err + abs(sign * b - k * a.scale)
-        return Fx(f"({a.code} + {k})" if k >= 0 else f"({a.code} - {-k})", a.scale, a.lo + k, a.hi + k,
-                  err).fits(what)
-    b = rescale(b, a.scale, what)
-    lo, hi = (a.lo + b.lo, a.hi + b.hi) if sign > 0 else (a.lo - b.hi, a.hi - b.lo)
-    return Fx(f"({a.code} {'+' if sign > 0 else '-'} {b.code})", a.scale, lo, hi, a.err + b.err).fits(what)
+        for shift in range(9):
+            x = a if shift == 0 else halve(a, shift, what)
+            try:
+                k = const_int(sign * b, x.scale, what)
+                err = x.err + abs(sign * b - k * x.scale)
+                return Fx(f"({x.code} + {k})" if k >= 0 else f"({x.code} - {-k})", x.scale, x.lo + k, x.hi + k,
+                          err).fits(what)
+            except Overflow:
+                continue
+        raise Overflow(f"{what}: {b:g} added to a quantity of {a.lo}..{a.hi} units leaves 16 bits at any scale")
+    target = max(a.scale, b.scale)
+    a, b = rescale(a, target, what), rescale(b, target, what)
+    for shift in range(9):
+        x, y = (a, b) if shift == 0 else (halve(a, shift, what), halve(b, shift, what))
+        lo, hi = (x.lo + y.lo, x.hi + y.hi) if sign > 0 else (x.lo - y.hi, x.hi - y.lo)
+        if INT_MIN <= lo and hi <= INT_MAX:
+            return Fx(f"({x.code} {'+' if sign > 0 else '-'} {y.code})", x.scale, lo, hi, x.err + y.err)
+    return Fx("0", a.scale, lo, hi).fits(what)
+
+
+def halve(a: Fx, shift: int, what: str) -> Fx:
+    """``a`` in units ``2 ** shift`` times coarser (a truncating division: one unit of error)."""
+    d = 2 ** shift
+    return Fx(f"({a.code} / {d})", a.scale * d, -(-a.lo // d) if a.lo < 0 else a.lo // d,
+              a.hi // d if a.hi >= 0 else -(-a.hi // d), a.err + a.scale * d)
 
 
 def times(a: Fx, c: float) -> Fx:
@@ -90,6 +110,13 @@ def rescale(a: Fx, scale: float, what: str) -> Fx:
             lo, hi = sorted((math.floor(a.lo * p / q), math.ceil(a.hi * p / q)))
             return Fx(f"({a.code} * {p} / {q})", scale, lo, hi,
                       a.err + scale + span * abs(a.scale - p / q * scale)).fits(what)
+    if r < 1:  # divide first, then multiply: a coarser result, one unit of a / q of error more
+        for q in (2, 4, 8, 16, 32, 64, 128, 256, 512, 1024, 2048, 4096, 8192, 16384):
+            p = round(r * q)
+            if p != 0 and (span // q + 1) * abs(p) <= INT_MAX:
+                lo, hi = sorted((math.floor(a.lo / q) * p, math.ceil(a.hi / q) * p))
+                return Fx(f"({a.code} / {q} * {p})", scale, lo, hi,
+                          a.err + scale * abs(p) + span * abs(a.scale - p / q * scale)).fits(what)
     raise Overflow(f"{what}: no 16-bit product rescales {span} units by {r:g}")
 
 
@@ -99,4 +126,4 @@ def bounds_of(a: Fx) -> tuple[float, float]:
 
 
 __all__ = ["INT_MIN", "INT_MAX", "MM", "BINARY_ANGLE", "CENTISECOND", "COUNT", "UNIT_SPEED", "UNIT_ANGULAR", "TRIG",
-           "Overflow", "Fx", "const_int", "add", "times", "rescale", "bounds_of"]
+           "Overflow", "Fx", "const_int", "add", "halve", "times", "rescale", "bounds_of"]

@@ -11,6 +11,7 @@ hung test.
 """
 from __future__ import annotations
 
+import atexit
 import math
 import os
 import shutil
@@ -70,6 +71,25 @@ def _faketime() -> str | None:
     return None
 
 
+def _die_with_parent() -> None:
+    """In the child, before exec: on Linux, SIGTERM when the process that started it dies, so a
+    killed test run leaves no Playground behind (its own session keeps it from the terminal's ^C)."""
+    try:
+        import ctypes
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+
+
+_LIVE: set = set()  # the Playgrounds still running, ended at exit whatever happened
+
+
+@atexit.register
+def _end_all() -> None:
+    for pg in list(_LIVE):
+        pg.close()
+
+
 def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -110,7 +130,8 @@ class Playground:
         self.speed_up = speed_up if speed_up and fake else 1.0
         self.log = open(os.path.join(self.folder, "playground.log"), "wb")
         self.proc = subprocess.Popen(["asebaplayground", world], cwd=self.folder, env=run_env, stdout=self.log,
-                                     stderr=subprocess.STDOUT, start_new_session=True)
+                                     stderr=subprocess.STDOUT, start_new_session=True, preexec_fn=_die_with_parent)
+        _LIVE.add(self)
         self._wait_port()
 
     def _wait_port(self) -> None:
@@ -153,6 +174,7 @@ class Playground:
         return Link("127.0.0.1", self.port, timeout)
 
     def close(self) -> None:
+        _LIVE.discard(self)
         if self.proc.poll() is None:
             try:
                 os.killpg(self.proc.pid, signal.SIGTERM)
@@ -196,7 +218,8 @@ def run_trace(link: Link, trace) -> list[tuple[int, int, int, int]]:
         dt = 0 if last is None else int(round((obs.t - last) / X.CENTISECOND))
         last = obs.t
         x, y, yaw = obs.pose
-        link.send_event(0, [dt, *[int(r) for r in obs.ground], int(round(x / X.MM)), int(round(y / X.MM)),
+        t = min(X.INT_MAX, int(round(obs.t / X.CENTISECOND)))  # the VM's clock saturates; see expressions.py
+        link.send_event(0, [dt, t, *[int(r) for r in obs.ground], int(round(x / X.MM)), int(round(y / X.MM)),
                             int(round(yaw / X.BINARY_ANGLE))])
         out.append(link.wait_event(1))
     return out
