@@ -65,6 +65,9 @@ def test_what_cannot_be_compiled_is_an_error_at_its_place_saying_why(name, where
        c=st.floats(-500, 500, allow_nan=False), op=st.sampled_from(["<", "<=", ">", ">="]),
        i=st.integers(-2000, 2000))
 @example(scale=X.COUNT, c=915.6666666666666, op="<=", i=915)
+@example(scale=X.MM, c=math.inf, op="<", i=3)  # found on the VM run: a param of 1 / 0 crashed the compiler
+@example(scale=X.MM, c=-math.inf, op=">=", i=3)
+@example(scale=X.MM, c=math.nan, op="<=", i=3)
 @example(scale=X.MM, c=0.197, op=">=", i=197)
 def test_a_comparison_with_a_constant_is_exact_in_the_vms_integers(scale, c, op, i):
     """i * scale op c decides as the compiled integer comparison does, for every integer the
@@ -73,7 +76,7 @@ def test_a_comparison_with_a_constant_is_exact_in_the_vms_integers(scale, c, op,
     code = Emitter(("left",)).against(x, op, c, "row")
     want = {"<": i * scale < c, "<=": i * scale <= c, ">": i * scale > c, ">=": i * scale >= c}[op]
     got = eval(code.replace("q", str(i)).replace("1 == 1", "True").replace("1 == 0", "False"))  # noqa: S307 - ours
-    if not math.isclose(i * scale, c, rel_tol=1e-12, abs_tol=1e-12):  # at a tie, float rounding decides both
+    if not (math.isfinite(c) and math.isclose(i * scale, c, rel_tol=1e-12, abs_tol=1e-12)):  # a tie: float rounding
         assert got == want, (code, i * scale, c)
 
 

@@ -246,6 +246,8 @@ class Emitter:
         """``t`` or a snapshot's ``.t`` against a constant: the VM's clock saturates at 327.67 s, after
         which ``t > c`` stays true and ``t < c`` false, the right answers, for any c below it."""
         limit = X.INT_MAX * X.CENTISECOND
+        if c != c or c == -math.inf:
+            return "1 == 1" if _cmp(0.0, op, c) else "1 == 0"  # NaN: only != holds; -inf: t is above it
         if not c < limit:
             raise NotCompiled(f"{what}: {T.to_text(n)} compared with {c:g} s: the VM's clock saturates at "
                               f"{limit:g} s; compare time_in_state, or a debounce 'for:', instead")
@@ -253,7 +255,10 @@ class Emitter:
         return self.against(Fx(code, X.CENTISECOND, X.INT_MIN, X.INT_MAX), op, c, what)
 
     def against(self, x: Fx, op: str, c: float, what: str) -> str:
-        """``x op c`` exactly, in x's integer units: i * s >= c iff i >= ceil(c / s), and so on."""
+        """``x op c`` exactly, in x's integer units: i * s >= c iff i >= ceil(c / s), and so on. A
+        constant that is not finite (a param of 1 / 0) decides the comparison alone, as in IEEE."""
+        if not math.isfinite(c):
+            return "1 == 1" if _cmp(0.0, op, c) else "1 == 0"
         q = c / x.scale
         lo, hi = x.lo, x.hi
         if op in (">=", ">"):
