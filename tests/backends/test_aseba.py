@@ -260,3 +260,20 @@ def test_a_killed_harness_leaves_no_playground_behind():
         time.sleep(0.1)
     else:
         pytest.fail(f"Playground {pid} outlived the killed harness")
+
+
+@budget(ci=200, dev=2000, soak=20000)
+@given(text=st.sampled_from(["0.5 - yaw", "yaw - 0.5", "yaw + 3.2", "-2 + yaw", "yaw - s.yaw", "s.yaw - yaw + 1"]),
+       yaw=st.integers(-32768, 32767), snap=st.integers(-32768, 32767))
+@example(text="0.5 - yaw", yaw=1000, snap=0)  # c - x was compiled as -(x + c): sin(0.5 - yaw) had the wrong sign
+def test_an_angle_in_cos_or_sin_is_its_binary_angle_mod_one_turn(text, yaw, snap):
+    """The angle the VM gives math.sin, wrapped to 16 bits as the VM's arithmetic does, is the exact
+    angle modulo a turn, within its reported error."""
+    doc = f"snapshots: [s]\nstates:\n  a:\n    drive: {{v: 0, w: \"sin({text})\"}}\n    terminal: true\n"
+    tree = thymio_fsm.loads_spec(doc).states["a"].w.args[0]
+    angle = Emitter(("left", "right")).periodic(tree, "a.w")
+    got = int(eval(angle.code, {"yaw": CInt(yaw), "sa": [CInt(snap)]}))  # noqa: S307 - the compiler's own code
+    got = (got + 32768) % 65536 - 32768
+    exact = eval(text.replace("s.yaw", "SNAP"), {"yaw": yaw * X.BINARY_ANGLE, "SNAP": snap * X.BINARY_ANGLE})  # noqa: S307
+    diff = math.remainder(got * X.BINARY_ANGLE - exact, 2 * math.pi)
+    assert abs(diff) <= angle.err + 1e-9, (text, angle.code, got, exact)

@@ -22,7 +22,7 @@ from ..errors import DefinitionError, Location, Problem
 from ..lang.spec import MachineSpec
 from . import fixed as X
 from .expressions import Emitter, NotCompiled
-from .fixed import Fx, Overflow
+from .fixed import Overflow
 
 USER_WORDS = 620  # EPFL's Thymio II description: words of user variables
 
@@ -135,7 +135,7 @@ def _fire(plan: TickPlan, effects, dest: int, number: int, label: str, ind: str)
 def _row(plan: TickPlan, em: Emitter, st, row, ind: str, where: str = "") -> list[str]:
     """One row: its guard (and the statements it needs first), its debounce, its firing."""
     em.pre = []
-    cond = _condition(em, row.guard, row.label)
+    cond = em.condition(row.guard, row.label)
     effects, dest = plan.fires(st, row)
     fire = _fire(plan, effects, dest, row.number, row.label, ind + "    " * (2 if em.pre or row.wait else 1))
     if row.wait is None and not em.pre:
@@ -183,13 +183,6 @@ def _rows(plan: TickPlan, em: Emitter) -> list[str]:
             out += _row(plan, em, st, row, "        ")
         out.append("    end")
     return out
-
-
-def _condition(em: Emitter, tree, what: str) -> str:
-    try:
-        return em.condition(tree, what)
-    except ZeroDivisionError:
-        raise NotCompiled(f"{what}: a division by zero in its constants") from None
 
 
 def _held(row, ind: str) -> list[str]:
@@ -253,4 +246,4 @@ def _limits(plan: TickPlan) -> list[str]:
     return out
 
 
-__all__ = ["USER_WORDS", "Program", "compile_machine", "Fx"]
+__all__ = ["USER_WORDS", "Program", "compile_machine"]

@@ -16,9 +16,6 @@ from ..lang import tree as T
 from . import fixed as X
 from .fixed import Fx, Overflow
 
-_SNAP = {"x": "sx", "y": "sy", "yaw": "sa"}  # a snapshot's fields on the VM: arrays over snapshots
-
-
 class NotCompiled(Overflow):
     """A construct the Aseba compiler cannot (yet) express, with why and the way out."""
 
@@ -155,36 +152,26 @@ class Emitter:
                           "sin; the others are to come)")
 
     def periodic(self, tree, what: str) -> Fx:
-        """An angle as the argument of cos or sin, in binary angle units, where sums and differences
+        """An angle as the argument of cos or sin, in binary angle units, where a sum or difference
         may wrap: the functions are periodic, so the wrapped angle gives the same value."""
         if isinstance(tree, T.Arith) and tree.op in "+-":
             a, b = self.periodic_term(tree.left, what), self.periodic_term(tree.right, what)
-            if isinstance(a, Fx) or isinstance(b, Fx):
-                if isinstance(a, float):
-                    a, b = b, (a if tree.op == "+" else -a)
-                    sign = 1 if tree.op == "+" else -1
-                    a = a if sign > 0 else X.times(a, -1.0)
-                    k = X.const_int(b, X.BINARY_ANGLE, what) if abs(b) < math.pi * 2 else None
-                    if k is None:
-                        raise NotCompiled(f"{what}: an angle constant beyond 2 pi in cos or sin")
-                    return Fx(f"({a.code} + {k})", X.BINARY_ANGLE, X.INT_MIN, X.INT_MAX, a.err)
-                if isinstance(b, float):
-                    k = X.const_int(((b if tree.op == "+" else -b) + math.pi) % (2 * math.pi) - math.pi,
-                                    X.BINARY_ANGLE, what)
-                    return Fx(f"({a.code} + {k})", X.BINARY_ANGLE, X.INT_MIN, X.INT_MAX, a.err)
-                return Fx(f"({a.code} {tree.op} {b.code})", X.BINARY_ANGLE, X.INT_MIN, X.INT_MAX, a.err + b.err)
-        value = self.number(tree, what)
-        if isinstance(value, float):
-            raise AssertionError("a constant argument is folded before")
-        return value if math.isclose(value.scale, X.BINARY_ANGLE) else X.rescale(value, X.BINARY_ANGLE, what)
+            return Fx(f"({a.code} {tree.op} {b.code})", X.BINARY_ANGLE, X.INT_MIN, X.INT_MAX, a.err + b.err)
+        return self.periodic_term(tree, what)
 
-    def periodic_term(self, tree, what: str):
+    def periodic_term(self, tree, what: str) -> Fx:
+        """One term of a periodic angle in binary angle units; a constant is wrapped to 16 bits."""
+        if isinstance(tree, T.Arith) and tree.op in "+-" and not _constant(tree):
+            return self.periodic(tree, what)  # a sum inside the sum wraps as well
         value = self.number(tree, what)
         if isinstance(value, float):
-            return value
-        if math.isclose(value.scale, X.BINARY_ANGLE):
-            return value
-        return X.rescale(value, X.BINARY_ANGLE, what)
+            q = value / X.BINARY_ANGLE
+            if not math.isfinite(q):
+                raise NotCompiled(f"{what}: the angle {value} in cos or sin is not a number")
+            k = round(q)
+            wrapped = (k + 32768) % 65536 - 32768  # the same angle, one turn in 16 bits
+            return Fx(str(wrapped), X.BINARY_ANGLE, wrapped, wrapped, abs(q - k) * X.BINARY_ANGLE)
+        return value if math.isclose(value.scale, X.BINARY_ANGLE) else X.rescale(value, X.BINARY_ANGLE, what)
 
     def bounded(self, func: str, args, what: str) -> Fx:
         """min, max and clamp, as statements on a scratch variable, in the first run-time argument's units."""

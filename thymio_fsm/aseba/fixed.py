@@ -75,7 +75,7 @@ def add(a: Fx, b, what: str, sign: int = 1) -> Fx:
         lo, hi = (x.lo + y.lo, x.hi + y.hi) if sign > 0 else (x.lo - y.hi, x.hi - y.lo)
         if INT_MIN <= lo and hi <= INT_MAX:
             return Fx(f"({x.code} {'+' if sign > 0 else '-'} {y.code})", x.scale, lo, hi, x.err + y.err)
-    return Fx("0", a.scale, lo, hi).fits(what)
+    raise Overflow(f"{what}: it can reach {lo}..{hi} on the VM even in units 256 times coarser")
 
 
 def halve(a: Fx, shift: int, what: str) -> Fx:
@@ -120,10 +120,5 @@ def rescale(a: Fx, scale: float, what: str) -> Fx:
     raise Overflow(f"{what}: no 16-bit product rescales {span} units by {r:g}")
 
 
-def bounds_of(a: Fx) -> tuple[float, float]:
-    """The real interval ``a`` stands for."""
-    return a.lo * a.scale, a.hi * a.scale
-
-
 __all__ = ["INT_MIN", "INT_MAX", "MM", "BINARY_ANGLE", "CENTISECOND", "COUNT", "UNIT_SPEED", "UNIT_ANGULAR", "TRIG",
-           "Overflow", "Fx", "const_int", "add", "halve", "times", "rescale", "bounds_of"]
+           "Overflow", "Fx", "const_int", "add", "halve", "times", "rescale"]
