@@ -4,7 +4,7 @@ the doc itself, in an HTML comment just before it (invisible on GitHub):
 
     <!-- doc-test: skip: REASON -->                 not run, and why
     <!-- doc-test: replace "OLD" "NEW": REASON -->  run with OLD replaced (a shorter run)
-    <!-- doc-test: needs enki|chromium -->          skipped where that is missing
+    <!-- doc-test: needs enki|chromium|aseba -->    skipped where that is missing
     <!-- doc-test: exit N -->                       the block's exit status (default 0)
     <!-- doc-test: prints "TEXT" -->                its output contains TEXT
     <!-- doc-test: pytest -->                       a test file: run it with pytest
@@ -93,6 +93,9 @@ def missing(need: str) -> str | None:
         except EnkiMissing:
             return "Enki (python3-enki2) is not installed"
         return None
+    if need == "aseba":
+        from thymio_fsm.aseba.vm import missing as aseba_missing
+        return aseba_missing()
     if need == "chromium":
         return None if shutil.which("chromium") or shutil.which("chromium-browser") else "no chromium"
     raise AssertionError(f"unknown need {need!r}")
