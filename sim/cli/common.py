@@ -65,9 +65,13 @@ def add_world_options(p) -> None:
                    help="Hz, 0.5..1000 (default: the robot profile's control_rate, else 10)")
     p.add_argument("--walls", action="store_true",
                    help="walls at the track's border (the raster's edge), as Enki's world has; the body stops there")
-    p.add_argument("--sim", choices=("kinematic", "enki"), default="kinematic",
-                   help="the world: this package's kinematic simulator (default), or real Enki "
-                        "(Debian's python3-enki2: apt-get install python3-enki2)")
+    p.add_argument("--sim", choices=("kinematic", "enki", "playground"), default="kinematic",
+                   help="the world: this package's kinematic simulator (default), real Enki (Debian's "
+                        "python3-enki2), or the machine compiled to Aseba on the Aseba VM in Aseba Playground "
+                        "(Debian's aseba; docs/aseba.md)")
+    p.add_argument("--speed-up", type=number(1, 50, what="a speed-up"), default=10.0, metavar="X",
+                   help="--sim playground: run Playground X times faster than real time under libfaketime "
+                        "(Debian's faketime), 1..50 (default 10)")
 
 
 def config_from(args):
@@ -79,6 +83,14 @@ def config_from(args):
 def simulator(args):
     """sim.engine.run.simulate, or sim.engine.enki.simulate_enki for ``--sim enki`` (an error with the install line
     where Enki is missing)."""
+    if getattr(args, "sim", "kinematic") == "playground":
+        import functools
+
+        from sim.engine.playground import missing, simulate_playground
+        why = missing()
+        if why:
+            raise UsageError(f"--sim playground needs Aseba Playground and a private D-Bus: {why}")
+        return functools.partial(simulate_playground, speed_up=args.speed_up)
     if getattr(args, "sim", "kinematic") != "enki":
         from sim.engine.run import simulate
         return simulate

@@ -85,7 +85,10 @@ def cmd_run(args) -> int:
 
 def print_laps(ctrl, track, robot, run, seed) -> None:
     """run's text: what ran where, the lap table and the summary line."""
-    world = "in Enki" if run.summary.get("simulator") == "Enki" else "kinematic simulator"
+    name = run.summary.get("simulator")
+    world = ("in Enki" if name == "Enki" else "kinematic simulator" if name in (None, "kinematic")
+             else f"compiled to Aseba, in {name}; its noise is its own, so a seed does not repeat a run"
+             if run.summary.get("repeatable") is False else f"in {name}")
     print(f"{ctrl.spec.name} on {track.name} with {robot.name} ({world}), seed {seed}, start "
           f"({run.start[0]:.3f}, {run.start[1]:.3f}, {math.degrees(run.start[2]):.1f} deg)")
     s = run.summary

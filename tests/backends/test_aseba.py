@@ -20,7 +20,7 @@ from thymio_fsm.testing import sensor_traces
 from tests.support import MACHINES
 from tests.support.budget import budget
 
-COMPILED = ["square_track", "line_follower", "no_adjust", "fast_exit", "stress_exit_fast", "stress_turn_100"]
+COMPILED = ["square_track", "line_follower", "no_adjust", "fast_exit", "stress_exit_fast", "stress_turn_100", "lost_robot"]
 
 
 @pytest.mark.parametrize("name", COMPILED)
@@ -39,15 +39,17 @@ def test_the_compiler_reports_each_thresholds_quantisation():
 
 
 @pytest.mark.parametrize("name, where, why", [
-    ("lost_robot", "machines/lost_robot.yaml:36:9", "t, the absolute time, outgrows 16 bits after 327 s on the VM, "
-                                                    "so it compiles only compared with a constant; compare "
-                                                    "time_in_state instead"),
+    ("clock.yaml", "clock.yaml:7:9", "t, the absolute time, outgrows 16 bits after 327 s on the VM, so it "
+                                     "compiles only compared with a constant or as t - s.t (the time since "
+                                     "snapshot s); compare time_in_state instead"),
     ("product.yaml", "product.yaml:3:3", "s.v: 1e-06 * raw(left) * raw(left) multiplies two run-time quantities"),
     ("mod.yaml", "mod.yaml:3:3", "s.v: raw(left) % 7.5: '%' compiles only of an exact quantity by a constant "
                                  "that is a whole number of its units (raw(left) % 100)"),
 ])
 def test_what_cannot_be_compiled_is_an_error_at_its_place_saying_why(name, where, why):
-    inline = {"product.yaml": "sensors: [left]\nstates:\n  s:\n    drive: {v: \"0.000001 * raw(left) * raw(left)\", w: 0}\n"
+    inline = {"clock.yaml": "sensors: [left]\nparams: {late: 5 s}\nstates:\n  s:\n    drive: {v: 0, w: 0}\n"
+                            "    transitions:\n      - to: s\n        when: t * 2 >= late\n",
+              "product.yaml": "sensors: [left]\nstates:\n  s:\n    drive: {v: \"0.000001 * raw(left) * raw(left)\", w: 0}\n"
                             "    terminal: true\n",
               "mod.yaml": "sensors: [left]\nstates:\n  s:\n    drive: {v: 0.001 * (raw(left) % 7.5), w: 0}\n"
                           "    terminal: true\n"}
@@ -109,7 +111,7 @@ def _decide(spec, program, traces):
 
 @needs_playground
 @pytest.mark.conformance  # CI runs it (.ci/run): 2,880 ticks on the VM, about a minute
-@pytest.mark.parametrize("name", ["square_track", "line_follower", "no_adjust", "fast_exit"])
+@pytest.mark.parametrize("name", ["square_track", "line_follower", "no_adjust", "fast_exit", "lost_robot"])
 def test_on_the_real_vm_a_machine_takes_the_references_states_and_transitions_on_every_tick(name):
     spec = thymio_fsm.load_spec(MACHINES / f"{name}.yaml")
     program = compile_machine(spec)

@@ -18,9 +18,7 @@ from .odometry import Odometry
 from .safety import STALE_PERIODS, Watchdog, saturate
 from ..errors import UsageError
 
-SPEED_PER_UNIT = 0.000332  # m/s per motor unit: 500 -> 16.6 cm/s (THYMIO.md; calibrate on the robot)
-WHEEL_BASE = 0.094  # m
-TARGET_LIMIT = 500  # documented motor target range
+from ..thymio2 import SPEED_PER_UNIT, TARGET_LIMIT, WHEEL_BASE  # noqa: E402 (re-exported: this module's API)
 VARIABLES = ("prox.ground.delta", "motor.left.speed", "motor.right.speed")
 INSTALL = "pip install -e '.[thymio]' in the project's folder"  # as README.md's 'On a real Thymio II' says
 
@@ -165,35 +163,6 @@ def run_on_robot(ctrl, period: float = 0.1, **link_options) -> None:  # pragma: 
             pass
 
 
-def register(sub) -> None:
-    from ..cliargs import number
-    p = sub.add_parser("thymio", help="run a machine on a real Thymio II (tdmclient)", description=
-                       "Drive a Thymio II through the Thymio Device Manager until Ctrl-C; the motors are "
-                       "stopped on every way out. Needs the [thymio] extra.")
-    p.add_argument("machine", metavar="MACHINE")
-    p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a param (repeatable)")
-    p.add_argument("--period", type=number(0.01, 10, what="a period in s"), default=0.1,
-                   help="control period in s (default 0.1)")
-    p.add_argument("--speed-per-unit", type=number(1e-5, 1e-2, what="m/s per unit"), default=SPEED_PER_UNIT,
-                   help="m/s per motor unit")
-    p.add_argument("--wheel-base", type=number(0.01, 1, what="a length in m"), default=WHEEL_BASE,
-                   help="m (default 0.094)")
-    p.add_argument("--ground", choices=("delta", "reflected"), default="delta")
-    p.add_argument("--stale-periods", type=number(1, 100, integer=True), default=STALE_PERIODS,
-                   help="stop the motors when no fresh reading or wheel speed has come for this many periods "
-                        f"(default {STALE_PERIODS})")
-
-    def go(args):
-        from .. import load
-        from ..cliargs import parse_sets
-        import sys
-        ctrl = load(args.machine, parse_sets(args.set))
-        run_on_robot(ctrl, args.period, wheel_base=args.wheel_base, scale=args.speed_per_unit, ground=args.ground,
-                     stale_periods=args.stale_periods, say=lambda m: print(f"thymio-fsm: {m}", file=sys.stderr))
-        return 0
-    p.set_defaults(func=go)
-
-
 __all__ = ["SPEED_PER_UNIT", "WHEEL_BASE", "TARGET_LIMIT", "VARIABLES", "INSTALL", "units_to_mps", "mps_to_target",
            "targets", "ThymioLink", "sample_ground", "calibrate_colours", "calibrate_on_robot",
-           "run_on_robot", "register"]
+           "run_on_robot"]

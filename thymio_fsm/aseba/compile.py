@@ -37,53 +37,108 @@ class Program:
     notes: list[str] = field(default_factory=list)  # each threshold's quantisation
     drive_error: dict = field(default_factory=dict)  # state -> (v error m/s, w error rad/s), worst case
     sensors: tuple = ()
+    states: tuple = ()  # the state names, by the index the program reports
+    labels: tuple = ()  # the transition labels, by the row number the program reports
 
 
-def compile_machine(spec: MachineSpec) -> Program:
-    """The test-mode program of a machine, or DefinitionError at the construct that has no form."""
+@dataclass
+class Tick:
+    """The part of a program every mode shares: the variables and the tick itself (plan steps 1-5),
+    which reads ``dt``, ``tt``, ``r[]``, ``x``, ``y`` and ``yaw`` and leaves the command in ``v``, ``w``."""
+
+    plan: TickPlan
+    decl: list[str]
+    body: list[str]  # the tick's statements, indented for an event handler
+    subs: list[str]  # its subroutines
+    notes: list[str]
+    drive_error: dict
+    top: tuple = (X.INT_MAX, X.INT_MAX)  # the largest |v| (mm/s) and |w| (mrad/s) the tick leaves
+
+
+def compile_tick(spec: MachineSpec) -> Tick:
+    """The tick of a machine in 16-bit fixed point, or DefinitionError at the construct that has no form."""
     plan = lower(spec)
     em = Emitter(spec.sensors)
-    body, errors = [], {}
     try:
         rows = _rows(plan, em)
         every = _every_tick(plan)
-        drive, errors = _drive(plan, em)
+        drive, errors, top = _drive(plan, em)
     except Overflow as exc:
         raise DefinitionError([Problem(_where(spec, str(exc)), f"cannot compile to Aseba: {exc}")]) from None
     n, s, h = len(spec.sensors), max(1, len(spec.snapshots)), max(1, plan.n_slots)
     decl = [f"var st = {plan.initial}", "var s0 = 0", "var started = 0", "var tis = 0", "var kis = 0",
-            "var f = -1", "var ok = 0", f"var r[{n}]", f"var g[{n}]", "var x = 0", "var y = 0", "var yaw = 0",
-            "var dt = 0", "var tt = 0", f"var sx[{s}]", f"var sy[{s}]", f"var sa[{s}]", f"var st_t[{s}]", f"var held[{h}]", "var v = 0", "var w = 0",
+            "var f = -1", "var ok = 0", f"var r[{n}]", f"var g[{n}]", "var p[2]  # x, y (mm)", "var yaw = 0",
+            "var dt = 0", "var tt = 0", f"var sx[{s}]", f"var sy[{s}]", f"var sa[{s}]",
+            *([f"var st_t[{s}]"] if "st_t" in em.clocks else []),
+            *([f"var age[{s}]"] if "age" in em.clocks else []), f"var held[{h}]", "var v = 0", "var w = 0",
             "var i = 0", "var k = 0"] + [f"var {name}[{size}]" for name, size in em.temps.items()]
-    words = sum(_size(d) for d in decl)
-    if words > USER_WORDS:
-        raise DefinitionError([Problem(Location(spec.path, 1, 1), f"the program needs {words} words of variables, "
-                                                                  f"more than the Thymio's {USER_WORDS}")])
-    body += ["onevent obs", "    dt = event.args[0]", "    tt = event.args[1]"]
-    body += [f"    r[{i}] = event.args[{2 + i}]" for i in range(n)]
-    body += [f"    x = event.args[{2 + n}]", f"    y = event.args[{3 + n}]", f"    yaw = event.args[{4 + n}]"]
-    body += [f"    for i in 0:{n - 1} do", "        callsub classify", "    end"]
+    body = [f"    for i in 0:{n - 1} do", "        callsub classify", "    end"]
     body += ["    if started == 0 then  # plan step 2: every snapshot starts at the first pose",
              "        started = 1", "        dt = 0", "        tis = 0", "        kis = 0",
-             f"        for i in 0:{s - 1} do", "            sx[i] = x", "            sy[i] = y", "            sa[i] = yaw",
-             "            st_t[i] = tt",
-             "        end", f"        for i in 0:{h - 1} do", "            held[i] = -1", "        end",
+             f"        for i in 0:{s - 1} do", "            k = i", "            callsub snap", "        end",
+             f"        for i in 0:{h - 1} do", "            held[i] = -1", "        end",
              "    else",
              f"        if tis > {X.INT_MAX} - dt then", f"            tis = {X.INT_MAX}", "        else",
              "            tis = tis + dt", "        end",
              f"        if kis < {X.INT_MAX} then", "            kis = kis + 1", "        end",
-             "    end", "    f = -1", "    s0 = st"]
-    body += rows + every + drive + _limits(plan)
-    body += ["    emit dec [st, f, v, w]", "", "sub snap  # the pose into snapshot k", "    sx[k] = x",
-             "    sy[k] = y", "    sa[k] = yaw", "    st_t[k] = tt", "", "sub enter  # a state's clocks restart", "    tis = 0", "    kis = 0",
-             "", *_classify(plan, n)]
+             *(_ages(s) if "age" in em.clocks else []), "    end", "    f = -1", "    s0 = st"]
+    limits, top = _limits(plan, top)
+    body += rows + every + drive + limits
+    subs = ["sub snap  # the pose into snapshot k", "    sx[k] = p[0]", "    sy[k] = p[1]", "    sa[k] = yaw",
+            *(["    st_t[k] = tt"] if "st_t" in em.clocks else []), *(["    age[k] = 0"] if "age" in em.clocks else []),
+            "", "sub enter  # a state's clocks restart", "    tis = 0",
+            "    kis = 0", "", *_classify(plan, n)]
+    return Tick(plan, decl, body, subs, em.notes, errors, tuple(top))
+
+
+def _ages(s: int) -> list[str]:
+    return [f"        for i in 0:{s - 1} do  # each snapshot's age, t - s.t (saturating as tis does)",
+            f"            if age[i] > {X.INT_MAX} - dt then", f"                age[i] = {X.INT_MAX}", "            else",
+            "                age[i] = age[i] + dt", "            end", "        end"]
+
+
+def _among(var: str, indices) -> str:
+    """``var`` is one of ``indices``, as ranges: 2 <= s0 and s0 <= 10 rather than nine comparisons."""
+    runs: list[list[int]] = []
+    for i in sorted(indices):
+        if runs and runs[-1][1] == i - 1:
+            runs[-1][1] = i
+        else:
+            runs.append([i, i])
+    return " or ".join(f"{var} == {a}" if a == b else f"({var} >= {a} and {var} <= {b})" for a, b in runs)
+
+
+def words_of(spec: MachineSpec, decl: list[str]) -> int:
+    """The variable words a program declares; DefinitionError with the numbers when the Thymio lacks them."""
+    words = sum(_size(d) for d in decl)
+    if words > USER_WORDS:
+        raise DefinitionError([Problem(Location(spec.path, 1, 1), f"the program needs {words} words of variables, "
+                                                                  f"more than the Thymio's {USER_WORDS}")])
+    return words
+
+
+def aesl(code: str, events: list[tuple[str, int]]) -> str:
+    """An .aesl document (what Aseba Studio and Thymio Suite open) of one Thymio's code and its events."""
+    return "\n".join(["<!DOCTYPE aseba-source-code>", "<network>",
+                      *[f'<event size="{size}" name="{name}"/>' for name, size in events],
+                      '<node nodeId="1" name="thymio-II">', escape(code), "</node>", "</network>", ""])
+
+
+def compile_machine(spec: MachineSpec) -> Program:
+    """The test-mode program of a machine (obs in, dec out), or DefinitionError at the construct that has no form."""
+    tick = compile_tick(spec)
+    plan, n = tick.plan, len(spec.sensors)
+    words = words_of(spec, tick.decl)
+    body = ["onevent obs", "    dt = event.args[0]", "    tt = event.args[1]"]
+    body += [f"    r[{i}] = event.args[{2 + i}]" for i in range(n)]
+    body += [f"    p[0] = event.args[{2 + n}]", f"    p[1] = event.args[{3 + n}]", f"    yaw = event.args[{4 + n}]"]
+    body += tick.body + ["    emit dec [st, f, v, w]", "", *tick.subs]
     code = "\n".join([f"# {spec.name}: compiled by thymio-fsm from {spec.path} (test mode: obs in, dec out)",
                       "# states: " + ", ".join(f"{i} {st.name}" for i, st in enumerate(plan.states)),
-                      *decl, "", *body])
-    source = "\n".join(["<!DOCTYPE aseba-source-code>", "<network>",
-                        f'<event size="{n + 5}" name="obs"/>', '<event size="4" name="dec"/>',
-                        '<node nodeId="1" name="thymio-II">', escape(code), "</node>", "</network>", ""])
-    return Program(source, code, words, em.notes, errors, tuple(spec.sensors))
+                      *tick.decl, "", *body])
+    source = aesl(code, [("obs", n + 5), ("dec", 4)])
+    return Program(source, code, words, tick.notes, tick.drive_error, tuple(spec.sensors), plan.names,
+                   tuple(plan.labels))
 
 
 def _where(spec: MachineSpec, message: str) -> Location:
@@ -132,10 +187,16 @@ def _fire(plan: TickPlan, effects, dest: int, number: int, label: str, ind: str)
             + [f"{ind}held[{k}] = -1" for k in to.slots] + _snaps(to.entry, ind))
 
 
-def _row(plan: TickPlan, em: Emitter, st, row, ind: str, where: str = "") -> list[str]:
-    """One row: its guard (and the statements it needs first), its debounce, its firing."""
+def _guard(em: Emitter, row) -> tuple[str, list[str]]:
+    """A row's condition and the statements it needs first."""
     em.pre = []
     cond = em.condition(row.guard, row.label)
+    return cond, em.pre
+
+
+def _row(plan: TickPlan, em: Emitter, st, row, ind: str, where: str = "", guard=None) -> list[str]:
+    """One row: its guard (and the statements it needs first), its debounce, its firing."""
+    cond, em.pre = guard if guard is not None else _guard(em, row)
     effects, dest = plan.fires(st, row)
     fire = _fire(plan, effects, dest, row.number, row.label, ind + "    " * (2 if em.pre or row.wait else 1))
     if row.wait is None and not em.pre:
@@ -170,7 +231,7 @@ def _rows(plan: TickPlan, em: Emitter) -> list[str]:
         states = [st.index for st, _ in group]
         if any(st.rows[0:len(st.rows)] and st.rows.index(row) != 0 for st, row in group):
             continue  # only a row that is first in every state it is in keeps its order this way
-        where = " and (" + " or ".join(f"s0 == {i}" for i in states) + ")"
+        where = f" and ({_among('s0', states)})"
         st, row = group[0]
         out += _row(plan, em, st, row, "    ", where)
         done |= {(s.index, r.number) for s, r in group}
@@ -179,9 +240,34 @@ def _rows(plan: TickPlan, em: Emitter) -> list[str]:
         if not rows:
             continue
         out.append(f"    if s0 == {st.index} then  # {st.name}")
-        for row in rows:
-            out += _row(plan, em, st, row, "        ")
+        out += _chained(plan, em, st, rows, "        ")
         out.append("    end")
+    return out
+
+
+def _chained(plan: TickPlan, em: Emitter, st, rows, ind: str) -> list[str]:
+    """A state's rows in order; a run of rows with no debounce and no statements before their
+    guard is one if/elseif chain under a single ``f == -1`` test (the program must fit the VM)."""
+    out, chain = [], []
+
+    def flush():
+        if not chain:
+            return
+        out.append(f"{ind}if f == -1 then")
+        for i, (cond, row) in enumerate(chain):
+            effects, dest = plan.fires(st, row)
+            out.append(f"{ind}    {'if' if i == 0 else 'elseif'} {cond} then")
+            out.extend(_fire(plan, effects, dest, row.number, row.label, ind + "        "))
+        out.extend([f"{ind}    end", f"{ind}end"])
+        chain.clear()
+    for row in rows:
+        cond, pre = _guard(em, row)
+        if row.wait is None and not pre:
+            chain.append((cond, row))
+        else:
+            flush()
+            out += _row(plan, em, st, row, ind, guard=(cond, pre))
+    flush()
     return out
 
 
@@ -211,39 +297,64 @@ def _every_tick(plan: TickPlan) -> list[str]:
     return out
 
 
-def _out(em: Emitter, tree, unit: float, what: str) -> tuple[str, float]:
-    """A drive as an integer in ``unit`` (mm/s, mrad/s), and its worst-case error in real units."""
+def _out(em: Emitter, tree, unit: float, what: str) -> tuple[str, float, int]:
+    """A drive as an integer in ``unit`` (mm/s, mrad/s): its code, its worst-case error in real units,
+    and the largest magnitude the integer can take."""
     value = em.number(tree, what)
     if isinstance(value, float):
         k = X.const_int(value, unit, what) if math.isfinite(value) else None
         if k is None:
             raise NotCompiled(f"{what}: the drive is the constant {value}, which no motor command is")
-        return str(k), abs(value - k * unit)
+        return str(k), abs(value - k * unit), abs(k)
     out = X.rescale(value, unit, what)
-    return out.code, out.err + unit / 2
+    return out.code, out.err + unit / 2, max(abs(out.lo), abs(out.hi))
 
 
 def _drive(plan: TickPlan, em: Emitter):
-    """Plan step 5: the current state's drive, in mm/s and mrad/s."""
-    out, errors = [], {}
+    """Plan step 5: the current state's drive, in mm/s and mrad/s. States that drive alike share one
+    branch, and the largest group of constant drives is the ``else`` (the program must fit the VM).
+    Also the largest |v| and |w| any state commands."""
+    groups: dict = {}
+    errors, top = {}, [0, 0]
     for st in plan.states:
         em.pre = []
-        v, ev = _out(em, st.v, X.UNIT_SPEED, f"{st.name}.v")
-        w, ew = _out(em, st.w, X.UNIT_ANGULAR, f"{st.name}.w")
-        out += [f"    if st == {st.index} then  # {st.name}", *[f"        {line}" for line in em.pre],
-                f"        v = {v}", f"        w = {w}", "    end"]
+        v, ev, tv = _out(em, st.v, X.UNIT_SPEED, f"{st.name}.v")
+        w, ew, tw = _out(em, st.w, X.UNIT_ANGULAR, f"{st.name}.w")
+        groups.setdefault((tuple(em.pre), v, w), []).append(st)
         errors[st.name] = (ev, ew)
-    return out, errors
-
-
-def _limits(plan: TickPlan) -> list[str]:
+        top = [max(top[0], tv), max(top[1], tw)]
+    plain = [key for key in groups if not key[0]]
+    last = max(plain, key=lambda key: len(groups[key])) if plain else None
     out = []
-    for name, limit, unit in (("v", plan.limits[0], X.UNIT_SPEED), ("w", plan.limits[1], X.UNIT_ANGULAR)):
+    for key, states in groups.items():
+        if key == last:
+            continue
+        pre, v, w = key
+        names = ", ".join(st.name for st in states)
+        out += [f"    {'if' if not out else 'elseif'} {_among('st', [st.index for st in states])} then  # {names}",
+                *[f"        {line}" for line in pre], f"        v = {v}", f"        w = {w}"]
+    if last is not None:
+        names = ", ".join(st.name for st in groups[last])
+        body = [f"v = {last[1]}", f"w = {last[2]}"]
+        out += ([f"    else  # {names}"] + [f"        {line}" for line in body] + ["    end"] if out
+                else [f"    {line}  # {names}" for line in body])
+    else:
+        out.append("    end")
+    return out, errors, top
+
+
+def _limits(plan: TickPlan, top) -> tuple[list[str], list[int]]:
+    """The limits' clamps, where some state's drive can pass them; and the largest |v|, |w| after them."""
+    out, after = [], list(top)
+    for i, (name, limit, unit) in enumerate((("v", plan.limits[0], X.UNIT_SPEED),
+                                             ("w", plan.limits[1], X.UNIT_ANGULAR))):
         if math.isfinite(limit) and limit / unit < X.INT_MAX:
             k = int(math.floor(limit / unit))
-            out += [f"    if {name} > {k} then", f"        {name} = {k}", f"    elseif {name} < -{k} then",
-                    f"        {name} = -{k}", "    end"]
-    return out
+            if top[i] > k:
+                out += [f"    if {name} > {k} then", f"        {name} = {k}", f"    elseif {name} < -{k} then",
+                        f"        {name} = -{k}", "    end"]
+                after[i] = k
+    return out, after
 
 
-__all__ = ["USER_WORDS", "Program", "compile_machine"]
+__all__ = ["USER_WORDS", "Program", "Tick", "compile_tick", "compile_machine", "words_of", "aesl"]

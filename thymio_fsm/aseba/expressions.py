@@ -29,6 +29,7 @@ class Emitter:
         self.pre: list[str] = []
         self.temps: dict[str, int] = {}  # name -> size of each scratch array
         self.notes: list[str] = []
+        self.clocks: set[str] = set()  # what the program must keep: "age" (t - s.t), "st_t" (s.t compared)
 
     def temp(self, size: int = 1) -> str:
         name = f"tmp{len(self.temps) + 1}"
@@ -49,8 +50,9 @@ class Emitter:
         if isinstance(n, T.Field):
             if n.field == "t":
                 raise NotCompiled(f"{what}: a snapshot's time {n.snapshot}.t is an absolute time, which outgrows 16 "
-                                  "bits after 327 s on the VM, so it compiles only compared with a constant; compare "
-                                  "time_in_state, or a debounce 'for:', instead")
+                                  "bits after 327 s on the VM, so it compiles only compared with a constant or as "
+                                  f"t - {n.snapshot}.t (the time since it); compare time_in_state, or a debounce "
+                                  "'for:', instead")
             return (Fx(f"sx[{n.index}]", X.MM, -16383, 16383) if n.field == "x" else
                     Fx(f"sy[{n.index}]", X.MM, -16383, 16383) if n.field == "y" else
                     Fx(f"sa[{n.index}]", X.BINARY_ANGLE, X.INT_MIN, X.INT_MAX))
@@ -71,14 +73,20 @@ class Emitter:
     def var(self, name: str, what: str) -> Fx:
         if name == "t":
             raise NotCompiled(f"{what}: t, the absolute time, outgrows 16 bits after 327 s on the VM, so it "
-                              "compiles only compared with a constant; compare time_in_state instead")
-        return {"x": Fx("x", X.MM, -16383, 16383), "y": Fx("y", X.MM, -16383, 16383),
+                              "compiles only compared with a constant or as t - s.t (the time since snapshot s); "
+                              "compare time_in_state instead")
+        return {"x": Fx("p[0]", X.MM, -16383, 16383), "y": Fx("p[1]", X.MM, -16383, 16383),
                 "yaw": Fx("yaw", X.BINARY_ANGLE, X.INT_MIN, X.INT_MAX),
                 "time_in_state": Fx("tis", X.CENTISECOND, 0, X.INT_MAX),
                 "ticks_in_state": Fx("kis", X.COUNT, 0, X.INT_MAX),
                 "dt": Fx("dt", X.CENTISECOND, 0, X.INT_MAX)}[name]
 
     def arith(self, n: T.Arith, what: str):
+        age = _age(n)
+        if age is not None:  # t - s.t, the time since a snapshot: its own saturating clock (compile.py)
+            self.clocks.add("age")
+            out = Fx(f"age[{age[0]}]", X.CENTISECOND, 0, X.INT_MAX)
+            return out if age[1] > 0 else X.times(out, -1.0)
         a, b = self.number(n.left, what), self.number(n.right, what)
         if isinstance(a, float) and isinstance(b, float):
             return {"+": a + b, "-": a - b, "*": a * b, "/": a / b if b else math.copysign(math.inf, a) if a else
@@ -114,11 +122,13 @@ class Emitter:
         if b.lo <= 0 <= b.hi:
             raise NotCompiled(f"{what}: {text} divides by a quantity that can be 0 ({b.lo * b.scale:g} to "
                               f"{b.hi * b.scale:g}); keep the divisor away from 0, e.g. 1 + ... or a max(.., c)")
-        if isinstance(a, float):
-            k = X.const_int(a, 1.0, what) if abs(a) >= 1 else None
-            a = Fx(str(k), 1.0, k, k, abs(a - k)) if k is not None else None
-            if a is None:
-                raise NotCompiled(f"{what}: {text}: a constant below 1 over a run-time quantity has no form yet")
+        if isinstance(a, float):  # a constant c is the integer +-16384 in units of |c| / 16384: exact
+            if not math.isfinite(a):
+                raise NotCompiled(f"{what}: {text}: the constant {a} over a run-time quantity is not a number")
+            if a == 0:
+                return Fx("0", 1.0, 0, 0)
+            k = 16384 if a > 0 else -16384
+            a = Fx(str(k), abs(a) / 16384, k, k)
         amax, bmin = max(abs(a.lo), abs(a.hi), 1), min(abs(b.lo), abs(b.hi))
         k = min(X.INT_MAX, (X.INT_MAX * bmin) // amax)
         if k < 1:
@@ -144,12 +154,29 @@ class Emitter:
             return float(F.TABLE[n.func].scalar(*args))
         if n.func in ("min", "max", "clamp"):
             return self.bounded(n.func, args, what)
+        if n.func == "sqrt":
+            return self.sqrt(args[0], T.to_text(n), what)
         if n.func == "abs":
             a = args[0]
             return Fx(f"abs({a.code})", a.scale, 0 if a.lo <= 0 <= a.hi else min(abs(a.lo), abs(a.hi)),
                       max(abs(a.lo), abs(a.hi)), a.err).fits(what)
         raise NotCompiled(f"{what}: {n.func}() of a run-time quantity has no Aseba form yet (the VM has cos and "
                           "sin; the others are to come)")
+
+    def sqrt(self, a: Fx, text: str, what: str) -> Fx:
+        """The VM's integer square root (math.sqrt, the floor), of the quantity first multiplied by
+        the largest power of 4 that keeps it in 16 bits, so the root keeps as many digits as it can."""
+        if a.lo < 0:
+            raise NotCompiled(f"{what}: {text} takes the root of a quantity that can be negative ({a.lo * a.scale:g} "
+                              f"to {a.hi * a.scale:g}); keep it at or above 0, e.g. max(.., 0)")
+        m = 1
+        while a.hi * m * 4 <= X.INT_MAX:
+            m *= 4
+        src, dst = self.temp(), self.temp()
+        self.pre += [f"{src}[0] = {a.code}" + (f" * {m}" if m > 1 else ""), f"call math.sqrt({dst}, {src})"]
+        scale = math.sqrt(a.scale / m)
+        # |sqrt(p) - sqrt(q)| <= sqrt(|p - q|): the argument's error, then the floor's one unit
+        return Fx(f"{dst}[0]", scale, math.isqrt(a.lo * m), math.isqrt(a.hi * m), math.sqrt(a.err) + scale)
 
     def periodic(self, tree, what: str) -> Fx:
         """An angle as the argument of cos or sin, in binary angle units, where a sum or difference
@@ -239,6 +266,8 @@ class Emitter:
             raise NotCompiled(f"{what}: {T.to_text(n)} compared with {c:g} s: the VM's clock saturates at "
                               f"{limit:g} s; compare time_in_state, or a debounce 'for:', instead")
         code = "tt" if isinstance(n, T.Var) else f"st_t[{n.index}]"
+        if code != "tt":
+            self.clocks.add("st_t")
         return self.against(Fx(code, X.CENTISECOND, X.INT_MIN, X.INT_MAX), op, c, what)
 
     def against(self, x: Fx, op: str, c: float, what: str) -> str:
@@ -282,7 +311,7 @@ class Emitter:
         shift = max(0, math.ceil(math.log2(max(1.0, 2 * lim * lim / X.INT_MAX))))
         d, q = self.temp(2), self.temp()
         k = a.index
-        self.pre += [f"{d}[0] = x - sx[{k}]", f"{d}[1] = y - sy[{k}]"]
+        self.pre += [f"{d}[0] = p[0] - sx[{k}]", f"{d}[1] = p[1] - sy[{k}]"]
         for i in (0, 1):
             self.pre += [f"if {d}[{i}] > {lim} then", f"    {d}[{i}] = {lim}", "end",
                          f"if {d}[{i}] < -{lim} then", f"    {d}[{i}] = -{lim}", "end"]
@@ -292,6 +321,19 @@ class Emitter:
                           f"{2 ** shift} mm^2 (error under {math.sqrt(2 ** shift) + 1:.1f} mm)")
         k2 = math.ceil(square) if op in (">=", ">") else math.floor(square)
         return f"{q}[0] {op} {k2}"
+
+
+def _age(n: T.Arith):
+    """(snapshot index, sign) when ``n`` is ``t - s.t`` (+1) or ``s.t - t`` (-1), else None."""
+    if n.op != "-":
+        return None
+    now = [isinstance(o, T.Var) and o.name == "t" for o in (n.left, n.right)]
+    snap = [isinstance(o, T.Field) and o.field == "t" for o in (n.left, n.right)]
+    if now[0] and snap[1]:
+        return n.right.index, 1
+    if snap[0] and now[1]:
+        return n.left.index, -1
+    return None
 
 
 def _is_clock(n) -> bool:

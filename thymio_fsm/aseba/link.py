@@ -15,6 +15,8 @@ import time
 
 from ..errors import ThymioFSMError
 
+VM_ERRORS = {0x9006: "an array index out of bounds", 0x9007: "a division by zero",
+             0x9008: "an event killed for running too long", 0x9009: "a node-specific error"}  # Aseba's consts.h
 MAX_PAYLOAD = 512  # bytes: an Aseba message is small; a longer one means the stream is not Aseba
 
 
@@ -76,12 +78,16 @@ class Link:
         return source, kind, self._read(size, deadline)
 
     def wait_event(self, event: int) -> tuple[int, ...]:
-        """The arguments of the next user event ``event`` (other messages are skipped)."""
+        """The arguments of the next user event ``event`` (other messages are skipped; one saying the
+        program stopped on the VM is a LinkError that says why)."""
         deadline = time.monotonic() + self.timeout
         while True:
             _, kind, payload = self.receive(deadline)
             if kind == event:
                 return struct.unpack(f"<{len(payload) // 2}h", payload)
+            if kind in VM_ERRORS:
+                pc = struct.unpack("<H", payload[2:4])[0] if len(payload) >= 4 else -1
+                raise LinkError(f"the program stopped on the VM: {VM_ERRORS[kind]} (at bytecode address {pc})")
 
 
-__all__ = ["MAX_PAYLOAD", "LinkError", "Link"]
+__all__ = ["VM_ERRORS", "MAX_PAYLOAD", "LinkError", "Link"]

@@ -22,9 +22,12 @@ import subprocess
 import tempfile
 import time
 import zlib
+from dataclasses import dataclass
+from xml.sax.saxutils import escape
 
 from ..errors import ThymioFSMError
 from . import fixed as X
+from . import bus as _bus
 from .link import Link
 
 INSTALL = "apt-get install aseba locales && locale-gen en_US.UTF-8 (Debian's Aseba Playground and its VM)"
@@ -107,32 +110,73 @@ def _listening(port: int) -> bool:
     return any(r.split()[1].endswith(f":{port:04X}") and r.split()[3] == "0A" for r in rows)
 
 
-class Playground:
-    """One headless Playground with one Thymio; a context manager that always ends it."""
+@dataclass(frozen=True)
+class World:
+    """A Playground world: its size in cm, its floor (an image file's bytes: PNG or PPM) and where
+    the robot starts (cm, rad). Playground has walls at the border, as Enki's world does."""
 
-    def __init__(self, speed_up: float | None = 10.0):
-        why = missing()
+    width: float = 100.0
+    height: float = 100.0
+    floor: bytes = b""  # the ground texture; empty: a plain light grey
+    floor_name: str = "floor.png"
+    x: float = 50.0
+    y: float = 50.0
+    angle: float = 0.0
+
+
+class Playground:
+    """One headless Playground with one Thymio; a context manager that always ends it. With
+    ``bus``, it runs on a private D-Bus (bus.py), and ``pose()`` and ``place()`` give the true pose."""
+
+    def __init__(self, speed_up: float | None = 10.0, world: World = World(), bus: bool = False):
+        why = missing() or (_bus.missing() if bus else None)
         if why:
             raise VMError(why)
         self.folder = tempfile.mkdtemp(prefix="thymio_fsm_playground_")
         self.port = _free_port()
-        _png(os.path.join(self.folder, "floor.png"), 200)
-        world = os.path.join(self.folder, "world.playground")
-        with open(world, "w") as fh:
+        floor = os.path.join(self.folder, os.path.basename(world.floor_name))
+        if world.floor:
+            with open(floor, "wb") as fh:
+                fh.write(world.floor)
+        else:
+            _png(floor, 200)
+        path = os.path.join(self.folder, "world.playground")
+        with open(path, "w") as fh:
             fh.write('<!DOCTYPE aseba-playground>\n<aseba-playground>\n'
-                     '<world w="100" h="100" color="white" groundTexture="floor.png"/>\n'
-                     f'<robot type="thymio2" x="50" y="50" port="{self.port}" angle="0"/>\n</aseba-playground>\n')
+                     f'<world w="{world.width:.6g}" h="{world.height:.6g}" color="white" '
+                     f'groundTexture="{escape(os.path.basename(floor), {chr(34): "&quot;"})}"/>\n'
+                     f'<robot type="thymio2" x="{world.x:.6g}" y="{world.y:.6g}" port="{self.port}" '
+                     f'angle="{world.angle:.6g}"/>\n</aseba-playground>\n')
         self.env = _env(self.folder)
         run_env = dict(self.env)
-        fake = _faketime()
-        if speed_up and fake:  # Playground steps 30 ms a Qt timer tick in real time: under faketime, faster
-            run_env.update(LD_PRELOAD=fake, FAKETIME=f"+0 x{speed_up:g}", FAKETIME_DONT_RESET="1")
-        self.speed_up = speed_up if speed_up and fake else 1.0
-        self.log = open(os.path.join(self.folder, "playground.log"), "wb")
-        self.proc = subprocess.Popen(["asebaplayground", world], cwd=self.folder, env=run_env, stdout=self.log,
-                                     stderr=subprocess.STDOUT, start_new_session=True, preexec_fn=_die_with_parent)
+        self.bus = None
         _LIVE.add(self)
-        self._wait_port()
+        self.proc = None
+        self.log = open(os.path.join(self.folder, "playground.log"), "wb")
+        try:
+            if bus:
+                self.bus = _bus.Bus(self.folder, self.env, preexec_fn=_die_with_parent)
+                run_env["DBUS_SESSION_BUS_ADDRESS"] = self.bus.address
+            fake = _faketime()
+            if speed_up and fake:  # Playground steps 30 ms a Qt timer tick in real time: under faketime, faster
+                run_env.update(LD_PRELOAD=fake, FAKETIME=f"+0 x{speed_up:g}", FAKETIME_DONT_RESET="1")
+            self.speed_up = speed_up if speed_up and fake else 1.0
+            self.proc = subprocess.Popen(["asebaplayground", path], cwd=self.folder, env=run_env, stdout=self.log,
+                                         stderr=subprocess.STDOUT, start_new_session=True,
+                                         preexec_fn=_die_with_parent)
+            self._wait_port()
+            if self.bus is not None:
+                self.bus.connect()
+        except BaseException:
+            self.close()
+            raise
+
+    def pose(self) -> tuple[float, float, float]:
+        """The robot's true pose (cm, cm, rad), over D-Bus."""
+        return self.bus.pose()
+
+    def place(self, x: float, y: float, angle: float) -> None:
+        self.bus.place(x, y, angle)
 
     def _wait_port(self) -> None:
         deadline = time.monotonic() + START_TIMEOUT
@@ -175,7 +219,10 @@ class Playground:
 
     def close(self) -> None:
         _LIVE.discard(self)
-        if self.proc.poll() is None:
+        if self.bus is not None:
+            self.bus.close()
+            self.bus = None
+        if self.proc is not None and self.proc.poll() is None:
             try:
                 os.killpg(self.proc.pid, signal.SIGTERM)
                 self.proc.wait(timeout=5)
@@ -185,7 +232,8 @@ class Playground:
                 except ProcessLookupError:
                     pass
                 self.proc.wait(timeout=5)
-        self.log.close()
+        if not self.log.closed:
+            self.log.close()
         shutil.rmtree(self.folder, ignore_errors=True)
 
     def __enter__(self):
@@ -225,4 +273,4 @@ def run_trace(link: Link, trace) -> list[tuple[int, int, int, int]]:
     return out
 
 
-__all__ = ["INSTALL", "VMError", "missing", "Playground", "on_the_grid", "run_trace"]
+__all__ = ["INSTALL", "VMError", "missing", "World", "Playground", "on_the_grid", "run_trace"]

@@ -1,0 +1,178 @@
+"""The program that runs on the Thymio by itself (thymio_fsm/aseba/robot.py), ``thymio-fsm aseba``,
+``thymio --untethered`` and ``run --sim playground``.
+
+Without a VM: every shipped machine compiles and fits the robot, the motor targets stay within
+the error the compiler reports (the VM's arithmetic, simulated exactly), and the command line says
+what is wrong. On the VM (Aseba Playground, skipped with the reason where it is missing): the
+program's own trace, replayed through the reference backend, takes the same state and transition
+on every tick, with commands within the reported bound; and the robot, run by its program alone,
+follows the oval. The behaviour table of docs/aseba.md is ``-m fidelity``.
+"""
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from hypothesis import given, strategies as st
+
+import thymio_fsm
+from thymio_fsm.aseba.compile import USER_WORDS
+from thymio_fsm.aseba.robot import RobotTarget, compile_for_robot, motors
+from thymio_fsm.aseba.untethered import parse_target
+from thymio_fsm.errors import UsageError
+from thymio_fsm.replay import replay
+from thymio_fsm.traces import read_trace
+
+from tests.support.budget import budget
+
+ROOT = Path(__file__).resolve().parents[2]
+MACHINES = ROOT / "machines"
+SHIPPED = sorted(p.stem for p in MACHINES.glob("*.yaml"))
+ENKI_COLOURS = ["--set", "blue=800", "--set", "red=650", "--set", "floor=938"]
+
+
+def playground_missing() -> str | None:
+    from sim.engine.playground import missing
+    return missing()
+
+
+needs_playground = pytest.mark.skipif(playground_missing() is not None,
+                                      reason=f"Aseba Playground: {playground_missing()}")
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_every_shipped_machine_compiles_for_the_robot_and_fits_it(name):
+    program = compile_for_robot(thymio_fsm.load_spec(MACHINES / f"{name}.yaml"))
+    assert program.words <= USER_WORDS
+    for handler in ("onevent prox", "onevent motor", "onevent go", "onevent stop", "onevent button.center"):
+        assert handler in program.code
+    assert any(n.startswith("odometry: travel in 1/") for n in program.notes)
+    assert any(n.startswith("motor targets: ") for n in program.notes)
+    assert program.states == tuple(thymio_fsm.load_spec(MACHINES / f"{name}.yaml").states)
+
+
+def test_a_timer_rate_ticks_on_timer0_and_a_bad_target_is_refused():
+    spec = thymio_fsm.load_spec(MACHINES / "line_follower.yaml")
+    code = compile_for_robot(spec, RobotTarget(rate=20.0)).code
+    assert "timer.period[0] = 50" in code and "onevent timer0" in code and "onevent prox" not in code
+    for bad, why in ((RobotTarget(rate=500.0), "1 to 100 Hz"), (RobotTarget(ground="raw"), "delta"),
+                     (RobotTarget(speed_per_unit=0.0), "speed_per_unit")):
+        with pytest.raises(UsageError, match=why):
+            compile_for_robot(spec, bad)
+
+
+def _trunc_div(a: int, b: int) -> int:
+    """The VM's division: truncated toward 0."""
+    q = abs(a) // abs(b)
+    return q if (a >= 0) == (b > 0) else -q
+
+
+@budget(ci=300, dev=3000, soak=30000)
+@given(st.integers(-166, 166), st.integers(-3500, 3500), st.floats(0.0002, 0.0005), st.floats(0.05, 0.15))
+def test_the_motor_targets_on_the_vm_are_within_the_reported_error(v, w, scale, base):
+    """The targets the VM computes (math.muldiv, truncating; then each wheel clipped) are within
+    the bound the compiler reports of the exact wheel speeds (sim/physics's wheel_speeds)."""
+    from sim.physics.kinematics import wheel_speeds
+    target = RobotTarget(speed_per_unit=scale, wheel_base=base, max_wheel_speed=500 * scale)
+    _, code, notes = motors(target, 166, 3500)
+    numbers = [int(line.split("= ")[1]) for line in code if line.strip().startswith(("ob[", "oc["))]
+    pv, pw, dv, dw = numbers
+    k = int(next(line for line in code if "if oa[i] >" in line).split("> ")[1].split()[0])
+    a, b = _trunc_div(v * pv, dv), _trunc_div(w * pw, dw)
+    left, right = (max(-k, min(k, a - b)), max(-k, min(k, a + b)))
+    exact = wheel_speeds(v / 1000, w / 1000, base, k * scale)
+    err = float(notes[0].split("within ")[1].split(" motor")[0])
+    assert abs(left - exact[0] / scale) <= err + 1e-9
+    assert abs(right - exact[1] / scale) <= err + 1e-9
+
+
+@pytest.mark.parametrize("target, why", [("tcp:localhost", "tcp:HOST;PORT"), ("ser:baud=9600", "device="),
+                                         ("/dev/ttyACM0", "give tcp:HOST;PORT")])
+def test_an_aseba_target_that_is_not_one_is_an_error_saying_the_right_form(target, why):
+    with pytest.raises(UsageError, match=why):
+        parse_target(target)
+    assert parse_target("tcp:127.0.0.1;33333") == ("tcp", "127.0.0.1", 33333)
+    assert parse_target("ser:device=/dev/ttyACM0") == ("ser", "/dev/ttyACM0", 115200)
+
+
+def _cli(*args, timeout=120):
+    return subprocess.run([sys.executable, "-m", "thymio_fsm.cli", *args], capture_output=True, text=True,
+                          cwd=ROOT, timeout=timeout)
+
+
+def test_thymio_fsm_aseba_writes_the_program_and_says_what_the_compiler_proved(tmp_path):
+    out = tmp_path / "square_track.aesl"
+    r = _cli("aseba", "machines/square_track.yaml", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    assert out.read_text().startswith("<!DOCTYPE aseba-source-code>")
+    assert "advance->turn: dist(lane_end) >= 0.197 m -> 197.0 mm" in r.stdout
+    assert "of the Thymio's 620 words of variables" in r.stderr
+    bad = _cli("aseba", "machines/square_track.yaml", "--out", str(tmp_path / "no" / "x.aesl"))
+    assert bad.returncode == 2 and "does not exist" in bad.stderr
+
+
+def test_untethered_options_without_untethered_are_refused():
+    r = _cli("thymio", "machines/square_track.yaml", "--trace", "x.csv")
+    assert r.returncode != 0 and "--trace is for --untethered" in r.stderr
+
+
+def decisions_and_commands(machine: str, trace: str, sets: dict, program) -> tuple[int, int, list]:
+    """Replay a trace through the reference: (ticks, ticks whose state or transition differ, the
+    command differences beyond the compiler's reported bound)."""
+    ctrl = thymio_fsm.load(machine, sets)
+    ticks = read_trace(trace)
+    diffs = replay(ctrl, ticks, tolerance=1e-9)
+    decided = [d for d in diffs if d.state != d.recorded.state or d.fired != d.recorded.fired]
+    beyond = []
+    for d in diffs:
+        if d in decided:
+            continue
+        ev, ew = program.drive_error[d.state]
+        if abs(d.v - d.recorded.v) > ev + 1e-9 or abs(d.w - d.recorded.w) > ew + 1e-9:
+            beyond.append(d)
+    return len(ticks), len(decided), beyond
+
+
+@needs_playground
+def test_untethered_over_tcp_records_a_trace_that_the_reference_replays_tick_for_tick(tmp_path):
+    from thymio_fsm.aseba.vm import Playground
+    trace = tmp_path / "robot.csv"
+    with Playground() as pg:
+        r = _cli("thymio", "machines/line_follower.yaml", "--untethered", "--port", f"tcp:127.0.0.1;{pg.port}",
+                 "--trace", str(trace), "--max-time", "15")
+    assert r.returncode == 0, r.stderr
+    assert "it runs by itself" in r.stderr
+    program = compile_for_robot(thymio_fsm.load_spec(MACHINES / "line_follower.yaml"))
+    n, decided, beyond = decisions_and_commands(str(MACHINES / "line_follower.yaml"), str(trace), {}, program)
+    assert n >= 140, f"only {n} ticks recorded in 15 s of the robot's clock"
+    assert decided == 0 and not beyond
+
+
+@needs_playground
+@pytest.mark.slow
+def test_run_sim_playground_follows_the_oval_on_the_vm_alone_and_replays_tick_for_tick(tmp_path):
+    trace = tmp_path / "oval.csv"
+    r = _cli("run", "machines/line_follower.yaml", "--track", "oval", "--robot", "thymio2_enki", "--sim",
+             "playground", "--laps", "1", "--json", "--trace", str(trace), timeout=300)
+    assert r.returncode == 0, r.stderr
+    summary = json.loads(r.stdout)
+    assert summary["simulator"] == "Aseba Playground" and summary["repeatable"] is False
+    assert summary["good_laps"] == 1, summary
+    program = compile_for_robot(thymio_fsm.load_spec(MACHINES / "line_follower.yaml"))
+    n, decided, beyond = decisions_and_commands(str(MACHINES / "line_follower.yaml"), str(trace), {}, program)
+    assert decided == 0 and not beyond, (n, decided, beyond[:3])
+    odom = [(row.pose, row.t) for row in read_trace(str(trace))]
+    assert math.isfinite(odom[-1][0][0]) and odom[-1][1] > 10
+
+
+def test_without_the_packages_sim_playground_is_an_error_with_the_install_line(monkeypatch):
+    import sim.engine.playground as P
+    from sim.cli.common import simulator
+    from types import SimpleNamespace
+    monkeypatch.setattr(P, "missing", lambda: "asebaplayground is not installed: apt-get install aseba")
+    with pytest.raises(UsageError, match="apt-get install aseba"):
+        simulator(SimpleNamespace(sim="playground", speed_up=10.0))

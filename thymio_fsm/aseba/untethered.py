@@ -1,0 +1,158 @@
+"""``thymio-fsm thymio MACHINE --untethered``: put the compiled program on a Thymio, and record its trace.
+
+The program (robot.py) runs on the robot by itself: nothing of the machine is computed here, and
+the robot goes on when the computer goes away. While connected, each tick's ``trace`` event is
+written to the trace CSV in the columns a simulated run writes (no true pose: the robot does not
+know it), so ``thymio-fsm replay`` and the viewer take it.
+
+A robot is reached by an Aseba target, as Aseba's own tools name it:
+- ``ser:device=/dev/ttyACM0``: the robot's USB serial port (or its radio dongle's);
+- ``tcp:HOST;PORT``: Aseba Playground's robot, an asebaswitch, or Thymio Suite's TCP port.
+The program is loaded with ``asebamassloader`` (Debian's aseba). With only Thymio Suite, open
+the .aesl that ``thymio-fsm aseba`` writes in Aseba Studio and press Run (docs/aseba.md).
+"""
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import tempfile
+import time
+
+from ..errors import UsageError
+from .link import Link, LinkError
+
+LOAD_TIMEOUT = 30.0  # s: a serial robot takes longer to load than Playground
+
+
+def parse_target(target: str) -> tuple[str, str, int | str]:
+    """("tcp", host, port) or ("ser", device, baud) of an Aseba target string, or a UsageError."""
+    if target.startswith("tcp:"):
+        host, _, port = target[4:].partition(";")
+        if not port.isdigit() or not host:
+            raise UsageError(f"--port {target!r}: a TCP target is tcp:HOST;PORT, for example tcp:127.0.0.1;33333")
+        return "tcp", host, int(port)
+    if target.startswith("ser:"):
+        fields = dict(part.partition("=")[::2] for part in target[4:].split(";") if part)
+        if "device" not in fields:
+            raise UsageError(f"--port {target!r}: a serial target is ser:device=/dev/ttyACM0")
+        return "ser", fields["device"], int(fields.get("baud", "115200"))
+    raise UsageError(f"--port {target!r}: give tcp:HOST;PORT (Playground, asebaswitch) or ser:device=PATH "
+                     "(the robot's USB port)")
+
+
+def load(source: str, target: str) -> str:
+    """Compile and load a program with asebamassloader; what it said."""
+    if shutil.which("asebamassloader") is None:
+        raise UsageError("--untethered loads the program with asebamassloader: apt-get install aseba; or open the "
+                         ".aesl from `thymio-fsm aseba` in Aseba Studio or Thymio Suite")
+    with tempfile.TemporaryDirectory(prefix="thymio_fsm_load_") as tmp:
+        path = os.path.join(tmp, "program.aesl")
+        with open(path, "w", encoding="utf-8") as fh:
+            fh.write(source)
+        env = dict(os.environ, LC_ALL=os.environ.get("LC_ALL", "C.UTF-8"))
+        try:
+            out = subprocess.run(["asebamassloader", "--once", path, target], capture_output=True, env=env,
+                                 timeout=LOAD_TIMEOUT, start_new_session=True)
+        except subprocess.TimeoutExpired as exc:
+            said = ((exc.stdout or b"") + (exc.stderr or b"")).decode("utf-8", "replace").strip()
+            raise UsageError(f"asebamassloader did not load the program onto {target} within {LOAD_TIMEOUT:g} s"
+                             + (f": {said[-400:]}" if said else " (is the robot on, and the port right?)")) from None
+    text = (out.stdout + out.stderr).decode("utf-8", "replace")
+    if "bytecodes loaded" not in text:
+        raise UsageError(f"asebamassloader could not load the program onto {target}: {text.strip()[-400:]}")
+    return text.strip()
+
+
+class _Serial:
+    """pyserial's port with the socket methods Link uses."""
+
+    def __init__(self, device: str, baud: int):
+        try:
+            import serial
+        except ImportError:
+            raise UsageError("recording over a serial port needs pyserial: pip install -e '.[aseba]'") from None
+        try:
+            self.port = serial.Serial(device, baud, timeout=1.0)
+        except (OSError, serial.SerialException) as exc:
+            raise UsageError(f"cannot open {device}: {exc}") from None
+
+    def settimeout(self, t: float) -> None:
+        self.port.timeout = t
+
+    def recv(self, n: int) -> bytes:
+        data = self.port.read(max(1, self.port.in_waiting or 1))
+        if not data:
+            import socket
+            raise socket.timeout()
+        return data
+
+    def sendall(self, data: bytes) -> None:
+        self.port.write(data)
+
+    def close(self) -> None:
+        self.port.close()
+
+
+def connect(target: str, timeout: float = 5.0) -> Link:
+    kind, where, port = parse_target(target)
+    if kind == "tcp":
+        return Link(where, port, timeout)
+    link = Link.__new__(Link)
+    link.sock, link.timeout, link._buf = _Serial(where, port), timeout, b""
+    return link
+
+
+def record(link: Link, program, names, labels, rows: list, *, max_time: float | None = None, stop=None) -> None:
+    """Append each tick's trace row (the columns of thymio_fsm.traces.write_trace) to ``rows`` until
+    ``max_time`` seconds of the robot's clock, ``stop()`` or Ctrl-C; a link that fails ends it too."""
+    from . import fixed as X
+    n = len(program.sensors)
+    first = last = None
+    ticks = 0
+    while (max_time is None or ticks * X.CENTISECOND <= max_time) and not (stop and stop()):
+        args = link.wait_event(0)
+        now = args[0] & 0xFFFF
+        if first is None:
+            first = last = now
+        ticks += (now - last) & 0xFFFF
+        last = now
+        odom = (args[3 + n] * X.MM, args[4 + n] * X.MM, args[5 + n] * X.BINARY_ANGLE)
+        rows.append((ticks * X.CENTISECOND, None, odom, tuple(args[3:3 + n]), names[args[1]],
+                     labels[args[2]] if args[2] >= 0 else None, args[6 + n] * X.UNIT_SPEED,
+                     args[7 + n] * X.UNIT_ANGULAR))
+
+
+def run_untethered(spec, target, port: str, trace: str | None, say, max_time: float | None = None) -> int:
+    """Compile, load, and (with ``trace``) record until Ctrl-C; the number of ticks recorded."""
+    from ..cliargs import write_via_temp
+    from ..traces import write_trace
+    from .robot import compile_for_robot
+    from dataclasses import replace
+    parse_target(port)  # a wrong target is an error before anything is compiled or loaded
+    # recorded, the machine starts when the recording does (the go event), so that the trace has its first
+    # tick and replay starts where the robot did; else at once, as any Thymio program
+    program = compile_for_robot(spec, replace(target, start="go" if trace else "load"))
+    load(program.source, port)
+    say(f"{spec.name} is on the robot ({program.words} words of variables); it runs by itself, and its "
+        "centre button stops it")
+    if trace is None:
+        return 0
+    time.sleep(0.5)  # the loader's connection is closing: a client too soon is dropped with it
+    rows: list = []
+    try:
+        with connect(port) as link:
+            link.send_event(1, [0, 0, 0])  # go, from the pose (0, 0, 0)
+            say(f"recording its trace to {trace}; Ctrl-C ends the recording, not the robot's program")
+            record(link, program, program.states, program.labels, rows, max_time=max_time)
+    except KeyboardInterrupt:
+        pass
+    except LinkError as exc:
+        say(f"the recording ended: {exc}")
+    finally:  # what was recorded is kept, whatever ended it
+        write_via_temp(trace, lambda tmp: write_trace(tmp, program.sensors, rows))
+        say(f"trace: {trace} ({len(rows)} ticks)")
+    return len(rows)
+
+
+__all__ = ["parse_target", "load", "connect", "record", "run_untethered"]
