@@ -48,7 +48,8 @@ def register(sub) -> None:
         if args.untethered:
             from .aseba.cli import target_from
             from .aseba.untethered import run_untethered
-            args.ground, args.rate = args.ground, (None if abs(args.period - 0.1) < 1e-9 else 1.0 / args.period)
+            # the default period is the prox event's: tick on it; another period is timer 0's rate
+            args.rate = None if abs(args.period - 0.1) < 1e-9 else 1.0 / args.period
             run_untethered(load_spec(args.machine, parse_sets(args.set)), target_from(args), args.port, args.trace,
                            say, args.max_time)
             return 0

@@ -13,6 +13,7 @@ run here, it does not make it repeatable (the summary says so).
 """
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import struct
@@ -89,43 +90,55 @@ def simulate_playground(ctrl, track: Track, robot: RobotProfile, *, seed: int = 
     columns = T, Xs, Ys, YAW, OD, RD, ST, FI, V, W = [], [], [], [], [], [], [], [], [], []
     fed, wall0 = 0, time.perf_counter()
     try:
-        with Playground(speed_up=speed_up, world=world_of(track, start), bus=True) as pg:
+        with _terminated_as_interrupt(), Playground(speed_up=speed_up, world=world_of(track, start), bus=True) as pg:
             pg.load(program.source)
             with pg.link(timeout=10.0) as link:
                 pg.place((start[0] - x0) * 100.0, (start[1] - y0) * 100.0, start[2])
                 x, y, yaw = start
                 link.send_event(1, [round(x / X.MM), round(y / X.MM), binary_angle(yaw)])  # go
-                first, t = None, 0.0
-                while True:
-                    args = link.wait_event(0)
-                    px, py, pa = pg.pose()
-                    now = args[0] & 0xFFFF
-                    if first is None:
-                        first, last_now, ticks = now, now, 0
-                    ticks += (now - last_now) & 0xFFFF  # the VM's 10 ms clock, unwrapped
-                    last_now = now
-                    t = ticks * X.CENTISECOND
-                    state, row = names[args[1]], args[2]
-                    T.append(t)
-                    Xs.append(px / 100.0 + x0)
-                    Ys.append(py / 100.0 + y0)
-                    YAW.append(pa)
-                    ox, oy, oa = args[3 + n], args[4 + n], args[5 + n]
-                    OD.append((ox * X.MM, oy * X.MM, oa * X.BINARY_ANGLE))
-                    RD.append(tuple(args[3:3 + n]))
-                    ST.append(state)
-                    FI.append(labels[row] if row >= 0 else None)
-                    V.append(args[6 + n] * X.UNIT_SPEED)
-                    W.append(args[7 + n] * X.UNIT_ANGULAR)
-                    k = len(T) - 1
-                    if state in terminal or t >= max_time:
-                        break
-                    if judge is not None and k - fed == CHUNK - 1:
-                        fed = k + 1
-                        if judge_chunk(judge, Xs, Ys, YAW, fed - CHUNK, t, laps, give_up_after):
+                first, t, done, late = None, 0.0, False, 0
+                last_pose = None
+                while not done:
+                    batch = link.events(0)  # this tick, and any that came while the last was recorded
+                    pose = pg.pose()
+                    late += len(batch) - 1
+                    for i, args in enumerate(batch):
+                        # the pose is read once the batch is in: the last tick's; the earlier ones (only when
+                        # this loop fell behind) between it and the pose before, by their place in the batch
+                        f = (i + 1) / len(batch)
+                        px, py, pa = pose if last_pose is None or f == 1 else (
+                            last_pose[0] + f * (pose[0] - last_pose[0]), last_pose[1] + f * (pose[1] - last_pose[1]),
+                            last_pose[2] + f * math.remainder(pose[2] - last_pose[2], 2 * math.pi))
+                        now = args[0] & 0xFFFF
+                        if first is None:
+                            first, last_now, ticks = now, now, 0
+                        ticks += (now - last_now) & 0xFFFF  # the VM's 10 ms clock, unwrapped
+                        last_now = now
+                        t = ticks * X.CENTISECOND
+                        state, row = names[args[1]], args[2]
+                        T.append(t)
+                        Xs.append(px / 100.0 + x0)
+                        Ys.append(py / 100.0 + y0)
+                        YAW.append(pa)
+                        ox, oy, oa = args[3 + n], args[4 + n], args[5 + n]
+                        OD.append((ox * X.MM, oy * X.MM, oa * X.BINARY_ANGLE))
+                        RD.append(tuple(args[3:3 + n]))
+                        ST.append(state)
+                        FI.append(labels[row] if row >= 0 else None)
+                        V.append(args[6 + n] * X.UNIT_SPEED)
+                        W.append(args[7 + n] * X.UNIT_ANGULAR)
+                        k = len(T) - 1
+                        if state in terminal or t >= max_time:
+                            done = True
                             break
-                    if progress is not None and k % 50 == 0:
-                        progress(t)
+                        if judge is not None and k - fed == CHUNK - 1:
+                            fed = k + 1
+                            if judge_chunk(judge, Xs, Ys, YAW, fed - CHUNK, t, laps, give_up_after):
+                                done = True
+                                break
+                        if progress is not None and k % 50 == 0:
+                            progress(t)
+                    last_pose = pose
                 link.send_event(2, [])  # stop: the motors off before Playground ends
     except VMError as exc:
         raise UsageError(f"--sim playground: {exc}") from None
@@ -134,7 +147,27 @@ def simulate_playground(ctrl, track: Track, robot: RobotProfile, *, seed: int = 
     run.summary["simulator"] = NAME
     run.summary["repeatable"] = False  # Playground's noise is its own (module docstring)
     run.summary["program_words"] = program.words
+    run.summary["poses_interpolated"] = late  # ticks whose true pose was interpolated (the recorder fell behind)
     return run
+
+
+@contextlib.contextmanager
+def _terminated_as_interrupt():
+    """SIGTERM raises KeyboardInterrupt while Playground runs, so that its context ends every process it
+    started and removes its folder, as Ctrl-C does (the default SIGTERM ends Python without unwinding)."""
+    import signal
+    import threading
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+    before = signal.signal(signal.SIGTERM, interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, before)
 
 
 def binary_angle(yaw: float) -> int:

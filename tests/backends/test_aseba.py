@@ -193,7 +193,7 @@ def test_on_the_real_vm_random_machines_take_the_references_states_and_transitio
     @given(st.data())
     def draw(data):
         spec = thymio_fsm.loads_spec(data.draw(machines()))
-        trace = data.draw(sensor_traces(spec, length=120))
+        trace = data.draw(sensor_traces(spec, length=180))
         try:
             found.append((spec, compile_machine(spec), trace))
         except DefinitionError:
@@ -217,7 +217,8 @@ def test_on_the_real_vm_random_machines_take_the_references_states_and_transitio
                 ev, ew = program.drive_error[cmd.state]
                 assert (names[state], labels[fired] if fired >= 0 else None) == (cmd.state, cmd.fired), (spec.name, k)
                 assert abs(v * X.UNIT_SPEED - cmd.v) <= ev + 1e-9 and abs(w * X.UNIT_ANGULAR - cmd.w) <= ew + 1e-9
-    assert ticks >= 1500
+    print(f"{len(found)} of 300 random machines compiled; {ticks} ticks agree on the VM")
+    assert ticks >= 2000  # the issue's floor for CI
 
 
 @budget(ci=60, dev=1000, soak=10000)
@@ -279,3 +280,34 @@ def test_an_angle_in_cos_or_sin_is_its_binary_angle_mod_one_turn(text, yaw, snap
     exact = eval(text.replace("s.yaw", "SNAP"), {"yaw": yaw * X.BINARY_ANGLE, "SNAP": snap * X.BINARY_ANGLE})  # noqa: S307
     diff = math.remainder(got * X.BINARY_ANGLE - exact, 2 * math.pi)
     assert abs(diff) <= angle.err + 1e-9, (text, angle.code, got, exact)
+
+
+def _vm_sqrt(pre: list[str], u: int) -> int:
+    """The statements Emitter.sqrt emits, run with the VM's integer arithmetic for the input ``u``."""
+    m = int(pre[0].split(" * ")[1]) if " * " in pre[0] else 1
+    shift = int(pre[1].split("= ")[1])
+    src, j = u * m, shift
+    assert -32768 <= src <= 32767
+    while src < 8192 and j > 0:
+        src, j = src * 4, j - 1
+        assert src <= 32767  # the loop only multiplies what is below 8192
+    out = math.isqrt(src) << j
+    assert out <= 32767
+    return out
+
+
+@budget(ci=300, dev=3000, soak=30000)
+@given(lo=st.integers(0, 32767), span=st.integers(0, 32767), scale=st.sampled_from([X.MM, X.CENTISECOND, 1e-5, 0.37]),
+       data=st.data())
+@example(lo=0, span=0, scale=X.MM, data=None).via("a root of 0 alone once looped for ever in the compiler")
+def test_a_square_root_on_the_vm_stays_in_its_bounds_and_within_its_absolute_and_relative_error(lo, span, scale, data):
+    hi = min(32767, lo + span)
+    em = Emitter(("left",))
+    root = em.sqrt(X.Fx("u", scale, lo, hi), "sqrt(u)", "s.w")
+    u = data.draw(st.integers(lo, hi), label="u") if data is not None else lo
+    got = _vm_sqrt(em.pre, u)
+    exact = math.sqrt(u * scale)
+    assert root.lo <= got <= root.hi
+    assert abs(got * root.scale - exact) <= root.err + 1e-12
+    if root.rel:
+        assert abs(got * root.scale - exact) <= root.rel * exact + 1e-12

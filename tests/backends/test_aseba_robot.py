@@ -6,7 +6,8 @@ the error the compiler reports (the VM's arithmetic, simulated exactly), and the
 what is wrong. On the VM (Aseba Playground, skipped with the reason where it is missing): the
 program's own trace, replayed through the reference backend, takes the same state and transition
 on every tick, with commands within the reported bound; and the robot, run by its program alone,
-follows the oval. The behaviour table of docs/aseba.md is ``-m fidelity``.
+follows the oval. The behaviour table of docs/aseba.md is ``-m fidelity``, the VM's own trace
+``-m conformance``; both run in CI.
 """
 from __future__ import annotations
 
@@ -138,6 +139,7 @@ def decisions_and_commands(machine: str, trace: str, sets: dict, program) -> tup
 
 
 @needs_playground
+@pytest.mark.conformance  # CI runs it: the VM's own trace against the reference
 def test_untethered_over_tcp_records_a_trace_that_the_reference_replays_tick_for_tick(tmp_path):
     from thymio_fsm.aseba.vm import Playground
     trace = tmp_path / "robot.csv"
@@ -153,7 +155,7 @@ def test_untethered_over_tcp_records_a_trace_that_the_reference_replays_tick_for
 
 
 @needs_playground
-@pytest.mark.slow
+@pytest.mark.fidelity  # CI runs it: a lap on the VM
 def test_run_sim_playground_follows_the_oval_on_the_vm_alone_and_replays_tick_for_tick(tmp_path):
     trace = tmp_path / "oval.csv"
     r = _cli("run", "machines/line_follower.yaml", "--track", "oval", "--robot", "thymio2_enki", "--sim",
@@ -176,3 +178,72 @@ def test_without_the_packages_sim_playground_is_an_error_with_the_install_line(m
     monkeypatch.setattr(P, "missing", lambda: "asebaplayground is not installed: apt-get install aseba")
     with pytest.raises(UsageError, match="apt-get install aseba"):
         simulator(SimpleNamespace(sim="playground", speed_up=10.0))
+
+
+@needs_playground
+@pytest.mark.parametrize("how", ["SIGTERM", "SIGINT"])
+def test_a_playground_run_ended_by_a_signal_leaves_no_process_and_no_folder(tmp_path, how):
+    """Playground, its private dbus-daemon and its folder go with the run, on Ctrl-C and on SIGTERM."""
+    import glob
+    import os
+    import signal
+    import tempfile
+    import time
+    before = set(glob.glob(os.path.join(tempfile.gettempdir(), "thymio_fsm_playground_*")))
+    proc = subprocess.Popen([sys.executable, "-m", "thymio_fsm.cli", "run", "machines/line_follower.yaml", "--track",
+                             "oval", "--robot", "thymio2_enki", "--sim", "playground", "--laps", "3"], cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    children = []
+    while time.monotonic() < deadline and len(children) < 2:  # until Playground and its bus run
+        time.sleep(0.5)
+        children = subprocess.run(["pgrep", "-P", str(proc.pid)], capture_output=True, text=True).stdout.split()
+        children = [c for c in children if any(tool in open(f"/proc/{c}/cmdline").read()
+                                               for tool in ("asebaplayground", "dbus-daemon"))]
+    assert len(children) == 2, f"Playground and its bus never started: {children}"
+    time.sleep(2.0)
+    proc.send_signal(getattr(signal, how))
+    out, err = proc.communicate(timeout=30)
+    assert proc.returncode == 130, err
+    assert "interrupted" in err
+    time.sleep(0.5)
+    for pid in children:
+        assert not os.path.exists(f"/proc/{pid}"), f"Playground {pid} outlived its run"
+    left = set(glob.glob(os.path.join(tempfile.gettempdir(), "thymio_fsm_playground_*"))) - before
+    assert not left, f"left behind: {left}"
+
+
+def test_the_link_gives_every_event_already_arrived_and_says_when_the_vm_stopped():
+    """Link.events: the next event and every later one already in (the recorder fell behind);
+    a VM's error message is a LinkError that names it."""
+    import socket
+    import struct
+    from thymio_fsm.aseba.link import Link, LinkError
+    ours, theirs = socket.socketpair()
+    link = Link.__new__(Link)
+    link.sock, link.timeout, link._buf = ours, 2.0, b""
+
+    def message(kind, words):
+        payload = struct.pack(f"<{len(words)}h", *words)
+        return struct.pack("<HHH", len(payload), 1, kind) + payload
+    theirs.sendall(message(0, [1, 2]) + message(0x9005, [7]) + message(0, [3, 4]) + message(0, [5, 6])[:5])
+    assert link.events(0) == [(1, 2), (3, 4)]  # the third is not whole yet: it waits for the next call
+    theirs.sendall(message(0, [5, 6])[5:])
+    assert link.events(0) == [(5, 6)]
+    theirs.sendall(message(0x9007, [1, 42]))
+    with pytest.raises(LinkError, match="a division by zero"):
+        link.wait_event(0)
+    ours.close()
+    theirs.close()
+
+
+def test_a_tracks_world_for_playground_has_its_size_its_texture_and_the_start_in_cm():
+    from sim.engine.playground import world_of
+    from sim.world.track import load_track
+    track = load_track("enki_square")
+    world = world_of(track, (-0.15, -0.5, 0.3))
+    rows, cols = track.raster.shape
+    assert (world.width, world.height) == pytest.approx((cols * track.resolution * 100, rows * track.resolution * 100))
+    assert world.floor.startswith(b"P6 ") and world.floor_name.endswith(".ppm")
+    x0, y0 = track.origin
+    assert (world.x, world.y, world.angle) == pytest.approx(((-0.15 - x0) * 100, (-0.5 - y0) * 100, 0.3))

@@ -4,7 +4,7 @@ the doc itself, in an HTML comment just before it (invisible on GitHub):
 
     <!-- doc-test: skip: REASON -->                 not run, and why
     <!-- doc-test: replace "OLD" "NEW": REASON -->  run with OLD replaced (a shorter run)
-    <!-- doc-test: needs enki|chromium|aseba -->    skipped where that is missing
+    <!-- doc-test: needs enki|chromium|aseba|playground -->  skipped where that is missing
     <!-- doc-test: exit N -->                       the block's exit status (default 0)
     <!-- doc-test: prints "TEXT" -->                its output contains TEXT
     <!-- doc-test: pytest -->                       a test file: run it with pytest
@@ -96,6 +96,9 @@ def missing(need: str) -> str | None:
     if need == "aseba":
         from thymio_fsm.aseba.vm import missing as aseba_missing
         return aseba_missing()
+    if need == "playground":  # Playground with its true pose over a private D-Bus (--sim playground)
+        from sim.engine.playground import missing as playground_missing
+        return playground_missing()
     if need == "chromium":
         return None if shutil.which("chromium") or shutil.which("chromium-browser") else "no chromium"
     raise AssertionError(f"unknown need {need!r}")

@@ -16,6 +16,9 @@ from ..lang import tree as T
 from . import fixed as X
 from .fixed import Fx, Overflow
 
+SHIFT = 7  # a root is normalised by up to 4 ** SHIFT, and kept 2 ** SHIFT finer (sqrt)
+
+
 class NotCompiled(Overflow):
     """A construct the Aseba compiler cannot (yet) express, with why and the way out."""
 
@@ -139,7 +142,10 @@ class Emitter:
         scale = a.scale / b.scale / k
         lo, hi = -((amax * k) // bmin), (amax * k) // bmin  # |a| * K / |b| at most
         real_b = bmin * b.scale
-        err = scale + a.err / real_b + amax * a.scale * b.err / real_b ** 2
+        if 0 < b.rel < 1:  # a divisor known to within a fraction of itself: the quotient too
+            err = scale + a.err / real_b + amax * a.scale / real_b * b.rel / (1 - b.rel)
+        else:
+            err = scale + a.err / real_b + amax * a.scale * b.err / real_b ** 2
         return Fx(f"{out}[0]", scale, lo, hi, err).fits(what)
 
     def call(self, n: T.Call, what: str):
@@ -165,18 +171,30 @@ class Emitter:
 
     def sqrt(self, a: Fx, text: str, what: str) -> Fx:
         """The VM's integer square root (math.sqrt, the floor), of the quantity first multiplied by
-        the largest power of 4 that keeps it in 16 bits, so the root keeps as many digits as it can."""
+        the largest power of 4 that keeps it in 16 bits, then by 4 again while it is below 8192 (at
+        most SHIFT times), so that every root has at least 90 steps: within 1.1 % of the value. The
+        root is then put back in one scale, 2 ** SHIFT finer than a plain root's."""
         if a.lo < 0:
             raise NotCompiled(f"{what}: {text} takes the root of a quantity that can be negative ({a.lo * a.scale:g} "
                               f"to {a.hi * a.scale:g}); keep it at or above 0, e.g. max(.., 0)")
         m = 1
-        while a.hi * m * 4 <= X.INT_MAX:
+        while 0 < a.hi * m * 4 <= X.INT_MAX:  # (a root of 0 alone: no scaling; found by the property)
             m *= 4
-        src, dst = self.temp(), self.temp()
-        self.pre += [f"{src}[0] = {a.code}" + (f" * {m}" if m > 1 else ""), f"call math.sqrt({dst}, {src})"]
-        scale = math.sqrt(a.scale / m)
-        # |sqrt(p) - sqrt(q)| <= sqrt(|p - q|): the argument's error, then the floor's one unit
-        return Fx(f"{dst}[0]", scale, math.isqrt(a.lo * m), math.isqrt(a.hi * m), math.sqrt(a.err) + scale)
+        src, dst, j = self.temp(), self.temp(), self.temp()
+        self.pre += [f"{src}[0] = {a.code}" + (f" * {m}" if m > 1 else ""), f"{j}[0] = {SHIFT}",
+                     f"while {src}[0] < 8192 and {j}[0] > 0 do", f"    {src}[0] = {src}[0] * 4",
+                     f"    {j}[0] = {j}[0] - 1", "end", f"call math.sqrt({dst}, {src})",
+                     f"{dst}[0] = {dst}[0] << {j}[0]"]
+        scale = math.sqrt(a.scale / m) / 2 ** SHIFT
+        hi = math.isqrt(a.hi * m) << SHIFT
+        # the floor: one step of at least 90 (1 / sqrt(8192)); the argument's error e: |sqrt(u + e) - sqrt(u)|
+        # is at most sqrt(e), and at most e / (2 sqrt(u)) relative to a root of u >= lo
+        err = math.sqrt(a.err) + math.sqrt(a.scale / m)
+        rel = 1 / math.sqrt(8192) + (a.err / (2 * a.lo * a.scale) if a.lo > 0 else math.inf)
+        # any argument of 1 unit or more reaches 8192 within SHIFT steps (4 ** 7 > 8192): its root has the
+        # 90 steps, and is at least (1 - 1 / 90.5) of the exact root in the fine units
+        lo = math.floor(math.sqrt(a.lo * m) * 2 ** SHIFT * (1 - 1 / math.sqrt(8192))) if a.lo > 0 else 0
+        return Fx(f"{dst}[0]", scale, lo, hi, err, rel if math.isfinite(rel) else 0.0)
 
     def periodic(self, tree, what: str) -> Fx:
         """An angle as the argument of cos or sin, in binary angle units, where a sum or difference

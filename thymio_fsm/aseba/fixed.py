@@ -37,6 +37,7 @@ class Fx(NamedTuple):
     lo: int
     hi: int
     err: float = 0.0  # a bound on the real value's absolute error
+    rel: float = 0.0  # when > 0, also a bound on its error relative to the value (a root's: expressions.py)
 
     def fits(self, what: str) -> Fx:
         if self.lo < INT_MIN or self.hi > INT_MAX:

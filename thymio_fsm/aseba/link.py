@@ -77,6 +77,32 @@ class Link:
             raise LinkError(f"a message of {size} bytes: this is not an Aseba stream")
         return source, kind, self._read(size, deadline)
 
+    def ready(self) -> bool:
+        """Whether a whole message has arrived already (read without waiting)."""
+        import select
+        while True:
+            if len(self._buf) >= 6:
+                size = struct.unpack("<H", self._buf[:2])[0]
+                if len(self._buf) >= 6 + size:
+                    return True
+            if not select.select([self.sock], [], [], 0)[0]:
+                return False
+            chunk = self.sock.recv(4096)
+            if not chunk:
+                raise LinkError("the Aseba node closed the connection")
+            self._buf += chunk
+
+    def events(self, event: int) -> list[tuple[int, ...]]:
+        """The next user event ``event``, and every later one that has already arrived, in order."""
+        out = [self.wait_event(event)]
+        while self.ready():
+            _, kind, payload = self.receive()
+            if kind == event:
+                out.append(struct.unpack(f"<{len(payload) // 2}h", payload))
+            elif kind in VM_ERRORS:
+                raise LinkError(f"the program stopped on the VM: {VM_ERRORS[kind]}")
+        return out
+
     def wait_event(self, event: int) -> tuple[int, ...]:
         """The arguments of the next user event ``event`` (other messages are skipped; one saying the
         program stopped on the VM is a LinkError that says why)."""
