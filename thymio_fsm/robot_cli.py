@@ -28,9 +28,10 @@ def register(sub) -> None:
 
     p.add_argument("--untethered", action="store_true",
                    help="compile the machine to Aseba and load it onto the robot, which runs it by itself")
-    p.add_argument("--port", default="ser:device=/dev/ttyACM0", metavar="TARGET",
-                   help="--untethered: the robot, as an Aseba target: ser:device=/dev/ttyACM0 (default) or "
-                        "tcp:HOST;PORT (Aseba Playground, asebaswitch)")
+    p.add_argument("--port", default="auto", metavar="TARGET",
+                   help="--untethered: tdm (the Thymio Device Manager, through tdmclient), or an Aseba target: "
+                        "ser:device=/dev/ttyACM0 or tcp:HOST;PORT (Aseba Playground, asebaswitch); default auto: "
+                        "tdm where tdmclient is installed, else the USB port")
     p.add_argument("--trace", type=output_file(".csv", what="trace"), default=None, metavar="FILE.csv",
                    help="--untethered: record the robot's trace while connected, until Ctrl-C")
     p.add_argument("--max-time", type=number(0.1, 86400, what="a time in s"), default=None,

@@ -247,3 +247,78 @@ def test_a_tracks_world_for_playground_has_its_size_its_texture_and_the_start_in
     assert world.floor.startswith(b"P6 ") and world.floor_name.endswith(".ppm")
     x0, y0 = track.origin
     assert (world.x, world.y, world.angle) == pytest.approx(((-0.15 - x0) * 100, (-0.5 - y0) * 100, 0.3))
+
+
+class PlaygroundThroughTdm:
+    """tdmclient's node and client, as through_tdm uses them, carried to the real VM in Playground:
+    only the Thymio Device Manager's transport is stood in for; the program, its compilation and its
+    events are the VM's."""
+
+    def __init__(self, pg):
+        self.pg, self.link, self.listeners, self.events = pg, None, [], []
+
+    async def register_events(self, events):
+        self.events = list(events)
+
+    async def compile(self, code):
+        from thymio_fsm.aseba.compile import aesl
+        from thymio_fsm.aseba.vm import VMError
+        try:
+            self.pg.load(aesl(code, self.events))
+        except VMError as exc:
+            return str(exc)
+        return None
+
+    async def run(self):
+        self.link = self.pg.link()
+
+    def add_events_received_listener(self, fn):
+        self.listeners.append(fn)
+
+    async def watch(self, events=False):
+        assert events
+
+    async def send_events(self, named):
+        for name, args in named.items():
+            self.link.send_event([e[0] for e in self.events].index(name), args)
+
+    async def sleep(self, dt):  # the client's: what arrived meanwhile goes to the listeners
+        for args in self.link.events(0):
+            for fn in self.listeners:
+                fn(self, {"trace": list(args)})
+
+
+@needs_playground
+@pytest.mark.conformance  # CI runs it
+def test_through_the_thymio_device_managers_interface_the_program_runs_and_its_trace_replays():
+    import asyncio
+    from thymio_fsm.aseba.untethered import through_tdm
+    from thymio_fsm.aseba.vm import Playground
+    spec = thymio_fsm.load_spec(MACHINES / "line_follower.yaml")
+    program = compile_for_robot(spec, RobotTarget(start="go"))
+    rows = []
+    with Playground() as pg:
+        node = PlaygroundThroughTdm(pg)
+        asyncio.run(through_tdm(node, node, program, rows, max_time=10.0))
+        node.link.close()
+    assert len(rows) >= 90 and rows[0][0] == 0.0  # from the first tick on: the go event started it
+    ctrl = thymio_fsm.load(MACHINES / "line_follower.yaml")
+    from thymio_fsm.traces import RecordedTick
+    ticks = [RecordedTick(t, odom, dict(zip(spec.sensors, readings)), state, fired, v, w)
+             for t, _, odom, readings, state, fired, v, w in rows]
+    assert replay(ctrl, ticks) == []
+
+
+def test_a_program_the_thymio_device_manager_refuses_is_an_error_saying_what_it_said():
+    import asyncio
+    from thymio_fsm.aseba.untethered import through_tdm
+
+    class Refusing:
+        async def register_events(self, events):
+            pass
+
+        async def compile(self, code):
+            return "Script too big for target bytecode size"
+    program = compile_for_robot(thymio_fsm.load_spec(MACHINES / "line_follower.yaml"))
+    with pytest.raises(UsageError, match="did not take the program: Script too big"):
+        asyncio.run(through_tdm(None, Refusing(), program, None))

@@ -5,11 +5,11 @@ the robot goes on when the computer goes away. While connected, each tick's ``tr
 written to the trace CSV in the columns a simulated run writes (no true pose: the robot does not
 know it), so ``thymio-fsm replay`` and the viewer take it.
 
-A robot is reached by an Aseba target, as Aseba's own tools name it:
+A robot is reached through the Thymio Device Manager (``tdm``: tdmclient, as Thymio Suite runs it),
+or by an Aseba target, as Aseba's own tools name it, loaded with ``asebamassloader`` (Debian's aseba):
 - ``ser:device=/dev/ttyACM0``: the robot's USB serial port (or its radio dongle's);
-- ``tcp:HOST;PORT``: Aseba Playground's robot, an asebaswitch, or Thymio Suite's TCP port.
-The program is loaded with ``asebamassloader`` (Debian's aseba). With only Thymio Suite, open
-the .aesl that ``thymio-fsm aseba`` writes in Aseba Studio and press Run (docs/aseba.md).
+- ``tcp:HOST;PORT``: Aseba Playground's robot, or an asebaswitch.
+``auto`` (the default) is ``tdm`` where tdmclient is installed, else the USB port.
 """
 from __future__ import annotations
 
@@ -103,56 +103,141 @@ def connect(target: str, timeout: float = 5.0) -> Link:
     return link
 
 
-def record(link: Link, program, names, labels, rows: list, *, max_time: float | None = None, stop=None) -> None:
+def record(link: Link, program, rows: list, *, max_time: float | None = None) -> None:
     """Append each tick's trace row (the columns of thymio_fsm.traces.write_trace) to ``rows`` until
-    ``max_time`` seconds of the robot's clock, ``stop()`` or Ctrl-C; a link that fails ends it too."""
-    from . import fixed as X
-    n = len(program.sensors)
-    first = last = None
-    ticks = 0
-    while (max_time is None or ticks * X.CENTISECOND <= max_time) and not (stop and stop()):
-        args = link.wait_event(0)
-        now = args[0] & 0xFFFF
-        if first is None:
-            first = last = now
-        ticks += (now - last) & 0xFFFF
-        last = now
-        odom = (args[3 + n] * X.MM, args[4 + n] * X.MM, args[5 + n] * X.BINARY_ANGLE)
-        rows.append((ticks * X.CENTISECOND, None, odom, tuple(args[3:3 + n]), names[args[1]],
-                     labels[args[2]] if args[2] >= 0 else None, args[6 + n] * X.UNIT_SPEED,
-                     args[7 + n] * X.UNIT_ANGULAR))
+    ``max_time`` seconds of the robot's clock or Ctrl-C; a link that fails ends it too."""
+    clock = Clock()
+    while True:
+        now, odom, readings, state, fired, v, w = trace_row(program, link.wait_event(0))
+        t = clock(now)
+        if max_time is not None and t > max_time:
+            return
+        rows.append((t, None, odom, readings, state, fired, v, w))
+
+
+def resolve_port(port: str) -> str:
+    """``auto``: the Thymio Device Manager where tdmclient is installed, else the robot's USB port."""
+    if port != "auto":
+        return port
+    from importlib.util import find_spec
+    return "tdm" if find_spec("tdmclient") is not None else "ser:device=/dev/ttyACM0"
 
 
 def run_untethered(spec, target, port: str, trace: str | None, say, max_time: float | None = None) -> int:
-    """Compile, load, and (with ``trace``) record until Ctrl-C; the number of ticks recorded."""
+    """Compile, load, and (with ``trace``) record until Ctrl-C or ``max_time``; the number of ticks recorded."""
+    from dataclasses import replace
+
     from ..cliargs import write_via_temp
     from ..traces import write_trace
     from .robot import compile_for_robot
-    from dataclasses import replace
-    parse_target(port)  # a wrong target is an error before anything is compiled or loaded
+    port = resolve_port(port)
+    if port != "tdm":
+        parse_target(port)  # a wrong target is an error before anything is compiled or loaded
     # recorded, the machine starts when the recording does (the go event), so that the trace has its first
     # tick and replay starts where the robot did; else at once, as any Thymio program
     program = compile_for_robot(spec, replace(target, start="go" if trace else "load"))
-    load(program.source, port)
-    say(f"{spec.name} is on the robot ({program.words} words of variables); it runs by itself, and its "
-        "centre button stops it")
-    if trace is None:
-        return 0
-    time.sleep(0.5)  # the loader's connection is closing: a client too soon is dropped with it
-    rows: list = []
+    rows: list | None = [] if trace else None
     try:
-        with connect(port) as link:
-            link.send_event(1, [0, 0, 0])  # go, from the pose (0, 0, 0)
-            say(f"recording its trace to {trace}; Ctrl-C ends the recording, not the robot's program")
-            record(link, program, program.states, program.labels, rows, max_time=max_time)
+        if port == "tdm":
+            _on_tdm(program, rows, max_time, say)
+        else:
+            load(program.source, port)
+            say(f"{spec.name} is on the robot ({program.words} words of variables); it runs by itself, and "
+                "its centre button stops it")
+            if rows is not None:
+                time.sleep(0.5)  # the loader's connection is closing: a client too soon is dropped with it
+                with connect(port) as link:
+                    link.send_event(1, [0, 0, 0])  # go, from the pose (0, 0, 0)
+                    say(f"recording its trace to {trace}; Ctrl-C ends the recording, not the robot's program")
+                    record(link, program, rows, max_time=max_time)
     except KeyboardInterrupt:
         pass
     except LinkError as exc:
         say(f"the recording ended: {exc}")
     finally:  # what was recorded is kept, whatever ended it
-        write_via_temp(trace, lambda tmp: write_trace(tmp, program.sensors, rows))
-        say(f"trace: {trace} ({len(rows)} ticks)")
-    return len(rows)
+        if rows is not None:
+            write_via_temp(trace, lambda tmp: write_trace(tmp, program.sensors, rows))
+            say(f"trace: {trace} ({len(rows)} ticks)")
+    return len(rows or [])
 
 
-__all__ = ["parse_target", "load", "connect", "record", "run_untethered"]
+def _on_tdm(program, rows, max_time, say) -> None:  # pragma: no cover - needs a Thymio Device Manager
+    """Through the Thymio Device Manager that Thymio Suite runs (tdmclient, the [thymio] extra)."""
+    try:
+        from tdmclient import ClientAsync
+    except ImportError:
+        raise UsageError("--port tdm needs tdmclient: pip install -e '.[thymio]'") from None
+    with ClientAsync() as client:
+        async def go():
+            with await client.lock() as node:
+                say("loading the program through the Thymio Device Manager")
+                await through_tdm(client, node, program, rows, max_time=max_time)
+        client.run_async_program(go)
+
+
+# ---------------------------------------------------------------- through the Thymio Device Manager
+
+
+def trace_row(program, args) -> tuple:
+    """One ``trace`` event's parts: (the robot's 16-bit clock, odometry, readings, state, fired, v, w);
+    the caller unwraps the clock (``Clock``)."""
+    from . import fixed as X
+    n = len(program.sensors)
+    odom = (args[3 + n] * X.MM, args[4 + n] * X.MM, args[5 + n] * X.BINARY_ANGLE)
+    fired = program.labels[args[2]] if args[2] >= 0 else None
+    return (int(args[0]) & 0xFFFF, odom, tuple(int(a) for a in args[3:3 + n]), program.states[args[1]], fired,
+            args[6 + n] * X.UNIT_SPEED, args[7 + n] * X.UNIT_ANGULAR)
+
+
+class Clock:
+    """The robot's 10 ms clock, unwrapped from its 16-bit counter."""
+
+    def __init__(self):
+        self.last, self.ticks = None, 0
+
+    def __call__(self, now: int) -> float:
+        from . import fixed as X
+        if self.last is not None:
+            self.ticks += (now - self.last) & 0xFFFF
+        self.last = now
+        return self.ticks * X.CENTISECOND
+
+
+def events_of(program) -> list[tuple[str, int]]:
+    """The robot program's events, in its .aesl's order (robot.py)."""
+    return [("trace", len(program.sensors) + 8), ("go", 3), ("stop", 0)]
+
+
+async def through_tdm(client, node, program, rows: list | None, *, max_time: float | None = None,
+                      poll: float = 0.05) -> None:
+    """Load and run ``program`` on a tdmclient node (a locked ClientAsyncNode, or anything with its
+    interface); with ``rows``, start it with ``go`` and append its trace rows until ``max_time``
+    seconds of the robot's clock, or Ctrl-C."""
+    await node.register_events(events_of(program))
+    error = await node.compile(program.code)
+    if error is not None:
+        raise UsageError(f"the Thymio Device Manager did not take the program: {error}")
+    await node.run()
+    if rows is None:
+        return
+    arrived: list = []
+
+    def on_events(node, events):
+        if "trace" in events:
+            arrived.append(events["trace"])
+    node.add_events_received_listener(on_events)
+    await node.watch(events=True)
+    await node.send_events({"go": [0, 0, 0]})
+    clock = Clock()
+    while True:
+        await client.sleep(poll)
+        while arrived:
+            now, odom, readings, state, fired, v, w = trace_row(program, arrived.pop(0))
+            t = clock(now)
+            if max_time is not None and t > max_time:
+                return
+            rows.append((t, None, odom, readings, state, fired, v, w))
+
+
+__all__ = ["parse_target", "resolve_port", "load", "connect", "record", "trace_row", "Clock", "through_tdm",
+           "run_untethered"]
