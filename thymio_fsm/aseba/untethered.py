@@ -106,13 +106,9 @@ def connect(target: str, timeout: float = 5.0) -> Link:
 def record(link: Link, program, rows: list, *, max_time: float | None = None) -> None:
     """Append each tick's trace row (the columns of thymio_fsm.traces.write_trace) to ``rows`` until
     ``max_time`` seconds of the robot's clock or Ctrl-C; a link that fails ends it too."""
-    clock = Clock()
-    while True:
-        now, odom, readings, state, fired, v, w = trace_row(program, link.wait_event(0))
-        t = clock(now)
-        if max_time is not None and t > max_time:
-            return
-        rows.append((t, None, odom, readings, state, fired, v, w))
+    add = appender(program, rows, max_time)
+    while add(link.wait_event(0)):
+        pass
 
 
 def resolve_port(port: str) -> str:
@@ -203,6 +199,21 @@ class Clock:
         return self.ticks * X.CENTISECOND
 
 
+def appender(program, rows: list, max_time: float | None):
+    """``add(trace event)``: its row appended to ``rows`` (the columns of traces.write_trace, no true
+    pose); False, and nothing appended, once the robot's clock passes ``max_time``."""
+    clock = Clock()
+
+    def add(args) -> bool:
+        now, odom, readings, state, fired, v, w = trace_row(program, args)
+        t = clock(now)
+        if max_time is not None and t > max_time:
+            return False
+        rows.append((t, None, odom, readings, state, fired, v, w))
+        return True
+    return add
+
+
 def events_of(program) -> list[tuple[str, int]]:
     """The robot program's events, in its .aesl's order (robot.py)."""
     return [("trace", len(program.sensors) + 8), ("go", 3), ("stop", 0)]
@@ -228,16 +239,13 @@ async def through_tdm(client, node, program, rows: list | None, *, max_time: flo
     node.add_events_received_listener(on_events)
     await node.watch(events=True)
     await node.send_events({"go": [0, 0, 0]})
-    clock = Clock()
+    add = appender(program, rows, max_time)
     while True:
         await client.sleep(poll)
         while arrived:
-            now, odom, readings, state, fired, v, w = trace_row(program, arrived.pop(0))
-            t = clock(now)
-            if max_time is not None and t > max_time:
+            if not add(arrived.pop(0)):
                 return
-            rows.append((t, None, odom, readings, state, fired, v, w))
 
 
-__all__ = ["parse_target", "resolve_port", "load", "connect", "record", "trace_row", "Clock", "through_tdm",
+__all__ = ["parse_target", "resolve_port", "load", "connect", "record", "trace_row", "Clock", "appender", "through_tdm",
            "run_untethered"]
