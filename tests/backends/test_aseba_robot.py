@@ -198,6 +198,29 @@ def test_without_the_packages_sim_playground_is_an_error_with_the_install_line(m
         simulator(SimpleNamespace(sim="playground", speed_up=10.0))
 
 
+def _cmdline(pid: str) -> str:
+    try:
+        with open(f"/proc/{pid}/cmdline", "rb") as fh:
+            return fh.read().decode("utf-8", "replace")
+    except OSError:
+        return ""
+
+
+def _children(pid: int) -> list[str]:
+    """The processes whose parent is ``pid``, from /proc (no pgrep needed)."""
+    import os
+    out = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as fh:
+                    if int(fh.read().rsplit(")", 1)[1].split()[1]) == pid:
+                        out.append(entry)
+            except (OSError, ValueError, IndexError):
+                pass
+    return out
+
+
 @needs_playground
 @pytest.mark.parametrize("how", ["SIGTERM", "SIGINT"])
 def test_a_playground_run_ended_by_a_signal_leaves_no_process_and_no_folder(tmp_path, how):
@@ -215,9 +238,8 @@ def test_a_playground_run_ended_by_a_signal_leaves_no_process_and_no_folder(tmp_
     children = []
     while time.monotonic() < deadline and len(children) < 2:  # until Playground and its bus run
         time.sleep(0.5)
-        children = subprocess.run(["pgrep", "-P", str(proc.pid)], capture_output=True, text=True).stdout.split()
-        children = [c for c in children if any(tool in open(f"/proc/{c}/cmdline").read()
-                                               for tool in ("asebaplayground", "dbus-daemon"))]
+        children = [c for c in _children(proc.pid) if any(tool in _cmdline(c)
+                                                          for tool in ("asebaplayground", "dbus-daemon"))]
     assert len(children) == 2, f"Playground and its bus never started: {children}"
     time.sleep(2.0)
     proc.send_signal(getattr(signal, how))
