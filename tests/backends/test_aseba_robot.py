@@ -81,10 +81,14 @@ def test_the_motor_targets_on_the_vm_are_within_the_reported_error(v, w, scale, 
     target = RobotTarget(speed_per_unit=scale, wheel_base=base, max_wheel_speed=500 * scale)
     _, code, notes = motors(target, 166, 3500)
     numbers = [int(line.split("= ")[1]) for line in code if line.strip().startswith(("ob[", "oc["))]
-    pv, pw, dv, dw = numbers
-    k = int(next(line for line in code if "if oa[i] >" in line).split("> ")[1].split()[0])
-    a, b = _trunc_div(v * pv, dv), _trunc_div(w * pw, dw)
-    left, right = (max(-k, min(k, a - b)), max(-k, min(k, a + b)))
+    pv, pw, half_dv, half_dw = numbers
+    k = int(next(line for line in code if "if oa[i] > " in line and "mt" not in line
+                 and "> 0" not in line).split("> ")[1].split()[0])
+    a, b = _trunc_div(v * pv, half_dv), _trunc_div(w * pw, half_dw)  # half units
+
+    def rounded(h):  # the VM's (h + 1) / 2 or (h - 1) / 2, truncating
+        return _trunc_div(h + 1, 2) if h > 0 else _trunc_div(h - 1, 2)
+    left, right = (max(-k, min(k, rounded(a - b))), max(-k, min(k, rounded(a + b))))
     exact = wheel_speeds(v / 1000, w / 1000, base, k * scale)
     err = float(notes[0].split("within ")[1].split(" motor")[0])
     assert abs(left - exact[0] / scale) <= err + 1e-9
@@ -362,3 +366,14 @@ def test_a_program_the_thymio_device_manager_refuses_is_an_error_saying_what_it_
     program = compile_for_robot(thymio_fsm.load_spec(MACHINES / "line_follower.yaml"))
     with pytest.raises(UsageError, match="did not take the program: Script too big"):
         asyncio.run(through_tdm(None, Refusing(), program, None))
+
+
+def test_a_turn_slower_than_one_motor_unit_still_turns_the_wheels():
+    """The targets are rounded, not truncated: 4 mrad/s is 0.57 units a wheel, so 1, not 0 (a dead
+    zone under one unit left the alignment less square in Playground, docs/aseba.md)."""
+    _, code, _ = motors(RobotTarget(), 166, 3500)
+    numbers = [int(line.split("= ")[1]) for line in code if line.strip().startswith(("ob[", "oc["))]
+    pv, pw, half_dv, half_dw = numbers
+    b = _trunc_div(4 * pw, half_dw)
+    assert b == 1  # half units: 1.13 truncated
+    assert _trunc_div(0 - b - 1, 2) == -1 and _trunc_div(0 + b + 1, 2) == 1  # left -1, right +1

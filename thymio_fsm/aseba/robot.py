@@ -126,10 +126,12 @@ def odometry(target: RobotTarget) -> tuple[list[str], list[str], list[str]]:
 
 
 def _ratio(r: float) -> tuple[int, int]:
-    """(P, D): r as P / D with D a power of two and P in 16 bits, as precise as that allows."""
+    """(P, D): r as P / D with D a power of two of at least 2 (motors halves it) and P in 16 bits."""
     d = 1 << 14
-    while d > 1 and round(r * d) > X.INT_MAX:
+    while d > 2 and round(r * d) > X.INT_MAX:
         d >>= 1
+    if round(r * d) > X.INT_MAX:
+        raise Overflow(f"no 16-bit motor scale for {r:g} motor units per mm/s")
     return round(r * d), d
 
 
@@ -139,9 +141,9 @@ def motors(target: RobotTarget, v_max: int, w_max: int) -> tuple[list[str], list
     s, b = target.speed_per_unit, target.wheel_base
     r_v, r_w = X.UNIT_SPEED / s, X.UNIT_ANGULAR * b / 2 / s  # motor units per mm/s of v, per mrad/s of w
     (pv, dv), (pw, dw) = _ratio(r_v), _ratio(r_w)
-    # each term within 16000 units so that their sum fits; v beyond that is clipped first, which changes
-    # nothing: |w| <= 32.767 rad/s, so such a v already puts both wheels past any limit, on v's side
-    v_top, w_top = min(v_max, int(16000 / r_v)), min(w_max, int(16000 / r_w))
+    # each term within 8000 units, so that twice their sum fits; v beyond that is clipped first, which
+    # changes nothing: |w| <= 32.767 rad/s, so such a v already puts both wheels past any limit, on v's side
+    v_top, w_top = min(v_max, int(8000 / r_v)), min(w_max, int(8000 / r_w))
     k = int(math.floor(min(target.max_wheel_speed, SPEED_CAP * s) / s))
     out = ["    oa[0] = v", "    oa[1] = w"]
     decl = []
@@ -150,15 +152,20 @@ def motors(target: RobotTarget, v_max: int, w_max: int) -> tuple[list[str], list
                 "        if oa[i] > mt[i] then", "            oa[i] = mt[i]", "        elseif oa[i] < -mt[i] then",
                 "            oa[i] = -mt[i]", "        end", "    end"]
         decl = [f"var mt[2] = [{v_top}, {w_top}]"]
+    # in half units (the divisors halved), then rounded half away from 0, as the tethered adapter rounds:
+    # truncation would make every turn under one unit (about 7 mrad/s) no turn at all
     out += [f"    ob[0] = {pv}", f"    ob[1] = {pw}",
-            f"    oc[0] = {dv}", f"    oc[1] = {dw}", "    call math.muldiv(od, oa, ob, oc)",
+            f"    oc[0] = {dv // 2}", f"    oc[1] = {dw // 2}", "    call math.muldiv(od, oa, ob, oc)",
             "    oa[0] = od[0] - od[1]", "    oa[1] = od[0] + od[1]", "    for i in 0:1 do",
+            "        if oa[i] > 0 then", "            oa[i] = (oa[i] + 1) / 2", "        else",
+            "            oa[i] = (oa[i] - 1) / 2", "        end",
             f"        if oa[i] > {k} then", f"            oa[i] = {k}", f"        elseif oa[i] < -{k} then",
             f"            oa[i] = -{k}", "        end", "    end", "    motor.left.target = oa[0]",
             "    motor.right.target = oa[1]"]
-    err = 2 + v_top * abs(pv / dv - r_v) + w_top * abs(pw / dw - r_w)  # two truncations, two ratios
-    return decl, out, [f"motor targets: v x {pv}/{dv} -+ w x {pw}/{dw}, within {err:.2f} motor units of "
-                       f"(v -+ w b / 2) / {s * 1000:g} mm/s, each clipped at {k}"]
+    # two truncations of half a unit each, the rounding's half unit, and the two ratios
+    err = 1.5 + v_top * abs(pv / dv - r_v) + w_top * abs(pw / dw - r_w)
+    return decl, out, [f"motor targets: v x {pv}/{dv} -+ w x {pw}/{dw}, rounded, within {err:.2f} motor units "
+                       f"of (v -+ w b / 2) / {s * 1000:g} mm/s, each clipped at {k}"]
 
 
 def compile_for_robot(spec: MachineSpec, target: RobotTarget = RobotTarget()) -> Program:
