@@ -377,3 +377,19 @@ def test_a_turn_slower_than_one_motor_unit_still_turns_the_wheels():
     b = _trunc_div(4 * pw, half_dw)
     assert b == 1  # half units: 1.13 truncated
     assert _trunc_div(0 - b - 1, 2) == -1 and _trunc_div(0 + b + 1, 2) == 1  # left -1, right +1
+
+
+def test_a_failed_load_leaves_an_earlier_trace_as_it_was(tmp_path, monkeypatch):
+    """--untethered --trace writes the file only once a recording began: a robot that cannot be
+    loaded must not replace last session's trace with an empty one."""
+    import thymio_fsm.aseba.untethered as U
+    trace = tmp_path / "robot.csv"
+    trace.write_text("t,odom_x\n0.0,0.0\n")
+
+    def refuse(source, port):
+        raise UsageError("asebamassloader could not load the program")
+    monkeypatch.setattr(U, "load", refuse)
+    with pytest.raises(UsageError, match="could not load"):
+        U.run_untethered(thymio_fsm.load_spec(MACHINES / "line_follower.yaml"), RobotTarget(), "tcp:127.0.0.1;1",
+                         str(trace), lambda m: None)
+    assert trace.read_text() == "t,odom_x\n0.0,0.0\n"

@@ -212,7 +212,6 @@ def compile_for_robot(spec: MachineSpec, target: RobotTarget = RobotTarget()) ->
                    plan.names, tuple(plan.labels))
 
 
-TRACE_FIELDS = ("now", "state", "fired")  # then the readings, then x, y, yaw, v, w
 
 
-__all__ = ["RobotTarget", "compile_for_robot", "odometry", "motors", "MOTOR_PERIOD", "TRACE_FIELDS"]
+__all__ = ["RobotTarget", "compile_for_robot", "odometry", "motors", "MOTOR_PERIOD"]

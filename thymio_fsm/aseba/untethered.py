@@ -133,8 +133,10 @@ def run_untethered(spec, target, port: str, trace: str | None, say, max_time: fl
     # tick and replay starts where the robot did; else at once, as any Thymio program
     program = compile_for_robot(spec, replace(target, start="go" if trace else "load"))
     rows: list | None = [] if trace else None
+    recording = False  # the trace file is written only once a recording began: a failed load keeps an old one
     try:
         if port == "tdm":
+            recording = rows is not None
             _on_tdm(program, rows, max_time, say)
         else:
             load(program.source, port)
@@ -143,6 +145,7 @@ def run_untethered(spec, target, port: str, trace: str | None, say, max_time: fl
             if rows is not None:
                 time.sleep(0.5)  # the loader's connection is closing: a client too soon is dropped with it
                 with connect(port) as link:
+                    recording = True
                     link.send_event(1, [0, 0, 0])  # go, from the pose (0, 0, 0)
                     say(f"recording its trace to {trace}; Ctrl-C ends the recording, not the robot's program")
                     record(link, program, rows, max_time=max_time)
@@ -151,7 +154,7 @@ def run_untethered(spec, target, port: str, trace: str | None, say, max_time: fl
     except LinkError as exc:
         say(f"the recording ended: {exc}")
     finally:  # what was recorded is kept, whatever ended it
-        if rows is not None:
+        if recording:
             write_via_temp(trace, lambda tmp: write_trace(tmp, program.sensors, rows))
             say(f"trace: {trace} ({len(rows)} ticks)")
     return len(rows or [])
