@@ -31,7 +31,8 @@ def _scope_of(spec_or_scope) -> E.Scope:
         return spec_or_scope
     s = spec_or_scope
     return E.Scope(s.sensors, tuple(s.colours), {k: p.value for k, p in s.params.items()}, s.snapshots,
-                   {k: p.dimension for k, p in s.params.items()})
+                   {k: p.dimension for k, p in s.params.items()}, tuple(s.vars),
+                   {k: p.dimension for k, p in s.vars.items()})
 
 
 ANY = "any"
@@ -75,6 +76,9 @@ def _leaves(scope, dim):
         out.append(st.sampled_from(params).map(lambda n: ("param", n)))
     if dim == Dims.READING and scope.sensors:
         out.append(st.sampled_from(scope.sensors).map(lambda n: ("raw", n)))
+    memory = sorted(n for n in scope.memory if (scope.memory_dims or {}).get(n) == dim)
+    if memory:
+        out.append(st.sampled_from(memory).map(lambda n: ("mem", n)))
     if scope.snapshots:
         snaps = st.sampled_from(scope.snapshots)
         fields = [f for f in E.SNAPSHOT_FIELDS if E.FIELD_DIMS[f] == dim]
@@ -196,7 +200,7 @@ def render(tree) -> str:
         return repr(tree[1]) if tree[1] >= 0 else f"({tree[1]!r})"
     if kind == "bool":
         return "true" if tree[1] else "false"
-    if kind in ("var", "param"):
+    if kind in ("var", "param", "mem"):
         return tree[1]
     if kind == "raw":
         return f"raw({tree[1]})"
@@ -268,20 +272,48 @@ def sensor_traces(spec: MachineSpec, length: int = 60, dt: float = 0.1):
 
 # ---------------------------------------------------------------- documents
 _SCOPE = E.Scope(("left", "right"), ("blue", "red", "floor"), {"p0": 0.1, "p1": 0.5, "p2": 2.0},
-                 ("s0", "s1"), {"p0": Dims.SPEED, "p1": Dims.ANGULAR, "p2": None})
+                 ("s0", "s1"), {"p0": Dims.SPEED, "p1": Dims.ANGULAR, "p2": None},
+                 ("m0", "m1"), {"m0": None, "m1": Dims.LENGTH})
+# the variables a drawn machine may declare: a bounded plain one, and a length (unbounded)
+_VARS = "vars: {m0: {value: 1, min: -50, max: 50}, m1: 0.1 m}"
+_NO_MEMORY = E.Scope(_SCOPE.sensors, _SCOPE.colours, _SCOPE.params, _SCOPE.snapshots, _SCOPE.dims)
 
 
 # built once: constructing recursive strategies is far dearer than drawing from them
-_V4 = st.one_of(number_trees(_SCOPE, 4, Dims.SPEED), number_trees(_SCOPE, 4, None))
-_W4 = st.one_of(number_trees(_SCOPE, 4, Dims.ANGULAR), number_trees(_SCOPE, 4, None))
-_COND4 = condition_trees(_SCOPE, 4)
-_COND6 = condition_trees(_SCOPE, 6)
+_TREES = {}
+for _name, _scope in (("memory", _SCOPE), ("none", _NO_MEMORY)):
+    _TREES[_name] = (st.one_of(number_trees(_scope, 4, Dims.SPEED), number_trees(_scope, 4, None)),
+                     st.one_of(number_trees(_scope, 4, Dims.ANGULAR), number_trees(_scope, 4, None)),
+                     condition_trees(_scope, 4), condition_trees(_scope, 6))
+# the values a write gives: m0 a plain number or a reading, m1 a length
+_WRITES = (st.one_of(number_trees(_SCOPE, 4, None), number_trees(_SCOPE, 4, Dims.READING)),
+           number_trees(_SCOPE, 4, Dims.LENGTH))
+
+
+def _actions(draw) -> str:
+    """A random list of actions: snapshots, and writes of m0 and m1 ('set', 'add')."""
+    out = []
+    for _ in range(draw(st.integers(1, 3))):
+        kind = draw(st.sampled_from(("snapshot", "set", "add")))
+        if kind == "snapshot":
+            out.append(f"snapshot {draw(st.sampled_from(('s0', 's1')))}")
+            continue
+        k = draw(st.integers(0, 1))
+        value = render(draw(_WRITES[k]))
+        out.append(f"set m{k} = {value}" if kind == "set" else f"add m{k} {value}")
+    return "[" + ", ".join(f'"{a}"' for a in out) + "]"
 
 
 @st.composite
 def machines(draw, max_states: int = 5):
     """YAML texts of random valid machines: 1..max_states states in a reachable chain, random guards,
-    drives, debounces, snapshots, machine-wide transitions, and params derived from others."""
+    drives, debounces, snapshots, machine-wide transitions, params derived from others, and (one
+    machine in two) variables, read in guards and drives and written by actions of every kind."""
+    memory = draw(st.booleans())
+    _V4, _W4, _COND4, _COND6 = _TREES["memory" if memory else "none"]
+
+    def actions() -> str:
+        return _actions(draw) if memory else f"[snapshot {draw(st.sampled_from(('s0', 's1')))}]"
     n = draw(st.integers(1, max_states))
     names = [f"q{i}" for i in range(n)]
     lines = ["params:", "  p0: 0.1 m/s", "  p1: 0.5 rad/s", "  p2: 2"]
@@ -291,7 +323,7 @@ def machines(draw, max_states: int = 5):
         bound = draw(st.sampled_from(("", ", max: 0.25 m/s", ", min: 0.05 m/s")))
         lines.append(f"  p3: {{value: \"p0 * {k} + p0 * p2 / 10\"{bound}}}")
         lines.append(f"  p4: \"{draw(st.sampled_from(('p3 * p2', 'min(p1, p2 * 0.1) * p2', 'p3 - p0')))}\"")
-    lines += ["snapshots: [s0, s1]", "limits: {v: 0.2 m/s, w: 3 rad/s}"]
+    lines += ["snapshots: [s0, s1]", "limits: {v: 0.2 m/s, w: 3 rad/s}"] + ([_VARS] if memory else [])
     if draw(st.booleans()):
         lines.append("on_bad_input: stop")
     if n > 1 and draw(st.booleans()):
@@ -305,7 +337,11 @@ def machines(draw, max_states: int = 5):
             v = f"p3 - ({v})" if draw(st.booleans()) else "p3"
         lines.append(f"    drive: {{v: \"{v}\", w: \"{render(draw(_W4))}\"}}")
         if draw(st.booleans()):
-            lines.append(f"    every_tick: [snapshot {draw(st.sampled_from(('s0', 's1')))}]")
+            lines.append(f"    every_tick: {actions()}")
+        if memory and draw(st.booleans()):
+            lines.append(f"    on_enter: {_actions(draw)}")
+        if memory and draw(st.booleans()):
+            lines.append(f"    on_exit: {_actions(draw)}")
         dests = [names[(i + 1) % n]] + draw(st.lists(st.sampled_from(names), max_size=2))
         lines.append("    transitions:")
         for dest in dests:
@@ -315,7 +351,7 @@ def machines(draw, max_states: int = 5):
             if deb:
                 lines.append(f"        for: {deb}")
             if draw(st.booleans()):
-                lines.append(f"        do: [snapshot {draw(st.sampled_from(('s0', 's1')))}]")
+                lines.append(f"        do: {actions()}")
     return "\n".join(lines) + "\n"
 
 

@@ -40,6 +40,8 @@ class Reference:
             return n.value
         if isinstance(n, E.Param):
             return n.value
+        if isinstance(n, E.Memory):
+            return self.mem[n.name]
         if isinstance(n, E.Var):
             return {"x": self.x, "y": self.y, "yaw": self.yaw, "t": self.t, "dt": self.dt,
                     "time_in_state": self.t - self.entered_t, "ticks_in_state": self.ticks - self.entered_tick}[n.name]
@@ -81,8 +83,18 @@ class Reference:
         raise TypeError(n)
 
     def act(self, actions):
+        """Each action in order: a snapshot of the pose, or a variable's write, held to its bounds."""
         for a in actions:
-            self.snaps[a.target] = (self.x, self.y, self.yaw, self.t)
+            if a.kind == "snapshot":
+                self.snaps[a.target] = (self.x, self.y, self.yaw, self.t)
+                continue
+            value = self.ev(a.value) + (self.mem[a.target] if a.kind == "add" else 0.0)
+            p = self.spec.vars[a.target]
+            if p.low is not None:
+                value = ref_func("max")(value, p.low)
+            if p.high is not None:
+                value = ref_func("min")(value, p.high)
+            self.mem[a.target] = value
 
     def enter(self, state):
         self.state = state
@@ -102,6 +114,7 @@ class Reference:
         if not self.started:
             self.started = True
             self.snaps = {s: (self.x, self.y, self.yaw, self.t) for s in spec.snapshots}
+            self.mem = {name: p.value for name, p in spec.vars.items()}
             self.enter(spec.initial)
         fired = None
         for i, tr in enumerate(spec.transitions_from(self.state)):
@@ -117,9 +130,9 @@ class Reference:
                     self.held.setdefault(key, self.t)
                     holds = self.t - self.held[key] >= tr.debounce.amount - 1e-9
             if holds:
-                fired = tr.label
-                self.act(spec.states[self.state].on_exit)
+                fired = tr.label  # docs/language.md: the row's 'do', the state's 'on_exit', then 'on_enter'
                 self.act(tr.actions)
+                self.act(spec.states[self.state].on_exit)
                 self.enter(tr.dest)
                 break
         self.act(spec.states[self.state].every_tick)

@@ -58,6 +58,11 @@ class Tick:
 def compile_tick(spec: MachineSpec) -> Tick:
     """The tick of a machine in 16-bit fixed point, or DefinitionError at the construct that has no form."""
     plan = lower(spec)
+    if spec.vars:
+        first = next(iter(spec.vars.values()))
+        raise DefinitionError([Problem(first.loc, "cannot compile to Aseba: the machine's variables ('vars:') have "
+                                                  "no Aseba form yet; run it tethered (thymio-fsm thymio) or in "
+                                                  "the simulator")])
     em = Emitter(spec.sensors)
     try:
         rows = _rows(plan, em)

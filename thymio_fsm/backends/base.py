@@ -47,6 +47,17 @@ def evaluators(plan: TickPlan):
     return guards, drives
 
 
+def writers(plan: TickPlan) -> dict:
+    """id(write) -> ``f(ctrl)``, the value each of the plan's Writes gives its variable."""
+    out = {}
+    for st in plan.states:
+        for effects in (st.entry, st.exit, st.every_tick, *(r.do for r in st.rows)):
+            for e in effects:
+                if type(e) is not int:
+                    out[id(e)] = codegen.function(e.value, f"{st.name}: set {e.name}")
+    return out
+
+
 class Evaluated:
     """``guard`` and ``drive`` answered by the library's own evaluators of the plan (``evaluators``),
     for a backend that has no form of its own for them: its ``build`` calls ``self.evaluate(plan)``.
@@ -123,7 +134,7 @@ class Backend(abc.ABC):
             self.coverage[fired] += 1
             state = self._states[row.dest]
         if state.every_tick:  # plan step 4
-            self._snapshots(state.every_tick)
+            self._effects(state.every_tick)
         v, w = self.drive(state)  # plan step 5
         if -self._lim_v <= v <= self._lim_v and -self._lim_w <= w <= self._lim_w and v - v == 0.0 and w - w == 0.0 \
                 and self.trace is None:  # finite (an infinite drive passes an infinite limit) and within the limits
@@ -160,16 +171,20 @@ class Backend(abc.ABC):
         """Fire ``row`` out of ``state``: its ``do`` snapshots, the state's ``exit`` ones, then enter
         the destination (its clocks restart, its debounce counters clear, its ``entry`` snapshots)."""
         effects, dest = self.plan.fires(state, row)
-        self._snapshots(effects)
+        self._effects(effects)
         self.set_state_index(dest)
         self._entered()
-        self._snapshots(self.plan.states[dest].entry)
+        self._effects(self.plan.states[dest].entry)
 
-    def _snapshots(self, indices) -> None:
-        """Copy the current odometry pose into each snapshot (report §III 'deepcopies')."""
+    def _effects(self, effects) -> None:
+        """Run effects in order: a snapshot copies the current odometry pose (report §III
+        'deepcopies'); a write gives a variable its value, computed on the memory as it is now."""
         snap = self.snap
-        for i in indices:
-            snap[i] = [self.x, self.y, self.yaw, self.t]
+        for e in effects:
+            if type(e) is int:
+                snap[e] = [self.x, self.y, self.yaw, self.t]
+            else:
+                self.mem[e.index] = float(self._write_fns[id(e)](self))
 
     # ---------------------------------------------------------------- shared
     def _install(self, plan: TickPlan) -> None:
@@ -185,6 +200,7 @@ class Backend(abc.ABC):
         self._lim_v, self._lim_w = plan.limits
         self.held = [None] * plan.n_slots
         self._slots = [s.slots for s in plan.states]  # the debounce counters each state clears on entry
+        self._write_fns = writers(plan)
 
     def reset(self) -> None:
         """Back to the initial state, as if never ticked; coverage counts are kept."""
@@ -194,6 +210,7 @@ class Backend(abc.ABC):
         self.raw = [0.0] * self._n_sensors
         self.colour = [UNKNOWN] * self._n_sensors
         self.snap = [[0.0, 0.0, 0.0, 0.0] for _ in self.spec.snapshots]
+        self.mem = list(self.plan.initial_memory)
         self.time_in_state = 0.0
         self.ticks_in_state = 0
         self.fired = None
@@ -256,6 +273,8 @@ class Backend(abc.ABC):
         # every snapshot starts at the first pose, and so do the initial state's entry snapshots
         self.snap = [list(pose) for _ in self.spec.snapshots]
         self._entered()
+        # and its entry writes run, in order (its entry snapshots are the first pose already)
+        self._effects([e for e in self.plan.states[self.plan.initial].entry if type(e) is not int])
 
     def _finish(self, state: str, fired: str | None, v: float, w: float) -> Command:
         """The end of every tick (plan step 5): a non-finite drive is a fault, else clamp and trace."""
@@ -310,6 +329,7 @@ class Backend(abc.ABC):
             raise DefinitionError([Problem(where, f"the running state {old_state!r} is not in the edited machine, "
                                                   "which declares no 'reload_state:' to continue in")])
         snaps = dict(zip(self.spec.snapshots, self.snap))
+        memory = dict(zip(self.spec.vars, self.mem))
         pose = [self.x, self.y, self.yaw, self.t]
         keep = {k: getattr(self, k) for k in ("t", "x", "y", "yaw", "dt", "raw", "colour", "ticks", "_started",
                                                "_entered_t", "_entered_tick", "time_in_state", "ticks_in_state")}
@@ -317,6 +337,8 @@ class Backend(abc.ABC):
         for k, v in keep.items():
             setattr(self, k, v)
         snap = [list(snaps.get(n, pose)) for n in spec.snapshots]
+        # a variable keeps its value where its name is still there (a new one starts at its initial value)
+        mem = [float(memory.get(n, p.value)) for n, p in spec.vars.items()]
         index = self.plan.index(state)
         self.set_state_index(index)
         if state != old_state:
@@ -324,7 +346,8 @@ class Backend(abc.ABC):
             for i in self.plan.states[index].entry:
                 snap[i] = list(pose)
         self.snap = snap  # assigned once: a backend may keep its snapshots elsewhere (numpy)
+        self.mem = mem
         return state
 
 
-__all__ = ["Backend", "Evaluated", "UNKNOWN", "evaluators"]
+__all__ = ["Backend", "Evaluated", "UNKNOWN", "evaluators", "writers"]

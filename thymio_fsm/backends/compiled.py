@@ -27,11 +27,12 @@ def _expr(tree) -> str:
 
 
 class _Controller(scalar.Dialect):
-    """One robot whose memory is the controller's: ``snap`` and ``held`` lists, ``self`` clocks."""
+    """One robot whose memory is the controller's: ``snap``, ``held`` and ``mem`` lists, ``self`` clocks."""
 
     expr = staticmethod(_expr)
 
     SNAP = "snap[{k}] = [x, y, yaw, t]"
+    WRITE = "mem[{k}] = float({e})"
     ENTERED = "self._entered_t = t; self._entered_tick = ticks; tis = 0.0; kis = 0"
     CLEAR, COUNTER = "held[{k}] = None", "held[{k}]"
     UNSET, ZERO, ONE = "h is None", "0", "1"
@@ -80,7 +81,7 @@ def generate(plan: TickPlan) -> str:
          "    ticks = self.ticks = self.ticks + 1",
          "    if not started:  # plan step 2",
          "        self._start()",
-         "    snap = self.snap; held = self.held",
+         "    snap = self.snap; held = self.held; mem = self.mem",
          "    tis = t - self._entered_t; kis = ticks - self._entered_tick",
          "    s = self._si",
          "    f = -1"]

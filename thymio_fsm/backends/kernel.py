@@ -92,6 +92,9 @@ class KernelLocals(T.StepLocals):
     def param(self, node):
         return _at("P", self.param_names[node.name])
 
+    def memory(self, index):
+        return _at("MEM", index)
+
     def snapshot(self, index):  # pragma: no cover - every snapshot read is a field, below
         raise AssertionError("the kernel reads snapshot fields, never a whole snapshot")
 
@@ -116,8 +119,8 @@ def _at(array: str, *indices: int) -> ast.expr:
 
 
 class _Robot(scalar.Dialect):
-    """Robot ``i`` of the batch's arrays: SNAP (snapshots, 4, robots), HELD (slots, robots; NaN:
-    stopped), ET and EK (the state clocks)."""
+    """Robot ``i`` of the batch's arrays: SNAP (snapshots, 4, robots), MEM (variables, robots), HELD
+    (slots, robots; NaN: stopped), ET and EK (the state clocks)."""
 
     def __init__(self, translator):
         self.translator = translator
@@ -126,22 +129,24 @@ class _Robot(scalar.Dialect):
         return ast.unparse(ast.fix_missing_locations(self.translator.visit(tree)))
 
     SNAP = "SNAP[{k}, 0, i] = x; SNAP[{k}, 1, i] = y; SNAP[{k}, 2, i] = yaw; SNAP[{k}, 3, i] = t"
+    WRITE = "MEM[{k}, i] = {e}"
     ENTERED = "ET[i] = t; EK[i] = ticks; tis = 0.0; kis = 0"
     CLEAR, COUNTER = "HELD[{k}, i] = NAN", "HELD[{k}, i]"
     UNSET, ZERO, ONE = "h != h", "0.0", "1.0"  # as the array code: NaN is 0 ticks, or the first time it held
 
 
 def generate(plan: TickPlan) -> str:
-    """Source of ``tick(t, dt, ticks, POSE, R, TABLE, P, SNAP, HELD, SI, ET, EK, FIRED, V, W, LIM_V, LIM_W)``.
+    """Source of ``tick(t, dt, ticks, POSE, R, TABLE, P, SNAP, MEM, HELD, SI, ET, EK, FIRED, V, W, LIM_V, LIM_W)``.
 
     POSE: (robots, 3) odometry poses; R: (robots, sensors) readings, classified through TABLE
-    (the plan's colour table); P: (params, robots); SNAP: (snapshots, 4, robots); HELD: (slots,
+    (the plan's colour table); P: (params, robots); SNAP: (snapshots, 4, robots); MEM: (variables,
+    robots); HELD: (slots,
     robots), NaN where a debounce is not running. V, W get the clamped drives; it returns how
     many robots computed a non-finite one (left unclamped in V, W), and how many fired a row.
     """
     d = _Robot(KernelLocals({p: i for i, p in enumerate(plan.spec.params)}))
     n_s = len(plan.spec.sensors)
-    L = ["def tick(t, dt, ticks, POSE, R, TABLE, P, SNAP, HELD, SI, ET, EK, FIRED, V, W, LIM_V, LIM_W):",
+    L = ["def tick(t, dt, ticks, POSE, R, TABLE, P, SNAP, MEM, HELD, SI, ET, EK, FIRED, V, W, LIM_V, LIM_W):",
          "    faults = 0; fires = 0",
          "    for i in range(POSE.shape[0]):",
          "        x = POSE[i, 0]; y = POSE[i, 1]; yaw = POSE[i, 2]; ok = False",
@@ -167,7 +172,8 @@ def _warm(fn, plan: TickPlan) -> None:
     f, i = np.empty((0,)), np.empty((0,), dtype=np.int64)
     n_s = len(plan.spec.sensors)
     fn(0.0, 0.0, 1, np.empty((0, 3)), np.empty((0, n_s)), np.zeros(1024, dtype=np.int64),
-       np.empty((len(plan.spec.params), 0)), np.empty((len(plan.spec.snapshots), 4, 0)), np.empty((plan.n_slots, 0)),
+       np.empty((len(plan.spec.params), 0)), np.empty((len(plan.spec.snapshots), 4, 0)),
+       np.empty((len(plan.spec.vars), 0)), np.empty((plan.n_slots, 0)),
        i, f, i, i, f, f, 1.0, 1.0)
 
 

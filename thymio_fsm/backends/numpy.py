@@ -1,6 +1,6 @@
 """backend="numpy": the tick plan for N robots of one machine at once, over arrays.
 
-States, snapshots, timers and debounce counters are arrays over robots; params may differ per
+States, snapshots, variables, timers and debounce counters are arrays over robots; params may differ per
 robot. Each tick is generated straight-line numpy code, emitted from the plan's checked trees
 like the compiled backend's (thymio_fsm/backends/plan.py). The conformance suite
 (thymio_fsm.testing.conformance) holds every robot to the transitions backend.
@@ -72,6 +72,8 @@ def _used(trees) -> set:
                 names.add(f"r{n.index}")
             elif isinstance(n, E.Param):
                 names.add(("param", n.name))
+            elif isinstance(n, E.Memory):
+                names.add(("memory", n.index))
             elif isinstance(n, (E.Field, E.SnapshotFn)):
                 names.add("snap")
                 if isinstance(n, E.SnapshotFn):
@@ -85,7 +87,9 @@ def _gather(trees, ind: str, pnames: dict) -> list[str]:
     for name in sorted(_used(trees), key=str):
         if name in ("t", "dt"):
             continue  # one clock for the whole batch: scalars, already in scope
-        if isinstance(name, tuple):
+        if isinstance(name, tuple) and name[0] == "memory":
+            out.append(f"{ind}m{name[1]} = MEM[{name[1]}, ix]")
+        elif isinstance(name, tuple):
             v = pnames[name[1]]
             out.append(f"{ind}{v} = _take(F{v}, ix)")
         elif name == "snap":
@@ -99,8 +103,46 @@ def _gather(trees, ind: str, pnames: dict) -> list[str]:
     return out
 
 
-def _snaps(indices, who: str, ind: str) -> list[str]:
-    return [f"{ind}SNAP[{i}][:, {who}] = POSE4[:, {who}]" for i in indices]
+def _snaps(effects, who: str, ind: str) -> list[str]:
+    """A plan's effects over the robots ``who``: snapshots of their poses, and writes of their
+    variables, each value computed by its own function on the memory as it is then (``_writer``)."""
+    out = []
+    for e in effects:
+        if type(e) is int:
+            out.append(f"{ind}SNAP[{e}][:, {who}] = POSE4[:, {who}]")
+        else:
+            out.append(f"{ind}MEM[{e.index}, {who}] = {_WRITER.format(n=_NUMBERS[id(e)])}(self, {who}, t)")
+    return out
+
+
+_WRITER = "write_{n}"  # the function computing a Write's value, for the robots it is given
+_NUMBERS: dict = {}  # id(write) -> its number in the plan being generated (set by _writers, generate's first step)
+
+
+def _writes(plan: TickPlan) -> list:
+    """Every Write of the plan, in a fixed order (states, then entry, exit, every tick, rows)."""
+    return [e for st in plan.states for effects in (st.entry, st.exit, st.every_tick, *(r.do for r in st.rows))
+            for e in effects if type(e) is not int]
+
+
+def _prelude(pnames: dict, n_s: int) -> list[str]:
+    """The lines that bind what the tick's expressions read from the batch (``Fx``, ``Fr0``, ``FP0``)."""
+    return ["    Fx = self.x; Fy = self.y; Fyaw = self.yaw; dt = self.dt; ticks = self.ticks",
+            "    " + "; ".join(f"Fr{i} = self.raw[{i}]; Fg{i} = self.colour[{i}]" for i in range(n_s)),
+            "    " + "; ".join(f"F{v} = self.params[{p!r}]" for p, v in pnames.items()) if pnames else "    pass",
+            "    SNAP = self.snap; MEM = self.mem"]
+
+
+def _writers(plan: TickPlan, pnames: dict, ex, n_s: int) -> list[str]:
+    """One function per Write of the plan: the value it gives each of the robots ``ix``."""
+    L = []
+    _NUMBERS.clear()
+    for n, e in enumerate(_writes(plan)):
+        _NUMBERS[id(e)] = n
+        L += [f"def {_WRITER.format(n=n)}(self, ix, t):  # set {e.name}", *_prelude(pnames, n_s)]
+        L += _gather([e.value], "    ", pnames)
+        L += [f"    return np.broadcast_to(np.asarray({ex(e.value)}, dtype=float), ix.shape)", ""]
+    return L
 
 
 def _row(plan: TickPlan, st, row, guard: str) -> list[str]:
@@ -144,11 +186,8 @@ def generate(plan: TickPlan) -> str:
         return _gather(trees, ind, pnames)
 
     n_s = len(plan.spec.sensors)
-    L = ["def tick(self, t):",
-         "    Fx = self.x; Fy = self.y; Fyaw = self.yaw; dt = self.dt; ticks = self.ticks",
-         "    " + "; ".join(f"Fr{i} = self.raw[{i}]; Fg{i} = self.colour[{i}]" for i in range(n_s)),
-         "    " + "; ".join(f"F{v} = self.params[{p!r}]" for p, v in pnames.items()) if pnames else "    pass",
-         "    SNAP = self.snap; HELD = self.held; si = self.si; fired = self.fired; POSE4 = self.pose4",
+    L = _writers(plan, pnames, ex, n_s) + ["def tick(self, t):", *_prelude(pnames, n_s),
+         "    HELD = self.held; si = self.si; fired = self.fired; POSE4 = self.pose4",
          "    fired[:] = -1",
          "    s0 = si.copy(); counts = np.bincount(s0, minlength=NSTATES)"]
     for st in plan.states:  # plan step 3
@@ -208,10 +247,12 @@ class BatchController:
         ns = {"np": np, **NP_HELPERS, "NSTATES": len(plan.states)}
         exec(compile(self.source, f"<thymio_fsm numpy {spec.name}>", "exec"), ns)  # noqa: S102 - generated
         self._tick = ns["tick"]
+        self._writers = {id(e): ns[_WRITER.format(n=n)] for n, e in enumerate(_writes(plan))}
         self._table = np.array(plan.colour_table, dtype=np.int64)
         self._lim = plan.limits
         self.held = np.full((plan.n_slots, n), np.nan)
         self.snap = np.zeros((len(spec.snapshots), 4, n))
+        self.mem = np.zeros((len(spec.vars), n))
         self.v, self.w = np.zeros(n), np.zeros(n)
         self.fired = np.full(n, -1, dtype=np.int64)
         self.fires = 0
@@ -241,6 +282,7 @@ class BatchController:
         self.entered_t = np.zeros(self.n)
         self.entered_tick = np.zeros(self.n, dtype=np.int64)
         self.held[:] = np.nan
+        self.mem[:] = np.array(self.plan.initial_memory, dtype=float).reshape(-1, 1)
         self.ticks = 0
         self.t = 0.0
         self._started = False
@@ -260,6 +302,7 @@ class BatchController:
         for name in ("si", "entered_t", "entered_tick", "v", "w", "fired", "robots"):
             setattr(self, name, getattr(self, name)[alive])
         self.held, self.snap, self._P = self.held[:, alive], self.snap[:, :, alive], self._P[:, alive]
+        self.mem = self.mem[:, alive]
         self.params = {k: v[alive] if np.ndim(v) else v for k, v in self.params.items()}
 
     def _check(self, t, ground, pose):
@@ -271,7 +314,7 @@ class BatchController:
         any_bad = bad_input is not None and bad_input.any()
         if any_bad:  # on_bad_input: stop: those robots stop and keep their state; the rest tick on
             keep = (self.si.copy(), self.entered_t.copy(), self.entered_tick.copy(), self.held.copy(),
-                    self.snap.copy())
+                    self.snap.copy(), self.mem.copy())
             for i in np.flatnonzero(bad_input):
                 self.faults.append((int(self.robots[i]), "bad observation: a reading outside 0..1023 or a non-finite pose"))
         self.dt = t - self.t if self._started else 0.0
@@ -287,9 +330,16 @@ class BatchController:
             self.snap[:] = self.pose4[None, :, :]
             self.entered_t[:] = t
             self.entered_tick[:] = self.ticks
+            entry = [e for e in self.plan.states[self.plan.initial].entry if type(e) is not int]
+            if entry:  # and the initial state's entry writes run, in order
+                self.colour = [self._table[(g + 0.5).astype(np.int64)] for g in self.raw]
+                everyone = np.arange(self.n)
+                with np.errstate(all="ignore"):  # as the tick's own arithmetic: a NaN is a value here
+                    for e in entry:
+                        self.mem[e.index] = self._writers[id(e)](self, everyone, t)
         v, w = self.v, self.w
         if fn is not None:  # classifies, ticks and clamps in one loop; a non-finite drive stays for below
-            faults, self.fires = fn(t, self.dt, self.ticks, pose, ground, self._table, self._P, self.snap, self.held,
+            faults, self.fires = fn(t, self.dt, self.ticks, pose, ground, self._table, self._P, self.snap, self.mem, self.held,
                                     self.si, self.entered_t, self.entered_tick, self.fired, v, w, *self._lim)
             finite = not faults
         else:
@@ -317,7 +367,8 @@ class BatchController:
             np.clip(v, -self._lim[0], self._lim[0], out=v)
             np.clip(w, -self._lim[1], self._lim[1], out=w)
         if any_bad:
-            si, et, ek, held, snap = keep
+            si, et, ek, held, snap, mem = keep
+            self.mem[:, bad_input] = mem[:, bad_input]
             self.si[bad_input], self.entered_t[bad_input], self.entered_tick[bad_input] = \
                 si[bad_input], et[bad_input], ek[bad_input]
             self.held[:, bad_input], self.snap[:, :, bad_input] = held[:, bad_input], snap[:, :, bad_input]
@@ -331,7 +382,7 @@ class BatchController:
 class NumpyController(Evaluated, Backend):
     """One robot through the numpy backend, with the Controller API: for tests and small embeddings.
 
-    Its memory (state, snapshots, state clocks, debounce counters) lives in a batch of one.
+    Its memory (state, snapshots, variables, state clocks, debounce counters) lives in a batch of one.
     """
 
     backend = "numpy"
@@ -371,6 +422,14 @@ class NumpyController(Evaluated, Backend):
     def snap(self, value):
         for i, pose in enumerate(value):
             self.batch.snap[i, :, 0] = pose
+
+    @property
+    def mem(self):  # a view: the base's writes land in the batch
+        return self.batch.mem[:, 0]
+
+    @mem.setter
+    def mem(self, value):
+        self.batch.mem[:, 0] = value
 
     @property
     def _entered_t(self):

@@ -5,21 +5,24 @@ generates one Python function, numpy generates array code), so the meaning of a 
 written here and in docs/language.md ("Order within one tick"), nowhere else:
 
 1. read the observation (thymio_fsm/observe.py) and classify each reading (``colour_table``);
-2. on the first tick every snapshot starts at the first pose, then the initial state's
-   ``entry`` snapshots are taken;
+2. on the first tick every snapshot starts at the first pose and every variable at its initial
+   value, then the initial state's ``entry`` effects run (its snapshots are that pose already);
 3. the rows of the current state are tried in order; the first whose guard holds (for long
-   enough: its ``Wait``) fires. Firing runs the row's ``do`` snapshots, then the old state's
+   enough: its ``Wait``) fires. Firing runs the row's ``do`` effects, then the old state's
    ``exit``, then enters ``dest``: its clocks restart, its debounce ``slots`` clear, and its
-   ``entry`` snapshots are taken (the order transitions itself uses: before, exit, enter);
-4. the current state's ``every_tick`` snapshots;
+   ``entry`` effects run (the order transitions itself uses: before, exit, enter);
+4. the current state's ``every_tick`` effects;
 5. its drive ``v``, ``w``; a non-finite one is a fault; otherwise it is clamped to ``limits``.
 
-A snapshot effect is a snapshot index: ``snap[i] = (x, y, yaw, t)``.
+An effect is a snapshot index, ``snap[i] = (x, y, yaw, t)``, or a ``Write`` of a variable,
+``mem[i] = value``. A state's or a row's effects run in the order written, each seeing the ones
+before it; guards and drives read the memory as it is when they are computed.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+from ..lang import tree as T
 from ..lang.spec import MachineSpec
 
 UNKNOWN = -1  # classified colour of a reading that is within tolerance of no declared colour
@@ -38,6 +41,20 @@ class Wait:
 
 
 @dataclass(frozen=True)
+class Write:
+    """An effect: variable ``index`` becomes ``value``, a checked number tree that already holds the
+    variable's bounds (``clamp``) and, for ``add``, the variable itself."""
+
+    index: int
+    name: str
+    value: object
+
+
+def is_write(effect) -> bool:
+    return type(effect) is Write
+
+
+@dataclass(frozen=True)
 class Row:
     """One transition, as the tick tries it."""
 
@@ -45,7 +62,7 @@ class Row:
     number: int  # index into TickPlan.labels (what ``fired`` reports)
     guard: object  # a checked condition tree
     wait: Wait | None
-    do: tuple[int, ...]  # snapshots taken when it fires, before the state's exit
+    do: tuple  # effects (snapshot indices, Writes) when it fires, before the state's exit
     dest: int
 
 
@@ -54,9 +71,9 @@ class StatePlan:
     name: str
     index: int
     rows: tuple[Row, ...]  # in firing order: machine-wide ('always') transitions first
-    entry: tuple[int, ...]  # on_enter snapshots
-    exit: tuple[int, ...]  # on_exit snapshots
-    every_tick: tuple[int, ...]
+    entry: tuple  # on_enter effects
+    exit: tuple  # on_exit effects
+    every_tick: tuple
     slots: tuple[int, ...]  # the debounce counters of this state's rows, cleared on entering it
     v: object  # checked number trees
     w: object
@@ -79,8 +96,13 @@ class TickPlan:
     def index(self, state: str) -> int:
         return self.names.index(state)
 
-    def fires(self, state: StatePlan, row: Row) -> tuple[tuple[int, ...], int]:
-        """(the snapshots firing ``row`` takes, in order, before entering; the destination index)."""
+    @property
+    def initial_memory(self) -> tuple[float, ...]:
+        """Every variable's value before the first tick."""
+        return tuple(p.value for p in self.spec.vars.values())
+
+    def fires(self, state: StatePlan, row: Row) -> tuple[tuple, int]:
+        """(the effects firing ``row`` runs, in order, before entering; the destination index)."""
         return row.do + state.exit, row.dest
 
 
@@ -98,8 +120,26 @@ def colour_table(spec: MachineSpec) -> tuple[int, ...]:
     return tuple(table)
 
 
-def _snaps(actions) -> tuple[int, ...]:
-    return tuple(a.index for a in actions)
+def _effects(actions, spec: MachineSpec) -> tuple:
+    """The plan's effects of actions: a snapshot's index, or a Write of the value the variable gets."""
+    out = []
+    for a in actions:
+        if a.kind == "snapshot":
+            out.append(a.index)
+            continue
+        value = a.value
+        if a.kind == "add":
+            value = T.Arith("+", T.Memory(a.target, a.index), value)
+        p = spec.vars[a.target]
+        # the bounds every write is held to (a NaN stays NaN: a drive that reads it is a fault)
+        if p.low is not None and p.high is not None:
+            value = T.Call("clamp", (value, T.Num(p.low), T.Num(p.high)))
+        elif p.low is not None:
+            value = T.Call("max", (value, T.Num(p.low)))
+        elif p.high is not None:
+            value = T.Call("min", (value, T.Num(p.high)))
+        out.append(Write(a.index, a.target, value))
+    return tuple(out)
 
 
 def lower(spec: MachineSpec) -> TickPlan:
@@ -120,11 +160,11 @@ def lower(spec: MachineSpec) -> TickPlan:
                 slots.append(n_slots)
                 n_slots += 1
             labels.append(tr.label)
-            rows.append(Row(tr.label, len(labels) - 1, tr.guard, wait, _snaps(tr.actions), index[tr.dest]))
-        states.append(StatePlan(name, index[name], tuple(rows), _snaps(st.on_enter), _snaps(st.on_exit),
-                                _snaps(st.every_tick), tuple(slots), st.v, st.w))
+            rows.append(Row(tr.label, len(labels) - 1, tr.guard, wait, _effects(tr.actions, spec), index[tr.dest]))
+        states.append(StatePlan(name, index[name], tuple(rows), _effects(st.on_enter, spec),
+                                _effects(st.on_exit, spec), _effects(st.every_tick, spec), tuple(slots), st.v, st.w))
     return TickPlan(spec, tuple(states), index[spec.initial], tuple(labels), n_slots, colour_table(spec),
                     (spec.limits["v"], spec.limits["w"]))
 
 
-__all__ = ["TickPlan", "StatePlan", "Row", "Wait", "lower", "colour_table", "UNKNOWN"]
+__all__ = ["TickPlan", "StatePlan", "Row", "Wait", "Write", "is_write", "lower", "colour_table", "UNKNOWN"]

@@ -15,18 +15,26 @@ class Dialect:
     """Where one robot's memory lives, as source text. A subclass gives ``expr(tree)`` and these
     lines of source, as format strings of ``k`` (a snapshot's or a debounce counter's index):
     - ``SNAP``: take snapshot k of the pose (x, y, yaw, t);
+    - ``WRITE``: variable k gets the value ``e`` (source text);
     - ``ENTERED``: the state clocks restart (and the locals ``tis``, ``kis`` with them);
     - ``CLEAR``: debounce counter k stops;
     - ``COUNTER``: counter k's cell; ``UNSET``, the test that the local ``h`` (a counter's value)
       is not counting; ``ZERO`` and ``ONE``: 0 and 1, or 0.0 and 1.0."""
 
     SNAP = ENTERED = CLEAR = COUNTER = UNSET = ZERO = ONE = ""
+    WRITE = ""  # variable k gets the value {e}
 
     def expr(self, tree) -> str:  # pragma: no cover - abstract
         raise NotImplementedError
 
     def snap(self, k: int) -> str:
         return self.SNAP.format(k=k)
+
+    def effect(self, e) -> str:
+        """A plan effect's line: a snapshot (an index) or a variable's write (plan.Write)."""
+        if type(e) is int:
+            return self.SNAP.format(k=e)
+        return self.WRITE.format(k=e.index, e=self.expr(e.value))
 
     def entered(self) -> str:
         return self.ENTERED
@@ -63,18 +71,18 @@ def rows(plan: TickPlan, d: Dialect, ind: str) -> list[str]:
             L += [f"{i2}if f < 0 and ({d.expr(row.guard)}):"] if row.wait is None else _wait(d, row, i2)
             effects, dest = plan.fires(st, row)
             to = plan.states[dest]
-            L += [f"{i2}    f = {row.number}"] + [f"{i2}    {d.snap(k)}" for k in effects]
+            L += [f"{i2}    f = {row.number}"] + [f"{i2}    {d.effect(e)}" for e in effects]
             L += [f"{i2}    s = {dest}", f"{i2}    {d.entered()}"]
-            L += [f"{i2}    {d.clear(k)}" for k in to.slots] + [f"{i2}    {d.snap(k)}" for k in to.entry]
+            L += [f"{i2}    {d.clear(k)}" for k in to.slots] + [f"{i2}    {d.effect(e)}" for e in to.entry]
     return L
 
 
 def every_tick(plan: TickPlan, d: Dialect, ind: str) -> list[str]:
-    """Plan step 4: the current state's every-tick snapshots."""
+    """Plan step 4: the current state's every-tick effects."""
     L = []
     for j, st in enumerate([st for st in plan.states if st.every_tick]):
         L.append(f"{ind}{'if' if j == 0 else 'elif'} s == {st.index}:")
-        L += [f"{ind}    {d.snap(k)}" for k in st.every_tick]
+        L += [f"{ind}    {d.effect(e)}" for e in st.every_tick]
     return L
 
 

@@ -1,8 +1,8 @@
 """backend="transitions": the tick plan as a real ``transitions.Machine`` whose model is the Controller.
 
 Each plan row becomes one ``tick`` transition: its guard (debounced where the row waits) is the
-condition, its ``do`` snapshots the ``before`` callbacks; a state's ``exit`` and ``entry``
-snapshots are the state's own callbacks, so transitions itself runs them in the plan's order.
+condition, its ``do`` effects (snapshots and writes) the ``before`` callbacks; a state's ``exit``
+and ``entry`` effects are the state's own callbacks, so transitions itself runs them in the plan's order.
 Conditions and callbacks are compiled callables, never strings, so transitions' name
 resolution (which can import modules) is never asked to look anything up; a row's condition
 is a _Guard, which calls it as it is.
@@ -81,8 +81,8 @@ class Controller(Evaluated, Backend):
         states = []
         for s in plan.states:
             # plan step 3's order is transitions' own: before (the row's do), exit, enter
-            on_enter = [self._entered] + ([functools.partial(self._snapshots, s.entry)] if s.entry else [])
-            on_exit = [functools.partial(self._snapshots, s.exit)] if s.exit else []
+            on_enter = [self._entered] + ([functools.partial(self._effects, s.entry)] if s.entry else [])
+            on_exit = [functools.partial(self._effects, s.exit)] if s.exit else []
             states.append(State(s.name, on_enter=on_enter, on_exit=on_exit))
         machine = _Machine(model=self, states=states, initial=plan.states[plan.initial].name, auto_transitions=False,
                           send_event=False, ignore_invalid_triggers=True, model_override=False)
@@ -90,7 +90,7 @@ class Controller(Evaluated, Backend):
             for row in s.rows:
                 before = [functools.partial(self._fire, row)]
                 if row.do:
-                    before.append(functools.partial(self._snapshots, row.do))
+                    before.append(functools.partial(self._effects, row.do))
                 machine.add_transition("tick", source=s.name, dest=plan.states[row.dest].name,
                                        conditions=[_condition(self, guards[row.number], row)], before=before)
         self.machine = machine

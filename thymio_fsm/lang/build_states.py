@@ -1,12 +1,11 @@
-"""The loader's Builder, its states: drive commands, actions, debouncing and transitions."""
+"""The loader's Builder, its states: drive commands, debouncing and transitions (actions: build_actions.py)."""
 from __future__ import annotations
 
 from . import dims as Dims
 from . import expr as E
 from ..errors import did_you_mean
 from .keys import MAX_TRANSITIONS, STATE_KEYS, TRANSITION_KEYS
-from .spec import Action, Debounce, StateSpec, TransitionSpec
-from .units import UnitError, parse_quantity
+from .spec import Debounce, StateSpec, TransitionSpec
 from .yamlio import YMap, YScalar, YSeq, describe, expr_loc
 
 
@@ -40,45 +39,14 @@ class StatesSection:
                        f"{Dims.name(place)}; is it meant for '{other}', or should its param be in "
                        f"{'rad/s or deg/s' if place == Dims.ANGULAR else 'm/s'}?")
             return None
-        for sub in E.walk(tree):
-            if isinstance(sub, E.Param):
-                self.used_params.add(sub.name)
-            elif isinstance(sub, (E.Field, E.SnapshotFn)):
-                self.read_snapshots.add(sub.snapshot)
+        self.note_reads(tree)
         return tree
-
-    def actions(self, node, what) -> tuple[Action, ...]:
-        if node is None:
-            return ()
-        items = node.items if isinstance(node, YSeq) else [node]
-        out = []
-        for item in items:
-            text = item.value if isinstance(item, YScalar) else None
-            if not isinstance(text, str):
-                self.error(item.loc, f"{what} must be actions like 'snapshot lane_end', got {describe(item)}")
-                continue
-            parts = text.split()
-            if len(parts) != 2 or parts[0] != "snapshot":
-                self.error(item.loc, f"unknown action {text!r}; the action is 'snapshot NAME' "
-                                     "(copy the odometry pose into a snapshot)")
-                continue
-            target = parts[1]
-            if target not in self.scope.snapshots:
-                self.error(expr_loc(item, text.index(target)), f"unknown snapshot {target!r}; "
-                           + did_you_mean(target, self.scope.snapshots, "snapshots")
-                           + (" (declare it under 'snapshots:')" if not self.scope.snapshots else ""))
-                continue
-            self.taken_snapshots.add(target)
-            out.append(Action("snapshot", target, self.scope.snapshots.index(target), item.loc))
-        return tuple(out)
 
     def debounce(self, node) -> Debounce | None:
         if node is None:
             return None
-        try:
-            q = parse_quantity(node.value if isinstance(node, YScalar) else None)
-        except UnitError as exc:
-            self.error(node.loc, f"'for': {exc}; write it as '0.3 s' or '3 ticks'")
+        q = self.quantity(node, "'for'", "; write it as '0.3 s' or '3 ticks'")
+        if q is None:
             return None
         if q.dimension not in ("time", "ticks") or q.value <= 0:
             self.error(node.loc, f"'for' must be a positive time or tick count like '0.3 s' or '3 ticks', "

@@ -105,14 +105,14 @@ class ValuesSection:
 
     in_range = staticmethod(O.in_range)
 
-    def param(self, name: str, node) -> ParamSpec | None:
+    def param(self, name: str, node, kind: str = "param") -> ParamSpec | None:
         """``0.01 m/s``, or ``{value: 0.01 m/s, min: 0.001 m/s, max: 0.15 m/s, description: ...}``."""
         fields = {"value": node}
         if isinstance(node, YMap):
-            self.check_keys(node, ("value", "min", "max", "description"), f"param {name!r}")
+            self.check_keys(node, ("value", "min", "max", "description"), f"{kind} {name!r}")
             fields = {k: node.get(k) for k in ("value", "min", "max") if node.get(k) is not None}
             if "value" not in fields:
-                self.error(node.loc, f"param {name!r} needs 'value:'")
+                self.error(node.loc, f"{kind} {name!r} needs 'value:'")
                 return None
         qs = {}
         value_node = fields["value"]
@@ -120,7 +120,7 @@ class ValuesSection:
                 and not _LOOKS_LIKE_QUANTITY.match(value_node.value):
             return self.formula_param(name, node, fields)
         for key, v in fields.items():
-            what = f"param {name!r}" + ("" if key == "value" else f" {key}")
+            what = f"{kind} {name!r}" + ("" if key == "value" else f" {key}")
             if not isinstance(v, YScalar) or isinstance(v.value, bool) or v.value is None:
                 self.error(v.loc, f"{what} must be a number, optionally with a unit ('0.01 m/s', '20 deg'), "
                                   f"got {describe(v)}")
@@ -133,7 +133,7 @@ class ValuesSection:
         q = qs["value"]
         for key in ("min", "max"):
             if key in qs and qs[key].dimension not in (None, q.dimension):
-                self.error(fields[key].loc, f"param {name!r} {key} is {qs[key].dimension}, but its value is "
+                self.error(fields[key].loc, f"{kind} {name!r} {key} is {qs[key].dimension}, but its value is "
                                             f"{q.dimension or 'a plain number'}")
                 return None
         low = qs["min"].value if "min" in qs else None
@@ -141,10 +141,10 @@ class ValuesSection:
         desc = self._text(node.get("description"), "'description'") if isinstance(node, YMap) else ""
         p = ParamSpec(name, q.value, q.dimension, str(fields["value"].value), fields["value"].loc, low, high, desc)
         if low is not None and high is not None and low > high:
-            self.error(fields["min"].loc, f"param {name!r}: min {low:g} is above max {high:g}")
+            self.error(fields["min"].loc, f"{kind} {name!r}: min {low:g} is above max {high:g}")
             return None
         if not self.in_range(p, q.value):
-            self.error(fields["value"].loc, f"param {name!r} = {q.value:g} is outside its range {range_text(p)}")
+            self.error(fields["value"].loc, f"{kind} {name!r} = {q.value:g} is outside its range {range_text(p)}")
             return None
         return p
 

@@ -22,7 +22,7 @@ def dependencies(tree) -> list[str]:
 def not_constant(tree):
     """The first node of a formula that changes while the robot runs, or None."""
     for n in E.walk(tree):
-        if isinstance(n, (E.Var, E.SensorColour, E.SensorRaw, E.Field, E.SnapshotFn, E.ColourConst)):
+        if isinstance(n, (E.Var, E.Memory, E.SensorColour, E.SensorRaw, E.Field, E.SnapshotFn, E.ColourConst)):
             return n
     return None
 

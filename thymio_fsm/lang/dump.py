@@ -28,27 +28,33 @@ def _transition(tr: TransitionSpec, machine_wide: bool) -> dict:
     return out
 
 
+def _declared(p):
+    """A param's or a variable's entry: its value, or {value, min, max, description}."""
+    value = p.formula or _quantity(p.value, p.dimension)
+    if p.low is None and p.high is None and not p.description:
+        return value
+    entry = {"value": value}
+    if p.low is not None:
+        entry["min"] = _quantity(p.low, p.dimension)
+    if p.high is not None:
+        entry["max"] = _quantity(p.high, p.dimension)
+    if p.description:
+        entry["description"] = p.description
+    return entry
+
+
 def to_data(spec: MachineSpec) -> dict:
-    params = {}
-    for p in spec.params.values():
-        value = p.formula or _quantity(p.value, p.dimension)
-        if p.low is None and p.high is None and not p.description:
-            params[p.name] = value
-        else:
-            entry = {"value": value}
-            if p.low is not None:
-                entry["min"] = _quantity(p.low, p.dimension)
-            if p.high is not None:
-                entry["max"] = _quantity(p.high, p.dimension)
-            if p.description:
-                entry["description"] = p.description
-            params[p.name] = entry
+    params = {p.name: _declared(p) for p in spec.params.values()}
     data = {"name": spec.name}
     if spec.description:
         data["description"] = spec.description
     data.update({"sensors": list(spec.sensors), "colours": dict(spec.colours),
                  "colour_tolerance": spec.colour_tolerance, "params": params,
                  "snapshots": list(spec.snapshots), "initial": spec.initial, "on_bad_input": spec.on_bad_input})
+    if spec.vars:
+        data["vars"] = {p.name: _declared(p) for p in spec.vars.values()}
+    if spec.rate is not None:
+        data["rate"] = f"{spec.rate!r} Hz"
     limits = {k: _quantity(v, "speed" if k == "v" else "angular_speed") for k, v in spec.limits.items()
               if math.isfinite(v)}
     if limits:

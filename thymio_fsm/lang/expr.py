@@ -20,7 +20,7 @@ MAX_LENGTH = 2000
 MAX_DEPTH = 40
 
 from .tree import (BOOL, COLOUR, NUM, Arith, Bool, BoolOp, Call, ColourConst, Compare, Field, Neg, Not, Num,  # noqa: F401
-                   Param, SensorColour, SensorRaw, SnapshotFn, Var, children, to_text, walk)
+                   Memory, Param, SensorColour, SensorRaw, SnapshotFn, Var, children, to_text, walk)
 SNAPSHOT, SENSOR = _F.SNAPSHOT, _F.SENSOR
 
 # name -> (argument types, result type), from the one function table (thymio_fsm/lang/functions.py).
@@ -66,6 +66,8 @@ class Scope:
     params: dict  # name -> value
     snapshots: tuple[str, ...]
     dims: dict | None = None  # param name -> dimension (thymio_fsm/lang/dims.py); a param not in it is plain
+    memory: tuple[str, ...] = ()  # the machine's variables ('vars:'), in declaration order
+    memory_dims: dict | None = None  # variable name -> dimension
 
     def kind_of(self, name: str):
         if name in self.sensors:
@@ -76,12 +78,14 @@ class Scope:
             return "param"
         if name in self.snapshots:
             return SNAPSHOT
+        if name in self.memory:
+            return "memory"
         if name in VARIABLES:
             return "variable"
         return None
 
     def all_names(self):
-        return [*self.sensors, *self.colours, *self.params, *self.snapshots, *VARIABLES, "true", "false"]
+        return [*self.sensors, *self.colours, *self.params, *self.snapshots, *self.memory, *VARIABLES, "true", "false"]
 
 
 # ---------------------------------------------------------------- tokens
@@ -340,6 +344,8 @@ class _Parser:
             return self.typed(Param(name, float(self.scope.params[name])), (self.scope.dims or {}).get(name))
         if kind == "variable":
             return self.typed(Var(name), VARIABLE_DIMS[name])
+        if kind == "memory":
+            return self.typed(Memory(name, self.scope.memory.index(name)), (self.scope.memory_dims or {}).get(name))
         if kind == SNAPSHOT:
             raise ExprError(tok.pos, f"snapshot {name!r} is a pose, not a number; use one of its fields "
                                      f"({', '.join(f'{name}.{f}' for f in SNAPSHOT_FIELDS)}) or dist({name}) "

@@ -12,6 +12,7 @@ from dataclasses import replace
 
 from . import expr as E
 from ..errors import DefinitionError, Location, Problem, UsageError, did_you_mean
+from .build_actions import MemorySection
 from .build_states import StatesSection
 from .build_values import ValuesSection
 from .documents import extends_chain, merge, read_document, read_text  # noqa: F401 - part of loader's API
@@ -19,12 +20,12 @@ from .documents import extends_chain, merge, read_document, read_text  # noqa: F
 from .keys import (ALWAYS_KEYS, DEFAULT_COLOURS, DEFAULT_TOLERANCE, MAX_EXTENDS_DEPTH, MAX_STATES,  # noqa: F401
                    MAX_TRANSITIONS, NAME, RESERVED, STATE_KEYS, TOP_KEYS, TRANSITION_KEYS)
 from .spec import MachineSpec
-from .units import short
+from .units import UnitError, parse_quantity, short
 from .validate import validate
 from .yamlio import YMap, YScalar, YSeq, describe
 
 
-class Builder(ValuesSection, StatesSection):
+class Builder(ValuesSection, StatesSection, MemorySection):
     """Turns a merged tree into a MachineSpec, collecting every problem on the way."""
 
     def __init__(self, root: YMap, path: str, overrides: dict | None, problems: list[Problem]):
@@ -35,6 +36,8 @@ class Builder(ValuesSection, StatesSection):
         self.used_params: set[str] = set()
         self.read_snapshots: set[str] = set()
         self.taken_snapshots: set[str] = set()
+        self.read_vars: set[str] = set()
+        self.written_vars: set[str] = set()
         self.label_counts: dict[str, int] = {}
         self.formula_bounds: dict = {}
         self.overridden_formulas: dict = {}
@@ -113,9 +116,12 @@ class Builder(ValuesSection, StatesSection):
         snapshots = [s for s, _ in self.name_list(r.get("snapshots"), "snapshots")]
         self.snapshot_locs = {s: loc for s, loc in self.name_list(r.get("snapshots"), "snapshots")} \
             if r.get("snapshots") is not None else {}
-        self._unique(r, sensors, colours, params, snapshots)
+        variables = self.variables(r.get("vars"))
+        self._unique(r, sensors, colours, params, snapshots, variables)
         self.scope = E.Scope(tuple(sensors), tuple(colours), {k: p.value for k, p in params.items()},
-                             tuple(snapshots), {k: p.dimension for k, p in params.items()})
+                             tuple(snapshots), {k: p.dimension for k, p in params.items()},
+                             tuple(variables), {k: p.dimension for k, p in variables.items()})
+        rate = self.rate(r.get("rate"))
 
         on_bad_input = self._on_bad_input(r)
         limits = self.limits(r.get("limits"))
@@ -147,13 +153,14 @@ class Builder(ValuesSection, StatesSection):
             if r.get("reload_state") is not None else None
 
         self._unused(r, params, snapshots)
+        self.unused_vars(variables)
         if any(p.severity == "error" for p in self.problems):
             return None
         return MachineSpec(
             name=name or "machine", path=self.path, sensors=tuple(sensors), colours=colours,
             colour_tolerance=tolerance, params=params, snapshots=tuple(snapshots), initial=initial,
             states=states, always=tuple(always), on_bad_input=on_bad_input, limits=limits,
-            reload_state=reload_state, description=description)
+            reload_state=reload_state, description=description, vars=variables, rate=rate)
 
     def _sensors(self, r):
         """The machine's ground sensors (default: the Thymio's two, report §II)."""
@@ -175,15 +182,35 @@ class Builder(ValuesSection, StatesSection):
             tolerance = float(tolerance or DEFAULT_TOLERANCE)
         return tolerance
 
-    def _unique(self, r, sensors, colours, params, snapshots):
+    def _unique(self, r, sensors, colours, params, snapshots, variables=()):
         """Names must not collide across kinds: 'red' cannot be both a colour and a param."""
         seen: dict[str, str] = {}
         for kind, names in (("sensor", sensors), ("colour", list(colours)), ("param", list(params)),
-                            ("snapshot", snapshots)):
+                            ("snapshot", snapshots), ("variable", list(variables))):
             for n in names:
                 if n in seen:
                     self.error(r.loc, f"{n!r} is both a {seen[n]} and a {kind}; names must be unique")
                 seen.setdefault(n, kind)
+
+    def quantity(self, node, what: str, hint: str = ""):
+        """A scalar node's quantity ('0.3 s', '50 Hz'), or None with the error said at the node."""
+        try:
+            return parse_quantity(node.value if isinstance(node, YScalar) else None)
+        except UnitError as exc:
+            self.error(node.loc, f"{what}: {exc}{hint}")
+            return None
+
+    def rate(self, node) -> float | None:
+        """'rate: 50 Hz': how often the machine ticks, from 1 to 1000 Hz (None: the runner's default)."""
+        if node is None:
+            return None
+        q = self.quantity(node, "'rate'")
+        if q is None:
+            return None
+        if q.dimension != "time^-1" or not (1.0 <= q.value <= 1000.0):
+            self.error(node.loc, f"'rate' must be a rate from 1 Hz to 1000 Hz, like '50 Hz', got {short(node.value)}")
+            return None
+        return q.value
 
     def _on_bad_input(self, r):
         """'raise' (the default) or 'stop'."""

@@ -21,15 +21,25 @@ class ParamSpec:
 
 @dataclass(frozen=True)
 class Action:
-    """``snapshot NAME``: copy the odometry pose (x, y, yaw, t) into a named snapshot (report §III)."""
+    """One action, run when its transition fires, its state is entered or left, or every tick:
+    - ``snapshot NAME``: copy the odometry pose (x, y, yaw, t) into a named snapshot (report §III);
+    - ``set NAME = EXPR``: the variable NAME becomes EXPR's value, kept within its bounds;
+    - ``add NAME EXPR``: the variable NAME grows by EXPR (``add laps_done 1``), within its bounds.
 
-    kind: str
+    ``index`` is the snapshot's or the variable's index; ``value`` the checked tree of EXPR."""
+
+    kind: str  # "snapshot", "set" or "add"
     target: str
     index: int
     loc: Location = field(compare=False)
+    value: object = None
 
     def __str__(self) -> str:
-        return f"{self.kind} {self.target}"
+        if self.kind == "snapshot":
+            return f"snapshot {self.target}"
+        from .tree import to_text
+        return f"set {self.target} = {to_text(self.value)}" if self.kind == "set" else \
+            f"add {self.target} {to_text(self.value)}"
 
 
 @dataclass(frozen=True)
@@ -88,6 +98,9 @@ class MachineSpec:
     reload_state: str | None = None
     description: str = ""
     warnings: tuple[Problem, ...] = field(default=(), compare=False)
+    # the machine's variables ('vars:'): name -> ParamSpec of its initial value, dimension and bounds
+    vars: dict = field(default_factory=dict)
+    rate: float | None = None  # 'rate: 50 Hz': the machine's own tick rate (Hz), or None: the runner's default
 
     def classify(self, reading: float) -> str | None:
         """The colour a reading is classed as: the nearest within colour_tolerance, or None."""

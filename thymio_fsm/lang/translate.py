@@ -65,6 +65,9 @@ class Translator:
     def snapshot(self, index: int) -> ast.expr:
         raise NotImplementedError
 
+    def memory(self, index: int) -> ast.expr:
+        raise NotImplementedError
+
     def param(self, node) -> ast.expr:
         return const(node.value)
 
@@ -80,6 +83,9 @@ class Translator:
 
     def visit_Var(self, node):
         return self.var(node.name)
+
+    def visit_Memory(self, node):
+        return self.memory(node.index)
 
     def visit_SensorColour(self, node):
         return self.colour(node.index)
@@ -155,6 +161,9 @@ class ControllerAttrs(Translator):
     def snapshot(self, index):
         return sub(attr(name("c"), "snap"), index)
 
+    def memory(self, index):
+        return sub(attr(name("c"), "mem"), index)
+
 
 class StepLocals(Translator):
     """One robot, read from the compiled backend's step locals (x, g0, r0, snap)."""
@@ -171,6 +180,9 @@ class StepLocals(Translator):
     def snapshot(self, index):
         return sub(name("snap"), index)
 
+    def memory(self, index):
+        return sub(name("mem"), index)
+
 
 class BatchLocals(StepLocals):
     """N robots as arrays (the numpy backend); a param is a local too, one value per robot or shared."""
@@ -182,6 +194,9 @@ class BatchLocals(StepLocals):
 
     def param(self, node):
         return name(self.param_names[node.name])
+
+    def memory(self, index):  # gathered for the robots at hand, as a param is (numpy.py)
+        return name(f"m{index}")
 
 
 __all__ = ["FIELD_INDEX", "LOCAL_VAR", "ATTR_VAR", "name", "attr", "sub", "call", "const", "Translator",

@@ -29,6 +29,13 @@ class Var:  # x, y, yaw, t, dt, time_in_state, ticks_in_state
 
 
 @dataclass(frozen=True)
+class Memory:  # a machine variable (``vars:``), read as it is when the expression is computed
+    name: str
+    index: int
+    type = NUM
+
+
+@dataclass(frozen=True)
 class Param:  # substituted by its value at compile time; the name is kept for messages and dumps
     name: str
     value: float
@@ -148,7 +155,7 @@ def to_text(node, parent_prec: int = 0) -> str:
         return "true" if node.value else "false"
     if isinstance(node, Var):
         return node.name
-    if isinstance(node, Param):
+    if isinstance(node, (Param, Memory)):
         return node.name
     if isinstance(node, SensorColour):
         return node.sensor
@@ -181,5 +188,5 @@ def to_text(node, parent_prec: int = 0) -> str:
     raise TypeError(node)  # pragma: no cover
 
 
-__all__ = ["Num", "Bool", "Var", "Param", "SensorColour", "ColourConst", "Field", "Call", "SensorRaw", "SnapshotFn",
+__all__ = ["Num", "Bool", "Var", "Memory", "Param", "SensorColour", "ColourConst", "Field", "Call", "SensorRaw", "SnapshotFn",
            "Neg", "Arith", "Compare", "Not", "BoolOp", "walk", "children", "to_text"]

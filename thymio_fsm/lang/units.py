@@ -21,6 +21,7 @@ UNITS: dict[str, tuple[str, float]] = {
     "deg/s": ("angular_speed", math.pi / 180.0),
     "s": ("time", 1.0),
     "ms": ("time", 0.001),
+    "Hz": ("time^-1", 1.0),  # a machine's rate ('rate: 50 Hz')
     "ticks": ("ticks", 1.0),
     "tick": ("ticks", 1.0),
 }
