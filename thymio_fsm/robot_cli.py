@@ -15,8 +15,8 @@ def register(sub) -> None:
                                    "(docs/aseba.md).")
     p.add_argument("machine", metavar="MACHINE")
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a param (repeatable)")
-    p.add_argument("--period", type=number(0.01, 10, what="a period in s"), default=0.1,
-                   help="control period in s (default 0.1)")
+    p.add_argument("--period", type=number(0.01, 10, what="a period in s"), default=None,
+                   help="control period in s (default: the machine's 'rate:', else 0.1)")
     p.add_argument("--speed-per-unit", type=number(1e-5, 1e-2, what="m/s per unit"), default=SPEED_PER_UNIT,
                    help="m/s per motor unit")
     p.add_argument("--wheel-base", type=number(0.01, 1, what="a length in m"), default=WHEEL_BASE,
@@ -50,7 +50,7 @@ def register(sub) -> None:
             from .aseba.cli import target_from
             from .aseba.untethered import run_untethered
             # the default period is the prox event's: tick on it; another period is timer 0's rate
-            args.rate = None if abs(args.period - 0.1) < 1e-9 else 1.0 / args.period
+            args.rate = None if args.period is None or abs(args.period - 0.1) < 1e-9 else 1.0 / args.period
             run_untethered(load_spec(args.machine, parse_sets(args.set)), target_from(args), args.port, args.trace,
                            say, args.max_time)
             return 0
@@ -59,7 +59,7 @@ def register(sub) -> None:
                 from .errors import UsageError
                 raise UsageError(f"--{flag.replace('_', '-')} is for --untethered")
         ctrl = load(args.machine, parse_sets(args.set))
-        run_on_robot(ctrl, args.period, wheel_base=args.wheel_base, scale=args.speed_per_unit, ground=args.ground,
+        run_on_robot(ctrl, args.period or ctrl.spec.tick_period(), wheel_base=args.wheel_base, scale=args.speed_per_unit, ground=args.ground,
                      stale_periods=args.stale_periods, say=say)
         return 0
     p.set_defaults(func=go)

@@ -65,7 +65,7 @@ def _machine_side(path: str, args, meta: dict | None):
     laps = m["laps"] if "laps" in m else (args.laps if args.laps is not None else (10 if track.can_count_laps else None))
     max_time = m.get("max_time") or args.max_time or default_max_time(track, laps)
     config = _config(meta, args)
-    check_run_size(max_time, for_robot(config, robot).control_rate)
+    check_run_size(max_time, for_robot(config, robot, ctrl.spec.rate).control_rate)
     start = tuple(m["start"]) if "start" in m else args.start
     if m.get("sim") == "enki":
         from sim.engine.enki import simulate_enki as simulate

@@ -32,7 +32,7 @@ def cmd_run(args) -> int:
     if args.max_time is None:
         args.max_time = default_max_time(track, laps)
     from sim.engine.run import for_robot
-    check_run_size(args.max_time, for_robot(config_from(args), robot).control_rate)
+    check_run_size(args.max_time, for_robot(config_from(args), robot, ctrl.spec.rate).control_rate)
     for note in track.notes:
         print(f"thymio-fsm: note: {note}", file=sys.stderr)
     for warning in check_floor(ctrl.spec, track, robot):

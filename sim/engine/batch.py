@@ -154,7 +154,7 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
     a number. A robot that has finished leaves the batch (its results are final), so the others
     no longer carry it; ``robot_ticks`` counts the ticks of robots still running."""
     seeds = [int(s) for s in seeds]
-    config = for_robot(config, robot)
+    config = for_robot(config, robot, spec.rate)
     if config.walls:
         raise UsageError("the batch simulator has no walls; use sim.engine.run.simulate for --walls")
     if robot.odometry != "commanded":

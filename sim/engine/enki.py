@@ -145,7 +145,7 @@ def simulate_enki(ctrl, track: Track, robot: RobotProfile, *, seed: int = 0, sta
     """sim.engine.run.simulate's contract, with Enki as the world: the robot profile gives only the
     controller's side (wheel base and limit for the odometry, the sensor order and rate)."""
     start = tuple(start if start is not None else track.start)
-    config = for_robot(config, robot)
+    config = for_robot(config, robot, ctrl.spec.rate)
     world = EnkiWorld(track, seed)
     world.place(*start)
     world.period(config)

@@ -78,7 +78,8 @@ def simulate_playground(ctrl, track: Track, robot: RobotProfile, *, seed: int = 
     if why:
         raise UsageError(f"--sim playground needs Aseba Playground: {why}")
     spec = ctrl.spec
-    rate = config.control_rate if config.control_rate not in (None, 10.0) else None
+    wanted = config.control_rate or spec.rate  # the option, else the machine's own rate
+    rate = wanted if wanted not in (None, 10.0) else None
     program = compile_for_robot(spec, target_for(ctrl, robot, rate))
     start = tuple(start if start is not None else track.start)
     x0, y0 = track.origin

@@ -38,10 +38,11 @@ class SimConfig:
 DEFAULT_RATE = 10.0  # Hz: the report's prox event rate, at which a ground-sensor machine is ticked
 
 
-def for_robot(config: SimConfig, robot: RobotProfile) -> SimConfig:
-    """``config`` with what it leaves to the robot profile filled in: the control rate (the
-    option, else the profile's, else 10 Hz) and the actuation delay."""
-    rate = config.control_rate or robot.control_rate or DEFAULT_RATE
+def for_robot(config: SimConfig, robot: RobotProfile, machine_rate: float | None = None) -> SimConfig:
+    """``config`` with what it leaves to the machine and the robot profile filled in: the control
+    rate (the option, else the machine's ``rate:``, else the profile's, else 10 Hz) and the
+    actuation delay."""
+    rate = config.control_rate or machine_rate or robot.control_rate or DEFAULT_RATE
     delay = robot.actuation_delay if config.actuation_delay is None else config.actuation_delay
     steps = physics_steps(rate, config.physics_dt)
     whose = f"robot {robot.name!r}'s actuation_delay" if config.actuation_delay is None else "--actuation-delay"
@@ -214,7 +215,7 @@ def simulate(ctrl, track: Track, robot: RobotProfile, *, seed: int = 0, start=No
     completed (since the start or the last lap): a lost robot's run ends early.
     """
     start = tuple(start if start is not None else track.start)
-    config = for_robot(config, robot)
+    config = for_robot(config, robot, ctrl.spec.rate)
     return control_loop(ctrl, KinematicWorld(track, robot, config, seed, start), track, robot, seed=seed,
                         start=start, laps=laps, max_time=max_time, config=config, progress=progress,
                         give_up_after=give_up_after)

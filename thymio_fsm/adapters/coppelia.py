@@ -49,7 +49,7 @@ def mps_to_joint_speed(v: float, wheel_radius: float = WHEEL_RADIUS) -> float:
 class CoppeliaLink:
     def __init__(self, ctrl, sim, *, left_motor, right_motor, ground_sensors, wheel_radius: float = WHEEL_RADIUS,
                  wheel_base: float = WHEEL_BASE, read_ground=None, steps_per_tick: int = 1,
-                 max_wheel_speed: float = MAX_WHEEL_SPEED, period: float = 0.1, stale_periods: int = STALE_PERIODS,
+                 max_wheel_speed: float = MAX_WHEEL_SPEED, period: float | None = None, stale_periods: int = STALE_PERIODS,
                  say=None):
         if len(ground_sensors) != len(ctrl.spec.sensors):
             raise UsageError(f"machine reads {len(ctrl.spec.sensors)} ground sensors, {len(ground_sensors)} given")
@@ -62,7 +62,7 @@ class CoppeliaLink:
         self.ticks = 0
         self.max_wheel_speed = max_wheel_speed
         # simulation time that does not move on means nothing fresh is coming (a paused or lost simulator)
-        self.watchdog = Watchdog(period, ("simulation",), stale_periods, on_stale=say, on_fresh=say)
+        self.watchdog = Watchdog(period or ctrl.spec.tick_period(), ("simulation",), stale_periods, on_stale=say, on_fresh=say)
         self._wall = time.monotonic
 
     def _set(self, left: float, right: float) -> None:

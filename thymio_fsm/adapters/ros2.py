@@ -16,11 +16,12 @@ WHEEL_BASE = 0.094
 
 
 class Ros2Logic:
-    def __init__(self, ctrl, period: float = 0.1, ground_min: float = 0.0, ground_max: float = 1.0,
+    def __init__(self, ctrl, period: float | None = None, ground_min: float = 0.0, ground_max: float = 1.0,
                  stale_periods: int = STALE_PERIODS, wheel_base: float = WHEEL_BASE,
                  max_wheel_speed: float = MAX_WHEEL_SPEED, log=None):
         if not ground_max > ground_min:
             raise UsageError(f"ground_max ({ground_max}) must be above ground_min ({ground_min})")
+        period = period or ctrl.spec.tick_period()  # the machine's own rate, else 10 Hz
         self.ctrl, self.period = ctrl, period
         self.ground_min, self.ground_max = ground_min, ground_max
         self.wheel_base, self.max_wheel_speed = wheel_base, max_wheel_speed

@@ -46,10 +46,11 @@ def targets(cmd: Command, wheel_base: float = WHEEL_BASE, scale: float = SPEED_P
 class ThymioLink:
     """One control loop between a controller and a tdmclient node (or anything with its interface)."""
 
-    def __init__(self, ctrl, *, period: float = 0.1, wheel_base: float = WHEEL_BASE, scale: float = SPEED_PER_UNIT,
+    def __init__(self, ctrl, *, period: float | None = None, wheel_base: float = WHEEL_BASE, scale: float = SPEED_PER_UNIT,
                  ground: str = "delta", clock=time.monotonic, stale_periods: int = STALE_PERIODS, say=None):
         if ground not in ("delta", "reflected"):
             raise UsageError("ground must be 'delta' or 'reflected'")
+        period = period or ctrl.spec.tick_period()  # the machine's own rate, else 10 Hz
         self.ctrl, self.period, self.wheel_base, self.scale = ctrl, period, wheel_base, scale
         self.ground_var = f"prox.ground.{ground}"
         self.odometry = Odometry(wheel_base)
@@ -145,7 +146,7 @@ def calibrate_on_robot(colours, samples: int, ask) -> dict:  # pragma: no cover 
     return result
 
 
-def run_on_robot(ctrl, period: float = 0.1, **link_options) -> None:  # pragma: no cover - needs a robot
+def run_on_robot(ctrl, period: float | None = None, **link_options) -> None:  # pragma: no cover - needs a robot
     """Connect to the Thymio Device Manager, lock the first robot, run until Ctrl-C."""
     link = ThymioLink(ctrl, period=period, **link_options)  # arguments checked before tdmclient is imported
     try:

@@ -170,7 +170,11 @@ def motors(target: RobotTarget, v_max: int, w_max: int) -> tuple[list[str], list
 
 def compile_for_robot(spec: MachineSpec, target: RobotTarget = RobotTarget()) -> Program:
     """The program that runs a machine on the Thymio by itself, or DefinitionError at the construct
-    (or the size) that does not fit."""
+    (or the size) that does not fit. A target without a rate ticks at the machine's own ``rate:``
+    (on timer 0), or on each prox event when the machine gives none or 10 Hz."""
+    if target.rate is None and spec.rate not in (None, 10.0):
+        from dataclasses import replace
+        target = replace(target, rate=spec.rate)
     target.check()
     index = sensor_indices(spec, target)
     tick = compile_tick(spec)

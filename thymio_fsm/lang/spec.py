@@ -102,6 +102,10 @@ class MachineSpec:
     vars: dict = field(default_factory=dict)
     rate: float | None = None  # 'rate: 50 Hz': the machine's own tick rate (Hz), or None: the runner's default
 
+    def tick_period(self, default: float = 0.1) -> float:
+        """Seconds between ticks: the machine's own ``rate``, else ``default`` (the report's 10 Hz)."""
+        return 1.0 / self.rate if self.rate else default
+
     def classify(self, reading: float) -> str | None:
         """The colour a reading is classed as: the nearest within colour_tolerance, or None."""
         best = min(self.colours, key=lambda c: abs(self.colours[c] - reading), default=None)
