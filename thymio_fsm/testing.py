@@ -18,6 +18,7 @@ from hypothesis import strategies as st
 
 from .lang import dims as Dims
 from .lang import expr as E
+from .lang.keys import DEFAULT_COLOURS
 from .lang import functions as F
 from .runtime import Observation
 from .lang.spec import MachineSpec
@@ -227,7 +228,8 @@ def render(tree) -> str:
 
 
 def _readings(spec: MachineSpec):
-    values = list(spec.colours.values())
+    # a machine that classifies nothing declares no colours: the report's floor, then (DEFAULT_COLOURS)
+    values = list(spec.colours.values()) or list(DEFAULT_COLOURS.values())
     near = st.tuples(st.sampled_from(values), st.integers(-60, 60)).map(lambda p: min(READING_HIGH, max(READING_LOW, p[0] + p[1])))
     return st.one_of(st.sampled_from(values), near, st.integers(READING_LOW, READING_HIGH))
 

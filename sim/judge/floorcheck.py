@@ -1,7 +1,8 @@
 """Does a machine read this floor? Checked before a run: the track's colours against the machine's.
 
-The track names its colours as machines do. Every colour the floor shows must be classed by the
-machine as the colour of the same name, or the machine would drive on a floor it misreads (a
+The track names its colours as machines do. Every colour the floor shows that the machine compares
+a sensor with must be classed by the machine as the colour of the same name, and no other colour
+the floor shows may be classed as one the machine compares with, or the machine would drive on a floor it misreads (a
 floor of 938 where it expects 1023 reads as nothing, and its safety net never fires).
 """
 from __future__ import annotations
@@ -55,11 +56,12 @@ def check_floor(spec, track, robot=None, deliberate=()) -> list[str]:
     turn_angle the corners do not turn). ``deliberate``: params set on purpose (a stress case's 100 deg
     turn), not warned about."""
     problems = []
+    used = spec.colours_read()  # None: every colour counts (the machine compares sensors' colours)
     for name, painted in track.colours.items():
         reading = read_as(robot, painted)
         seen = spec.classify(reading)
-        if seen == name:
-            continue
+        if seen == name or (used is not None and name not in used and seen not in used):
+            continue  # read right, or a colour the machine never asks about read as another it never asks about
         machine_has = f"its {name} is {spec.colours[name]}" if name in spec.colours else f"it has no colour {name!r}"
         what = "nothing" if seen is None else f"{seen!r} ({spec.colours[seen]})"
         how = "" if reading == painted else f" through {robot.name}'s sensor (painted {painted})"
@@ -88,6 +90,10 @@ def check_floor(spec, track, robot=None, deliberate=()) -> list[str]:
                 warnings.append(f"machine colours {a!r} ({spec.colours[a]}) and {b!r} ({spec.colours[b]}) are {gap} "
                                 f"apart, less than 2 x tolerance + 3 x sensor noise ({need:g}): noisy readings of "
                                 "one will be classed as the other")
+    missing = sorted((used if used is not None else set(spec.colours)) - set(track.colours))
+    if missing and track.colours:
+        warnings.append(f"machine {spec.name!r} compares its sensors with {', '.join(map(repr, missing))}, which "
+                        f"track {track.name!r} does not show (it shows {', '.join(map(repr, track.colours))})")
     turn = turn_warning(spec, track) if "turn_angle" not in deliberate else None
     if turn:
         warnings.append(turn)

@@ -149,8 +149,14 @@ def test_tracks_name_their_colours_as_the_machines_do(machine, tracks):
         track = load_track(name)
         assert set(track.colours) <= set(spec.colours), name
         check_floor(spec, track)  # raises on a misread colour
-    with pytest.raises(FloorMismatch, match="it has no colour 'black'"):
-        check_floor(thymio_fsm.load_spec(SQUARE), load_track("oval"))
+    # a floor without the colours a machine asks about: said, not refused (the machine may not need them all)
+    warnings = check_floor(thymio_fsm.load_spec(SQUARE), load_track("oval"))
+    assert any("compares its sensors with 'blue', 'floor', 'red', which track 'oval' does not show" in w
+               for w in warnings), warnings
+    # and a colour it asks about, misread, is refused
+    with pytest.raises(FloorMismatch, match="the floor's 'white' reads 938, which .* classes as nothing"):
+        check_floor(thymio_fsm.loads_spec("colours: {black: 300, white: 1000}\nstates:\n  a:\n"
+                                          "    transitions: [{to: a, when: left == white}]\n"), load_track("oval"))
 
 
 # ---------------------------------------------------------------- finding 5

@@ -135,6 +135,8 @@ class MemorySection:
                 self.read_snapshots.add(sub.snapshot)
             elif isinstance(sub, E.Memory):
                 self.read_vars.add(sub.name)
+            elif isinstance(sub, (E.SensorColour, E.ColourConst)):
+                self.read_nodes.append(sub)
 
     def unused_vars(self, variables: dict) -> None:
         for name, p in variables.items():

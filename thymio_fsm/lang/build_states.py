@@ -99,6 +99,25 @@ class StatesSection:
                                       excepted, description))
         return out
 
+    def wheel_drive(self, name, drive):
+        """``{left: ..., right: ...}``: each wheel's speed (m/s, or Thymio units: '300 motor' params),
+        as (v, w, (left, right)): v = (left + right) / 2, w = (right - left) / wheel_base."""
+        self.check_keys(drive, ("left", "right"), f"the drive of state {name!r} (wheel speeds: left and right, "
+                                                  "or v and w, not both)")
+        trees = []
+        for key in ("left", "right"):
+            if drive.get(key) is None:
+                self.error(drive.loc, f"the drive of state {name!r} gives a {'right' if key == 'left' else 'left'} "
+                                      f"wheel speed but no {key!r}: give both wheels")
+                return None, None, None
+            trees.append(self.expression(drive.get(key), E.NUM, f"drive {key!r}", Dims.SPEED))
+        left, right = trees
+        if left is None or right is None:
+            return None, None, None
+        v = E.Arith("*", E.Arith("+", left, right), E.Num(0.5))
+        w = E.Arith("/", E.Arith("-", right, left), E.Num(self.wheel_base))
+        return v, w, (left, right)
+
     def _known_state(self, name, loc) -> bool:
         if name in self.state_names:
             return True
@@ -114,12 +133,15 @@ class StatesSection:
         self.check_keys(node, STATE_KEYS, f"state {name!r}")
         drive = node.get("drive")
         v = w = E.Num(0.0)
+        wheels = None
         if drive is not None:
             if not isinstance(drive, YMap):
-                self.error(drive.loc, f"'drive' of state {name!r} must be a mapping {{v: m/s, w: rad/s}}, "
-                                      f"got {describe(drive)}")
+                self.error(drive.loc, f"'drive' of state {name!r} must be a mapping {{v: m/s, w: rad/s}} or "
+                                      f"{{left: m/s, right: m/s}}, got {describe(drive)}")
+            elif drive.get("left") is not None or drive.get("right") is not None:
+                v, w, wheels = self.wheel_drive(name, drive)
             else:
-                self.check_keys(drive, ("v", "w"), f"the drive of state {name!r}")
+                self.check_keys(drive, ("v", "w", "left", "right"), f"the drive of state {name!r}")
                 v = self.expression(drive.get("v"), E.NUM, "drive 'v'", Dims.SPEED) if drive.get("v") is not None else v
                 w = self.expression(drive.get("w"), E.NUM, "drive 'w'", Dims.ANGULAR) if drive.get("w") is not None else w
         terminal = False
@@ -133,7 +155,7 @@ class StatesSection:
             transitions=tuple(self.transitions(node.get("transitions"), name, TRANSITION_KEYS)),
             terminal=terminal, loc=kloc,
             description=self._text(node.get("description"), "'description'"),
-            tags=tuple(n for n, _ in self.name_list(node.get("tags"), "tags")))
+            tags=tuple(n for n, _ in self.name_list(node.get("tags"), "tags")), wheels=wheels)
         if v is None or w is None:
             return None
         return st

@@ -48,13 +48,15 @@ def to_data(spec: MachineSpec) -> dict:
     data = {"name": spec.name}
     if spec.description:
         data["description"] = spec.description
-    data.update({"sensors": list(spec.sensors), "colours": dict(spec.colours),
+    data.update({"sensors": list(spec.sensors), **({"colours": dict(spec.colours)} if spec.colours else {}),
                  "colour_tolerance": spec.colour_tolerance, "params": params,
                  "snapshots": list(spec.snapshots), "initial": spec.initial, "on_bad_input": spec.on_bad_input})
     if spec.vars:
         data["vars"] = {p.name: _declared(p) for p in spec.vars.values()}
     if spec.rate is not None:
         data["rate"] = f"{spec.rate!r} Hz"
+    if any(st.wheels for st in spec.states.values()):
+        data["wheel_base"] = f"{spec.wheel_base!r} m"
     limits = {k: _quantity(v, "speed" if k == "v" else "angular_speed") for k, v in spec.limits.items()
               if math.isfinite(v)}
     if limits:
@@ -68,7 +70,8 @@ def to_data(spec: MachineSpec) -> dict:
         d = {}
         if st.description:
             d["description"] = st.description
-        d["drive"] = {"v": E.to_text(st.v), "w": E.to_text(st.w)}
+        d["drive"] = {"left": E.to_text(st.wheels[0]), "right": E.to_text(st.wheels[1])} if st.wheels else \
+            {"v": E.to_text(st.v), "w": E.to_text(st.w)}
         for key in ("on_enter", "on_exit", "every_tick"):
             acts = getattr(st, key)
             if acts:

@@ -26,7 +26,7 @@ _F.watch(_follow)
 DEFAULT_COLOURS = {"blue": 862, "red": 730, "floor": 1023}  # report §II (its green served one test only)
 DEFAULT_TOLERANCE = 50.0
 TOP_KEYS = ("name", "description", "extends", "sensors", "colours", "colour_tolerance", "params",
-            "snapshots", "vars", "rate", "initial", "limits", "on_bad_input", "reload_state", "always", "states")
+            "snapshots", "vars", "rate", "wheel_base", "initial", "limits", "on_bad_input", "reload_state", "always", "states")
 STATE_KEYS = ("description", "drive", "on_enter", "on_exit", "every_tick", "transitions", "terminal", "tags")
 TRANSITION_KEYS = ("to", "when", "for", "do", "description")
 ALWAYS_KEYS = TRANSITION_KEYS + ("except",)

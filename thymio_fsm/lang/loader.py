@@ -20,6 +20,7 @@ from .documents import extends_chain, merge, read_document, read_text  # noqa: F
 from .keys import (ALWAYS_KEYS, DEFAULT_COLOURS, DEFAULT_TOLERANCE, MAX_EXTENDS_DEPTH, MAX_STATES,  # noqa: F401
                    MAX_TRANSITIONS, NAME, RESERVED, STATE_KEYS, TOP_KEYS, TRANSITION_KEYS)
 from .spec import MachineSpec
+from ..thymio2 import WHEEL_BASE
 from .units import UnitError, parse_quantity, short
 from .validate import validate
 from .yamlio import YMap, YScalar, YSeq, describe
@@ -38,6 +39,7 @@ class Builder(ValuesSection, StatesSection, MemorySection):
         self.taken_snapshots: set[str] = set()
         self.read_vars: set[str] = set()
         self.written_vars: set[str] = set()
+        self.read_nodes: list = []  # the colour nodes the machine's trees hold (note_reads)
         self.label_counts: dict[str, int] = {}
         self.formula_bounds: dict = {}
         self.overridden_formulas: dict = {}
@@ -122,6 +124,7 @@ class Builder(ValuesSection, StatesSection, MemorySection):
                              tuple(snapshots), {k: p.dimension for k, p in params.items()},
                              tuple(variables), {k: p.dimension for k, p in variables.items()})
         rate = self.rate(r.get("rate"))
+        self.wheel_base = self.wheel_base_of(r.get("wheel_base"))
 
         on_bad_input = self._on_bad_input(r)
         limits = self.limits(r.get("limits"))
@@ -154,13 +157,16 @@ class Builder(ValuesSection, StatesSection, MemorySection):
 
         self._unused(r, params, snapshots)
         self.unused_vars(variables)
+        if r.get("colours") is None and not any(isinstance(n, (E.SensorColour, E.ColourConst)) for n in self.read_nodes):
+            colours = {}  # it reads raw values only: it declares no colours, and no floor is checked for them
         if any(p.severity == "error" for p in self.problems):
             return None
         return MachineSpec(
             name=name or "machine", path=self.path, sensors=tuple(sensors), colours=colours,
             colour_tolerance=tolerance, params=params, snapshots=tuple(snapshots), initial=initial,
             states=states, always=tuple(always), on_bad_input=on_bad_input, limits=limits,
-            reload_state=reload_state, description=description, vars=variables, rate=rate)
+            reload_state=reload_state, description=description, vars=variables, rate=rate,
+            wheel_base=self.wheel_base)
 
     def _sensors(self, r):
         """The machine's ground sensors (default: the Thymio's two, report §II)."""
@@ -210,6 +216,18 @@ class Builder(ValuesSection, StatesSection, MemorySection):
         if q.dimension != "time^-1" or not (1.0 <= q.value <= 1000.0):
             self.error(node.loc, f"'rate' must be a rate from 1 Hz to 1000 Hz, like '50 Hz', got {short(node.value)}")
             return None
+        return q.value
+
+    def wheel_base_of(self, node) -> float:
+        """'wheel_base: 9.4 cm': the axle track a drive of wheel speeds is turned into (v, w) with."""
+        if node is None:
+            return WHEEL_BASE
+        q = self.quantity(node, "'wheel_base'")
+        if q is None:
+            return WHEEL_BASE
+        if q.dimension != "length" or not (0.01 <= q.value <= 1.0):
+            self.error(node.loc, f"'wheel_base' must be a length from 1 cm to 1 m, like '9.4 cm', got {short(node.value)}")
+            return WHEEL_BASE
         return q.value
 
     def _on_bad_input(self, r):

@@ -4,6 +4,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from ..errors import Location, Problem
+from ..thymio2 import WHEEL_BASE
 
 
 @dataclass(frozen=True)
@@ -79,6 +80,7 @@ class StateSpec:
     loc: Location = field(compare=False)
     description: str = ""
     tags: tuple[str, ...] = ()  # what the state is for, for tools (lane, corner, turn): no effect on behaviour
+    wheels: tuple | None = None  # (left, right) trees when the drive is written as wheel speeds; v, w are theirs
 
 
 @dataclass(frozen=True)
@@ -101,6 +103,7 @@ class MachineSpec:
     # the machine's variables ('vars:'): name -> ParamSpec of its initial value, dimension and bounds
     vars: dict = field(default_factory=dict)
     rate: float | None = None  # 'rate: 50 Hz': the machine's own tick rate (Hz), or None: the runner's default
+    wheel_base: float = WHEEL_BASE  # m: what a drive of wheel speeds ({left, right}) is turned into (v, w) with
 
     def tick_period(self, default: float = 0.1) -> float:
         """Seconds between ticks: the machine's own ``rate``, else ``default`` (the report's 10 Hz)."""
@@ -118,6 +121,29 @@ class MachineSpec:
         out = [tr for tr in self.always if state not in tr.excepted]
         out.extend(self.states[state].transitions)
         return out
+
+    def trees(self):
+        """Every checked tree of the machine: guards, drives and the values actions write."""
+        for tr in self.all_transitions():
+            yield tr.guard
+            yield from (a.value for a in tr.actions if a.value is not None)
+        for st in self.states.values():
+            yield st.v
+            yield st.w
+            yield from (a.value for a in (*st.on_enter, *st.on_exit, *st.every_tick) if a.value is not None)
+
+    def colours_read(self) -> set[str] | None:
+        """The colours the machine compares a sensor with; None when it compares sensors' colours
+        with each other only (``left == right``: every colour counts); empty when it classifies nothing."""
+        from .tree import ColourConst, SensorColour, walk
+        named, classified = set(), False
+        for tree in self.trees():
+            for n in walk(tree):
+                if isinstance(n, ColourConst):
+                    named.add(n.name)
+                elif isinstance(n, SensorColour):
+                    classified = True
+        return None if classified and not named else named
 
     def all_transitions(self) -> list[TransitionSpec]:
         out = list(self.always)

@@ -6,6 +6,7 @@ import re
 from dataclasses import dataclass
 
 from ..errors import ThymioFSMError
+from ..thymio2 import SPEED_PER_UNIT
 
 # unit -> (dimension, factor to SI). Angles are in radians; 'ticks' is a count, not a time.
 UNITS: dict[str, tuple[str, float]] = {
@@ -22,6 +23,8 @@ UNITS: dict[str, tuple[str, float]] = {
     "s": ("time", 1.0),
     "ms": ("time", 0.001),
     "Hz": ("time^-1", 1.0),  # a machine's rate ('rate: 50 Hz')
+    # a Thymio motor target unit (500 -> 16.6 cm/s, thymio_fsm/thymio2.py): 'cruise: 300 motor'
+    "motor": ("speed", SPEED_PER_UNIT),
     "ticks": ("ticks", 1.0),
     "tick": ("ticks", 1.0),
 }
