@@ -8,6 +8,7 @@ import textwrap
 import pytest
 
 import thymio_fsm
+from tests.support.refusals import refused_at
 from thymio_fsm import DefinitionError, Observation
 
 COUNTER = textwrap.dedent("""
@@ -131,11 +132,7 @@ BAD = [
 
 @pytest.mark.parametrize("what, text, line, col, fragment", BAD, ids=[b[0] for b in BAD])
 def test_each_mistake_is_refused_at_its_place_saying_what_would_be_right(what, text, line, col, fragment):
-    with pytest.raises(DefinitionError) as err:
-        thymio_fsm.loads_spec(text, "m.yaml")
-    problems = [p for p in err.value.problems if fragment in p.message]
-    assert problems, [str(p) for p in err.value.problems]
-    assert (problems[0].loc.line, problems[0].loc.col) == (line, col), str(problems[0])
+    refused_at(text, line, col, fragment)
 
 
 def test_unused_variables_warn():

@@ -5,7 +5,8 @@ from __future__ import annotations
 import pytest
 
 import thymio_fsm
-from thymio_fsm import DefinitionError, Observation
+from tests.support.refusals import refused_at
+from thymio_fsm import Observation
 from thymio_fsm.lang.dump import dump
 from thymio_fsm.thymio2 import SPEED_PER_UNIT, WHEEL_BASE
 
@@ -46,11 +47,7 @@ BAD = [
 
 @pytest.mark.parametrize("what, text, line, col, fragment", BAD, ids=[b[0] for b in BAD])
 def test_each_drive_mistake_is_refused_at_its_place(what, text, line, col, fragment):
-    with pytest.raises(DefinitionError) as err:
-        thymio_fsm.loads_spec(text, "m.yaml")
-    problems = [p for p in err.value.problems if fragment in p.message]
-    assert problems, [str(p) for p in err.value.problems]
-    assert (problems[0].loc.line, problems[0].loc.col) == (line, col), str(problems[0])
+    refused_at(text, line, col, fragment)
 
 
 RAW_ONLY = "states:\n  a:\n    drive: {v: 0.05, w: 0.002 * (raw(left) - raw(right))}\n"

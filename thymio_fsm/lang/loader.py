@@ -206,29 +206,27 @@ class Builder(ValuesSection, StatesSection, MemorySection):
             self.error(node.loc, f"{what}: {exc}{hint}")
             return None
 
+    def setting(self, node, what: str, dimension: str, low: float, high: float, range_text: str, default=None):
+        """A top-level quantity of one dimension within [low, high] ('rate: 50 Hz'), or ``default``
+        (absent, or wrong, which is said at the node)."""
+        if node is None:
+            return default
+        q = self.quantity(node, f"{what!r}")
+        if q is None:
+            return default
+        if q.dimension != dimension or not (low <= q.value <= high):
+            self.error(node.loc, f"{what!r} must be {range_text}, got {short(node.value)}")
+            return default
+        return q.value
+
     def rate(self, node) -> float | None:
         """'rate: 50 Hz': how often the machine ticks, from 1 to 1000 Hz (None: the runner's default)."""
-        if node is None:
-            return None
-        q = self.quantity(node, "'rate'")
-        if q is None:
-            return None
-        if q.dimension != "time^-1" or not (1.0 <= q.value <= 1000.0):
-            self.error(node.loc, f"'rate' must be a rate from 1 Hz to 1000 Hz, like '50 Hz', got {short(node.value)}")
-            return None
-        return q.value
+        return self.setting(node, "rate", "time^-1", 1.0, 1000.0, "a rate from 1 Hz to 1000 Hz, like '50 Hz'")
 
     def wheel_base_of(self, node) -> float:
         """'wheel_base: 9.4 cm': the axle track a drive of wheel speeds is turned into (v, w) with."""
-        if node is None:
-            return WHEEL_BASE
-        q = self.quantity(node, "'wheel_base'")
-        if q is None:
-            return WHEEL_BASE
-        if q.dimension != "length" or not (0.01 <= q.value <= 1.0):
-            self.error(node.loc, f"'wheel_base' must be a length from 1 cm to 1 m, like '9.4 cm', got {short(node.value)}")
-            return WHEEL_BASE
-        return q.value
+        return self.setting(node, "wheel_base", "length", 0.01, 1.0, "a length from 1 cm to 1 m, like '9.4 cm'",
+                            WHEEL_BASE)
 
     def _on_bad_input(self, r):
         """'raise' (the default) or 'stop'."""
