@@ -11,6 +11,7 @@ import math
 
 from .errors import ObservationError
 from .lang.units import short
+from .lang.sensors import PROXIMITY_MAX
 from .runtime import READING_HIGH, READING_LOW
 
 READING_MIN, READING_MAX = float(READING_LOW), float(READING_HIGH)  # as floats, for the checks
@@ -71,6 +72,35 @@ def check_ground(ground, sensors) -> list[float]:
     return raw
 
 
+def check_inputs(inputs, declared) -> list[float]:
+    """The machine's other inputs (``declared``: (name, kind) pairs, thymio_fsm/lang/sensors.py), by
+    name or in order, as floats: a proximity reading 0..32767, a button or a tap 0 or 1 (or a bool)."""
+    if not declared:
+        return []
+    names = [n for n, _ in declared]
+    by_name = hasattr(inputs, "keys")
+    if not by_name and (isinstance(inputs, (str, bytes)) or not hasattr(inputs, "__len__")
+                        or len(inputs) != len(declared)):
+        raise ObservationError("inputs", f"expected {len(declared)} inputs ({', '.join(names)}) as a sequence or a "
+                                         f"mapping by name, got {short(inputs)}")
+    out = []
+    for i, (name, kind) in enumerate(declared):
+        field = f"inputs.{name}"
+        try:
+            value = inputs[name] if by_name else inputs[i]
+        except (KeyError, IndexError, TypeError):
+            raise ObservationError(field, f"missing; the machine reads {', '.join(names)}") from None
+        if kind == "proximity":
+            ok = not isinstance(value, bool) and isinstance(value, (int, float)) and 0 <= value <= PROXIMITY_MAX
+            if not ok:
+                raise ObservationError(field, f"expected a proximity reading 0..{PROXIMITY_MAX}, got {short(value)}")
+        elif value not in (0, 1) or isinstance(value, float) and value != value:
+            raise ObservationError(field, f"expected {'a button' if kind == 'button' else 'a tap'} as 0 or 1 "
+                                          f"(or a bool), got {short(value)}")
+        out.append(float(value))
+    return out
+
+
 def check_pose(pose) -> tuple[float, float, float]:
     try:
         if isinstance(pose, (str, bytes)):
@@ -126,4 +156,4 @@ def _bad_rows(t, ground, pose, ground_ok, pose_ok, stop: bool):
     return t, np.where(bad[:, None], 0.0, ground), np.where(bad[:, None], 0.0, pose), bad
 
 
-__all__ = ["readings_ok", "finite", "check_time", "check_ground", "check_pose", "check_batch"]
+__all__ = ["readings_ok", "finite", "check_time", "check_ground", "check_inputs", "check_pose", "check_batch"]

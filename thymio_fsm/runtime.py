@@ -13,12 +13,15 @@ class Observation:
     """What the robot knows at one control tick.
 
     ``ground`` maps sensor names to raw readings (0..1023), or lists them in the
-    machine's sensor order; ``pose`` is the odometry estimate (x m, y m, yaw rad).
+    machine's sensor order; ``pose`` is the odometry estimate (x m, y m, yaw rad);
+    ``inputs`` the machine's other inputs (``spec.inputs``: proximity readings, buttons and tap
+    as 0 or 1), by name or in that order; a machine that declares none ignores them.
     """
 
     t: float
     ground: Mapping[str, float] | Sequence[float]
     pose: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    inputs: Mapping[str, float] | Sequence[float] = ()
 
 
 class Command(NamedTuple):

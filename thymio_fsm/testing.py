@@ -19,6 +19,7 @@ from hypothesis import strategies as st
 from .lang import dims as Dims
 from .lang import expr as E
 from .lang.keys import DEFAULT_COLOURS
+from .lang.sensors import PROXIMITY_MAX
 from .lang import functions as F
 from .runtime import Observation
 from .lang.spec import MachineSpec
@@ -77,6 +78,8 @@ def _leaves(scope, dim):
         out.append(st.sampled_from(params).map(lambda n: ("param", n)))
     if dim == Dims.READING and scope.sensors:
         out.append(st.sampled_from(scope.sensors).map(lambda n: ("raw", n)))
+    if dim == Dims.READING and any(kind == "proximity" for _, kind in scope.inputs):
+        out.append(st.sampled_from([n for n, kind in scope.inputs if kind == "proximity"]).map(lambda n: ("input", n)))
     memory = sorted(n for n in scope.memory if (scope.memory_dims or {}).get(n) == dim)
     if memory:
         out.append(st.sampled_from(memory).map(lambda n: ("mem", n)))
@@ -149,6 +152,8 @@ def _bounds(tree):
         return F.SPECIAL[tree[1]].bounds
     if kind == "raw":
         return F.SPECIAL["raw"].bounds
+    if kind == "input":
+        return (0.0, float(PROXIMITY_MAX))
     if kind.startswith("call"):
         return F.TABLE[tree[1]].bounds
     if kind == "neg":
@@ -185,6 +190,9 @@ def condition_trees(scope, max_leaves: int = 12):
         lambda p: not _always_the_same(p[0], p[1], scope))
     leaves = [st.tuples(st.just("cmp"), st.sampled_from(_CMP), pairs).map(lambda t: ("cmp", t[1], *t[2])),
               st.booleans().map(lambda b: ("bool", b))]
+    flags = [n for n, kind in scope.inputs if kind != "proximity"]
+    if flags:
+        leaves.append(st.sampled_from(flags).map(lambda n: ("flag", n)))
     if scope.sensors and scope.colours:
         leaves.append(st.tuples(st.just("colour"), st.sampled_from(("==", "!=")), st.sampled_from(scope.sensors),
                                 st.sampled_from(scope.colours)))
@@ -201,7 +209,7 @@ def render(tree) -> str:
         return repr(tree[1]) if tree[1] >= 0 else f"({tree[1]!r})"
     if kind == "bool":
         return "true" if tree[1] else "false"
-    if kind in ("var", "param", "mem"):
+    if kind in ("var", "param", "mem", "input", "flag"):
         return tree[1]
     if kind == "raw":
         return f"raw({tree[1]})"
@@ -234,12 +242,25 @@ def _readings(spec: MachineSpec):
     return st.one_of(st.sampled_from(values), near, st.integers(READING_LOW, READING_HIGH))
 
 
+def _inputs(spec: MachineSpec):
+    """A machine's other inputs (spec.inputs), in order: proximity readings (often none: 0), buttons
+    and tap (mostly not held)."""
+    parts = []
+    for _, kind in spec.inputs:
+        if kind == "proximity":
+            parts.append(st.one_of(st.just(0), st.integers(0, 4500), st.integers(0, PROXIMITY_MAX)))
+        else:
+            parts.append(st.sampled_from((0, 0, 0, 1)))
+    return st.tuples(*parts)
+
+
 def observations(spec: MachineSpec, t=st.floats(0, 1e4, allow_nan=False)):
-    """Single valid observations for a machine: readings near its colours or anywhere in 0..1023."""
+    """Single valid observations for a machine: readings near its colours or anywhere in 0..1023,
+    and its other inputs."""
     coord = st.floats(-5, 5, allow_nan=False)
-    return st.builds(lambda t, g, p: Observation(t, tuple(g), p), t,
+    return st.builds(lambda t, g, p, i: Observation(t, tuple(g), p, i), t,
                      st.lists(_readings(spec), min_size=len(spec.sensors), max_size=len(spec.sensors)),
-                     st.tuples(coord, coord, st.floats(-math.pi, math.pi)))
+                     st.tuples(coord, coord, st.floats(-math.pi, math.pi)), _inputs(spec))
 
 
 def sensor_traces(spec: MachineSpec, length: int = 60, dt: float = 0.1):
@@ -248,7 +269,9 @@ def sensor_traces(spec: MachineSpec, length: int = 60, dt: float = 0.1):
     n = len(spec.sensors)
     # most readings hold a few ticks (a colour crossed); some hold for long (parked on one colour)
     hold = st.one_of(st.integers(1, 12), st.integers(1, 12), st.integers(1, 12), st.integers(40, 160))
-    segment = st.tuples(st.lists(_readings(spec), min_size=n, max_size=n), hold)
+    # a machine without other inputs draws none (its traces are the ones it always had)
+    segment = st.tuples(st.lists(_readings(spec), min_size=n, max_size=n), hold,
+                        _inputs(spec) if spec.inputs else st.just(()))
     motion = st.tuples(st.floats(-0.02, 0.02), st.floats(-0.3, 0.3))  # metres and radians per tick
 
     @st.composite
@@ -258,13 +281,13 @@ def sensor_traces(spec: MachineSpec, length: int = 60, dt: float = 0.1):
         x = y = yaw = 0.0
         out, k = [], 0
         while len(out) < length:
-            readings, hold = segs[k % len(segs)]
+            readings, hold, inputs = segs[k % len(segs)]
             step, turn = moves[k % len(moves)]
             k += 1
             for _ in range(hold):
                 if len(out) >= length:
                     break
-                out.append(Observation(round(len(out) * dt, 9), tuple(readings), (x, y, yaw)))
+                out.append(Observation(round(len(out) * dt, 9), tuple(readings), (x, y, yaw), inputs))
                 x += step * math.cos(yaw)
                 y += step * math.sin(yaw)
                 yaw = math.atan2(math.sin(yaw + turn), math.cos(yaw + turn))
@@ -275,9 +298,12 @@ def sensor_traces(spec: MachineSpec, length: int = 60, dt: float = 0.1):
 # ---------------------------------------------------------------- documents
 _SCOPE = E.Scope(("left", "right"), ("blue", "red", "floor"), {"p0": 0.1, "p1": 0.5, "p2": 2.0},
                  ("s0", "s1"), {"p0": Dims.SPEED, "p1": Dims.ANGULAR, "p2": None},
-                 ("m0", "m1"), {"m0": None, "m1": Dims.LENGTH})
-# the variables a drawn machine may declare: a bounded plain one, and a length (unbounded)
+                 ("m0", "m1"), {"m0": None, "m1": Dims.LENGTH},
+                 (("front_centre", "proximity"), ("button_centre", "button"), ("tap", "tap")))
+# what a drawn machine may declare besides: variables (a bounded plain one, and an unbounded length),
+# and inputs (a proximity sensor, a button, the tap)
 _VARS = "vars: {m0: {value: 1, min: -50, max: 50}, m1: 0.1 m}"
+_INPUTS = "sensors: {ground: [left, right], proximity: [front_centre], buttons: [centre], tap: true}"
 _NO_MEMORY = E.Scope(_SCOPE.sensors, _SCOPE.colours, _SCOPE.params, _SCOPE.snapshots, _SCOPE.dims)
 
 
@@ -310,7 +336,8 @@ def _actions(draw) -> str:
 def machines(draw, max_states: int = 5):
     """YAML texts of random valid machines: 1..max_states states in a reachable chain, random guards,
     drives, debounces, snapshots, machine-wide transitions, params derived from others, and (one
-    machine in two) variables, read in guards and drives and written by actions of every kind."""
+    machine in two) variables and inputs (proximity, a button, the tap), read in guards and drives,
+    the variables written by actions of every kind."""
     memory = draw(st.booleans())
     _V4, _W4, _COND4, _COND6 = _TREES["memory" if memory else "none"]
 
@@ -325,7 +352,7 @@ def machines(draw, max_states: int = 5):
         bound = draw(st.sampled_from(("", ", max: 0.25 m/s", ", min: 0.05 m/s")))
         lines.append(f"  p3: {{value: \"p0 * {k} + p0 * p2 / 10\"{bound}}}")
         lines.append(f"  p4: \"{draw(st.sampled_from(('p3 * p2', 'min(p1, p2 * 0.1) * p2', 'p3 - p0')))}\"")
-    lines += ["snapshots: [s0, s1]", "limits: {v: 0.2 m/s, w: 3 rad/s}"] + ([_VARS] if memory else [])
+    lines += ["snapshots: [s0, s1]", "limits: {v: 0.2 m/s, w: 3 rad/s}"] + ([_VARS, _INPUTS] if memory else [])
     if draw(st.booleans()):
         lines.append("on_bad_input: stop")
     if n > 1 and draw(st.booleans()):

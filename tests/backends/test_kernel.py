@@ -41,8 +41,9 @@ def run(spec, traces, kernel, switch_at=None):
             b._kernel = K.build(b.plan)
         ground = np.array([tr[k].ground for tr in traces], dtype=float)
         pose = np.array([tr[k].pose for tr in traces])
+        inputs = np.array([tr[k].inputs for tr in traces], dtype=float) if spec.inputs else None
         try:
-            v, w = b.step(traces[0][k].t, ground, pose)
+            v, w = b.step(traces[0][k].t, ground, pose, inputs)
         except ThymioFSMError as exc:
             out.append(("raised", str(exc)))
             break
@@ -232,7 +233,7 @@ def test_a_cached_module_that_was_changed_is_rewritten_before_it_is_loaded(tmp_p
     assert loop.read_text() == good
     V, W = np.zeros(1), np.zeros(1)
     fn(0.0, 0.0, 1, np.zeros((1, 3)), np.full((1, 2), 862.0), np.zeros(1024, dtype=np.int64), np.empty((0, 1)),
-       np.zeros((0, 4, 1)), np.empty((0, 1)), np.empty((0, 1)), np.zeros(1, dtype=np.int64), np.zeros(1), np.zeros(1, dtype=np.int64),
+       np.zeros((0, 4, 1)), np.empty((0, 1)), np.empty((0, 1)), np.empty((0, 1)), np.zeros(1, dtype=np.int64), np.zeros(1), np.zeros(1, dtype=np.int64),
        np.zeros(1, dtype=np.int64), V, W, 1.0, 1.0)
     assert V[0] == 0.03 and W[0] == 0.2
 

@@ -5,6 +5,8 @@ simulated runs from fuzzed start poses at up to three times the default noise.
 """
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from collections import Counter
@@ -12,6 +14,7 @@ from collections import Counter
 from hypothesis import example, given, strategies as st, target
 
 import thymio_fsm
+from thymio_fsm import Observation
 from sim.world.robot import load_robot
 from sim.engine.run import SimConfig, simulate
 from sim.judge.strategies import start_poses
@@ -24,12 +27,35 @@ TRACK = load_track("square")
 SHIPPED = {p.name: thymio_fsm.load_spec(p) for p in sorted(MACHINES.glob("*.yaml"))}
 
 
+def backing_up() -> list:
+    """square_track into a corner and out of it off-centre: its exit's first tick sees blue, so it
+    backs up, and 1 s on red brings it back to the exit (back_up->exit). Random traces reach this
+    row rarely (found missing in one run of the suite); this trace reaches it on purpose."""
+    red, blue = 730, 862
+    out, x, yaw = [], 0.0, 0.0
+
+    def add(left, right):
+        out.append(Observation(round(0.1 * len(out), 9), (left, right), (x, 0.0, yaw)))
+    add(red, red)  # look_around -> advance
+    while x < 0.25:  # past the 0.197 m advance: -> turn
+        x += 0.02
+        add(red, red)
+    while math.cos(yaw) > 0:  # 90 deg by odometry: -> exit
+        yaw += 0.1
+        add(red, red)
+    add(blue, red)  # the exit's first tick on blue: -> back_up
+    for _ in range(15):  # both on red for over 1 s: -> exit
+        add(red, red)
+    return out
+
+
 def exercise(name: str, n_traces: int, n_runs: int) -> Counter:
     spec = SHIPPED[name]
     seen: Counter = Counter()
 
     @budget(ci=n_traces, dev=4 * n_traces, soak=10 * n_traces)
     @given(sensor_traces(spec, length=300))
+    @example(backing_up())
     def traces(trace):
         ctrl = thymio_fsm.Controller(spec)
         for obs in trace:

@@ -76,11 +76,12 @@ def test_a_batch_robot_has_the_params_of_its_single_controller(text, data):
             assert have == value, (k, i, have, value)
     # and the batch drives what the singles drive (the compiled numbers are the plan's, to 1e-12)
     batch = BatchController(spec, n, overrides, kernel=False)
-    obs = thymio_fsm.Observation(0.0, (862,) * len(spec.sensors), (0.0, 0.0, 0.0))
+    obs = thymio_fsm.Observation(0.0, (862,) * len(spec.sensors), (0.0, 0.0, 0.0), (0,) * len(spec.inputs))
     singles = [outcome(thymio_fsm.loads(text, overrides={k: vals[i] for k, vals in overrides.items()}), obs)
                for i in range(n)]
     try:
-        v, w = batch.step(0.0, np.full((n, len(spec.sensors)), 862.0), np.zeros((n, 3)))
+        v, w = batch.step(0.0, np.full((n, len(spec.sensors)), 862.0), np.zeros((n, 3)),
+                          np.zeros((n, len(spec.inputs))) if spec.inputs else None)
     except ThymioFSMError:  # a drive computed NaN: a single controller refuses the same tick
         assert any(s[0] == "raised" for s in singles), singles
         return

@@ -42,6 +42,10 @@ class Reference:
             return n.value
         if isinstance(n, E.Memory):
             return self.mem[n.name]
+        if isinstance(n, E.InputValue):
+            return self.inp[n.index]
+        if isinstance(n, E.InputFlag):
+            return self.inp[n.index] != 0
         if isinstance(n, E.Var):
             return {"x": self.x, "y": self.y, "yaw": self.yaw, "t": self.t, "dt": self.dt,
                     "time_in_state": self.t - self.entered_t, "ticks_in_state": self.ticks - self.entered_tick}[n.name]
@@ -110,6 +114,7 @@ class Reference:
         self.t = obs.t
         self.x, self.y, self.yaw = obs.pose
         self.raw = list(obs.ground)
+        self.inp = [float(v) for v in obs.inputs] if spec.inputs else []
         self.colour = [self.classify(r) for r in self.raw]
         if not self.started:
             self.started = True

@@ -23,7 +23,8 @@ def ticks(b: BatchController, traces, start, stop, rows):
     for k in range(start, stop):
         ground = np.array([traces[i][k].ground for i in rows], dtype=float)
         pose = np.array([traces[i][k].pose for i in rows])
-        v, w = b.step(traces[0][k].t, ground, pose)
+        inputs = np.array([traces[i][k].inputs for i in rows], dtype=float) if b.spec.inputs else None
+        v, w = b.step(traces[0][k].t, ground, pose, inputs)
         out.append((v.copy(), w.copy(), b.state_names(), b.fired.copy()))
     return out
 

@@ -32,7 +32,7 @@ from collections import Counter
 from ..errors import DefinitionError, Location, ObservationError, Problem, ThymioFSMError, UsageError
 from ..lang import codegen
 from ..lang.spec import MachineSpec
-from ..observe import check_ground, check_pose, check_time
+from ..observe import check_ground, check_inputs, check_pose, check_time
 from ..runtime import Command, Observation, TraceEntry
 from . import reading
 from .plan import UNKNOWN, Row, StatePlan, TickPlan, lower
@@ -72,6 +72,10 @@ class Evaluated:
     def drive(self, state: StatePlan) -> tuple[float, float]:
         fv, fw = self._drives[state.index]
         return fv(self), fw(self)
+
+
+def _never(ctrl, obs) -> bool:  # the fast read of a machine with inputs: always the full path
+    return False
 
 
 _new = tuple.__new__  # a Command without NamedTuple's keyword handling: the common tick's return
@@ -195,7 +199,9 @@ class Backend(abc.ABC):
         self._sensors = plan.spec.sensors
         self._n_sensors = len(plan.spec.sensors)
         self._table = plan.colour_table
-        self._fast_read = reading.reader(len(plan.spec.sensors), plan.colour_table)
+        self._inputs = plan.spec.inputs
+        # a machine with other inputs reads every observation on the full path, which checks them
+        self._fast_read = reading.reader(len(plan.spec.sensors), plan.colour_table) if not self._inputs else _never
         self._colour_names = list(plan.spec.colours)
         self._lim_v, self._lim_w = plan.limits
         self.held = [None] * plan.n_slots
@@ -211,6 +217,7 @@ class Backend(abc.ABC):
         self.colour = [UNKNOWN] * self._n_sensors
         self.snap = [[0.0, 0.0, 0.0, 0.0] for _ in self.spec.snapshots]
         self.mem = list(self.plan.initial_memory)
+        self.inp = [0.0] * len(self._inputs)
         self.time_in_state = 0.0
         self.ticks_in_state = 0
         self.fired = None
@@ -237,7 +244,9 @@ class Backend(abc.ABC):
         t = check_time(obs.t, self.t, self._started)
         raw = check_ground(obs.ground, self._sensors)
         x, y, yaw = check_pose(obs.pose)
+        inp = check_inputs(getattr(obs, "inputs", ()), self._inputs)
         self._store(t, x, y, yaw, raw)
+        self.inp = inp
 
     def _store(self, t, x, y, yaw, raw) -> None:
         self.dt = t - self.t if self._started else 0.0
@@ -331,7 +340,9 @@ class Backend(abc.ABC):
         snaps = dict(zip(self.spec.snapshots, self.snap))
         memory = dict(zip(self.spec.vars, self.mem))
         pose = [self.x, self.y, self.yaw, self.t]
-        keep = {k: getattr(self, k) for k in ("t", "x", "y", "yaw", "dt", "raw", "colour", "ticks", "_started",
+        if spec.inputs != self.spec.inputs:
+            raise DefinitionError([Problem(where, "a reload cannot change the inputs declared under 'sensors:'")])
+        keep = {k: getattr(self, k) for k in ("t", "x", "y", "yaw", "dt", "raw", "colour", "inp", "ticks", "_started",
                                                "_entered_t", "_entered_tick", "time_in_state", "ticks_in_state")}
         self._install(lower(spec))
         for k, v in keep.items():

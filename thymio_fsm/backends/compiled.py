@@ -58,7 +58,7 @@ def generate(plan: TickPlan) -> str:
          "        g = obs.ground; pose = obs.pose; t = obs.t",
          "    except AttributeError:  # not an Observation: _read says so",
          "        g = pose = t = None",
-         f"    if {reading.shape_ok(n)} \\",
+         f"    if {reading.shape_ok(n) if not plan.spec.inputs else 'False'} \\",
          "            and (t >= last or not started):",
          f"        {rs} = g",
          "        x, y, yaw = pose",
@@ -81,7 +81,7 @@ def generate(plan: TickPlan) -> str:
          "    ticks = self.ticks = self.ticks + 1",
          "    if not started:  # plan step 2",
          "        self._start()",
-         "    snap = self.snap; held = self.held; mem = self.mem",
+         "    snap = self.snap; held = self.held; mem = self.mem; inp = self.inp",
          "    tis = t - self._entered_t; kis = ticks - self._entered_tick",
          "    s = self._si",
          "    f = -1"]

@@ -18,6 +18,8 @@ from ..lang import expr as E
 from ..lang import functions as F
 from ..lang.overrides import check_robots, per_robot
 from ..lang.spec import MachineSpec
+from ..errors import ObservationError
+from ..lang.sensors import PROXIMITY_MAX
 from ..observe import check_batch
 from ..runtime import Command, Observation
 from . import jit
@@ -74,6 +76,8 @@ def _used(trees) -> set:
                 names.add(("param", n.name))
             elif isinstance(n, E.Memory):
                 names.add(("memory", n.index))
+            elif isinstance(n, (E.InputValue, E.InputFlag)):
+                names.add(("input", n.index))
             elif isinstance(n, (E.Field, E.SnapshotFn)):
                 names.add("snap")
                 if isinstance(n, E.SnapshotFn):
@@ -89,6 +93,8 @@ def _gather(trees, ind: str, pnames: dict) -> list[str]:
             continue  # one clock for the whole batch: scalars, already in scope
         if isinstance(name, tuple) and name[0] == "memory":
             out.append(f"{ind}m{name[1]} = MEM[{name[1]}, ix]")
+        elif isinstance(name, tuple) and name[0] == "input":
+            out.append(f"{ind}i{name[1]} = IN[{name[1]}, ix]")
         elif isinstance(name, tuple):
             v = pnames[name[1]]
             out.append(f"{ind}{v} = _take(F{v}, ix)")
@@ -130,7 +136,7 @@ def _prelude(pnames: dict, n_s: int) -> list[str]:
     return ["    Fx = self.x; Fy = self.y; Fyaw = self.yaw; dt = self.dt; ticks = self.ticks",
             "    " + "; ".join(f"Fr{i} = self.raw[{i}]; Fg{i} = self.colour[{i}]" for i in range(n_s)),
             "    " + "; ".join(f"F{v} = self.params[{p!r}]" for p, v in pnames.items()) if pnames else "    pass",
-            "    SNAP = self.snap; MEM = self.mem"]
+            "    SNAP = self.snap; MEM = self.mem; IN = self.inputs"]
 
 
 def _writers(plan: TickPlan, pnames: dict, ex, n_s: int) -> list[str]:
@@ -253,6 +259,7 @@ class BatchController:
         self.held = np.full((plan.n_slots, n), np.nan)
         self.snap = np.zeros((len(spec.snapshots), 4, n))
         self.mem = np.zeros((len(spec.vars), n))
+        self.inputs = np.zeros((len(spec.inputs), n))  # (inputs, robots): this tick's, as step() was given them
         self.v, self.w = np.zeros(n), np.zeros(n)
         self.fired = np.full(n, -1, dtype=np.int64)
         self.fires = 0
@@ -302,15 +309,39 @@ class BatchController:
         for name in ("si", "entered_t", "entered_tick", "v", "w", "fired", "robots"):
             setattr(self, name, getattr(self, name)[alive])
         self.held, self.snap, self._P = self.held[:, alive], self.snap[:, :, alive], self._P[:, alive]
-        self.mem = self.mem[:, alive]
+        self.mem, self.inputs = self.mem[:, alive], self.inputs[:, alive]
         self.params = {k: v[alive] if np.ndim(v) else v for k, v in self.params.items()}
+
+    def _take_inputs(self, inputs, bad_input):
+        """Check and keep this tick's inputs; a robot's bad ones stop it (on_bad_input: stop) or raise."""
+        k = len(self.spec.inputs)
+        try:
+            inputs = np.array(inputs, dtype=float).reshape(self.n, k) if inputs is not None else None
+        except (TypeError, ValueError):
+            inputs = None
+        if inputs is None:
+            raise ObservationError("inputs", f"expected an array ({self.n}, {k}) of "
+                                             f"{', '.join(n for n, _ in self.spec.inputs)}")
+        ok = _inputs_ok(inputs, [kind for _, kind in self.spec.inputs])
+        if not ok.all():
+            if self.spec.on_bad_input != "stop":
+                raise ObservationError("inputs", f"robots {np.flatnonzero(~ok).tolist()[:10]}: a proximity reading "
+                                                 f"outside 0..{PROXIMITY_MAX}, or a button or tap not 0 or 1")
+            inputs[~ok] = 0.0
+            bad_input = ~ok if bad_input is None else bad_input | ~ok
+        self.inputs = np.ascontiguousarray(inputs.T)
+        return bad_input
 
     def _check(self, t, ground, pose):
         return check_batch(t, ground, pose, self.n, self.spec.sensors, self.t, self._started,
                            self.spec.on_bad_input == "stop", self._all_ok if self._kernel is not None else None)
 
-    def step(self, t: float, ground, pose):
+    def step(self, t: float, ground, pose, inputs=None):
+        """One tick of every robot: ``ground`` (robots, sensors), ``pose`` (robots, 3), and for a
+        machine that declares other inputs (``spec.inputs``) ``inputs`` (robots, inputs)."""
         t, ground, pose, bad_input = self._check(t, ground, pose)
+        if self.spec.inputs:
+            bad_input = self._take_inputs(inputs, bad_input)
         any_bad = bad_input is not None and bad_input.any()
         if any_bad:  # on_bad_input: stop: those robots stop and keep their state; the rest tick on
             keep = (self.si.copy(), self.entered_t.copy(), self.entered_tick.copy(), self.held.copy(),
@@ -339,7 +370,7 @@ class BatchController:
                         self.mem[e.index] = self._writers[id(e)](self, everyone, t)
         v, w = self.v, self.w
         if fn is not None:  # classifies, ticks and clamps in one loop; a non-finite drive stays for below
-            faults, self.fires = fn(t, self.dt, self.ticks, pose, ground, self._table, self._P, self.snap, self.mem, self.held,
+            faults, self.fires = fn(t, self.dt, self.ticks, pose, ground, self._table, self._P, self.snap, self.mem, self.inputs, self.held,
                                     self.si, self.entered_t, self.entered_tick, self.fired, v, w, *self._lim)
             finite = not faults
         else:
@@ -377,6 +408,15 @@ class BatchController:
             v[bad_input] = 0.0
             w[bad_input] = 0.0
         return v, w
+
+
+def _inputs_ok(inputs, kinds):
+    """True where a robot's inputs are valid: proximity readings 0..32767, buttons and tap 0 or 1."""
+    ok = np.ones(inputs.shape[0], dtype=bool)
+    for k, kind in enumerate(kinds):
+        col = inputs[:, k]
+        ok &= ((col >= 0) & (col <= PROXIMITY_MAX)) if kind == "proximity" else ((col == 0) | (col == 1))
+    return ok
 
 
 class NumpyController(Evaluated, Backend):
@@ -460,7 +500,8 @@ class NumpyController(Evaluated, Backend):
         b = self.batch
         before = len(b.faults)
         try:
-            v, w = b.step(self.t, np.array([self.raw], dtype=float), np.array([[self.x, self.y, self.yaw]]))
+            v, w = b.step(self.t, np.array([self.raw], dtype=float), np.array([[self.x, self.y, self.yaw]]),
+                          np.array([self.inp], dtype=float).reshape(1, len(self.inp)))
         except ThymioFSMError:
             v = w = np.array([math.nan])
         self.ticks = b.ticks

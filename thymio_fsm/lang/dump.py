@@ -43,12 +43,28 @@ def _declared(p):
     return entry
 
 
+def _sensors(spec: MachineSpec):
+    """The list of ground sensors, or the map form when the machine declares more (lang/sensors.py)."""
+    if not spec.inputs and spec.ground_value == "delta":
+        return list(spec.sensors)
+    out = {"ground": list(spec.sensors), "ground_value": spec.ground_value}
+    proximity = [n for n, kind in spec.inputs if kind == "proximity"]
+    buttons = [n[len("button_"):] for n, kind in spec.inputs if kind == "button"]
+    if proximity:
+        out["proximity"] = proximity
+    if buttons:
+        out["buttons"] = buttons
+    if any(kind == "tap" for _, kind in spec.inputs):
+        out["tap"] = True
+    return out
+
+
 def to_data(spec: MachineSpec) -> dict:
     params = {p.name: _declared(p) for p in spec.params.values()}
     data = {"name": spec.name}
     if spec.description:
         data["description"] = spec.description
-    data.update({"sensors": list(spec.sensors), **({"colours": dict(spec.colours)} if spec.colours else {}),
+    data.update({"sensors": _sensors(spec), **({"colours": dict(spec.colours)} if spec.colours else {}),
                  "colour_tolerance": spec.colour_tolerance, "params": params,
                  "snapshots": list(spec.snapshots), "initial": spec.initial, "on_bad_input": spec.on_bad_input})
     if spec.vars:

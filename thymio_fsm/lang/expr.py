@@ -20,7 +20,7 @@ MAX_LENGTH = 2000
 MAX_DEPTH = 40
 
 from .tree import (BOOL, COLOUR, NUM, Arith, Bool, BoolOp, Call, ColourConst, Compare, Field, Neg, Not, Num,  # noqa: F401
-                   Memory, Param, SensorColour, SensorRaw, SnapshotFn, Var, children, to_text, walk)
+                   InputFlag, InputValue, Memory, Param, SensorColour, SensorRaw, SnapshotFn, Var, children, to_text, walk)
 SNAPSHOT, SENSOR = _F.SNAPSHOT, _F.SENSOR
 
 # name -> (argument types, result type), from the one function table (thymio_fsm/lang/functions.py).
@@ -68,6 +68,7 @@ class Scope:
     dims: dict | None = None  # param name -> dimension (thymio_fsm/lang/dims.py); a param not in it is plain
     memory: tuple[str, ...] = ()  # the machine's variables ('vars:'), in declaration order
     memory_dims: dict | None = None  # variable name -> dimension
+    inputs: tuple = ()  # (name, kind) of the inputs besides the ground sensors (thymio_fsm/lang/sensors.py)
 
     def kind_of(self, name: str):
         if name in self.sensors:
@@ -80,12 +81,15 @@ class Scope:
             return SNAPSHOT
         if name in self.memory:
             return "memory"
+        if any(n == name for n, _ in self.inputs):
+            return "input"
         if name in VARIABLES:
             return "variable"
         return None
 
     def all_names(self):
-        return [*self.sensors, *self.colours, *self.params, *self.snapshots, *self.memory, *VARIABLES, "true", "false"]
+        return [*self.sensors, *self.colours, *self.params, *self.snapshots, *self.memory, *(n for n, _ in self.inputs), *VARIABLES,
+                "true", "false"]
 
 
 # ---------------------------------------------------------------- tokens
@@ -344,6 +348,11 @@ class _Parser:
             return self.typed(Param(name, float(self.scope.params[name])), (self.scope.dims or {}).get(name))
         if kind == "variable":
             return self.typed(Var(name), VARIABLE_DIMS[name])
+        if kind == "input":
+            index = [n for n, _ in self.scope.inputs].index(name)
+            if self.scope.inputs[index][1] == "proximity":
+                return self.typed(InputValue(name, index), D.READING)
+            return self.postfix_check(InputFlag(name, index), tok.pos)
         if kind == "memory":
             return self.typed(Memory(name, self.scope.memory.index(name)), (self.scope.memory_dims or {}).get(name))
         if kind == SNAPSHOT:

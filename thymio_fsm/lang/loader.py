@@ -19,6 +19,7 @@ from .documents import extends_chain, merge, read_document, read_text  # noqa: F
 # the document's vocabulary and bounds, named here as they always were (docs/limits.md, sim)
 from .keys import (ALWAYS_KEYS, DEFAULT_COLOURS, DEFAULT_TOLERANCE, MAX_EXTENDS_DEPTH, MAX_STATES,  # noqa: F401
                    MAX_TRANSITIONS, NAME, RESERVED, STATE_KEYS, TOP_KEYS, TRANSITION_KEYS)
+from .sensors import BUTTONS, GROUND_VALUES, PROXIMITY, SENSOR_KEYS, input_name
 from .spec import MachineSpec
 from ..thymio2 import WHEEL_BASE
 from .units import UnitError, parse_quantity, short
@@ -122,7 +123,8 @@ class Builder(ValuesSection, StatesSection, MemorySection):
         self._unique(r, sensors, colours, params, snapshots, variables)
         self.scope = E.Scope(tuple(sensors), tuple(colours), {k: p.value for k, p in params.items()},
                              tuple(snapshots), {k: p.dimension for k, p in params.items()},
-                             tuple(variables), {k: p.dimension for k, p in variables.items()})
+                             tuple(variables), {k: p.dimension for k, p in variables.items()},
+                             tuple(self.inputs))
         rate = self.rate(r.get("rate"))
         self.wheel_base = self.wheel_base_of(r.get("wheel_base"))
 
@@ -166,16 +168,56 @@ class Builder(ValuesSection, StatesSection, MemorySection):
             colour_tolerance=tolerance, params=params, snapshots=tuple(snapshots), initial=initial,
             states=states, always=tuple(always), on_bad_input=on_bad_input, limits=limits,
             reload_state=reload_state, description=description, vars=variables, rate=rate,
-            wheel_base=self.wheel_base)
+            wheel_base=self.wheel_base, inputs=tuple(self.inputs), ground_value=self.ground_value)
 
     def _sensors(self, r):
-        """The machine's ground sensors (default: the Thymio's two, report §II)."""
+        """The machine's ground sensors (default: the Thymio's two, report §II); the map form also
+        declares its other inputs (``inputs``) and the ground value it reads."""
+        self.inputs, self.ground_value = [], "delta"
+        node = r.get("sensors")
+        if isinstance(node, YMap):
+            return self.sensor_map(node)
         sensors = [s for s, _ in self.name_list(r.get("sensors"), "sensors")] if r.get("sensors") else []
         if r.get("sensors") is None:
             sensors = ["left", "right"]  # the Thymio's two ground sensors, report §II
         elif not sensors and not any(p.severity == "error" for p in self.problems):
             self.error(r.get("sensors").loc, "'sensors' must name at least one ground sensor")
         return sensors
+
+    def sensor_map(self, node: YMap) -> list:
+        """``sensors: {ground: [left, right], ground_value: delta, proximity: [...], buttons: [...], tap: true}``."""
+        self.check_keys(node, SENSOR_KEYS, "'sensors'")
+        ground = [s for s, _ in self.name_list(node.get("ground"), "sensors.ground")] \
+            if node.get("ground") is not None else ["left", "right"]
+        if node.get("ground") is not None and not ground and not any(p.severity == "error" for p in self.problems):
+            self.error(node.get("ground").loc, "'sensors.ground' must name at least one ground sensor")
+        value = node.get("ground_value")
+        if value is not None:
+            got = self.scalar(value, str, "'sensors.ground_value'")
+            if got is not None and got not in GROUND_VALUES:
+                self.error(value.loc, f"'sensors.ground_value' must be one of {', '.join(GROUND_VALUES)} (which of "
+                                      f"the Thymio's prox.ground values the machine reads), got {got!r}")
+            elif got:
+                self.ground_value = got
+        for key, kind, names in (("proximity", "proximity", PROXIMITY), ("buttons", "button", BUTTONS)):
+            if node.get(key) is None:
+                continue
+            for name, loc in self.name_list(node.get(key), f"sensors.{key}"):
+                if name not in names:
+                    self.error(loc, f"'sensors.{key}': a Thymio has no {kind} {name!r}; "
+                               + did_you_mean(name, names, f"its {key}") + f" (it has {', '.join(names)})")
+                elif (input_name(kind, name), kind) in self.inputs:
+                    self.error(loc, f"'sensors.{key}': {name!r} is declared twice")
+                else:
+                    self.inputs.append((input_name(kind, name), kind))
+        tap = node.get("tap")
+        if tap is not None and self.scalar(tap, bool, "'sensors.tap'"):
+            self.inputs.append(("tap", "tap"))
+        for name in ground:
+            if name in PROXIMITY or name.startswith("button_") or name == "tap":
+                self.error(node.get("ground").loc, f"ground sensor {name!r} is named like another input; "
+                                                   "name the ground sensors otherwise (left, right)")
+        return ground
 
     def _tolerance(self, r):
         """How far (in counts) a reading may be from its colour."""
@@ -192,7 +234,8 @@ class Builder(ValuesSection, StatesSection, MemorySection):
         """Names must not collide across kinds: 'red' cannot be both a colour and a param."""
         seen: dict[str, str] = {}
         for kind, names in (("sensor", sensors), ("colour", list(colours)), ("param", list(params)),
-                            ("snapshot", snapshots), ("variable", list(variables))):
+                            ("snapshot", snapshots), ("variable", list(variables)),
+                            ("sensor input", [n for n, _ in getattr(self, "inputs", [])])):
             for n in names:
                 if n in seen:
                     self.error(r.loc, f"{n!r} is both a {seen[n]} and a {kind}; names must be unique")

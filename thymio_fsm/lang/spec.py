@@ -104,6 +104,10 @@ class MachineSpec:
     vars: dict = field(default_factory=dict)
     rate: float | None = None  # 'rate: 50 Hz': the machine's own tick rate (Hz), or None: the runner's default
     wheel_base: float = WHEEL_BASE  # m: what a drive of wheel speeds ({left, right}) is turned into (v, w) with
+    # its inputs besides the ground sensors: (name, kind) in the order an Observation's ``inputs`` gives
+    # them; kind "proximity" (a raw reading), "button" or "tap" (conditions): thymio_fsm/lang/sensors.py
+    inputs: tuple = ()
+    ground_value: str = "delta"  # which of the Thymio's prox.ground values the ground sensors read
 
     def tick_period(self, default: float = 0.1) -> float:
         """Seconds between ticks: the machine's own ``rate``, else ``default`` (the report's 10 Hz)."""

@@ -68,6 +68,9 @@ class Translator:
     def memory(self, index: int) -> ast.expr:
         raise NotImplementedError
 
+    def input(self, index: int) -> ast.expr:
+        raise NotImplementedError
+
     def param(self, node) -> ast.expr:
         return const(node.value)
 
@@ -86,6 +89,12 @@ class Translator:
 
     def visit_Memory(self, node):
         return self.memory(node.index)
+
+    def visit_InputValue(self, node):
+        return self.input(node.index)
+
+    def visit_InputFlag(self, node):  # a button or a tap: held when its value is not 0
+        return ast.Compare(left=self.input(node.index), ops=[ast.NotEq()], comparators=[ast.Constant(0.0)])
 
     def visit_SensorColour(self, node):
         return self.colour(node.index)
@@ -164,6 +173,9 @@ class ControllerAttrs(Translator):
     def memory(self, index):
         return sub(attr(name("c"), "mem"), index)
 
+    def input(self, index):
+        return sub(attr(name("c"), "inp"), index)
+
 
 class StepLocals(Translator):
     """One robot, read from the compiled backend's step locals (x, g0, r0, snap)."""
@@ -183,6 +195,9 @@ class StepLocals(Translator):
     def memory(self, index):
         return sub(name("mem"), index)
 
+    def input(self, index):
+        return sub(name("inp"), index)
+
 
 class BatchLocals(StepLocals):
     """N robots as arrays (the numpy backend); a param is a local too, one value per robot or shared."""
@@ -197,6 +212,9 @@ class BatchLocals(StepLocals):
 
     def memory(self, index):  # gathered for the robots at hand, as a param is (numpy.py)
         return name(f"m{index}")
+
+    def input(self, index):
+        return name(f"i{index}")
 
 
 __all__ = ["FIELD_INDEX", "LOCAL_VAR", "ATTR_VAR", "name", "attr", "sub", "call", "const", "Translator",

@@ -36,6 +36,20 @@ class Memory:  # a machine variable (``vars:``), read as it is when the expressi
 
 
 @dataclass(frozen=True)
+class InputValue:  # a proximity sensor's reading this tick
+    name: str
+    index: int  # in the machine's inputs
+    type = NUM
+
+
+@dataclass(frozen=True)
+class InputFlag:  # a button held, or a tap, this tick
+    name: str
+    index: int
+    type = BOOL
+
+
+@dataclass(frozen=True)
 class Param:  # substituted by its value at compile time; the name is kept for messages and dumps
     name: str
     value: float
@@ -155,7 +169,7 @@ def to_text(node, parent_prec: int = 0) -> str:
         return "true" if node.value else "false"
     if isinstance(node, Var):
         return node.name
-    if isinstance(node, (Param, Memory)):
+    if isinstance(node, (Param, Memory, InputValue, InputFlag)):
         return node.name
     if isinstance(node, SensorColour):
         return node.sensor
@@ -188,5 +202,5 @@ def to_text(node, parent_prec: int = 0) -> str:
     raise TypeError(node)  # pragma: no cover
 
 
-__all__ = ["Num", "Bool", "Var", "Memory", "Param", "SensorColour", "ColourConst", "Field", "Call", "SensorRaw", "SnapshotFn",
+__all__ = ["Num", "Bool", "Var", "Memory", "InputValue", "InputFlag", "Param", "SensorColour", "ColourConst", "Field", "Call", "SensorRaw", "SnapshotFn",
            "Neg", "Arith", "Compare", "Not", "BoolOp", "walk", "children", "to_text"]
