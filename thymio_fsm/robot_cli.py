@@ -21,7 +21,8 @@ def register(sub) -> None:
                    help="m/s per motor unit")
     p.add_argument("--wheel-base", type=number(0.01, 1, what="a length in m"), default=WHEEL_BASE,
                    help="m (default 0.094)")
-    p.add_argument("--ground", choices=("delta", "reflected"), default="delta")
+    p.add_argument("--ground", choices=("delta", "reflected"), default=None,
+                   help="which ground value to read (default: the machine's sensors.ground_value, else delta)")
     p.add_argument("--stale-periods", type=number(1, 100, integer=True), default=STALE_PERIODS,
                    help="stop the motors when no fresh reading or wheel speed has come for this many periods "
                         f"(default {STALE_PERIODS})")

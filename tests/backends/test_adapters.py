@@ -62,6 +62,37 @@ def test_thymio_loop_reads_drives_and_stops_at_the_end():
     assert link.odometry.pose[0] == pytest.approx(5 * 0.1 * 300 * 0.000332), "odometry: 5 ticks of 0.1 s at the measured speed"
 
 
+OBSTACLE = """
+sensors: {ground: [left, right], ground_value: reflected, proximity: [front_centre], buttons: [centre]}
+states:
+  go:
+    drive: {v: 0.1 - 0.00003 * front_centre, w: 0}
+    transitions: [{to: halt, when: button_centre}]
+  halt: {}
+"""
+
+
+def test_thymio_loop_reads_the_machines_inputs_and_its_ground_value():
+    node = FakeNode()
+    node.v.prox.ground.reflected = [862, 862]
+    node.v.prox.horizontal[2] = 2000  # front_centre is prox.horizontal[2]
+    link = thymio.ThymioLink(thymio_fsm.loads(OBSTACLE), clock=clock())
+    assert link.ground_var == "prox.ground.reflected"  # the machine's ground_value
+    asyncio.run(link.run(FakeClient(node=node), node, max_ticks=2))
+    assert node.watched == {"prox.ground.reflected", "motor.left.speed", "motor.right.speed", "prox.horizontal",
+                            "button.center"}
+    assert node.flushed[0] == (thymio.mps_to_target(0.1 - 0.00003 * 2000),) * 2, "slowed by the obstacle"
+    node.v.button.center = 1
+    link = thymio.ThymioLink(thymio_fsm.loads(OBSTACLE), clock=clock())
+    asyncio.run(link.run(FakeClient(node=node), node, max_ticks=1))
+    assert node.flushed[-2] == (0, 0) and link.ctrl.state == "halt", "the centre button stops it"
+
+
+def test_a_machine_that_reads_the_tap_is_refused_tethered_saying_why():
+    with pytest.raises(thymio_fsm.UsageError, match="reads the tap"):
+        thymio.ThymioLink(thymio_fsm.loads(OBSTACLE.replace("buttons: [centre]}", "buttons: [centre], tap: true}")))
+
+
 @pytest.mark.parametrize("how", ["ctrl-c", "exception", "lost-connection"])
 def test_thymio_loop_stops_the_motors_on_every_way_out(how):
     node = FakeNode(fail_after=2 if how == "lost-connection" else None)

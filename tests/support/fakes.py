@@ -23,6 +23,10 @@ class FakeNode:
         self.v.motor.right = _Ns()
         self.v.motor.left.speed = self.v.motor.right.speed = speed
         self.v.motor.left.target = self.v.motor.right.target = None
+        self.v.prox.horizontal = [0] * 7  # the machine's other inputs, when it declares them
+        self.v.button = _Ns()
+        for name in ("forward", "backward", "left", "right", "center"):
+            setattr(self.v.button, name, 0)
         self.flushed = []
         self.watched = None
         self.fail_after = fail_after

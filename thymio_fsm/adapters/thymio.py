@@ -2,8 +2,10 @@
 
     thymio-fsm thymio machines/square_track.yaml
 
-Reads ``prox.ground.delta`` [left, right] and ``motor.left/right.speed`` every control tick,
-integrates odometry from the measured speeds, writes ``motor.left/right.target``. Both targets
+Reads ``prox.ground.delta`` [left, right] (or ``reflected``, as the machine's ``ground_value``
+says), ``motor.left/right.speed`` and the machine's other inputs (``prox.horizontal``, the
+``button.*`` variables) every control tick, integrates odometry from the measured speeds, writes
+``motor.left/right.target``. Both targets
 are set to 0 on every way out: normal end, Ctrl-C, an exception, a lost connection.
 No robot was available when this was written: the loop is tested against a fake node
 (tests/backends/test_adapters.py) that offers the part of tdmclient's node interface used here.
@@ -17,6 +19,7 @@ from ..runtime import Command, Observation
 from .odometry import Odometry
 from .safety import STALE_PERIODS, Watchdog, saturate
 from ..errors import UsageError
+from ..lang.sensors import PROXIMITY, aseba_variable
 
 from ..thymio2 import SPEED_PER_UNIT, TARGET_LIMIT, WHEEL_BASE  # noqa: E402 (re-exported: this module's API)
 VARIABLES = ("prox.ground.delta", "motor.left.speed", "motor.right.speed")
@@ -47,9 +50,14 @@ class ThymioLink:
     """One control loop between a controller and a tdmclient node (or anything with its interface)."""
 
     def __init__(self, ctrl, *, period: float | None = None, wheel_base: float = WHEEL_BASE, scale: float = SPEED_PER_UNIT,
-                 ground: str = "delta", clock=time.monotonic, stale_periods: int = STALE_PERIODS, say=None):
+                 ground: str | None = None, clock=time.monotonic, stale_periods: int = STALE_PERIODS, say=None):
+        ground = ground or ctrl.spec.ground_value  # the machine's, unless told otherwise
         if ground not in ("delta", "reflected"):
             raise UsageError("ground must be 'delta' or 'reflected'")
+        if any(kind == "tap" for _, kind in ctrl.spec.inputs):
+            raise UsageError(f"machine {ctrl.spec.name!r} reads the tap, which is the accelerometer's event on the "
+                             "robot and no variable tdmclient can read: drop 'tap' from its sensors to run it tethered")
+        self.inputs = [(kind, name[len("button_"):] if kind == "button" else name) for name, kind in ctrl.spec.inputs]
         period = period or ctrl.spec.tick_period()  # the machine's own rate, else 10 Hz
         self.ctrl, self.period, self.wheel_base, self.scale = ctrl, period, wheel_base, scale
         self.ground_var = f"prox.ground.{ground}"
@@ -66,11 +74,28 @@ class ThymioLink:
         if "motor.left.speed" in variables or "motor.right.speed" in variables:
             self._arrived.add("odometry")
 
+    @property
+    def watched(self) -> set:
+        """The robot's variables the loop reads."""
+        out = {self.ground_var, "motor.left.speed", "motor.right.speed"}
+        out |= {"prox.horizontal" if kind == "proximity" else aseba_variable(kind, name) for kind, name in self.inputs}
+        return out
+
     def _read(self, node):
         g = list(getattr(node.v.prox.ground, self.ground_var.rsplit(".", 1)[1]))
         left = units_to_mps(node.v.motor.left.speed, self.scale)
         right = units_to_mps(node.v.motor.right.speed, self.scale)
         return g, left, right
+
+    def _inputs(self, node) -> tuple:
+        """The machine's other inputs, in its order: proximity readings, buttons (0 or 1)."""
+        out = []
+        for kind, name in self.inputs:
+            if kind == "proximity":
+                out.append(int(list(node.v.prox.horizontal)[PROXIMITY.index(name)]))
+            else:
+                out.append(1 if getattr(node.v.button, "center" if name == "centre" else name) else 0)
+        return tuple(out)
 
     def _write(self, node, left: int, right: int) -> None:
         node.v.motor.left.target = left
@@ -89,7 +114,7 @@ class ThymioLink:
         """The loop; returns after max_ticks, or raises. The motors are stopped in every case."""
         try:
             node.add_variables_changed_listener(self._on_variables)
-            await node.wait_for_variables({self.ground_var, "motor.left.speed", "motor.right.speed"})
+            await node.wait_for_variables(self.watched)
             t0 = last = self.clock()
             while max_ticks is None or self.ticks < max_ticks:
                 now = self.clock()
@@ -102,7 +127,7 @@ class ThymioLink:
                 if self.watchdog.stale(now) is not None:
                     self._write(node, 0, 0)  # stale data: never drive on it
                 else:
-                    cmd = self.ctrl.step(Observation(now - t0, ground, pose))
+                    cmd = self.ctrl.step(Observation(now - t0, ground, pose, self._inputs(node) if self.inputs else ()))
                     self._write(node, *targets(cmd, self.wheel_base, self.scale))
                 self.ticks += 1
                 await client.sleep(self.period)

@@ -22,8 +22,9 @@ def add_robot_options(p) -> None:
                    help=f"m (default {WHEEL_BASE})")
     p.add_argument("--max-wheel-speed", type=number(0.001, 1, what="a speed in m/s"), default=None,
                    help=f"m/s each wheel is clipped at (default {TARGET_LIMIT} motor units)")
-    p.add_argument("--ground", choices=("delta", "reflected"), default="delta",
-                   help="which ground sensor variable the machine reads (default delta)")
+    p.add_argument("--ground", choices=("delta", "reflected"), default=None,
+                   help="which ground sensor variable the machine reads (default: its sensors.ground_value, "
+                        "else delta)")
     p.add_argument("--rate", type=number(1, 100, what="a rate in Hz"), default=None,
                    help="tick on timer 0 at this rate (default: on each prox event, the ground sensors' 10 Hz)")
 

@@ -41,7 +41,7 @@ class RobotTarget:
     speed_per_unit: float = SPEED_PER_UNIT  # m/s per motor unit: calibrate's figure, or a user's own
     wheel_base: float = WHEEL_BASE  # m
     max_wheel_speed: float = TARGET_LIMIT * SPEED_PER_UNIT  # m/s: each wheel is clipped here
-    ground: str = "delta"  # prox.ground.delta or prox.ground.reflected
+    ground: str | None = None  # prox.ground.delta or prox.ground.reflected; None: the machine's ground_value
     sensor_index: tuple | None = None  # prox.ground index of each machine sensor; None: by name (left 0, right 1)
     rate: float | None = None  # Hz of the tick on timer 0; None: on each prox event (10 Hz)
     start: str = "load"  # "load": run once loaded; "go": wait for the go event
@@ -51,7 +51,7 @@ class RobotTarget:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise UsageError(f"{name} must be a positive number, got {value!r}")
-        if self.ground not in ("delta", "reflected"):
+        if self.ground not in (None, "delta", "reflected"):
             raise UsageError(f"ground must be 'delta' or 'reflected', got {self.ground!r}")
         if self.start not in ("load", "go"):
             raise UsageError(f"start must be 'load' or 'go', got {self.start!r}")
@@ -172,9 +172,11 @@ def compile_for_robot(spec: MachineSpec, target: RobotTarget = RobotTarget()) ->
     """The program that runs a machine on the Thymio by itself, or DefinitionError at the construct
     (or the size) that does not fit. A target without a rate ticks at the machine's own ``rate:``
     (on timer 0), or on each prox event when the machine gives none or 10 Hz."""
+    from dataclasses import replace
     if target.rate is None and spec.rate not in (None, 10.0):
-        from dataclasses import replace
         target = replace(target, rate=spec.rate)
+    if target.ground is None:
+        target = replace(target, ground=spec.ground_value)
     target.check()
     index = sensor_indices(spec, target)
     tick = compile_tick(spec)

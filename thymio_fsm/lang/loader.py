@@ -205,7 +205,7 @@ class Builder(ValuesSection, StatesSection, MemorySection):
             for name, loc in self.name_list(node.get(key), f"sensors.{key}"):
                 if name not in names:
                     self.error(loc, f"'sensors.{key}': a Thymio has no {kind} {name!r}; "
-                               + did_you_mean(name, names, f"its {key}") + f" (it has {', '.join(names)})")
+                               + did_you_mean(name, names, f"its {key} sensors" if kind == "proximity" else "its buttons"))
                 elif (input_name(kind, name), kind) in self.inputs:
                     self.error(loc, f"'sensors.{key}': {name!r} is declared twice")
                 else:
