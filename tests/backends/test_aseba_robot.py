@@ -45,7 +45,13 @@ needs_playground = pytest.mark.skipif(playground_missing() is not None,
                                       reason=f"Aseba Playground: {playground_missing()}")
 
 
-@pytest.mark.parametrize("name", SHIPPED)
+# machines with variables do not compile to Aseba yet (issue 28): strict, so this fails once they do
+NOT_YET = {"square_laps": "its variable 'lanes': variables have no Aseba form yet"}
+
+
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.xfail(strict=True, reason=NOT_YET[n],
+                                                                          raises=thymio_fsm.DefinitionError))
+                                  if n in NOT_YET else n for n in SHIPPED])
 def test_every_shipped_machine_compiles_for_the_robot_and_fits_it(name):
     program = compile_for_robot(thymio_fsm.load_spec(MACHINES / f"{name}.yaml"))
     assert program.words <= USER_WORDS
