@@ -50,12 +50,23 @@ def cmd_show(args) -> int:
     print(f"machine {spec.name}  ({spec.path})")
     if spec.description:
         print(f"  {spec.description}")
-    print(f"sensors: {', '.join(spec.sensors)}")
-    print("colours: " + ", ".join(f"{k}={v}" for k, v in spec.colours.items())
-          + f"  (tolerance {spec.colour_tolerance:g})")
+    print(f"sensors: {', '.join(spec.sensors)}" + (f"  (prox.ground.{spec.ground_value})"
+                                                   if spec.ground_value != "delta" else ""))
+    if spec.inputs:
+        print(f"inputs: {', '.join(f'{n} ({kind})' for n, kind in spec.inputs)}")
+    print("colours: " + (", ".join(f"{k}={v}" for k, v in spec.colours.items())
+                         + f"  (tolerance {spec.colour_tolerance:g})" if spec.colours else "none (it reads raw values only)"))
+    if spec.rate:
+        print(f"rate: {spec.rate:g} Hz")
     print("params:")
     for p in spec.params.values():
         print(f"  {p.name:<18} = {p.value:<12.6g} {p.dimension or ''}   ({p.text})")
+    if spec.vars:
+        print("vars:")
+        for p in spec.vars.values():
+            bounds = "" if p.low is None and p.high is None else \
+                f"  in [{'-inf' if p.low is None else f'{p.low:g}'}, {'inf' if p.high is None else f'{p.high:g}'}]"
+            print(f"  {p.name:<18} = {p.value:<12.6g} {p.dimension or ''}{bounds}")
     print(f"snapshots: {', '.join(spec.snapshots) or '-'}")
     print(f"initial: {spec.initial}    on_bad_input: {spec.on_bad_input}")
     print("states:")

@@ -333,12 +333,13 @@ def _actions(draw) -> str:
 
 
 @st.composite
-def machines(draw, max_states: int = 5):
+def machines(draw, max_states: int = 5, memory: bool | None = None):
     """YAML texts of random valid machines: 1..max_states states in a reachable chain, random guards,
     drives, debounces, snapshots, machine-wide transitions, params derived from others, and (one
     machine in two) variables and inputs (proximity, a button, the tap), read in guards and drives,
-    the variables written by actions of every kind."""
-    memory = draw(st.booleans())
+    the variables written by actions of every kind. ``memory``: True or False for always or never
+    variables and inputs (a backend that has no form for them yet draws ``memory=False``)."""
+    memory = draw(st.booleans()) if memory is None else memory
     _V4, _W4, _COND4, _COND6 = _TREES["memory" if memory else "none"]
 
     def actions() -> str:

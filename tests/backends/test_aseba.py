@@ -110,6 +110,22 @@ def _decide(spec, program, traces):
 
 
 @needs_playground
+def test_a_machine_with_no_colours_compiles_to_a_program_the_vm_loads_and_runs():
+    """Found by the VM conformance run: a machine that classifies nothing has one colour run (none),
+    and its classify was an 'else' with no 'if' ("Expecting string, found else")."""
+    spec = thymio_fsm.loads_spec("states:\n  a:\n    drive: {v: 0.0001 * raw(left), w: 0}\n"
+                                 "    transitions: [{to: b, when: raw(left) > 500}]\n  b: {terminal: true}\n")
+    assert spec.colours == {}
+    program = compile_machine(spec)
+    trace = [thymio_fsm.Observation(0.1 * k, (400 + 50 * k, 400), (0.0, 0.0, 0.0)) for k in range(4)]
+    with Playground() as pg:
+        pg.load(program.source)
+        with pg.link() as link:
+            decisions = run_trace(link, on_the_grid(trace))
+    assert [lower(spec).states[d[0]].name for d in decisions] == ["a", "a", "a", "b"]
+
+
+@needs_playground
 @pytest.mark.conformance  # CI runs it (.ci/run): 2,880 ticks on the VM, about a minute
 @pytest.mark.parametrize("name", ["square_track", "line_follower", "no_adjust", "fast_exit", "lost_robot"])
 def test_on_the_real_vm_a_machine_takes_the_references_states_and_transitions_on_every_tick(name):
@@ -191,8 +207,8 @@ def test_on_the_real_vm_random_machines_take_the_references_states_and_transitio
     @settings(max_examples=300, database=None, deadline=None, derandomize=True,
               suppress_health_check=list(__import__("hypothesis").HealthCheck))
     @given(st.data())
-    def draw(data):
-        spec = thymio_fsm.loads_spec(data.draw(machines()))
+    def draw(data):  # variables and inputs have no Aseba form yet (the compiler says so): machines without
+        spec = thymio_fsm.loads_spec(data.draw(machines(memory=False)))
         trace = data.draw(sensor_traces(spec, length=180))
         try:
             found.append((spec, compile_machine(spec), trace))

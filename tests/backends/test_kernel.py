@@ -81,6 +81,9 @@ def test_the_loop_is_the_array_code_on_random_machines(data):
     agree(spec, traces)
 
 
+# a numba compile of every shipped machine (about 30 s): with the conformance suite (-m conformance,
+# which CI runs), out of the default run's 10 minutes; the random machines' test below stays in it
+@pytest.mark.conformance
 @budget(ci=25, dev=150, soak=1500)
 @given(st.sampled_from(sorted(SHIPPED)), st.data(), st.integers(0, 199))  # a tick of the 200
 def test_the_loop_is_the_array_code_on_the_shipped_machines_even_switched_mid_run(name, data, switch_at):

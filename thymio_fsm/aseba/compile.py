@@ -177,6 +177,8 @@ def _classify(plan: TickPlan, n: int) -> list[str]:
         else:
             runs.append([r, table[r]])
     out = ["sub classify  # reading r[i] -> colour g[i] (-1: none within tolerance)"]
+    if len(runs) == 1:  # one colour for every reading (a machine with no colours: none)
+        return out + [f"    g[i] = {runs[0][1] if runs[0][1] != UNKNOWN else -1}"]
     for k, (hi, colour) in enumerate(runs):
         word = "if" if k == 0 else "elseif"
         if k == len(runs) - 1:
