@@ -84,7 +84,7 @@ def test_stress_a_users_machine_on_a_users_track_end_to_end(tmp_path, capsys):
     saved = json.loads((out / "stress.json").read_text())
     assert saved["machine"] == str(mine) and saved["sets"] == MY_COLOURS and "no_adjust" not in saved["cases"]
     md = (out / "stress.md").read_text()
-    assert "baseline: mine" in md and f"--set blue=800" in md
+    assert "baseline: mine" in md and "--set blue=800" in md
     # the terminal table's headers are whole (they were cut to 'point sensors, no no Enki-like')
     assert "report (point sensors)" in captured.out and "Enki-exact" in captured.out
     assert main(["stress", "--replot", "--out", str(out)]) in (0, 1)
