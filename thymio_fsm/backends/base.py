@@ -47,15 +47,9 @@ def evaluators(plan: TickPlan):
     return guards, drives
 
 
-def writers(plan: TickPlan) -> dict:
-    """id(write) -> ``f(ctrl)``, the value each of the plan's Writes gives its variable."""
-    out = {}
-    for st in plan.states:
-        for effects in (st.entry, st.exit, st.every_tick, *(r.do for r in st.rows)):
-            for e in effects:
-                if type(e) is not int:
-                    out[id(e)] = codegen.function(e.value, f"{st.name}: set {e.name}")
-    return out
+def writers(plan: TickPlan) -> list:
+    """``f(ctrl)`` for each of the plan's Writes, by its number: the value it gives its variable."""
+    return [codegen.function(e.value, f"set {e.name}") for e in plan.writes]
 
 
 class Evaluated:
@@ -188,7 +182,7 @@ class Backend(abc.ABC):
             if type(e) is int:
                 snap[e] = [self.x, self.y, self.yaw, self.t]
             else:
-                self.mem[e.index] = float(self._write_fns[id(e)](self))
+                self.mem[e.index] = float(self._write_fns[e.number](self))
 
     # ---------------------------------------------------------------- shared
     def _install(self, plan: TickPlan) -> None:

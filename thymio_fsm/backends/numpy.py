@@ -117,18 +117,11 @@ def _snaps(effects, who: str, ind: str) -> list[str]:
         if type(e) is int:
             out.append(f"{ind}SNAP[{e}][:, {who}] = POSE4[:, {who}]")
         else:
-            out.append(f"{ind}MEM[{e.index}, {who}] = {_WRITER.format(n=_NUMBERS[id(e)])}(self, {who}, t)")
+            out.append(f"{ind}MEM[{e.index}, {who}] = {_WRITER.format(n=e.number)}(self, {who}, t)")
     return out
 
 
-_WRITER = "write_{n}"  # the function computing a Write's value, for the robots it is given
-_NUMBERS: dict = {}  # id(write) -> its number in the plan being generated (set by _writers, generate's first step)
-
-
-def _writes(plan: TickPlan) -> list:
-    """Every Write of the plan, in a fixed order (states, then entry, exit, every tick, rows)."""
-    return [e for st in plan.states for effects in (st.entry, st.exit, st.every_tick, *(r.do for r in st.rows))
-            for e in effects if type(e) is not int]
+_WRITER = "write_{n}"  # the function computing a Write's value (by its number), for the robots it is given
 
 
 def _prelude(pnames: dict, n_s: int) -> list[str]:
@@ -142,10 +135,8 @@ def _prelude(pnames: dict, n_s: int) -> list[str]:
 def _writers(plan: TickPlan, pnames: dict, ex, n_s: int) -> list[str]:
     """One function per Write of the plan: the value it gives each of the robots ``ix``."""
     L = []
-    _NUMBERS.clear()
-    for n, e in enumerate(_writes(plan)):
-        _NUMBERS[id(e)] = n
-        L += [f"def {_WRITER.format(n=n)}(self, ix, t):  # set {e.name}", *_prelude(pnames, n_s)]
+    for e in plan.writes:
+        L += [f"def {_WRITER.format(n=e.number)}(self, ix, t):  # set {e.name}", *_prelude(pnames, n_s)]
         L += _gather([e.value], "    ", pnames)
         L += [f"    return np.broadcast_to(np.asarray({ex(e.value)}, dtype=float), ix.shape)", ""]
     return L
@@ -253,7 +244,7 @@ class BatchController:
         ns = {"np": np, **NP_HELPERS, "NSTATES": len(plan.states)}
         exec(compile(self.source, f"<thymio_fsm numpy {spec.name}>", "exec"), ns)  # noqa: S102 - generated
         self._tick = ns["tick"]
-        self._writers = {id(e): ns[_WRITER.format(n=n)] for n, e in enumerate(_writes(plan))}
+        self._writers = [ns[_WRITER.format(n=e.number)] for e in plan.writes]
         self._table = np.array(plan.colour_table, dtype=np.int64)
         self._lim = plan.limits
         self.held = np.full((plan.n_slots, n), np.nan)
@@ -367,7 +358,7 @@ class BatchController:
                 everyone = np.arange(self.n)
                 with np.errstate(all="ignore"):  # as the tick's own arithmetic: a NaN is a value here
                     for e in entry:
-                        self.mem[e.index] = self._writers[id(e)](self, everyone, t)
+                        self.mem[e.index] = self._writers[e.number](self, everyone, t)
         v, w = self.v, self.w
         if fn is not None:  # classifies, ticks and clamps in one loop; a non-finite drive stays for below
             faults, self.fires = fn(t, self.dt, self.ticks, pose, ground, self._table, self._P, self.snap, self.mem, self.inputs, self.held,

@@ -20,7 +20,7 @@ before it; guards and drives read the memory as it is when they are computed.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from ..lang import tree as T
 from ..lang.spec import MachineSpec
@@ -48,6 +48,7 @@ class Write:
     index: int
     name: str
     value: object
+    number: int = field(default=-1, compare=False)  # its place in TickPlan.writes: what a backend keys it by
 
 
 def is_write(effect) -> bool:
@@ -88,6 +89,7 @@ class TickPlan:
     n_slots: int
     colour_table: tuple[int, ...]  # colour index for every integer reading 0..1023 (UNKNOWN: none)
     limits: tuple[float, float]  # max |v| (m/s), max |w| (rad/s)
+    writes: tuple = ()  # every Write of the plan, each at its ``number``
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -120,8 +122,9 @@ def colour_table(spec: MachineSpec) -> tuple[int, ...]:
     return tuple(table)
 
 
-def _effects(actions, spec: MachineSpec) -> tuple:
-    """The plan's effects of actions: a snapshot's index, or a Write of the value the variable gets."""
+def _effects(actions, spec: MachineSpec, writes: list) -> tuple:
+    """The plan's effects of actions: a snapshot's index, or a Write of the value the variable gets
+    (numbered, and kept in ``writes``)."""
     out = []
     for a in actions:
         if a.kind == "snapshot":
@@ -138,7 +141,8 @@ def _effects(actions, spec: MachineSpec) -> tuple:
             value = T.Call("max", (value, T.Num(p.low)))
         elif p.high is not None:
             value = T.Call("min", (value, T.Num(p.high)))
-        out.append(Write(a.index, a.target, value))
+        writes.append(Write(a.index, a.target, value, len(writes)))
+        out.append(writes[-1])
     return tuple(out)
 
 
@@ -146,7 +150,7 @@ def lower(spec: MachineSpec) -> TickPlan:
     """The one lowering of a checked MachineSpec into its tick plan."""
     index = {n: i for i, n in enumerate(spec.states)}
     labels: list[str] = []
-    states = []
+    states, writes = [], []
     n_slots = 0
     for name, st in spec.states.items():
         rows, slots = [], []
@@ -160,11 +164,12 @@ def lower(spec: MachineSpec) -> TickPlan:
                 slots.append(n_slots)
                 n_slots += 1
             labels.append(tr.label)
-            rows.append(Row(tr.label, len(labels) - 1, tr.guard, wait, _effects(tr.actions, spec), index[tr.dest]))
-        states.append(StatePlan(name, index[name], tuple(rows), _effects(st.on_enter, spec),
-                                _effects(st.on_exit, spec), _effects(st.every_tick, spec), tuple(slots), st.v, st.w))
+            rows.append(Row(tr.label, len(labels) - 1, tr.guard, wait, _effects(tr.actions, spec, writes), index[tr.dest]))
+        states.append(StatePlan(name, index[name], tuple(rows), _effects(st.on_enter, spec, writes),
+                                _effects(st.on_exit, spec, writes), _effects(st.every_tick, spec, writes),
+                                tuple(slots), st.v, st.w))
     return TickPlan(spec, tuple(states), index[spec.initial], tuple(labels), n_slots, colour_table(spec),
-                    (spec.limits["v"], spec.limits["w"]))
+                    (spec.limits["v"], spec.limits["w"]), tuple(writes))
 
 
 __all__ = ["TickPlan", "StatePlan", "Row", "Wait", "Write", "is_write", "lower", "colour_table", "UNKNOWN"]

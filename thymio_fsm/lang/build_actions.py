@@ -136,7 +136,7 @@ class MemorySection:
             elif isinstance(sub, E.Memory):
                 self.read_vars.add(sub.name)
             elif isinstance(sub, (E.SensorColour, E.ColourConst)):
-                self.read_nodes.append(sub)
+                self.classifies = True
 
     def unused_vars(self, variables: dict) -> None:
         for name, p in variables.items():

@@ -40,7 +40,7 @@ class Builder(ValuesSection, StatesSection, MemorySection):
         self.taken_snapshots: set[str] = set()
         self.read_vars: set[str] = set()
         self.written_vars: set[str] = set()
-        self.read_nodes: list = []  # the colour nodes the machine's trees hold (note_reads)
+        self.classifies = False  # whether any of the machine's trees reads a colour (note_reads)
         self.label_counts: dict[str, int] = {}
         self.formula_bounds: dict = {}
         self.overridden_formulas: dict = {}
@@ -159,7 +159,7 @@ class Builder(ValuesSection, StatesSection, MemorySection):
 
         self._unused(r, params, snapshots)
         self.unused_vars(variables)
-        if r.get("colours") is None and not any(isinstance(n, (E.SensorColour, E.ColourConst)) for n in self.read_nodes):
+        if r.get("colours") is None and not self.classifies:
             colours = {}  # it reads raw values only: it declares no colours, and no floor is checked for them
         if any(p.severity == "error" for p in self.problems):
             return None
