@@ -92,7 +92,12 @@ class Run:
 
 
 def sensor_order(ctrl, robot: RobotProfile) -> list[int]:
-    """Index in the robot's sensor list of each sensor the machine reads."""
+    """Index in the robot's sensor list of each sensor the machine reads (a UsageError for what the
+    robot cannot give)."""
+    if ctrl.spec.inputs:  # the Thymio's other inputs: none of this simulator's robots gives them yet
+        raise UsageError(f"machine {ctrl.spec.name!r} reads {', '.join(n for n, _ in ctrl.spec.inputs)}, and the "
+                         "simulator does not simulate the proximity sensors, buttons or tap yet; run it on a Thymio "
+                         "(thymio-fsm thymio), or drop them from its sensors")
     names = [s.name for s in robot.sensors]
     missing = [s for s in ctrl.spec.sensors if s not in names]
     if missing:

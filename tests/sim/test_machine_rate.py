@@ -47,3 +47,11 @@ def test_the_robot_program_ticks_on_timer_0_at_the_machines_rate():
     program = compile_for_robot(thymio_fsm.loads_spec(FIFTY.replace("rate: 50 Hz", "rate: 20 Hz")))
     assert "onevent timer0" in program.source and "timer.period[0] = 50" in program.source
     assert "onevent prox  # the tick" in compile_for_robot(thymio_fsm.loads_spec(FIFTY.replace("50 Hz", "10 Hz"))).source
+
+
+def test_a_machine_that_reads_inputs_the_simulator_lacks_is_refused_before_it_runs():
+    import pytest
+    from thymio_fsm.errors import UsageError
+    text = "sensors: {proximity: [front_centre]}\nstates:\n  a:\n    drive: {v: 0.0001 * front_centre, w: 0}\n"
+    with pytest.raises(UsageError, match="reads front_centre, and the simulator does not simulate the proximity"):
+        run(text)
