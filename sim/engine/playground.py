@@ -21,6 +21,8 @@ import tempfile
 import time
 from types import SimpleNamespace
 
+import numpy as np
+
 from thymio_fsm.aseba import fixed as X
 from thymio_fsm.aseba.robot import RobotTarget, compile_for_robot
 from thymio_fsm.errors import UsageError
@@ -89,6 +91,8 @@ def simulate_playground(ctrl, track: Track, robot: RobotProfile, *, seed: int = 
     period = 1.0 / (rate or 10.0)
     judge = LapJudge(track, 1, period) if track.can_count_laps else None
     columns = T, Xs, Ys, YAW, OD, RD, ST, FI, V, W = [], [], [], [], [], [], [], [], [], []
+    if judge is not None:
+        _warm_up(track, period)
     fed, wall0 = 0, time.perf_counter()
     try:
         with _terminated_as_interrupt(), Playground(speed_up=speed_up, world=world_of(track, start), bus=True) as pg:
@@ -150,6 +154,16 @@ def simulate_playground(ctrl, track: Track, robot: RobotProfile, *, seed: int = 
     run.summary["program_words"] = program.words
     run.summary["poses_interpolated"] = late  # ticks whose true pose was interpolated (the recorder fell behind)
     return run
+
+
+def _warm_up(track: Track, period: float) -> None:
+    """Judge a throwaway stretch of the centre-line before Playground starts. The judge's first feed
+    compiles and imports for about 0.25 s, which is 2.5 s of simulated time at x10: the loop fell
+    behind by some 25 ticks at the first chunk of every run, and their poses, interpolated along a
+    chord, put line_follower 2.2 to 2.6 cm inside the oval's first arc, where it never was."""
+    c = track.centreline
+    k = np.linspace(0, len(c.points) - 1, 8).astype(int)
+    LapJudge(track, 1, period).feed(c.points[k, 0], c.points[k, 1], np.zeros(len(k)))
 
 
 @contextlib.contextmanager

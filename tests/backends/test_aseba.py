@@ -13,6 +13,7 @@ import thymio_fsm
 from thymio_fsm import DefinitionError
 from thymio_fsm.aseba import compile_machine
 from thymio_fsm.backends.plan import lower
+from thymio_fsm.lang.tree import Num, Param
 from thymio_fsm.aseba import fixed as X
 from thymio_fsm.aseba.expressions import Emitter
 from thymio_fsm.aseba.vm import Playground, missing, on_the_grid, run_trace
@@ -36,6 +37,31 @@ def test_the_compiler_reports_each_thresholds_quantisation():
     assert "advance->turn: dist(lane_end) >= 0.197 m -> 197.0 mm, compared as squares in units of 16 mm^2" \
            " (error under 5.0 mm)" in notes
     assert any(n.startswith("exit->align: 915.667 -> 915 units of 1") and n.endswith("exact") for n in notes)
+
+
+@pytest.mark.parametrize("name", COMPILED)
+def test_every_constant_drive_of_a_shipped_machine_keeps_nine_tenths_of_itself_on_the_vm(name):
+    """The drive's worst-case error is small beside the drive itself, not merely bounded: square_track's
+    align creeps at 0.5 mm/s, which the VM's first unit of 1 mm/s made 0 (its reported error was the
+    whole creep), and without the creep the align cannot see the heading (docs/aseba.md)."""
+    spec = thymio_fsm.load_spec(MACHINES / f"{name}.yaml")
+    program, plan = compile_machine(spec), lower(spec)
+    checked = 0
+    for st in plan.states:
+        for tree, error in zip((st.v, st.w), program.drive_error[st.name]):
+            value = tree.value if isinstance(tree, (Num, Param)) else 0  # a constant drive
+            if value != 0:
+                assert error <= 0.1 * abs(value), (st.name, value, error)
+                checked += 1
+    assert checked >= 2
+
+
+def test_a_constant_drive_that_the_vm_would_round_to_no_motion_is_refused_at_its_place():
+    text = "sensors: [left]\nstates:\n  s:\n    drive: {v: 0.00002, w: 0}\n    terminal: true\n"
+    with pytest.raises(DefinitionError) as info:
+        compile_machine(thymio_fsm.loads_spec(text, "creep.yaml"))
+    assert "creep.yaml:3:3: cannot compile to Aseba: s.v: the drive 2e-05 m/s is 0 in the VM's units of 0.1 mm/s, " \
+           "so the robot would not move at all; make it at least 5e-05 m/s, or 0" in str(info.value)
 
 
 @pytest.mark.parametrize("name, where, why", [

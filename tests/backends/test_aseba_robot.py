@@ -21,6 +21,7 @@ import pytest
 from hypothesis import given, strategies as st
 
 import thymio_fsm
+from thymio_fsm.aseba import fixed as X
 from thymio_fsm.aseba.compile import USER_WORDS
 from thymio_fsm.aseba.robot import RobotTarget, compile_for_robot, motors
 from thymio_fsm.aseba.untethered import parse_target
@@ -80,13 +81,13 @@ def _trunc_div(a: int, b: int) -> int:
 
 
 @budget(ci=300, dev=3000, soak=30000)
-@given(st.integers(-166, 166), st.integers(-3500, 3500), st.floats(0.0002, 0.0005), st.floats(0.05, 0.15))
+@given(st.integers(-1660, 1660), st.integers(-3500, 3500), st.floats(0.0002, 0.0005), st.floats(0.05, 0.15))
 def test_the_motor_targets_on_the_vm_are_within_the_reported_error(v, w, scale, base):
     """The targets the VM computes (math.muldiv, truncating; then each wheel clipped) are within
     the bound the compiler reports of the exact wheel speeds (sim/physics's wheel_speeds)."""
     from sim.physics.kinematics import wheel_speeds
     target = RobotTarget(speed_per_unit=scale, wheel_base=base, max_wheel_speed=500 * scale)
-    _, code, notes = motors(target, 166, 3500)
+    _, code, notes = motors(target, 1660, 3500)  # v in 0.1 mm/s, w in mrad/s (fixed.py)
     numbers = [int(line.split("= ")[1]) for line in code if line.strip().startswith(("ob[", "oc["))]
     pv, pw, half_dv, half_dw = numbers
     k = int(next(line for line in code if "if oa[i] > " in line and "mt" not in line
@@ -96,7 +97,7 @@ def test_the_motor_targets_on_the_vm_are_within_the_reported_error(v, w, scale, 
     def rounded(h):  # the VM's (h + 1) / 2 or (h - 1) / 2, truncating
         return _trunc_div(h + 1, 2) if h > 0 else _trunc_div(h - 1, 2)
     left, right = (max(-k, min(k, rounded(a - b))), max(-k, min(k, rounded(a + b))))
-    exact = wheel_speeds(v / 1000, w / 1000, base, k * scale)
+    exact = wheel_speeds(v * X.UNIT_SPEED, w * X.UNIT_ANGULAR, base, k * scale)
     err = float(notes[0].split("within ")[1].split(" motor")[0])
     assert abs(left - exact[0] / scale) <= err + 1e-9
     assert abs(right - exact[1] / scale) <= err + 1e-9

@@ -36,27 +36,21 @@ def replayed(machine, trace, sets):
 
 
 @pytest.mark.fidelity
-def test_in_playground_square_track_completes_5_laps_deciding_as_the_reference_on_every_tick(tmp_path):
-    """What the compiler guarantees, on a whole run: every tick's state and transition are the
-    reference's, and every command is within the reported bound; and the robot gets round."""
-    summary, trace = run_in_playground(tmp_path, "square_track", "--track", "enki_square", "--robot",
-                                       "thymio2_enki", *ENKI_COLOURS, "--laps", "5")
-    assert summary["laps"] == 5, summary
-    n, d, beyond = replayed("square_track", trace, {"blue": 800, "red": 650, "floor": 938})
-    assert n > 5000 and d == 0 and not beyond, (n, d, beyond[:3])  # d: differences not explained
-
-
-@pytest.mark.soak  # not in CI: Playground does not meet it yet (docs/aseba.md)
 def test_square_track_on_enki_square_is_at_least_90_percent_good_over_5_laps_and_3_seeds(tmp_path):
-    """The issue's criterion, kept as it is. Measured: 81 of 91 laps good over all the runs (89 %);
-    runs of 15 laps gave 15, 13, 12 and 12. So it passes about half the time, and CI leaves it out."""
+    """The issue's criterion, and what the compiler guarantees on whole runs: every tick's state and
+    transition are the reference's (but for a clock threshold's float rounding, explained in
+    docs/aseba.md) and every command is within the reported bound. Measured with the align's creep
+    kept (0.1 mm/s units): 50 of 50 laps over seeds 0-9; with it rounded to 0, as the 1 mm/s units
+    did, 81 of 91, and the Enki-exact kinematic profile with align_creep=0 gives 26 of 30."""
     good = laps = ticks = decided = 0
     for seed in range(3):
         summary, trace = run_in_playground(tmp_path, "square_track", "--track", "enki_square", "--robot",
                                            "thymio2_enki", *ENKI_COLOURS, "--laps", "5", "--seed", str(seed),
                                            name=f"square_{seed}")
+        assert summary["laps"] == 5, summary
         good, laps = good + summary["good_laps"], laps + summary["laps_requested"]
         n, d, beyond = replayed("square_track", trace, {"blue": 800, "red": 650, "floor": 938})
+        assert n > 5000, n
         ticks, decided = ticks + n, decided + d
         assert not beyond, f"seed {seed}: commands beyond the compiler's bound: {beyond[:3]}"
     assert good / laps >= 0.9, f"{good}/{laps} good laps on the VM"
@@ -72,12 +66,15 @@ def test_lost_robot_finds_the_track_from_outside_the_square(tmp_path):
     assert d <= 0.01 * n and not beyond
 
 
-@pytest.mark.soak  # not in CI: Playground does not meet it every time yet (docs/aseba.md)
-def test_line_follower_on_the_oval_is_100_percent_good_over_3_laps(tmp_path):
-    """The issue's criterion, kept as it is. Measured: 3/3 and 1/1 several times, but a lap of 3.6 cm
-    (limit 3.0) too; the kinematic simulator's worst is 0.95 cm, even with 30 ms steps."""
+@pytest.mark.fidelity
+def test_line_follower_on_the_oval_is_100_percent_good_over_3_laps_with_every_pose_read_not_interpolated(tmp_path):
+    """The issue's criterion. The recorder must keep up: it once fell ~25 ticks behind at the lap
+    judge's first feed (0.25 s of compiling, 2.5 s simulated at x10), and the poses it interpolated
+    along a chord put the robot 2.2 to 3.6 cm inside the first arc, where it never was. Measured
+    since: 0.70 to 0.79 cm worst over 3 seeds, as Enki's 0.80 and the exact profile's 0.83."""
     summary, trace = run_in_playground(tmp_path, "line_follower", "--track", "oval", "--robot", "thymio2_enki",
                                        "--laps", "3")
     assert summary["good_laps"] == 3, summary
+    assert summary["poses_interpolated"] <= 3, summary  # a tick or two on a loaded machine, never a chunk's worth
     n, d, beyond = replayed("line_follower", trace, {})
     assert d == 0 and not beyond

@@ -8,7 +8,7 @@ and the drive, clamped to the limits.
 This first form is the **test mode** the conformance harness drives (thymio_fsm/aseba/vm.py):
 each observation arrives as the event ``obs`` [dt and t in 10 ms (t saturating at 327.67 s), the
 readings, x and y in mm, yaw in binary angle units], and the program answers with the event ``dec`` [state index, fired row
-number or -1, v in mm/s, w in mrad/s]. The program that runs on the robot by itself, with its own
+number or -1, v in 0.1 mm/s, w in mrad/s]. The program that runs on the robot by itself, with its own
 odometry at the motor event's rate, is the next step (docs/aseba.md).
 """
 from __future__ import annotations
@@ -54,7 +54,7 @@ class Tick:
     subs: list[str]  # its subroutines
     notes: list[str]
     drive_error: dict
-    top: tuple = (X.INT_MAX, X.INT_MAX)  # the largest |v| (mm/s) and |w| (mrad/s) the tick leaves
+    top: tuple = (X.INT_MAX, X.INT_MAX)  # the largest |v| (0.1 mm/s) and |w| (mrad/s) the tick leaves
 
 
 def compile_tick(spec: MachineSpec) -> Tick:
@@ -381,29 +381,32 @@ def _every_tick(plan: TickPlan) -> list[str]:
     return out
 
 
-def _out(em: Emitter, tree, unit: float, what: str) -> tuple[str, float, int]:
-    """A drive as an integer in ``unit`` (mm/s, mrad/s): its code, its worst-case error in real units,
+def _out(em: Emitter, tree, unit: float, what: str, label: str, si: str) -> tuple[str, float, int]:
+    """A drive as an integer in ``unit`` (0.1 mm/s, mrad/s): its code, its worst-case error in real units,
     and the largest magnitude the integer can take."""
     value = em.number(tree, what)
     if isinstance(value, float):
         k = X.const_int(value, unit, what) if math.isfinite(value) else None
         if k is None:
             raise NotCompiled(f"{what}: the drive is the constant {value}, which no motor command is")
+        if k == 0 and value != 0:  # a creep that rounds to no motion is a different behaviour, not an error bound
+            raise NotCompiled(f"{what}: the drive {value:g} {si} is 0 in the VM's units of {label}, "
+                              f"so the robot would not move at all; make it at least {unit / 2:g} {si}, or 0")
         return str(k), abs(value - k * unit), abs(k)
     out = X.rescale(value, unit, what)
     return out.code, out.err + unit / 2, max(abs(out.lo), abs(out.hi))
 
 
 def _drive(plan: TickPlan, em: Emitter):
-    """Plan step 5: the current state's drive, in mm/s and mrad/s. States that drive alike share one
+    """Plan step 5: the current state's drive, in 0.1 mm/s and mrad/s. States that drive alike share one
     branch, and the largest group of constant drives is the ``else`` (the program must fit the VM).
     Also the largest |v| and |w| any state commands."""
     groups: dict = {}
     errors, top = {}, [0, 0]
     for st in plan.states:
         em.pre = []
-        v, ev, tv = _out(em, st.v, X.UNIT_SPEED, f"{st.name}.v")
-        w, ew, tw = _out(em, st.w, X.UNIT_ANGULAR, f"{st.name}.w")
+        v, ev, tv = _out(em, st.v, X.UNIT_SPEED, f"{st.name}.v", "0.1 mm/s", "m/s")
+        w, ew, tw = _out(em, st.w, X.UNIT_ANGULAR, f"{st.name}.w", "1 mrad/s", "rad/s")
         groups.setdefault((tuple(em.pre), v, w), []).append(st)
         errors[st.name] = (ev, ew)
         top = [max(top[0], tv), max(top[1], tw)]

@@ -10,7 +10,7 @@ nothing.
 
 The scales the inputs come in (docs/aseba.md): lengths in mm, angles as binary angles (32768 is pi
 rad, so that 16-bit wrap-around is the angle's own wrap), times in units of 10 ms, readings and
-ticks as counts; the drive goes out in mm/s and mrad/s.
+ticks as counts; the drive goes out in 0.1 mm/s and mrad/s.
 """
 from __future__ import annotations
 
@@ -21,7 +21,7 @@ from ..errors import ThymioFSMError
 
 INT_MIN, INT_MAX = -32768, 32767
 MM, BINARY_ANGLE, CENTISECOND, COUNT = 0.001, math.pi / 32768, 0.01, 1.0
-UNIT_SPEED, UNIT_ANGULAR = 0.001, 0.001  # what the drive is emitted in: mm/s, mrad/s
+UNIT_SPEED, UNIT_ANGULAR = 0.0001, 0.001  # what the drive is emitted in: 0.1 mm/s (an align creep of 0.5 mm/s must not round to 0), mrad/s
 TRIG = 1.0 / 32767  # math.cos and math.sin give their value times 32767
 
 

@@ -131,15 +131,15 @@ def _ratio(r: float) -> tuple[int, int]:
     while d > 2 and round(r * d) > X.INT_MAX:
         d >>= 1
     if round(r * d) > X.INT_MAX:
-        raise Overflow(f"no 16-bit motor scale for {r:g} motor units per mm/s")
+        raise Overflow(f"no 16-bit motor scale for {r:g} motor units per 0.1 mm/s")
     return round(r * d), d
 
 
 def motors(target: RobotTarget, v_max: int, w_max: int) -> tuple[list[str], list[str], list[str]]:
-    """The command in v (mm/s) and w (mrad/s) as motor targets, each wheel clipped (sim/physics's
+    """The command in v (0.1 mm/s) and w (mrad/s) as motor targets, each wheel clipped (sim/physics's
     wheel_speeds): (declarations, statements, notes). Both terms are math.muldiv's 32-bit products."""
     s, b = target.speed_per_unit, target.wheel_base
-    r_v, r_w = X.UNIT_SPEED / s, X.UNIT_ANGULAR * b / 2 / s  # motor units per mm/s of v, per mrad/s of w
+    r_v, r_w = X.UNIT_SPEED / s, X.UNIT_ANGULAR * b / 2 / s  # motor units per 0.1 mm/s of v, per mrad/s of w
     (pv, dv), (pw, dw) = _ratio(r_v), _ratio(r_w)
     # each term within 8000 units, so that twice their sum fits; v beyond that is clipped first, which
     # changes nothing: |w| <= 32.767 rad/s, so such a v already puts both wheels past any limit, on v's side

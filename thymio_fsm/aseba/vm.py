@@ -260,7 +260,7 @@ def on_the_grid(trace):
 
 
 def run_trace(link: Link, trace) -> list[tuple[int, int, int, int]]:
-    """Each observation sent as ``obs``, each ``dec`` received: (state, row, v mm/s, w mrad/s)."""
+    """Each observation sent as ``obs``, each ``dec`` received: (state, row, v in 0.1 mm/s, w mrad/s)."""
     out, last = [], None
     for obs in trace:
         dt = 0 if last is None else int(round((obs.t - last) / X.CENTISECOND))
