@@ -25,16 +25,17 @@ sensors:
 params:
   line_speed: 300 motor          # the firmware's SPEED_LINE
 
+# each variable's bounds are the values its writes can give; on the Aseba VM they are its range
 vars:
-  black_level: 300               # a reading below it is black (calibrated with backward + forward)
-  white_level: 600               # above it, white (calibrated with left + right)
-  left_white: 0                  # each sensor's colour, 1 white or 0 black, as the hysteresis left it
-  right_white: 0
+  black_level: {value: 300, min: 150, max: 1173}   # a reading below it is black (calibrated with backward + forward)
+  white_level: {value: 600, min: 0, max: 873}      # above it, white (calibrated with left + right)
+  left_white: {value: 0, min: 0, max: 1}           # each sensor's colour, 1 white or 0 black, as the hysteresis left it
+  right_white: {value: 0, min: 0, max: 1}
   # where the line is: 0 under the robot, 1 to the right, -1 to the left; lost: 2 last seen right,
   # -2 last seen left, 10 lost from straight ahead (the firmware's DIR_* values)
-  dir: 0
-  shown: 99                      # the direction the circle LEDs show (99: none; they start off)
-  pulse: 0                       # the body colour's pulse: up 1 a tick to 41, then from -127 back up
+  dir: {value: 0, min: -2, max: 10}
+  shown: {value: 99, min: -2, max: 99}             # the direction the circle LEDs show (99: none; they start off)
+  pulse: {value: 0, min: -127, max: 41}            # the body colour's pulse: up 1 a tick to 41, then from -127 back up
 
 initial: following
 

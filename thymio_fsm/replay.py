@@ -29,12 +29,18 @@ def replay(ctrl, ticks: list[RecordedTick], tolerance: float = 1e-9) -> list[Dif
     ctrl.reset()
     out = []
     sensors = ctrl.spec.sensors
+    names = [name for name, _ in ctrl.spec.inputs]
     for k, rec in enumerate(ticks):
         try:
             ground = tuple(rec.ground[s] for s in sensors)
         except KeyError as exc:
             raise UsageError(f"the trace has no ground_{exc.args[0]} column, which the machine reads") from None
-        cmd = ctrl.step(Observation(rec.t, ground, rec.pose))
+        missing = [n for n in names if n not in rec.inputs]
+        if missing:
+            raise UsageError(f"the trace has no input_{missing[0]} column, and the machine reads {missing[0]}: "
+                             "record the run again with this version (a trace records every input the machine "
+                             "that ran declared), or replay a machine that does not read it")
+        cmd = ctrl.step(Observation(rec.t, ground, rec.pose, tuple(rec.inputs[n] for n in names)))
         if (cmd.state != rec.state or cmd.fired != rec.fired or abs(cmd.v - rec.v) > tolerance
                 or abs(cmd.w - rec.w) > tolerance):
             out.append(Difference(k, rec.t, rec, cmd.state, cmd.fired, cmd.v, cmd.w))

@@ -2,13 +2,15 @@
 and what `thymio-fsm replay` reads.
 
 Columns: t, then optionally x, y, yaw (the true pose, when known), odom_x, odom_y, odom_yaw,
-one ground_<sensor> per sensor, then state, fired, v, w (the decisions that were taken).
+one ground_<sensor> per sensor, one input_<name> per other input of a machine that has them
+(a proximity reading, a button or the tap as 0 or 1), then state, fired, v, w (the decisions that
+were taken).
 """
 from __future__ import annotations
 
 import csv
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from .errors import DefinitionError, Location, Problem
 from .inputs import not_a_file, size_of
@@ -28,8 +30,7 @@ class RecordedTick:
     fired: str | None
     v: float
     w: float
-
-
+    inputs: dict = field(default_factory=dict)  # input name -> value, where the trace has input_* columns
 
 
 def header_problem(head: list) -> str | None:
@@ -80,6 +81,7 @@ def read_trace(path: str, sensors=None) -> list[RecordedTick]:
                 fail(1, 1, f"trace header lacks {what}; expected columns {', '.join(REQUIRED)} and ground_*")
             col = {h: i for i, h in enumerate(head)}
             names = [h[len("ground_"):] for h in ground]
+            given = [h for h in head if h.startswith("input_")]
             last_t = -math.inf
             for line, row in enumerate(reader, start=2):
                 if len(out) >= MAX_ROWS:  # never a silent cut: a replay of part of a run is not that run's
@@ -87,7 +89,7 @@ def read_trace(path: str, sensors=None) -> list[RecordedTick]:
                 if len(row) != len(head):
                     fail(line, 1, f"{len(row)} fields, expected {len(head)} (as the header has)")
                 nums = {}
-                for key in ("t", "odom_x", "odom_y", "odom_yaw", "v", "w", *ground):
+                for key in ("t", "odom_x", "odom_y", "odom_yaw", "v", "w", *ground, *given):
                     cell = row[col[key]]
                     try:
                         nums[key] = float(cell)
@@ -104,7 +106,8 @@ def read_trace(path: str, sensors=None) -> list[RecordedTick]:
                 last_t = nums["t"]
                 out.append(RecordedTick(nums["t"], (nums["odom_x"], nums["odom_y"], nums["odom_yaw"]),
                                         {s: nums[f"ground_{s}"] for s in names}, row[col["state"]],
-                                        row[col["fired"]] or None, nums["v"], nums["w"]))
+                                        row[col["fired"]] or None, nums["v"], nums["w"],
+                                        {h[len("input_"):]: nums[h] for h in given}))
         except UnicodeDecodeError as exc:
             fail(line + 1, 1, f"not UTF-8 text (byte {exc.start} of a line): a trace is a CSV text file")
         except csv.Error as exc:
@@ -114,17 +117,19 @@ def read_trace(path: str, sensors=None) -> list[RecordedTick]:
     return out
 
 
-def write_trace(path: str, sensors, rows) -> None:
-    """rows: (t, true pose or None, odometry pose, readings, state, fired, v, w) per tick."""
+def write_trace(path: str, sensors, rows, inputs=()) -> None:
+    """rows: (t, true pose or None, odometry pose, readings, state, fired, v, w) per tick, and with
+    ``inputs`` (the machine's other inputs' names) a ninth field: their values."""
     with open(path, "w", newline="") as fh:
         out = csv.writer(fh)
         out.writerow(["t", "x", "y", "yaw", "odom_x", "odom_y", "odom_yaw", *(f"ground_{s}" for s in sensors),
-                      "state", "fired", "v", "w"])
+                      *(f"input_{n}" for n in inputs), "state", "fired", "v", "w"])
         # full float precision (repr): a replay must see exactly what the controller saw
-        for t, true, odom, readings, state, fired, v, w in rows:
+        for t, true, odom, readings, state, fired, v, w, *given in rows:
             tx = [repr(float(c)) for c in true] if true is not None else ["", "", ""]
-            out.writerow([repr(float(t)), *tx, *(repr(float(c)) for c in odom), *(int(r) for r in readings), state,
-                          fired or "", repr(float(v)), repr(float(w))])
+            values = [repr(float(c)) for c in given[0]] if inputs else []
+            out.writerow([repr(float(t)), *tx, *(repr(float(c)) for c in odom), *(int(r) for r in readings), *values,
+                          state, fired or "", repr(float(v)), repr(float(w))])
 
 
 __all__ = ["REQUIRED", "MAX_ROWS", "MAX_BYTES", "RecordedTick", "header_problem", "read_trace", "write_trace"]

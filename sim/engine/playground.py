@@ -91,6 +91,7 @@ def simulate_playground(ctrl, track: Track, robot: RobotProfile, *, seed: int = 
     period = 1.0 / (rate or 10.0)
     judge = LapJudge(track, 1, period) if track.can_count_laps else None
     columns = T, Xs, Ys, YAW, OD, RD, ST, FI, V, W = [], [], [], [], [], [], [], [], [], []
+    IN, m = [], len(spec.inputs)  # the machine's other inputs as the VM read them (Playground's own)
     if judge is not None:
         _warm_up(track, period)
     fed, wall0 = 0, time.perf_counter()
@@ -102,19 +103,25 @@ def simulate_playground(ctrl, track: Track, robot: RobotProfile, *, seed: int = 
                 x, y, yaw = start
                 link.send_event(1, [round(x / X.MM), round(y / X.MM), binary_angle(yaw)])  # go
                 first, t, done, late = None, 0.0, False, 0
-                last_pose = None
+                last_pose = last_clock = None
                 while not done:
                     batch = link.events(0)  # this tick, and any that came while the last was recorded
                     pose = pg.pose()
-                    late += len(batch) - 1
+                    end = batch[-1][0] & 0xFFFF
                     for i, args in enumerate(batch):
-                        # the pose is read once the batch is in: the last tick's; the earlier ones (only when
-                        # this loop fell behind) between it and the pose before, by their place in the batch
-                        f = (i + 1) / len(batch)
-                        px, py, pa = pose if last_pose is None or f == 1 else (
-                            last_pose[0] + f * (pose[0] - last_pose[0]), last_pose[1] + f * (pose[1] - last_pose[1]),
-                            last_pose[2] + f * math.remainder(pose[2] - last_pose[2], 2 * math.pi))
                         now = args[0] & 0xFFFF
+                        # the pose is read once the batch is in: the last tick's, and that of every tick of the
+                        # same physics step (the VM's clock has not moved: at 50 Hz two ticks share a 30 ms
+                        # step); an earlier one (only when this loop fell behind) is put between it and the
+                        # pose before, by its clock
+                        span = (end - last_clock) & 0xFFFF if last_pose is not None else 0
+                        if now == end or span == 0:
+                            px, py, pa = pose
+                        else:
+                            f = ((now - last_clock) & 0xFFFF) / span
+                            px, py = last_pose[0] + f * (pose[0] - last_pose[0]), last_pose[1] + f * (pose[1] - last_pose[1])
+                            pa = last_pose[2] + f * math.remainder(pose[2] - last_pose[2], 2 * math.pi)
+                            late += 1
                         if first is None:
                             first, last_now, ticks = now, now, 0
                         ticks += (now - last_now) & 0xFFFF  # the VM's 10 ms clock, unwrapped
@@ -132,6 +139,7 @@ def simulate_playground(ctrl, track: Track, robot: RobotProfile, *, seed: int = 
                         FI.append(labels[row] if row >= 0 else None)
                         V.append(args[6 + n] * X.UNIT_SPEED)
                         W.append(args[7 + n] * X.UNIT_ANGULAR)
+                        IN.append(tuple(args[8 + n:8 + n + m]))
                         k = len(T) - 1
                         if state in terminal or t >= max_time:
                             done = True
@@ -143,12 +151,12 @@ def simulate_playground(ctrl, track: Track, robot: RobotProfile, *, seed: int = 
                                 break
                         if progress is not None and k % 50 == 0:
                             progress(t)
-                    last_pose = pose
+                    last_pose, last_clock = pose, end
                 link.send_event(2, [])  # stop: the motors off before Playground ends
     except VMError as exc:
         raise UsageError(f"--sim playground: {exc}") from None
     run = finish_run(SimpleNamespace(spec=spec), track, robot, columns, judge, fed, laps,
-                     time.perf_counter() - wall0, seed, start, config)
+                     time.perf_counter() - wall0, seed, start, config, inputs=IN if m else None)
     run.summary["simulator"] = NAME
     run.summary["repeatable"] = False  # Playground's noise is its own (module docstring)
     run.summary["program_words"] = program.words

@@ -78,6 +78,9 @@ class Trace:
     # thymio_fsm.Lights.row, and the sound it started (a thymio_fsm.Sound or None); else None
     leds: np.ndarray | None = None
     sounds: list | None = None
+    # a machine with other inputs (spec.inputs): their names, and every tick's values (ticks, inputs)
+    inputs: tuple = ()
+    input_values: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.t)
@@ -328,13 +331,19 @@ def judge_chunk(judge, X, Y, YAW, fed: int, t: float, laps, give_up_after) -> bo
 
 
 def finish_run(ctrl, track, robot, columns, judge, fed: int, laps, wall: float, seed, start, config,
-               outputs=None) -> Run:
+               outputs=None, inputs=None) -> Run:
     """The Run of a finished loop: its trace from the recorded columns (and ``outputs``, the LEDs
-    and sounds of a machine that has them), and its judged laps."""
+    and sounds of a machine that has them; ``inputs``, each tick's other inputs, else the idle ones
+    a simulated Thymio gives: its buttons released), and its judged laps."""
     T, X, Y, YAW, OD, RD, ST, FI, V, W = columns
     leds, sounds = (np.array(outputs[0], dtype=np.int8).reshape(len(T), -1), outputs[1]) if outputs else (None, None)
+    names = tuple(name for name, _ in ctrl.spec.inputs)
+    values = None
+    if names:
+        values = (np.array(inputs, dtype=float).reshape(len(T), len(names)) if inputs is not None
+                  else np.tile(np.array(idle_inputs(ctrl.spec), dtype=float), (len(T), 1)))
     trace = Trace(np.array(T), np.array(X), np.array(Y), np.array(YAW), np.array(OD), np.array(RD, dtype=np.int16),
-                  ST, FI, np.array(V), np.array(W), tuple(ctrl.spec.sensors), leds, sounds)
+                  ST, FI, np.array(V), np.array(W), tuple(ctrl.spec.sensors), leds, sounds, names, values)
     lap_list = []
     if judge is not None:
         judge.feed(X[fed:], Y[fed:], YAW[fed:])

@@ -9,9 +9,11 @@ from sim.engine.run import Trace
 
 
 def write_trace(trace: Trace, path: str) -> None:
+    values = trace.input_values if trace.inputs else None
     traces.write_trace(path, trace.sensors, (
         (float(trace.t[i]), (trace.x[i], trace.y[i], trace.yaw[i]), trace.odom[i], trace.readings[i],
-         trace.state[i], trace.fired[i], trace.v[i], trace.w[i]) for i in range(len(trace.t))))
+         trace.state[i], trace.fired[i], trace.v[i], trace.w[i], *(() if values is None else (values[i],)))
+        for i in range(len(trace.t))), trace.inputs)
 
 
 def read_trace(path: str) -> Trace:

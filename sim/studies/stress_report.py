@@ -130,7 +130,8 @@ def write_png(results: dict, path: str) -> None:
     ax1.set_ylabel("good-quality laps (%) with 95 % interval")
     ax1.set_ylim(0, 105)
     ax1.set_title("good laps per case")
-    ax1.legend(fontsize=8, loc="lower left")
+    # below the axes: inside, it covered the bars of the first cases
+    ax1.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, frameon=False)
     for p in results:
         for group, style in (("sweep_exit", "-o"), ("sweep_fast_exit", "--s")):
             key = "sweep_exit" if group == "sweep_exit" else "sweep_fast_exit"
@@ -150,7 +151,7 @@ def write_png(results: dict, path: str) -> None:
     ax2.set_title("exit-speed sweep")
     ax2.legend(fontsize=8, loc="lower left")
     fig.tight_layout()
-    fig.savefig(path)
+    fig.savefig(path, bbox_inches="tight")
     plt.close(fig)
 
 

@@ -21,14 +21,15 @@ from thymio_fsm.testing import sensor_traces
 from tests.support import MACHINES
 from tests.support.budget import budget
 
-COMPILED = ["square_track", "line_follower", "no_adjust", "fast_exit", "stress_exit_fast", "stress_turn_100", "lost_robot"]
+COMPILED = ["square_track", "line_follower", "no_adjust", "fast_exit", "stress_exit_fast", "stress_turn_100", "lost_robot",
+            "square_laps", "firmware_line", "square_lit"]
 
 
 @pytest.mark.parametrize("name", COMPILED)
 def test_the_shipped_machines_compile_and_fit_the_robot(name):
     program = compile_machine(thymio_fsm.load_spec(MACHINES / f"{name}.yaml"))
     assert program.words <= 620  # EPFL's Thymio II: words of user variables
-    assert "onevent obs" in program.code and "emit dec [st, f, v, w]" in program.code
+    assert "onevent obs" in program.code and "emit dec [st, f, v, w" in program.code  # then LEDs and sound, if any
     assert "<=" not in program.source.split("<node", 1)[1]  # the code is XML-escaped inside the .aesl
 
 
@@ -39,7 +40,7 @@ def test_the_compiler_reports_each_thresholds_quantisation():
     assert any(n.startswith("exit->align: 915.667 -> 915 units of 1") and n.endswith("exact") for n in notes)
 
 
-@pytest.mark.parametrize("name", COMPILED)
+@pytest.mark.parametrize("name", [n for n in COMPILED if n != "firmware_line"])  # its one drive is an if()
 def test_every_constant_drive_of_a_shipped_machine_keeps_nine_tenths_of_itself_on_the_vm(name):
     """The drive's worst-case error is small beside the drive itself, not merely bounded: square_track's
     align creeps at 0.5 mm/s, which the VM's first unit of 1 mm/s made 0 (its reported error was the
@@ -129,10 +130,20 @@ def _decide(spec, program, traces):
             with pg.link() as link:
                 decisions = run_trace(link, grid)
             ref = thymio_fsm.Controller(spec)
-            for obs, (state, fired, v, w) in zip(grid, decisions):
+            for obs, (state, fired, v, w, *outputs) in zip(grid, decisions):
                 cmd = ref.step(obs)
-                rows.append((obs, cmd, names[state], fired, v * X.UNIT_SPEED, w * X.UNIT_ANGULAR))
+                rows.append((obs, cmd, names[state], fired, v * X.UNIT_SPEED, w * X.UNIT_ANGULAR, outputs))
     return rows
+
+
+def outputs_of(cmd, lit: bool, sounds: bool) -> list[int]:
+    """What the test mode's dec reports after the drive (compile.dec_outputs), from a reference Command."""
+    out = list(cmd.leds.row) if lit else []
+    if sounds:
+        s = cmd.sound
+        out += [0, 0, 0] if s is None else [1, int(s.value), 0] if s.kind == "system" else \
+            [2, int(round(s.value)), max(1, min(32767, round(s.duration * 60)))]
+    return out
 
 
 @needs_playground
@@ -153,8 +164,11 @@ def test_a_machine_with_no_colours_compiles_to_a_program_the_vm_loads_and_runs()
 
 @needs_playground
 @pytest.mark.conformance  # CI runs it (.ci/run): 2,880 ticks on the VM, about a minute
-@pytest.mark.parametrize("name", ["square_track", "line_follower", "no_adjust", "fast_exit", "lost_robot"])
+@pytest.mark.parametrize("name", ["square_track", "line_follower", "no_adjust", "fast_exit", "lost_robot",
+                                  "firmware_line", "square_laps", "square_lit"])
 def test_on_the_real_vm_a_machine_takes_the_references_states_and_transitions_on_every_tick(name):
+    """... and, where it has them, its variables (read back through what they decide), its LEDs
+    and its sounds, exactly: every write to a variable is exact on the VM (memory.py)."""
     spec = thymio_fsm.load_spec(MACHINES / f"{name}.yaml")
     program = compile_machine(spec)
     traces = []
@@ -166,14 +180,16 @@ def test_on_the_real_vm_a_machine_takes_the_references_states_and_transitions_on
     draw()
     labels = lower(spec).labels  # the VM reports a fired row by its number in the tick plan
     rows = _decide(spec, program, traces)
-    assert len(rows) >= 600  # four machines: at least 2,400 ticks on the VM in all
-    for k, (obs, cmd, state, fired, v, w) in enumerate(rows):
+    assert len(rows) >= 600  # four traces of 180 ticks
+    lit, sounds = any(st.leds for st in spec.states.values()), spec.plays_sounds
+    for k, (obs, cmd, state, fired, v, w, outputs) in enumerate(rows):
         where = f"tick {k} at t={obs.t:.2f} with readings {obs.ground}"
         assert state == cmd.state, f"{where}: the VM is in {state}, the reference in {cmd.state}"
         assert (labels[fired] if fired >= 0 else None) == cmd.fired, f"{where}: fired row {fired} against {cmd.fired}"
         ev, ew = program.drive_error[cmd.state]
         assert abs(v - cmd.v) <= ev + 1e-9 and abs(w - cmd.w) <= ew + 1e-9, \
             f"{where}: command ({v}, {w}) against ({cmd.v}, {cmd.w}) beyond the bound ({ev:g}, {ew:g})"
+        assert outputs == outputs_of(cmd, lit, sounds), f"{where}: LEDs and sound {outputs} against {cmd.leds}, {cmd.sound}"
 
 
 class CInt(int):
@@ -233,8 +249,8 @@ def test_on_the_real_vm_random_machines_take_the_references_states_and_transitio
     @settings(max_examples=300, database=None, deadline=None, derandomize=True,
               suppress_health_check=list(__import__("hypothesis").HealthCheck))
     @given(st.data())
-    def draw(data):  # variables and inputs have no Aseba form yet (the compiler says so): machines without
-        spec = thymio_fsm.loads_spec(data.draw(machines(memory=False)))
+    def draw(data):  # both halves: with variables, inputs, LEDs and sounds, and without
+        spec = thymio_fsm.loads_spec(data.draw(machines()))
         trace = data.draw(sensor_traces(spec, length=180))
         try:
             found.append((spec, compile_machine(spec), trace))
@@ -242,7 +258,7 @@ def test_on_the_real_vm_random_machines_take_the_references_states_and_transitio
             pass  # outside the compiled subset: said, at its place, by the compiler
     draw()
     assert len(found) >= 12
-    ticks = 0
+    ticks = with_memory = 0
     with Playground() as pg:
         for spec, program, trace in found:
             pg.load(program.source)
@@ -250,7 +266,8 @@ def test_on_the_real_vm_random_machines_take_the_references_states_and_transitio
             with pg.link() as link:
                 decisions = run_trace(link, grid)
             ref, names, labels = thymio_fsm.Controller(spec), list(spec.states), lower(spec).labels
-            for k, (obs, (state, fired, v, w)) in enumerate(zip(grid, decisions)):
+            lit, sounds = any(st.leds for st in spec.states.values()), spec.plays_sounds
+            for k, (obs, (state, fired, v, w, *outputs)) in enumerate(zip(grid, decisions)):
                 try:
                     cmd = ref.step(obs)
                 except thymio_fsm.ThymioFSMError:
@@ -259,7 +276,11 @@ def test_on_the_real_vm_random_machines_take_the_references_states_and_transitio
                 ev, ew = program.drive_error[cmd.state]
                 assert (names[state], labels[fired] if fired >= 0 else None) == (cmd.state, cmd.fired), (spec.name, k)
                 assert abs(v * X.UNIT_SPEED - cmd.v) <= ev + 1e-9 and abs(w * X.UNIT_ANGULAR - cmd.w) <= ew + 1e-9
-    print(f"{len(found)} of 300 random machines compiled; {ticks} ticks agree on the VM")
+                assert outputs == outputs_of(cmd, lit, sounds), (spec.name, k, outputs, cmd.leds, cmd.sound)
+                with_memory += bool(spec.vars)
+    print(f"{len(found)} of 300 random machines compiled; {ticks} ticks agree on the VM, {with_memory} of them "
+          "of machines with variables")
+    assert with_memory >= 500
     assert ticks >= 2000  # the issue's floor for CI
 
 

@@ -1,8 +1,9 @@
-"""A machine's LEDs and sounds in its Aseba program (thymio_fsm/aseba/compile.py): constant
-intensities and the sound actions compile to the Thymio's natives, called as the machine's own
-semantics says (an LED a state does not set keeps its value; every LED starts off); an LED of
-run-time values is refused at its state. On the VM (Aseba Playground), a lit machine's program
-loads, runs and decides as the reference on every tick."""
+"""A machine's LEDs and sounds in its Aseba program (thymio_fsm/aseba/lights.py): constant
+intensities are set when the state shown changes, run-time ones on every tick, each group through
+its native; the sound actions call theirs. An LED a state does not set keeps its value; every LED
+starts off. On the VM (Aseba Playground), the test mode reports the LED row and the tick's sound,
+and they are the reference's on every tick; a lit machine's robot program laps and decides as the
+reference does."""
 from __future__ import annotations
 
 import json
@@ -37,24 +38,32 @@ def lit(tmp_path):
 
 def test_constant_leds_and_sounds_compile_to_the_natives(lit):
     code = compile_for_robot(thymio_fsm.load_spec(lit)).code
-    # the first tick: every group the machine lights off, then the initial state's entry sound
+    # the first tick: every LED 0 and every group the machine lights called dark, then the entry sound
     start = code[code.index("if started == 0 then"):code.index("    else", code.index("if started == 0 then"))]
-    assert "call leds.top(0, 0, 0)" in start and "call leds.circle(0, 0, 0, 0, 0, 0, 0, 0)" in start
+    assert "led[i] = 0" in start and "call leds.top(led[0], led[1], led[2])" in start
+    assert "call leds.circle(led[9], led[10], led[11], led[12], led[13], led[14], led[15], led[16])" in start
     assert "call sound.system(3)" in start
-    # a state's LEDs are called when the state shown changes, as the robot shows them (40 -> 32, -1 -> 0)
-    assert "if st != lit then" in code and "call leds.circle(0, 0, 0, 0, 0, 0, 32, 0)" in code
-    assert "call leds.top(32, 32, 0)" in code and "leds.bottom" not in code
+    # a state's constant LEDs are set from a table when the state shown changes, as the robot shows them
+    # (40 -> 32, -1 -> 0), -1 where the state keeps an LED as it is
+    assert "if st != lit then" in code and "led[ls[i]] = lj" in code
+    assert "var ls[11] = [0, 1, 2, 9, 10, 11, 12, 13, 14, 15, 16]" in code
+    table = [int(v) for v in code.split("var lt[")[1].split("= [")[1].split("]")[0].split(",")]
+    names = list(thymio_fsm.load_spec(lit).states)
+    row = table[names.index("follow_left") * 11:][:11]
+    assert row == [0, 32, 0, 0, 0, 0, 0, 0, 0, 32, 0]
+    assert table[names.index("wander") * 11:][:11] == [-1] * 11
+    assert "leds.bottom" not in code  # no state lights them
     assert "call sound.freq(440, 30)" in code  # 0.5 s in 1/60 s
 
 
-def test_an_led_of_run_time_values_is_refused_at_its_state(lit, tmp_path):
-    bad = tmp_path / "bad.yaml"
-    bad.write_text(LIT.replace("top: [0, 32, 0]", 'top: [0, "raw(left) / 32", 0]'))
-    with pytest.raises(thymio_fsm.DefinitionError) as err:
-        compile_machine(thymio_fsm.load_spec(bad))
-    problem = err.value.problems[0]
-    assert "follow_left" in problem.message and "constant intensity compiles" in problem.message
-    assert problem.loc.line == LIT.splitlines().index(next(ln for ln in LIT.splitlines() if "follow_left:" in ln)) + 1
+def test_an_led_of_run_time_values_is_computed_every_tick_rounded_down_and_held_to_0_32(lit, tmp_path):
+    bad = tmp_path / "computed.yaml"
+    bad.write_text(LIT.replace("top: [0, 32, 0]", 'top: [0, "raw(left) / 16 - 8", 0]'))
+    code = compile_machine(thymio_fsm.load_spec(bad)).code
+    block = code[code.index("LEDs of run-time values, each tick"):]
+    assert "led[1] = ((r[0] - 128) * 32 / 512)" in block  # 1/16 exactly, truncated: the floor of what is >= 0
+    assert "if led[1] < 0 then" in block and "if led[1] > 32 then" in block
+    assert "call leds.top(led[0], led[1], led[2])" in block
 
 
 @needs_playground

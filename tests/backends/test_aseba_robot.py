@@ -46,18 +46,20 @@ needs_playground = pytest.mark.skipif(playground_missing() is not None,
                                       reason=f"Aseba Playground: {playground_missing()}")
 
 
-# machines with variables do not compile to Aseba yet (issue 28): strict, so this fails once they do
-NOT_YET = {"square_laps": "its variable 'lanes': variables have no Aseba form yet",
-           "firmware_line": "its variables have no Aseba form yet (nor its buttons, if(), nor LEDs of expressions)"}
+# strict: this fails once they compile
+NOT_YET = {"explorer": "its avoidance multiplies readings by its speed variable, and a product of two run-time "
+                       "quantities has no Aseba form yet"}
 
 
 @pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.xfail(strict=True, reason=NOT_YET[n],
                                                                           raises=thymio_fsm.DefinitionError))
                                   if n in NOT_YET else n for n in SHIPPED])
 def test_every_shipped_machine_compiles_for_the_robot_and_fits_it(name):
-    program = compile_for_robot(thymio_fsm.load_spec(MACHINES / f"{name}.yaml"))
+    spec = thymio_fsm.load_spec(MACHINES / f"{name}.yaml")
+    program = compile_for_robot(spec)
     assert program.words <= USER_WORDS
-    for handler in ("onevent prox", "onevent motor", "onevent go", "onevent stop", "onevent button.center"):
+    tick = "onevent prox" if spec.rate in (None, 10.0) else "onevent timer0"  # firmware_line: 50 Hz on timer 0
+    for handler in (tick, "onevent motor", "onevent go", "onevent stop", "onevent button.center"):
         assert handler in program.code
     assert any(n.startswith("odometry: travel in 1/") for n in program.notes)
     assert any(n.startswith("motor targets: ") for n in program.notes)
@@ -126,6 +128,21 @@ def test_thymio_fsm_aseba_writes_the_program_and_says_what_the_compiler_proved(t
     assert "of the Thymio's 620 words of variables" in r.stderr
     bad = _cli("aseba", "machines/square_track.yaml", "--out", str(tmp_path / "no" / "x.aesl"))
     assert bad.returncode == 2 and "does not exist" in bad.stderr
+
+
+@needs_playground
+def test_thymio_fsm_aseba_checks_the_bytecode_on_the_vm_and_refuses_a_program_that_would_not_load(tmp_path):
+    """square_lit's robot program is more than the VM takes: an error with the numbers, and no file
+    that Thymio Suite would refuse; square_track's size is said, as the VM's own compiler counts it."""
+    out = tmp_path / "square_lit.aesl"
+    r = _cli("aseba", "machines/square_lit.yaml", "--out", str(out))
+    assert r.returncode == 2 and not out.exists()  # a DefinitionError, as any machine that cannot compile
+    assert "square_lit.yaml:1:1: the program does not fit the Thymio: its bytecode is more than the 1522 words" \
+        in r.stderr
+    ok = _cli("aseba", "machines/square_track.yaml", "--out", str(tmp_path / "square_track.aesl"))
+    assert ok.returncode == 0 and "1381 of the VM's 1522 words of bytecode" in ok.stderr
+    unchecked = _cli("aseba", "machines/square_lit.yaml", "--out", str(out), "--no-vm-check")
+    assert unchecked.returncode == 0 and out.exists() and "checked when it loads" in unchecked.stderr
 
 
 def test_untethered_options_without_untethered_are_refused():

@@ -22,6 +22,7 @@ from sim.world.track import load_track
 from thymio_fsm.testing import sensor_traces
 from tests.support.budget import budget
 from tests.support import MACHINES
+from tests.support.machines import SIMULATED
 
 TRACK = load_track("square")
 SHIPPED = {p.name: thymio_fsm.load_spec(p) for p in sorted(MACHINES.glob("*.yaml"))}
@@ -102,7 +103,7 @@ def test_every_transition_of_square_track_is_exercised(capsys):
 
 def test_coverage_of_the_other_shipped_machines_is_reported(capsys):
     out = []
-    for name in SHIPPED:
+    for name in SIMULATED:  # the simulator has no proximity sensors yet (explorer: tests/reference/test_explorer.py)
         if name == "square_track.yaml":
             continue
         seen = exercise(name, n_traces=25, n_runs=3)

@@ -94,3 +94,35 @@ def test_an_invalid_edit_is_rejected_and_the_old_machine_keeps_running(backend, 
     with pytest.raises(DefinitionError, match="reload_state"):
         ctrl.reload(gone)
     assert ctrl.step(Observation(0.4, (862, 862), (0.04, 0.0, 0.0))).state == "forward"
+
+
+def test_a_machines_other_inputs_are_trace_columns_and_replay_as_they_were(tmp_path, capsys):
+    """Found on firmware_line's first replay: its buttons were not in the trace, and replay stopped
+    with an observation error. Now each input is an input_<name> column, a pressed button in a robot
+    log decides as it did, and a trace without the columns is a UsageError saying which one."""
+    path = tmp_path / "line.csv"
+    line = MACHINES / "firmware_line.yaml"
+    assert main(["run", str(line), "--track", "oval", "--laps", "1", "--trace", str(path), "--json"]) == 0
+    head = path.read_text().splitlines()[0].split(",")
+    assert head[head.index("ground_right") + 1:head.index("state")] == [
+        "input_button_backward", "input_button_forward", "input_button_left", "input_button_right"]
+    capsys.readouterr()
+    assert main(["replay", str(line), str(path)]) == 0
+    assert "the same decisions as recorded" in capsys.readouterr().out
+    # backward + forward held from tick 100 on: the recorded run did not press them, so the replay
+    # calibrates where the recording followed the line
+    rows = path.read_text().splitlines()
+    col = head.index("input_button_backward")
+    pressed = [",".join(c if i not in (col, col + 1) or k < 100 else "1.0" for i, c in enumerate(r.split(",")))
+               for k, r in enumerate(rows[1:])]
+    edited = tmp_path / "pressed.csv"
+    edited.write_text("\n".join([rows[0], *pressed]) + "\n")
+    diffs = replay(thymio_fsm.load(line), read_trace(str(edited)))
+    assert diffs and diffs[0].tick == 100 and diffs[0].state == "calibrating"
+    # a trace without the columns (written before they were): which column, and what to do
+    bare = tmp_path / "bare.csv"
+    keep = [i for i, h in enumerate(head) if not h.startswith("input_")]
+    bare.write_text("\n".join(",".join(r.split(",")[i] for i in keep) for r in rows) + "\n")
+    assert main(["replay", str(line), str(bare)]) == 2
+    assert "the trace has no input_button_backward column, and the machine reads button_backward" \
+        in capsys.readouterr().err

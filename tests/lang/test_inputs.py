@@ -82,8 +82,24 @@ def test_each_sensor_mistake_is_refused_at_its_place(what, text, line, col, frag
     refused_at(text, line, col, fragment)
 
 
-def test_inputs_do_not_compile_to_aseba_yet_and_the_compiler_says_so():
-    from thymio_fsm.aseba.compile import compile_tick
-    with pytest.raises(DefinitionError, match="inputs besides the ground sensors .* have no Aseba form yet"):
-        compile_tick(thymio_fsm.loads_spec(DOC.replace("vars: {seen: 0}\n", "").replace("do: [add seen 1]", "")
-                                           .replace("0.1 * seen", "0.1")))
+def test_the_inputs_compile_to_aseba_from_the_test_events_and_from_the_robots_own_variables():
+    """The test mode takes them in the obs event after the pose, in the machine's order; the robot
+    program reads prox.horizontal[], button.* and a tap since the last tick (onevent tap). A machine
+    that reads the centre button keeps it: it no longer stops the program."""
+    from thymio_fsm.aseba.compile import compile_machine
+    from thymio_fsm.aseba.robot import compile_for_robot
+    spec = thymio_fsm.loads_spec(DOC.replace("states:", "limits: {w: 3 rad/s}  # w is 0.1 * seen, unbounded\nstates:"))
+    test = compile_machine(spec)
+    assert test.inputs == ("front_centre", "back_left", "button_centre", "button_forward", "tap")
+    for k in range(5):
+        assert f"inp[{k}] = event.args[{7 + k}]" in test.code  # after dt, t, two readings, x, y, yaw
+    robot = compile_for_robot(spec).code
+    for line in ("inp[0] = prox.horizontal[2]", "inp[1] = prox.horizontal[5]", "inp[2] = button.center",
+                 "inp[3] = button.forward", "inp[4] = tapped", "onevent tap"):
+        assert line in robot, line
+    assert "onevent button.center" not in robot
+    without = DOC.replace("centre, forward", "forward").replace("button_centre", "tap").replace("0.1 * seen", "0.1")
+    assert "onevent button.center" in compile_for_robot(thymio_fsm.loads_spec(without)).code
+    with pytest.raises(DefinitionError, match=r"wait\.w: it can reach -1638\.3 to 1638\.3 rad/s, which has no 16-bit "
+                                              r"form in units of 1 mrad/s; give the machine limits \(limits: \{w: "):
+        compile_machine(thymio_fsm.loads_spec(DOC))

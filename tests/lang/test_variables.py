@@ -144,9 +144,28 @@ def test_unused_variables_warn():
     assert "variable 'c' is never written" in said and "make it a param" in said
 
 
-def test_variables_do_not_compile_to_aseba_yet_and_the_compiler_says_where():
+def test_variables_compile_to_aseba_in_units_that_make_every_write_exact():
+    """Each variable's scale is its dimension's unit made finer until every write is a whole number
+    of it; the range is its bounds, or +-16383 units, saturating, where it declares none."""
     from thymio_fsm.aseba.compile import compile_tick
-    spec = thymio_fsm.loads_spec(COUNTER, "counter.yaml")
+    notes = compile_tick(thymio_fsm.loads_spec(COUNTER, "counter.yaml")).notes
+    assert "var laps_done: units of 1, 0 to 3 (its bounds), every write exact" in notes
+    assert "var last_side: units of 1, -16383 to 16383 (no bounds declared: held there, saturating), every write exact" \
+        in notes
+    halves = compile_tick(thymio_fsm.loads_spec(COUNTER.replace("set level = raw(right)",
+                                                                "set level = (raw(left) + raw(right)) / 2"))).notes
+    assert "var level: units of 0.5, 0 to 1023 (its bounds), every write exact" in halves
+
+
+@pytest.mark.parametrize("write, why", [
+    ("set level = raw(right) / 3", "no whole number of the variable's"),  # thirds: no power of 2 holds them
+    ("set level = 1000 / (1 + raw(right))", "its error is up to"),  # a muldiv's quotient rounds
+])
+def test_a_write_that_would_round_on_the_vm_is_refused_at_its_variable(write, why):
+    from thymio_fsm.aseba.compile import compile_tick
+    spec = thymio_fsm.loads_spec(COUNTER.replace("set level = raw(right)", write), "counter.yaml")
     with pytest.raises(DefinitionError) as err:
         compile_tick(spec)
-    assert "no Aseba form yet" in str(err.value) and "counter.yaml:3" in str(err.value)
+    message = str(err.value)
+    assert message.startswith("counter.yaml:14:14: cannot compile to Aseba: var level: a write to it is not exact")  # at the action
+    assert why in message and "only exact writes compile" in message

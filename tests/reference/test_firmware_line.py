@@ -15,7 +15,7 @@ import pytest
 import thymio_fsm
 from thymio_fsm import Observation
 from thymio_fsm.adapters.thymio import targets
-from thymio_fsm.backends.numpy import BatchController
+from tests.support.batch_commands import batch_commands
 from tests.support import MACHINES
 
 behaviors = pytest.importorskip("thymio_behaviors", reason="thymio-behaviors (the firmware's port) is not installed: "
@@ -118,19 +118,9 @@ def test_a_batch_of_robots_each_gives_the_ports_commands():
     n, ticks = 100, 1000
     rng = np.random.default_rng(2028)
     runs = [scenario(rng, ticks) for _ in range(n)]
-    batch = BatchController(SPEC, n)
-    inputs = [n_ for n_, _ in SPEC.inputs]
-    assert inputs == [f"button_{b}" for b in BUTTONS]
-    got = [[] for _ in range(n)]
-    for k in range(ticks):
-        ground = np.array([g[k] for g, _ in runs], dtype=float)
-        buttons = np.array([b[k] for _, b in runs], dtype=float)
-        v, w = batch.step(k * DT, ground, np.zeros((n, 3)), buttons)
-        lit = batch.lights()
-        for i in range(n):
-            cmd = thymio_fsm.Command(float(v[i]), float(w[i]), "", None, None,
-                                     thymio_fsm.Lights.of_row(lit[:, i].tolist()))
-            got[i].append(machine_row(cmd))
+    assert [n_ for n_, _ in SPEC.inputs] == [f"button_{b}" for b in BUTTONS]
+    commands = batch_commands(SPEC, np.stack([g for g, _ in runs], axis=1), np.stack([b for _, b in runs], axis=1), DT)
+    got = [[machine_row(cmd) for cmd in robot] for robot in commands]
     for i, (g, b) in enumerate(runs):
         want = port_run(g, b)
         assert first_difference(got[i], want) is None, (i, first_difference(got[i], want))

@@ -78,3 +78,15 @@ def test_line_follower_on_the_oval_is_100_percent_good_over_3_laps_with_every_po
     assert summary["poses_interpolated"] <= 3, summary  # a tick or two on a loaded machine, never a chunk's worth
     n, d, beyond = replayed("line_follower", trace, {})
     assert d == 0 and not beyond
+
+
+@pytest.mark.fidelity
+def test_the_firmwares_line_follower_laps_the_oval_on_the_vm_and_its_trace_replays_tick_for_tick(tmp_path):
+    """machines/firmware_line.yaml on the VM: variables in exact units, four buttons, nested if(),
+    LEDs of run-time values, at 50 Hz on timer 0. Its trace carries the buttons as the VM read them,
+    so the reference replays it. Measured: 3/3 good laps, worst offset 0.66 cm, 6,300 ticks replayed
+    with no difference."""
+    summary, trace = run_in_playground(tmp_path, "firmware_line", "--track", "oval", "--laps", "3")
+    assert summary["good_laps"] == 3, summary
+    n, d, beyond = replayed("firmware_line", trace, {})
+    assert n > 6000 and d == 0 and not beyond, (n, d, beyond[:3])

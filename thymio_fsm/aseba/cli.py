@@ -4,7 +4,10 @@
 
 It prints what the compiler proved: each threshold's quantisation, the odometry's and the motors'
 scales, every state's worst-case drive error, and the program's variable words against the
-Thymio's 620. ``--test-mode`` writes the conformance harness's program instead (obs in, dec out).
+Thymio's 620. Where Aseba Playground is installed, the program is also loaded onto its VM, which
+compiles it as the robot's own tools do, so that its bytecode is checked against what the VM takes
+(1,522 words): a program that would not load is an error, not a file. ``--test-mode`` writes the
+conformance harness's program instead (obs in, dec out).
 """
 from __future__ import annotations
 
@@ -45,6 +48,7 @@ def cmd_aseba(args) -> int:
     spec = load_spec(args.machine, parse_sets(args.set))
     program = compile_machine(spec) if args.test_mode else compile_for_robot(spec, target_from(args))
     out = args.out
+    size = None if args.no_vm_check else bytecode_words(spec, program)
 
     def write(tmp):
         with open(tmp, "w", encoding="utf-8") as fh:
@@ -55,10 +59,36 @@ def cmd_aseba(args) -> int:
     for state, (ev, ew) in program.drive_error.items():
         if ev or ew:
             print(f"  {state}: the drive within {ev * 1000:.3g} mm/s and {ew * 1000:.3g} mrad/s of exact arithmetic")
-    print(f"{spec.name}: {program.words} of the Thymio's {USER_WORDS} words of variables; "
+    checked = (f"{size} of the VM's {BYTECODE_WORDS} words of bytecode (loaded on the VM in Aseba Playground)"
+               if size is not None else "its bytecode is checked when it loads (install aseba to check it here)")
+    print(f"{spec.name}: {program.words} of the Thymio's {USER_WORDS} words of variables; {checked}; "
           f"{'test mode (obs in, dec out)' if args.test_mode else 'runs on the robot by itself'}", file=sys.stderr)
     print(f"program: {out}")
     return 0
+
+
+BYTECODE_WORDS = 1522  # what the Aseba VM of Playground's Thymio takes (docs/aseba.md, "Memory")
+
+
+def bytecode_words(spec, program) -> int | None:
+    """The program's bytecode words, as the VM's own compiler makes them (loaded on a headless
+    Playground), or None where Playground is not installed; a DefinitionError with the numbers where
+    the program does not fit."""
+    from ..errors import DefinitionError, Location, Problem
+    from .vm import Playground, VMError, missing
+    if missing():
+        return None
+    try:
+        with Playground() as pg:
+            return pg.load(program.source)
+    except VMError as exc:
+        if "too big" in str(exc):
+            raise DefinitionError([Problem(Location(spec.path, 1, 1), f"the program does not fit the Thymio: its "
+                                           f"bytecode is more than the {BYTECODE_WORDS} words the Aseba VM takes "
+                                           "(the VM's compiler said \"Script too big for target bytecode size\"); "
+                                           "give the machine fewer states, rows or LEDs, or write it with "
+                                           "--no-vm-check to look at it")]) from None
+        raise
 
 
 def register(sub) -> None:
@@ -74,6 +104,9 @@ def register(sub) -> None:
     p.add_argument("--test-mode", action="store_true",
                    help="the conformance harness's program instead: each observation in the event obs, each "
                         "decision out in dec")
+    p.add_argument("--no-vm-check", action="store_true",
+                   help="do not load the program on a headless Aseba Playground to check its bytecode size "
+                        "(done by default where Debian's aseba is installed)")
     add_robot_options(p)
     p.set_defaults(func=cmd_aseba)
 

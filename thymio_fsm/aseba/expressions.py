@@ -27,8 +27,11 @@ class Emitter:
     """Translates the trees of one machine; ``pre`` collects the statements an expression needs,
     ``temps`` the scratch arrays it declares, ``notes`` each threshold's quantisation."""
 
-    def __init__(self, sensors):
+    def __init__(self, sensors, memory=None):
         self.sensors = sensors
+        self.memory = memory if memory is not None else {}  # variable index -> memory.Slot
+        self.counts = False  # whether the program counts entries(s) (compile.py)
+        self.reports_sound = False  # whether a sound is kept in snd for the test mode's dec
         self.pre: list[str] = []
         self.temps: dict[str, int] = {}  # name -> size of each scratch array
         self.notes: list[str] = []
@@ -50,6 +53,16 @@ class Emitter:
             return self.var(n.name, what)
         if isinstance(n, T.SensorRaw):
             return Fx(f"r[{n.index}]", X.COUNT, 0, 1023)
+        if isinstance(n, T.Memory):
+            if n.index not in self.memory:
+                raise NotCompiled(f"{what}: the variable {n.name} is read where the compiler has no place for it")
+            return self.memory[n.index].fx()
+        if isinstance(n, T.InputValue):  # a proximity reading: whole, 0 up to the 16 bits (lang/sensors.py)
+            return Fx(f"inp[{n.index}]", X.COUNT, 0, X.INT_MAX)
+        if isinstance(n, T.Entries):  # counted where a state is entered (compile.py), saturating
+            return Fx(f"ent[{n.index}]", X.COUNT, 0, X.INT_MAX)
+        if isinstance(n, T.Choose):
+            return self.choose(n, what)
         if isinstance(n, T.Field):
             if n.field == "t":
                 raise NotCompiled(f"{what}: a snapshot's time {n.snapshot}.t is an absolute time, which outgrows 16 "
@@ -242,10 +255,24 @@ class Emitter:
             lo, hi = (max(lo, c_lo), max(hi, c_hi)) if op == ">" else (min(lo, c_lo), min(hi, c_hi))
         return Fx(f"{out}[0]", ref.scale, lo, hi, err)
 
+    def choose(self, n: T.Choose, what: str):
+        """``if(c, a, b)``: both branches are computed (neither has an effect), then the one the
+        condition picks is kept, in one scale that holds both exactly where one does (``common``)."""
+        cond = self.condition(n.test, what)
+        a, b = self.number(n.then, what), self.number(n.other, what)
+        if cond in ("1 == 1", "1 == 0"):
+            return a if cond == "1 == 1" else b
+        (ca, cb), scale, err = X.common([a, b], what)
+        out = self.temp()
+        self.pre += [f"if {cond} then", f"    {out}[0] = {ca.code}", "else", f"    {out}[0] = {cb.code}", "end"]
+        return Fx(f"{out}[0]", scale, min(ca.lo, cb.lo), max(ca.hi, cb.hi), err)
+
     # ------------------------------------------------------------ conditions
     def condition(self, n, what: str) -> str:
         if isinstance(n, T.Bool):
             return "1 == 1" if n.value else "1 == 0"
+        if isinstance(n, T.InputFlag):  # a button held, or a tap, this tick: 0 or 1
+            return f"inp[{n.index}] != 0"
         if isinstance(n, T.Not):
             return f"not ({self.condition(n.operand, what)})"
         if isinstance(n, T.BoolOp):
@@ -360,7 +387,8 @@ def _is_clock(n) -> bool:
 
 def _constant(tree) -> bool:
     """Whether a tree reads nothing of the run: params and literals only."""
-    return not any(isinstance(n, (T.Var, T.SensorRaw, T.Field, T.SnapshotFn)) for n in T.walk(tree))
+    return not any(isinstance(n, (T.Var, T.SensorRaw, T.Field, T.SnapshotFn, T.Memory, T.InputValue, T.InputFlag,
+                                  T.Entries, T.SensorColour)) for n in T.walk(tree))
 
 
 _FLIP = {"<": ">", "<=": ">=", ">": "<", ">=": "<=", "==": "==", "!=": "!="}

@@ -56,7 +56,8 @@ def const_int(c: float, scale: float, what: str) -> int:
 
 def add(a: Fx, b, what: str, sign: int = 1) -> Fx:
     """``a + b`` (``a - b`` with sign -1); ``b`` a float constant or an Fx. Both are brought to the
-    coarser of the two scales (a rescale divides, never multiplies past 16 bits); a sum that would
+    finer of the two scales where the coarser is a whole multiple of it and both still fit 16 bits
+    (exact), else to the coarser (a rescale divides, never multiplies past 16 bits); a sum that would
     still leave 16 bits is computed in units 2, 4, ... 256 times coarser, its error growing to match."""
     if not isinstance(b, Fx):
         for shift in range(9):
@@ -70,6 +71,10 @@ def add(a: Fx, b, what: str, sign: int = 1) -> Fx:
                 continue
         raise Overflow(f"{what}: {b:g} added to a quantity of {a.lo}..{a.hi} units leaves 16 bits at any scale")
     target = max(a.scale, b.scale)
+    fine, k = min(a.scale, b.scale), target / min(a.scale, b.scale)
+    if math.isclose(k, round(k), rel_tol=1e-12) and all(  # the finer scale, where the coarser is a whole
+            max(abs(x.lo), abs(x.hi)) * (round(k) if x.scale == target else 1) <= INT_MAX for x in (a, b)):
+        target = fine  # multiple of it and both fit: exact (a variable in halves plus a reading stays exact)
     a, b = rescale(a, target, what), rescale(b, target, what)
     for shift in range(9):
         x, y = (a, b) if shift == 0 else (halve(a, shift, what), halve(b, shift, what))
@@ -121,5 +126,40 @@ def rescale(a: Fx, scale: float, what: str) -> Fx:
     raise Overflow(f"{what}: no 16-bit product rescales {span} units by {r:g}")
 
 
+def common(values, what: str):
+    """Numbers (floats and Fx) in one scale: the finest run-time one, made finer still by powers of
+    2 (up to 256 times) while that makes a constant exact; the coarsest where a finer one cannot
+    hold them all in 16 bits. Returns (each as an Fx, the scale, the largest error)."""
+    fxs = [v for v in values if isinstance(v, Fx)]
+    base = min((f.scale for f in fxs), default=1.0)
+    floor = max((f.err for f in fxs), default=0.0)
+    best = None
+    for k in range(9):
+        scale = base / 2 ** k
+        try:
+            parts = [rescale(v, scale, what) if isinstance(v, Fx) else _const(v, scale, what) for v in values]
+        except Overflow:
+            break
+        err = max(p.err for p in parts)
+        if best is None or err < best[2]:
+            best = (parts, scale, err)
+        if err <= floor:
+            break
+    if best is None:  # even the finest run-time scale overflows: the coarsest, with its rounding
+        if not fxs:
+            raise Overflow(f"{what}: the constants {', '.join(f'{v:g}' for v in values)} have no common 16-bit form")
+        scale = max(f.scale for f in fxs)
+        parts = [rescale(v, scale, what) if isinstance(v, Fx) else _const(v, scale, what) for v in values]
+        best = (parts, scale, max(p.err for p in parts))
+    return best
+
+
+def _const(c: float, scale: float, what: str) -> Fx:
+    if not math.isfinite(c):
+        raise Overflow(f"{what}: the constant {c} has no 16-bit form")
+    k = const_int(c, scale, what)
+    return Fx(str(k), scale, k, k, abs(c - k * scale))
+
+
 __all__ = ["INT_MIN", "INT_MAX", "MM", "BINARY_ANGLE", "CENTISECOND", "COUNT", "UNIT_SPEED", "UNIT_ANGULAR", "TRIG",
-           "Overflow", "Fx", "const_int", "add", "halve", "times", "rescale"]
+           "Overflow", "Fx", "const_int", "add", "halve", "times", "rescale", "common"]

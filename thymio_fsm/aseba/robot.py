@@ -12,10 +12,12 @@ Around the tick (compile.py, the same as the test mode's) it adds what the tethe
 - **the motors**: the command as wheel speeds (v -+ w * wheel_base / 2), each clipped to the
   robot's limit as the firmware and the simulator do, in motor units;
 - **a trace**: the event ``trace`` each tick [time in 10 ms (wrapping), state, fired row, the
-  readings, x, y, yaw, v, w], which ``thymio-fsm thymio --untethered`` and ``run --sim playground``
+  readings, x, y, yaw, v, w, the other inputs], which ``thymio-fsm thymio --untethered`` and ``run --sim playground``
   write as a trace CSV;
+- **the other inputs** a machine declares, read as each tick begins: ``prox.horizontal[k]``, the
+  ``button.*`` variables, and a tap since the last tick (``onevent tap``);
 - **start and stop**: the event ``go`` [x mm, y mm, yaw] restarts the machine from that pose;
-  ``stop``, or the centre button, stops the motors and the machine. With ``start="load"`` (the
+  ``stop``, or the centre button (unless the machine reads it), stops the motors and the machine. With ``start="load"`` (the
   default) the machine starts at the pose (0, 0, 0) as soon as it is loaded, as a Thymio program does.
 """
 from __future__ import annotations
@@ -25,6 +27,7 @@ from dataclasses import dataclass
 
 from ..thymio2 import SPEED_PER_UNIT, TARGET_LIMIT, WHEEL_BASE
 from ..errors import DefinitionError, Location, Problem, UsageError
+from ..lang.sensors import aseba_variable
 from ..lang.spec import MachineSpec
 from . import fixed as X
 from .compile import Program, aesl, compile_tick, words_of
@@ -186,7 +189,9 @@ def compile_for_robot(spec: MachineSpec, target: RobotTarget = RobotTarget()) ->
         m_decl, m_body, m_notes = motors(target, *tick.top)
     except Overflow as exc:
         raise DefinitionError([Problem(Location(spec.path, 1, 1), f"cannot compile to Aseba: {exc}")]) from None
-    decl = tick.decl + o_decl + m_decl + ["var last = 0", f"var running = {1 if target.start == 'load' else 0}"]
+    taps = any(kind == "tap" for _, kind in spec.inputs)
+    decl = tick.decl + o_decl + m_decl + ["var last = 0", f"var running = {1 if target.start == 'load' else 0}",
+                                          *(["var tapped = 0"] if taps else [])]
     words = words_of(spec, decl)
     if target.rate is None:
         head = ["onevent prox  # the tick, at the ground sensors' 10 Hz"]
@@ -198,26 +203,45 @@ def compile_for_robot(spec: MachineSpec, target: RobotTarget = RobotTarget()) ->
     body += ["sub tick", "    dt = now - last", "    last = now",
              f"    if tt > {X.INT_MAX} - dt then", f"        tt = {X.INT_MAX}", "    else", "        tt = tt + dt", "    end"]
     body += [f"    r[{i}] = prox.ground.{target.ground}[{j}]" for i, j in enumerate(index)]
+    body += _read_inputs(spec)
     body += tick.body + m_body
-    body += ["    emit trace [now, st, f, " + "".join(f"r[{i}], " for i in range(n)) + "p[0], p[1], yaw, v, w]", ""]
+    body += ["    emit trace [now, st, f, " + "".join(f"r[{i}], " for i in range(n)) + "p[0], p[1], yaw, v, w"
+             + "".join(f", inp[{k}]" for k in range(len(spec.inputs))) + "]", ""]
     body += o_body + [""]
     body += ["onevent go  # [x mm, y mm, yaw]: the machine starts again from this pose",
              "    p[0] = event.args[0]", "    p[1] = event.args[1]", "    yaw = event.args[2]", "    fr = [0, 0, 0]", f"    st = {plan.initial}", "    started = 0", "    tt = 0", "    last = now",
-             "    running = 1", "", "onevent stop", "    callsub halt", "", "onevent button.center",
-             "    if button.center == 1 then", "        callsub halt", "    end", "",
-             "sub halt  # motors off, the machine stopped", "    running = 0", "    motor.left.target = 0",
+             "    running = 1", "", "onevent stop", "    callsub halt", ""]
+    if ("button_centre", "button") not in spec.inputs:  # a machine that reads the centre button keeps it
+        body += ["onevent button.center", "    if button.center == 1 then", "        callsub halt", "    end", ""]
+    body += ["sub halt  # motors off, the machine stopped", "    running = 0", "    motor.left.target = 0",
              "    motor.right.target = 0", "", *tick.subs]
+    if taps:
+        body += ["", "onevent tap  # the accelerometer's: held for the next tick", "    tapped = 1"]
     code = "\n".join([f"# {spec.name}: compiled by thymio-fsm from {spec.path}, to run on the Thymio",
                       "# states: " + ", ".join(f"{i} {st.name}" for i, st in enumerate(plan.states)),
                       f"# robot: {target.speed_per_unit * 1000:g} mm/s per motor unit, wheel base "
                       f"{target.wheel_base * 100:g} cm, wheels clipped at {target.max_wheel_speed * 100:g} cm/s; "
                       f"ground sensors prox.ground.{target.ground}",
                       "# the centre button stops it", *decl, *init, "", *body])
-    source = aesl(code, [("trace", n + 8), ("go", 3), ("stop", 0)])
+    source = aesl(code, [("trace", n + 8 + len(spec.inputs)), ("go", 3), ("stop", 0)])
     return Program(source, code, words, tick.notes + o_notes + m_notes, tick.drive_error, tuple(spec.sensors),
-                   plan.names, tuple(plan.labels))
+                   plan.names, tuple(plan.labels), tuple(name for name, _ in spec.inputs))
 
 
+
+
+def _read_inputs(spec: MachineSpec) -> list[str]:
+    """The machine's other inputs into ``inp[]``, in its order, as the tick begins: a proximity
+    sensor's ``prox.horizontal[k]``, a button's ``button.*`` (1 while held), and a tap since the last
+    tick (``onevent tap`` sets it; the tick that reads it clears it)."""
+    out = []
+    for k, (name, kind) in enumerate(spec.inputs):
+        if kind == "tap":
+            out += [f"    inp[{k}] = tapped  # tap", "    tapped = 0"]
+        else:
+            base = name[len("button_"):] if kind == "button" else name
+            out.append(f"    inp[{k}] = {aseba_variable(kind, base)}  # {name}")
+    return out
 
 
 __all__ = ["RobotTarget", "compile_for_robot", "odometry", "motors", "MOTOR_PERIOD"]

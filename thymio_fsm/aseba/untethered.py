@@ -155,7 +155,7 @@ def run_untethered(spec, target, port: str, trace: str | None, say, max_time: fl
         say(f"the recording ended: {exc}")
     finally:  # what was recorded is kept, whatever ended it
         if recording:
-            write_via_temp(trace, lambda tmp: write_trace(tmp, program.sensors, rows))
+            write_via_temp(trace, lambda tmp: write_trace(tmp, program.sensors, rows, program.inputs))
             say(f"trace: {trace} ({len(rows)} ticks)")
     return len(rows or [])
 
@@ -178,14 +178,15 @@ def _on_tdm(program, rows, max_time, say) -> None:  # pragma: no cover - needs a
 
 
 def trace_row(program, args) -> tuple:
-    """One ``trace`` event's parts: (the robot's 16-bit clock, odometry, readings, state, fired, v, w);
-    the caller unwraps the clock (``Clock``)."""
+    """One ``trace`` event's parts: (the robot's 16-bit clock, odometry, readings, state, fired, v, w,
+    the machine's other inputs); the caller unwraps the clock (``Clock``)."""
     from . import fixed as X
     n = len(program.sensors)
     odom = (args[3 + n] * X.MM, args[4 + n] * X.MM, args[5 + n] * X.BINARY_ANGLE)
     fired = program.labels[args[2]] if args[2] >= 0 else None
     return (int(args[0]) & 0xFFFF, odom, tuple(int(a) for a in args[3:3 + n]), program.states[args[1]], fired,
-            args[6 + n] * X.UNIT_SPEED, args[7 + n] * X.UNIT_ANGULAR)
+            args[6 + n] * X.UNIT_SPEED, args[7 + n] * X.UNIT_ANGULAR,
+            tuple(int(a) for a in args[8 + n:8 + n + len(program.inputs)]))
 
 
 class Clock:
@@ -208,18 +209,18 @@ def appender(program, rows: list, max_time: float | None):
     clock = Clock()
 
     def add(args) -> bool:
-        now, odom, readings, state, fired, v, w = trace_row(program, args)
+        now, odom, readings, state, fired, v, w, inputs = trace_row(program, args)
         t = clock(now)
         if max_time is not None and t > max_time:
             return False
-        rows.append((t, None, odom, readings, state, fired, v, w))
+        rows.append((t, None, odom, readings, state, fired, v, w, *((inputs,) if program.inputs else ())))
         return True
     return add
 
 
 def events_of(program) -> list[tuple[str, int]]:
     """The robot program's events, in its .aesl's order (robot.py)."""
-    return [("trace", len(program.sensors) + 8), ("go", 3), ("stop", 0)]
+    return [("trace", len(program.sensors) + 8 + len(program.inputs)), ("go", 3), ("stop", 0)]
 
 
 async def through_tdm(client, node, program, rows: list | None, *, max_time: float | None = None,

@@ -200,16 +200,10 @@ class Playground:
         path = os.path.join(self.folder, "program.aesl")
         with open(path, "w") as fh:
             fh.write(source)
-        try:
-            out = subprocess.run(["asebamassloader", "--once", path, f"tcp:127.0.0.1;{self.port}"], cwd=self.folder,
-                                 env=self.env, capture_output=True, timeout=LOAD_TIMEOUT, start_new_session=True)
-        except subprocess.TimeoutExpired as exc:  # it waits on after a compilation error: say the error
-            said = ((exc.stdout or b"") + (exc.stderr or b"")).decode("utf-8", "replace").strip()
-            raise VMError(f"asebamassloader did not load the program within {LOAD_TIMEOUT:g} s"
-                          + (f": {said[-600:]}" if said else "")) from None
-        text = (out.stdout + out.stderr).decode("utf-8", "replace")
+        text, returncode = _massload(["asebamassloader", "--once", path, f"tcp:127.0.0.1;{self.port}"],
+                                     self.folder, self.env)
         if "bytecodes loaded" not in text:
-            raise VMError(f"asebamassloader could not load the program (exit {out.returncode}): {text.strip()[-600:]}"
+            raise VMError(f"asebamassloader could not load the program (exit {returncode}): {text.strip()[-600:]}"
                           + (f"; {INSTALL}" if "locale" in text else ""))
         time.sleep(0.5)  # the loader's own connection is still closing: a client too soon is dropped with it
         return int(text.split("bytecodes loaded")[0].split()[-1])
@@ -243,6 +237,38 @@ class Playground:
         self.close()
 
 
+def _massload(argv, cwd, env) -> tuple[str, int | None]:
+    """Run asebamassloader: (what it said, its exit code). After a compilation error it waits on
+    instead of exiting, so it is ended as soon as it has said so, or at LOAD_TIMEOUT."""
+    import threading
+    proc = subprocess.Popen(argv, cwd=cwd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            start_new_session=True)
+    said: list[bytes] = []
+    reader = threading.Thread(target=lambda: said.extend(iter(proc.stdout.readline, b"")), daemon=True)
+    reader.start()
+    deadline = time.monotonic() + LOAD_TIMEOUT
+    try:
+        while proc.poll() is None:
+            if b"Compilation error" in b"".join(said) or time.monotonic() > deadline:
+                late = time.monotonic() > deadline
+                proc.kill()
+                proc.wait()
+                reader.join(1.0)
+                text = b"".join(said).decode("utf-8", "replace").strip()
+                if late and "Compilation error" not in text:
+                    raise VMError(f"asebamassloader did not load the program within {LOAD_TIMEOUT:g} s"
+                                  + (f": {text[-600:]}" if text else ""))
+                return text, None
+            time.sleep(0.02)
+        reader.join(1.0)
+        return b"".join(said).decode("utf-8", "replace"), proc.returncode
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        proc.stdout.close()
+
+
 def on_the_grid(trace):
     """A trace as the VM sees it: times on 10 ms, readings whole, x and y on mm, yaw on binary
     angle units (and wrapped); the reference is given the same, so both decide on one input."""
@@ -254,13 +280,18 @@ def on_the_grid(trace):
                                                         else obs.ground))
         x, y, yaw = (float(v) for v in obs.pose)
         yaw = math.remainder(yaw, 2 * math.pi)
+        inputs = tuple(int(round(float(v))) for v in (obs.inputs.values() if isinstance(obs.inputs, dict)
+                                                       else obs.inputs))
         out.append(Observation(t, ground, (round(x / X.MM) * X.MM, round(y / X.MM) * X.MM,
-                                           max(-32768, min(32767, round(yaw / X.BINARY_ANGLE))) * X.BINARY_ANGLE)))
+                                           max(-32768, min(32767, round(yaw / X.BINARY_ANGLE))) * X.BINARY_ANGLE),
+                               inputs))
     return out
 
 
-def run_trace(link: Link, trace) -> list[tuple[int, int, int, int]]:
-    """Each observation sent as ``obs``, each ``dec`` received: (state, row, v in 0.1 mm/s, w mrad/s)."""
+def run_trace(link: Link, trace) -> list[tuple[int, ...]]:
+    """Each observation sent as ``obs`` (its inputs, in ``spec.inputs``' order, last), each ``dec``
+    received: (state, row, v in 0.1 mm/s, w mrad/s), then the LED row and the tick's sound where the
+    machine has them (compile.dec_outputs)."""
     out, last = [], None
     for obs in trace:
         dt = 0 if last is None else int(round((obs.t - last) / X.CENTISECOND))
@@ -268,7 +299,7 @@ def run_trace(link: Link, trace) -> list[tuple[int, int, int, int]]:
         x, y, yaw = obs.pose
         t = min(X.INT_MAX, int(round(obs.t / X.CENTISECOND)))  # the VM's clock saturates; see expressions.py
         link.send_event(0, [dt, t, *[int(r) for r in obs.ground], int(round(x / X.MM)), int(round(y / X.MM)),
-                            int(round(yaw / X.BINARY_ANGLE))])
+                            int(round(yaw / X.BINARY_ANGLE)), *[int(i) for i in obs.inputs]])
         out.append(link.wait_event(1))
     return out
 

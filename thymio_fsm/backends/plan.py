@@ -53,6 +53,7 @@ class Write:
     name: str
     value: object
     number: int = field(default=-1, compare=False)  # its place in TickPlan.writes: what a backend keys it by
+    loc: object = field(default=None, compare=False)  # the action's place in the machine's file
 
 
 def is_write(effect) -> bool:
@@ -152,7 +153,7 @@ def _effects(actions, spec: MachineSpec, writes: list) -> tuple:
             value = T.Call("max", (value, T.Num(p.low)))
         elif p.high is not None:
             value = T.Call("min", (value, T.Num(p.high)))
-        writes.append(Write(a.index, a.target, value, len(writes)))
+        writes.append(Write(a.index, a.target, value, len(writes), a.loc))
         out.append(writes[-1])
     return tuple(out)
 

@@ -168,6 +168,21 @@ def _loop_deg(a):
     return a * DEG
 
 
+def _floor(a):  # np.floor's: NaN and the infinities are themselves (math.floor raises on them)
+    return float(math.floor(a)) if math.isfinite(a) else a
+
+
+def _loop_floor(a):
+    return np.floor(a)
+
+
+def _ref_floor(a):  # by the remainder, not by math.floor
+    if not math.isfinite(a):
+        return a
+    r = math.fmod(a, 1.0)
+    return a - r - (1.0 if r < 0 else 0.0)
+
+
 # numpy's array forms of tan and atan2 (SVML, on AVX-512 CPUs) part from libm's, the only forms
 # numba has, in the last bit (measured: 231 of 40,000 tangents, 3,104 of 40,000 atan2s), so a
 # machine that calls them keeps the array code
@@ -221,6 +236,9 @@ TABLE: dict[str, Function] = {f.name: f for f in (
              wrap_loop, _ref_wrap),
     Function("deg", (NUM,), lambda a: a * DEG, lambda a: a * DEG, "degrees to radians: deg(20)", "degrees", None,
              _loop_deg, lambda a: a * (math.pi / 180.0)),
+    Function("round_down", (NUM,), _floor, np.floor, "the largest whole number not above a number: round_down(2.7) is 2, "
+             "round_down(-0.5) is -1, of a plain number only (a length's floor would depend on its unit)", "plain", None,
+             _loop_floor, _ref_floor),
 )}
 SPECIAL: dict[str, Special] = {f.name: f for f in (
     Special("dist", (SNAPSHOT,), "dist(s): distance from snapshot s's position to the robot's, metres", "length",
