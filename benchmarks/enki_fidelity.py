@@ -14,7 +14,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from sim.engine.enki import available, INSTALL  # noqa: E402
+from sim.engine.enki import available, import_pyenki, INSTALL  # noqa: E402
+from sim.studies import proximity_fidelity  # noqa: E402
 from sim.studies.fidelity import CHECKED, compare, table  # noqa: E402
 from sim.studies.stress_cases import BEYOND, REPORT, sweeps  # noqa: E402
 
@@ -48,7 +49,8 @@ def main(argv=None) -> int:
         table(rows), "",
         "Both worlds have walls at the track raster's border (this simulator's `--walls`): it matters only",
         "to the runs that start outside the square, and there the body's collision is resolved differently",
-        "(here the body is moved back once per control tick; Enki resolves it in its physics step).", ""])
+        "(here the body is moved back once per control tick; Enki resolves it in its physics step).", "",
+        proximity_fidelity.section(import_pyenki())])
     Path(args.out).write_text(text, encoding="utf-8")
     print(text)
     return 0

@@ -26,6 +26,7 @@ from .inputs import not_a_file, read_json, size_of
 from .lang.dims import UNIT
 from .lang.dump import dump
 from .lang.loader import DEFAULT_COLOURS, NAME, RESERVED
+from .lang.sensors import PROXIMITY
 from .lang.units import UnitError, finite_float, parse_quantity, short
 from .lang.yamlio import YMap, YScalar, YSeq, describe, read_yaml
 from .runtime import READING_HIGH, READING_LOW
@@ -33,4 +34,5 @@ from .runtime import READING_HIGH, READING_LOW
 __all__ = ["read_yaml", "YMap", "YScalar", "YSeq", "describe", "parse_quantity", "UnitError", "finite_float",
            "short", "UNIT", "NAME", "RESERVED", "DEFAULT_COLOURS", "dump", "jit", "numba", "BatchController",
            "parse_sets", "number", "output_file", "write_via_temp", "atomic_write", "not_a_file", "read_json", "size_of",
-           "EXIT_OK", "EXIT_CHECK_FAILED", "EXIT_USAGE", "EXIT_INTERNAL", "READING_LOW", "READING_HIGH"]
+           "EXIT_OK", "EXIT_CHECK_FAILED", "EXIT_USAGE", "EXIT_INTERNAL", "READING_LOW", "READING_HIGH",
+           "PROXIMITY"]

@@ -88,6 +88,9 @@ def write_ppm(path: str, rgb: np.ndarray) -> None:
         f.write(np.ascontiguousarray(rgb[::-1]).tobytes())
 
 
+STATIC_MASS = 1e6  # kg: an obstacle the robot cannot push (the Thymio is 0.2 kg)
+
+
 class EnkiWorld:
     """A pyenki world of one track with one Thymio2, in the track's frame (metres, radians)."""
 
@@ -107,6 +110,33 @@ class EnkiWorld:
         ctypes.CDLL(None).srand(ctypes.c_uint(int(seed) & 0xFFFFFFFF))  # Enki's sensor noise uses rand()
         self.robot = pyenki.Thymio2()
         self.world.addObject(self.robot)
+        self.obstacles = track.obstacles  # the track's, as Enki's own objects; the walls are the texture's border
+        self.collisions, self.touching = 0, False
+        if self.obstacles is not None:
+            self._add_obstacles(pyenki, self.obstacles)
+
+    def _add_obstacles(self, pyenki, obstacles) -> None:
+        """Each box a RectangularObject, each cylinder a CircularObject, heavy enough not to be pushed."""
+        grey = pyenki.Color(0.5, 0.5, 0.5)
+        self.objects = []  # kept: pyenki's objects live only while Python holds them
+        for (cx, cy, r), h in zip(obstacles.cylinders, obstacles.cylinder_heights):
+            obj = pyenki.CircularObject(r * 100.0, h * 100.0, STATIC_MASS, grey)
+            obj.pos = ((cx - self.x0) * 100.0, (cy - self.y0) * 100.0)
+            self.world.addObject(obj)
+            self.objects.append(obj)
+        for poly, h in zip(obstacles.polygons, obstacles.polygon_heights):
+            c = np.asarray(poly, dtype=float)  # a box's corners (sim/physics/proximity.box): its sides and heading
+            length, width = float(np.hypot(*(c[1] - c[0]))), float(np.hypot(*(c[2] - c[1])))
+            obj = pyenki.RectangularObject(length * 100.0, width * 100.0, h * 100.0, STATIC_MASS, grey)
+            cx, cy = c.mean(axis=0)
+            obj.pos = ((cx - self.x0) * 100.0, (cy - self.y0) * 100.0)
+            obj.angle = math.atan2(c[1][1] - c[0][1], c[1][0] - c[0][0])
+            self.world.addObject(obj)
+            self.objects.append(obj)
+
+    def proximity(self) -> list[float]:
+        """Enki's own seven proximity readings (prox.horizontal)."""
+        return list(self.robot.proximitySensorValues)
 
     def place(self, x: float, y: float, yaw: float) -> None:
         self.robot.pos = ((x - self.x0) * 100.0, (y - self.y0) * 100.0)
@@ -137,6 +167,11 @@ class EnkiWorld:
         self.robot.rightSpeed = right * 100.0
         for _ in range(self.steps if steps is None else steps):
             self.world.step(self.dt if dt is None else dt)
+        if self.obstacles is not None:  # counted as the kinematic world counts them: the outline meets an obstacle
+            from sim.world.obstacles import touches
+            now = touches(*self.pose(), self.obstacles)
+            self.collisions += int(now and not self.touching)
+            self.touching = now
 
 
 def simulate_enki(ctrl, track: Track, robot: RobotProfile, *, seed: int = 0, start=None, laps: int | None = 10,

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sim.engine.clock import Ticks, physics_steps
+from sim.engine.obstacle_field import ObstacleField
 from sim._jit import accel
 from sim.body.floor import GroundSensors
 from sim.physics.kinematics import arc, arcs, wheel_speeds
@@ -22,7 +23,10 @@ from sim.world.robot import RobotProfile
 from sim.world.track import NoCentreline, Track
 
 from thymio_fsm import Observation
+from thymio_fsm.toolkit import PROXIMITY
 from thymio_fsm.errors import UsageError
+
+PROX_PERIOD = 0.1  # s: the prox event, which refreshes the proximity readings (10 Hz)
 
 
 @dataclass(frozen=True)
@@ -98,22 +102,25 @@ class Run:
     robot: RobotProfile = field(repr=False, default=None)
 
 
-def idle_inputs(spec) -> tuple:
-    """The inputs a simulated Thymio gives a machine besides its ground sensors: its buttons, all
-    released (nobody presses them during a run). The proximity sensors and the tap are not
-    simulated yet: a machine that reads them is a UsageError, before the run."""
-    missing = [n for n, kind in spec.inputs if kind != "button"]
+def idle_inputs(spec, proximity: bool = False) -> tuple:
+    """The inputs a simulated Thymio gives a machine besides its ground sensors before any are read:
+    its buttons, all released (nobody presses them during a run), and its proximity sensors where
+    the world has them (``proximity``: the kinematic world's, sim/physics/proximity.py). The tap is
+    not simulated: a machine that reads it, or proximity sensors a world lacks, is a UsageError."""
+    missing = [n for n, kind in spec.inputs if kind == "tap" or (kind == "proximity" and not proximity)]
     if missing:
-        raise UsageError(f"machine {spec.name!r} reads {', '.join(missing)}, and the simulator does not simulate the "
-                         "proximity sensors or the tap yet (its buttons are there, released); run it on a Thymio "
-                         "(thymio-fsm thymio), or drop them from its sensors")
+        raise UsageError(f"machine {spec.name!r} reads {', '.join(missing)}, which this simulator does not simulate"
+                         + (" (proximity sensors are simulated in a single run, of this simulator, Enki or "
+                            "Playground: not yet in a batch)" if proximity is False and any(
+                             k == "proximity" for _, k in spec.inputs) else "")
+                         + "; run it on a Thymio (thymio-fsm thymio), or drop them from its sensors")
     return (0.0,) * len(spec.inputs)
 
 
 def sensor_order(ctrl, robot: RobotProfile) -> list[int]:
     """Index in the robot's sensor list of each sensor the machine reads (a UsageError for what the
     robot cannot give)."""
-    idle_inputs(ctrl.spec)
+    idle_inputs(ctrl.spec, proximity=True)
     names = [s.name for s in robot.sensors]
     missing = [s for s in ctrl.spec.sensors if s not in names]
     if missing:
@@ -190,6 +197,7 @@ class KinematicWorld:
             if body:  # stop_at_walls would move it in by a jump on the first tick: a run of another start
                 raise UsageError(f"with --walls, the start ({self.x:.3g}, {self.y:.3g}) m puts the robot's body "
                                  f"{body}; start it inside the walls")
+        self.field = ObstacleField(track, self.walls, seed, (self.x, self.y, self.yaw))
 
     def tick(self) -> None:
         self._g, self._u, self._o, j = self.noise.tick()
@@ -205,6 +213,7 @@ class KinematicWorld:
 
     def drive(self, left: float, right: float) -> None:
         u, base, sub_dt = self._u, self.base, self.sub_dt
+        before = (self.x, self.y, self.yaw)
         if self.measured:  # the odometry integrates the true wheel speeds, with its own noise
             x, y, yaw = self.x, self.y, self.yaw
             ox, oy, oyaw = self.odometry
@@ -222,6 +231,16 @@ class KinematicWorld:
             self.acting = (left, right)
         if self.walls is not None:
             self.x, self.y = stop_at_walls(self.x, self.y, self.yaw, self.outline, self.walls)
+        if self.field.obstacles is not None:  # an obstacle stops the robot where it was (sim/engine/obstacle_field.py)
+            self.x, self.y, self.yaw = self.field.stop(before, (self.x, self.y, self.yaw))
+
+    def proximity(self):
+        """The seven proximity readings at the current pose (sim/physics/proximity.py)."""
+        return self.field.proximity(self.x, self.y, self.yaw)
+
+    @property
+    def collisions(self) -> int:
+        return self.field.collisions
 
 
 def simulate(ctrl, track: Track, robot: RobotProfile, *, seed: int = 0, start=None, laps: int | None = 10,
@@ -262,7 +281,10 @@ def control_loop(ctrl, world, track: Track, robot: RobotProfile, *, seed, start,
     T, X, Y, YAW, OD, RD, ST, FI, V, W = [], [], [], [], [], [], [], [], [], []
     LED, SND = [], []  # a machine with outputs: its LEDs and sounds, every tick
     lit = ctrl.spec.has_outputs
-    buttons = idle_inputs(ctrl.spec)
+    buttons = idle_inputs(ctrl.spec, proximity=hasattr(world, "proximity"))
+    prox = [(k, PROXIMITY.index(name)) for k, (name, kind) in enumerate(ctrl.spec.inputs) if kind == "proximity"]
+    prox_every = max(1, round(PROX_PERIOD / period))  # the prox event's 10 Hz: a faster machine reads the last
+    IN = [] if ctrl.spec.inputs else None
     reading = None
     wall0 = time.perf_counter()
     max_ticks = clock.last
@@ -278,7 +300,15 @@ def control_loop(ctrl, world, track: Track, robot: RobotProfile, *, seed, start,
         if k % sample_every == 0 or reading is None:
             raw = world.readings()
             reading = tuple(raw) if in_order else tuple(raw[i] for i in order)
+        if prox and k % prox_every == 0:
+            values = world.proximity()
+            now = list(buttons)
+            for at, i in prox:
+                now[at] = float(values[i])
+            buttons = tuple(now)
         cmd = step(Observation(t, reading, (ox, oy, oyaw), buttons))
+        if IN is not None:
+            IN.append(buttons)
         aT(t)
         aX(x)
         aY(y)
@@ -315,8 +345,10 @@ def control_loop(ctrl, world, track: Track, robot: RobotProfile, *, seed, start,
             stamp = new
         x, y, yaw = world.pose()
     run = finish_run(ctrl, track, robot, (T, X, Y, YAW, OD, RD, ST, FI, V, W), judge, fed, laps,
-                     time.perf_counter() - wall0, seed, start, config, (LED, SND) if lit else None)
+                     time.perf_counter() - wall0, seed, start, config, (LED, SND) if lit else None, IN)
     run.summary["simulator"] = getattr(world, "name", type(world).__name__)
+    if getattr(track, "obstacles", None) is not None:
+        run.summary["collisions"] = getattr(world, "collisions", 0)
     return run
 
 

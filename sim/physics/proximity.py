@@ -41,9 +41,9 @@ RAYS = np.array([-APERTURE, 0.0, APERTURE])
 SMART = RANGE * math.sqrt(1.25 - math.cos(APERTURE))  # the circle round the rays, from the centre ray's middle
 # each sensor's interaction radius: from the robot's centre to its centre ray's end. Enki tries an
 # obstacle with a sensor only when the robot's centre is within it (plus the obstacle's radius), and
-# the walls only while every sensor before it in this order reaches a wall too (its
-# Robot::doLocalWallsInteraction returns at the first that does not): so the rear sensors, whose
-# radius is 17.2 cm against the front ones' 21.9, miss a wall that only their side rays reach
+# the walls only when the robot's centre is within it of one (Robot::doLocalInteractions and
+# doLocalWallsInteraction, over the sensors sorted by this radius): so the rear sensors, whose
+# radius is 17.2 cm against the front ones' 21.9, miss a wall or a box that only their side rays reach
 REACH = np.sqrt((SENSORS[:, 0] + RANGE * np.cos(SENSORS[:, 2])) ** 2 + (SENSORS[:, 1] + RANGE * np.sin(SENSORS[:, 2])) ** 2)
 
 
@@ -151,9 +151,8 @@ def ray_distances(x, y, yaw, obstacles: Obstacles) -> np.ndarray:
             best = np.minimum(best, np.where(tried(ox, oy, radius), d, np.inf))
     if obstacles.walls is not None:
         x0, y0, x1, y1 = obstacles.walls
-        near = ((x[:, None] - x0 <= REACH) | (y[:, None] - y0 <= REACH) | (x1 - x[:, None] <= REACH)
-                | (y1 - y[:, None] <= REACH))
-        sees = np.cumprod(near, axis=1).astype(bool)[:, :, None]  # until the first sensor that does not reach
+        sees = ((x[:, None] - x0 <= REACH) | (y[:, None] - y0 <= REACH) | (x1 - x[:, None] <= REACH)
+                | (y1 - y[:, None] <= REACH))[:, :, None]
         inside = (px >= x0) & (px <= x1) & (py >= y0) & (py <= y1)
         walls = _ray_walls(px, py, dx, dy, x0, y0, x1, y1)
         best = np.where(inside & sees, np.minimum(best, walls), best)

@@ -6,6 +6,7 @@ the table in docs/fidelity.md. Needs Debian's python3-enki2 (sim.engine.enki.imp
 """
 from __future__ import annotations
 
+import ctypes
 import math
 from dataclasses import dataclass
 
@@ -81,7 +82,9 @@ def model_obstacles(scene: str) -> P.Obstacles:
 
 def compare(pyenki, scene: str, n: int = 50, seed: int | None = None, bound: float = 5 * P.NOISE_SD) -> SceneResult:
     """The model and Enki at ``n`` random poses of one scene (seeded per scene unless given)."""
-    rng = np.random.default_rng(SCENES.index(scene) + 1 if seed is None else seed)
+    seed = SCENES.index(scene) + 1 if seed is None else seed
+    rng = np.random.default_rng(seed)
+    ctypes.CDLL(None).srand(ctypes.c_uint(seed))  # Enki's noise comes from rand(): the same table every time
     obstacles = model_obstacles(scene)
     worst, diffs, seen, failures = 0.0, [], 0, []
     for pose in poses(rng, n, scene):

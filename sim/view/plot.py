@@ -38,6 +38,12 @@ def _draw_track(ax, track, plt):
     img = _floor_rgb(track)
     ax.set_facecolor(tuple(img[0, 0]))  # beyond the raster the floor goes on
     ax.imshow(img[::step, ::step], origin="lower", extent=(x0, x1, y0, y1), interpolation="nearest")
+    obstacles = getattr(track, "obstacles", None)
+    if obstacles is not None:  # what the proximity sensors see and what stops the robot (sim/world/obstacles.py)
+        for poly in obstacles.polygons:
+            ax.add_patch(plt.Polygon(poly, closed=True, facecolor="0.45", edgecolor="0.2", lw=0.8, zorder=3))
+        for cx, cy, r in obstacles.cylinders:
+            ax.add_patch(plt.Circle((cx, cy), r, facecolor="0.45", edgecolor="0.2", lw=0.8, zorder=3))
     for st in track.stretches:  # the judged band: where the robot's centre must stay on a good lap
         s = np.linspace(st.lo, st.hi, max(2, int((st.hi - st.lo) / 0.01)))
         x, y, h = track.centreline.at(s)

@@ -388,4 +388,28 @@ def read_segment(r: TrackReader, item):
 
 
 
+
+class Arena(TrackKind):
+    """A plain floor of one colour, ``width`` x ``height`` centred on the origin, with no lanes nor
+    line: a place for behaviours that follow nothing (machines/explorer.yaml) and for obstacles.
+    It has no centre-line, so a run on it is for a time (``--max-time``), not for laps."""
+
+    name = "arena"
+    keys = ("kind", "name", "width", "height", "colours", "roles", "resolution", "start")
+    default_colours = {"white": LINE_COLOURS["white"]}
+    default_roles = {"floor": "white"}
+    default_resolution = 0.002  # nothing is painted: the coarsest the sensors allow
+
+    @classmethod
+    def build(cls, r: TrackReader):
+        colours, roles, res = cls.common(r)
+        w, h = r.length("width", 2.0), r.length("height", 2.0)
+        if r.failed or not r.check_size(w, h, res):
+            return None
+        canvas = Canvas(-w / 2, -h / 2, w / 2, h / 2, res, colours[roles["floor"]])
+        floor = roles["floor"]
+        return Track(r.name(), cls.name, canvas.raster, res, canvas.origin, {floor: colours[floor]}, {"floor": floor},
+                     start=r.start((0.0, 0.0, 0.0)))
+
+
 __all__ = ["KINDS", "TrackKind", "register"]

@@ -62,6 +62,7 @@ class Track:
     corners: tuple[tuple[float, float], ...] = ()  # corner-square centres, for lane tracks
     path: str = ""
     notes: tuple[str, ...] = ()  # what the reader made of the file that a user should know (a photo's unmatched pixels)
+    obstacles: object = None  # sim.physics.proximity.Obstacles of its 'obstacles:' (sim/world/obstacles.py), or None
     _cache: dict = field(default_factory=dict, repr=False)
 
     @property
@@ -128,6 +129,7 @@ class TrackReader:
         return node.loc if node is not None else self.root.loc
 
     def check_keys(self, allowed):
+        allowed = tuple(allowed) + ("obstacles",)  # every kind may have obstacles (sim/world/obstacles.py)
         for key in self.root.items:
             if key not in allowed:
                 self.err(self.root.key_loc(key), f"unknown key {key!r} in a {self.kind_name} track; "

@@ -121,7 +121,7 @@ def _cli(*args, timeout=120):
 
 def test_thymio_fsm_aseba_writes_the_program_and_says_what_the_compiler_proved(tmp_path):
     out = tmp_path / "square_track.aesl"
-    r = _cli("aseba", "machines/square_track.yaml", "--out", str(out))
+    r = _cli("aseba", "machines/square_track.yaml", "--out", str(out), "--no-vm-check")  # the VM's check: below
     assert r.returncode == 0, r.stderr
     assert out.read_text().startswith("<!DOCTYPE aseba-source-code>")
     assert "advance->turn: dist(lane_end) >= 0.197 m -> 197.0 mm" in r.stdout

@@ -18,7 +18,7 @@ from sim.engine.run import simulate
 from sim.judge.strategies import start_poses
 from sim.world.track import load_track
 from tests.support.budget import budget
-from tests.support.machines import SHIPPED, SIMULATED, random_runs, shipped_runs
+from tests.support.machines import SHIPPED, random_runs, shipped_runs
 from tests.support import MACHINES
 
 TRACK = load_track("square")
@@ -41,10 +41,10 @@ def test_backends_agree_on_random_and_shipped_machines(run):
 
 
 @budget(ci=6, dev=40, soak=500)
-@given(st.sampled_from(sorted(SIMULATED)), start_poses(TRACK, where="near_track", heading="any"),
+@given(st.sampled_from(sorted(SHIPPED)), start_poses(TRACK, where="near_track", heading="any"),
        st.integers(0, 10**6))
 def test_backends_agree_on_whole_simulated_runs(name, start, seed):
-    spec = SIMULATED[name]
+    spec = SHIPPED[name]
     robot = load_robot("thymio2")
     runs = [simulate(c, TRACK, robot, seed=seed, start=start, laps=2, max_time=150)
             for c in (thymio_fsm.Controller(spec), CompiledController(spec), NumpyController(spec))]

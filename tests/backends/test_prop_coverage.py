@@ -22,7 +22,6 @@ from sim.world.track import load_track
 from thymio_fsm.testing import sensor_traces
 from tests.support.budget import budget
 from tests.support import MACHINES
-from tests.support.machines import SIMULATED
 
 TRACK = load_track("square")
 SHIPPED = {p.name: thymio_fsm.load_spec(p) for p in sorted(MACHINES.glob("*.yaml"))}
@@ -103,9 +102,9 @@ def test_every_transition_of_square_track_is_exercised(capsys):
 
 def test_coverage_of_the_other_shipped_machines_is_reported(capsys):
     out = []
-    for name in SIMULATED:  # the simulator has no proximity sensors yet (explorer: tests/reference/test_explorer.py)
-        if name == "square_track.yaml":
-            continue
+    for name in SHIPPED:
+        if name == "square_track.yaml" or not SHIPPED[name].all_transitions():
+            continue  # square_track: the test above; explorer.yaml has one state and no transition to cover
         seen = exercise(name, n_traces=25, n_runs=3)
         out.append(report(name, seen))
         assert seen, f"{name}: no transition fired at all"

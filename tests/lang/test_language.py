@@ -253,3 +253,12 @@ def test_no_silent_bool_keys():
         states: {s: {drive: {v: on, w: no}, terminal: true}}
         """))
     assert set(spec.params) == {"on", "no"}
+
+
+def test_a_machine_of_one_state_is_a_reactive_controller_and_is_not_warned_it_has_no_way_out():
+    """machines/explorer.yaml is one state with no transition, and runs for ever as the firmware's
+    explorer does; a state with no way out among others still gets the warning (above)."""
+    spec = thymio_fsm.loads_spec("states:\n  only:\n    drive: {v: 0.05, w: 0}\n")
+    assert not [w for w in spec.warnings if "no way out" in w.message]
+    two = thymio_fsm.loads_spec("states:\n  a:\n    transitions: [{to: b, when: t > 1}]\n  b: {}\n")
+    assert [w for w in two.warnings if "state 'b' has no way out" in w.message]

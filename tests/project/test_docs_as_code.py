@@ -8,6 +8,7 @@ the doc itself, in an HTML comment just before it (invisible on GitHub):
     <!-- doc-test: exit N -->                       the block's exit status (default 0)
     <!-- doc-test: prints "TEXT" -->                its output contains TEXT
     <!-- doc-test: pytest -->                       a test file: run it with pytest
+    <!-- doc-test: conformance: REASON -->          run with -m conformance (CI runs it), not in the default run
     <!-- doc-test: output of `COMMAND` -->          a block of output: COMMAND prints these lines
 
 A YAML block headed ``# PATH (excerpt...)`` must be lines of PATH, in order.
@@ -80,6 +81,8 @@ def parse(directives):
             got["pytest"] = True
         elif d.startswith("output of "):
             got["output_of"] = d[len("output of "):].strip("` ")
+        elif d.startswith("conformance:"):  # a marker for the parametrize below: nothing to do here
+            assert d[len("conformance:"):].strip(), "conformance: takes a REASON"
         else:
             raise AssertionError(f"unknown doc-test directive {d!r}")
     return got
@@ -119,8 +122,9 @@ def run(argv, cwd, timeout=600):
     return subprocess.run(argv, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
 
 
-@pytest.mark.parametrize("doc, line, lang, text, directives", RUNNABLE,
-                         ids=[f"{b[0]}:{b[1]}" for b in RUNNABLE])
+@pytest.mark.parametrize("doc, line, lang, text, directives",
+                         [pytest.param(*b, marks=pytest.mark.conformance) if any(d.startswith("conformance:") for d in b[4])
+                          else b for b in RUNNABLE], ids=[f"{b[0]}:{b[1]}" for b in RUNNABLE])
 def test_every_documented_block_runs_as_written(doc, line, lang, text, directives, reader_dir):
     how = parse(directives)
     if how["skip"]:

@@ -105,9 +105,10 @@ def observation(k, prox, ground, buttons):
     return Observation(k * DT, (int(ground[k, 0]), int(ground[k, 1])), (0.0, 0.0, 0.0), inputs)
 
 
-# one numpy robot is ticked through a batch of one (~0.5 ms a tick): its 100,000 ticks run with -m
-# conformance; the default run has the numpy backend's array code in the batch test below
-@pytest.mark.parametrize("backend", [pytest.param(b, marks=pytest.mark.conformance) if b == "numpy" else b
+# the reference backend in the default run; the compiled one and one numpy robot (a batch of one, ~0.5 ms a
+# tick) with -m conformance, which CI runs: the default run has the numpy backend's array code in the batch
+# test below, and must stay within 10 minutes
+@pytest.mark.parametrize("backend", [b if b == "transitions" else pytest.param(b, marks=pytest.mark.conformance)
                                      for b in thymio_fsm.BACKENDS])
 def test_the_machine_gives_the_ports_motor_targets_and_leds_on_every_tick(backend):
     prox, ground, buttons = scenario(np.random.default_rng(29), TICKS)

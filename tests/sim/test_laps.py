@@ -84,7 +84,8 @@ def test_a_follower_on_the_centre_line_is_all_good(kind, data):
     assert all(lap.good for lap in laps), [lap.max_offset for lap in laps]
 
 
-SHIPPED_TRACKS = sorted(p.stem for p in (ROOT / "sim" / "tracks").glob("*.yaml"))
+# the shipped tracks with a centre-line (an arena, boxes.yaml, has none: a floor to roam, for a time)
+SHIPPED_TRACKS = sorted(p.stem for p in (ROOT / "sim" / "tracks").glob("*.yaml") if load_track(p.stem).can_count_laps)
 
 
 @pytest.mark.parametrize("name", SHIPPED_TRACKS)
@@ -99,7 +100,7 @@ def test_every_shipped_track_judges_a_centre_line_follower_all_good(name):
 
 def test_every_registered_kind_has_a_shipped_track_the_follower_runs_on():
     from sim.world.track_kinds import KINDS as REGISTERED
-    assert {load_track(n).kind for n in SHIPPED_TRACKS} == set(REGISTERED)
+    assert {load_track(n).kind for n in SHIPPED_TRACKS} == set(REGISTERED) - {"arena"}  # an arena has no laps
 
 
 @pytest.mark.parametrize("kind", KINDS)

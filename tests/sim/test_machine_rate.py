@@ -52,6 +52,6 @@ def test_the_robot_program_ticks_on_timer_0_at_the_machines_rate():
 def test_a_machine_that_reads_inputs_the_simulator_lacks_is_refused_before_it_runs():
     import pytest
     from thymio_fsm.errors import UsageError
-    text = "sensors: {proximity: [front_centre]}\nstates:\n  a:\n    drive: {v: 0.0001 * front_centre, w: 0}\n"
-    with pytest.raises(UsageError, match="reads front_centre, and the simulator does not simulate the proximity"):
+    text = "sensors: {tap: true}\nstates:\n  a:\n    drive: {v: \"if(tap, 0.05, 0)\", w: 0}\n"
+    with pytest.raises(UsageError, match="reads tap, which this simulator does not simulate"):
         run(text)

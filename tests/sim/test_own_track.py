@@ -175,6 +175,10 @@ def test_every_shipped_track_starts_on_its_track_facing_along_it():
         if not f.endswith(".yaml"):
             continue
         track = load_track(f[:-5])
+        assert os.path.exists(os.path.join(TRACKS_DIR, "previews", f[:-5] + ".png")), f"{f} has no preview"
+        if track.centreline is None:  # an arena (boxes.yaml): a floor to roam, no track to start on
+            assert track.kind == "arena" and track.value_at(*track.start[:2]) == track.floor_value, f
+            continue
         x, y, yaw = track.start
         s, lat, d = track.centreline.project(x, y)
         assert track.value_at(x, y) != track.floor_value, f"{f}: the default start is on the floor"

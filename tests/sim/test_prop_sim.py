@@ -18,7 +18,6 @@ from sim.judge.strategies import describe_start, start_poses
 from sim.world.track import load_track
 from tests.support.budget import budget
 from tests.support import MACHINES
-from tests.support.machines import SIMULATED
 
 TRACK = load_track("square")
 ENKI = load_robot("thymio2")
@@ -110,7 +109,7 @@ def documented_overrides(spec):
 
 
 SQUARE_SPEC = thymio_fsm.load_spec(SQUARE)
-MACHINE_FILES = sorted(str(MACHINES / name) for name in SIMULATED)  # the simulator has no proximity sensors yet
+MACHINE_FILES = sorted(str(p) for p in MACHINES.glob("*.yaml"))
 
 
 @budget(ci=25, dev=200, soak=3000)

@@ -23,9 +23,10 @@ def _pyenki():
 @pytest.mark.parametrize("scene", F.SCENES)
 def test_the_seven_readings_are_enkis_within_its_noise_at_50_random_poses(scene):
     """Within 5 sigma of Enki's noise, every reading at every pose. Measured: the worst is 7.6 to
-    8.2 counts per scene, what noise alone gives over 350 readings. Found on the way: Enki tries the
-    walls with a sensor only while every sensor before it reaches one (its loop returns at the first
-    that does not), so a rear sensor misses a wall that only its side rays reach; the model does so too."""
+    9.4 counts per scene over several draws of Enki's noise, what noise alone gives over 350
+    readings (docs/fidelity.md has the table). Found on the way: Enki tries the
+    walls with a sensor only when the robot's centre is within the sensor's reach (its centre ray's
+    end) of one, so a rear sensor misses a wall that only its side rays reach; the model does so too."""
     result = F.compare(_pyenki(), scene, 50)
     assert not result.failures, result.failures[:3]
     assert result.seen >= 25, f"{scene}: only {result.seen} readings saw the obstacle; the poses do not test the model"

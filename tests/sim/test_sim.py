@@ -190,7 +190,7 @@ def test_default_track_file_is_the_report_square():
 
 @pytest.mark.parametrize("text, line, col, fragment", [
     ("kind: square\nlane_width: wide\n", 2, 13, "expected a number"),
-    ("kind: circle\n", 1, 7, "one of square, rectangle, lanes, path, image"),
+    ("kind: circle\n", 1, 7, "one of square, rectangle, lanes, path, arena, image"),
     ("kind: square\nsidee: 1 m\n", 2, 1, "did you mean 'side'"),
     ("kind: square\nresolution: 5 mm\n", 2, 13, "2 mm or finer"),
     ("kind: square\ncolours: {blue: 2000}\n", 2, 17, "0..1023"),

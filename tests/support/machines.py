@@ -8,9 +8,6 @@ from thymio_fsm.testing import machines, sensor_traces
 from tests.support import MACHINES
 
 SHIPPED = {p.name: thymio_fsm.load_spec(p) for p in sorted(MACHINES.glob("*.yaml"))}
-# the shipped machines the simulator can run: it gives no proximity readings yet (issue 29), so
-# explorer.yaml is held to the firmware's port tick by tick (tests/reference/test_explorer.py) instead
-SIMULATED = {name: spec for name, spec in SHIPPED.items() if all(kind != "proximity" for _, kind in spec.inputs)}
 
 
 @st.composite
@@ -27,4 +24,4 @@ def shipped_runs(draw, length: int = 200):
     return spec, draw(sensor_traces(spec, length=length))
 
 
-__all__ = ["SHIPPED", "SIMULATED", "random_runs", "shipped_runs"]
+__all__ = ["SHIPPED", "random_runs", "shipped_runs"]

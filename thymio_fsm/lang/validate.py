@@ -44,7 +44,8 @@ def validate(spec: MachineSpec) -> list[Problem]:
                                             f"(in a variant: '{name}: null')"))
     for name, st in spec.states.items():
         outgoing = spec.transitions_from(name)
-        if not outgoing and not st.terminal:
+        # a machine of one state is a reactive controller (machines/explorer.yaml): it has nowhere to go
+        if not outgoing and not st.terminal and len(spec.states) > 1:
             problems.append(Problem(st.loc, f"state {name!r} has no way out; add a transition, or mark it "
                                             "'terminal: true' if the machine is meant to stop there",
                                     "warning"))
