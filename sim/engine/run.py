@@ -213,7 +213,7 @@ class KinematicWorld:
 
     def drive(self, left: float, right: float) -> None:
         u, base, sub_dt = self._u, self.base, self.sub_dt
-        before = (self.x, self.y, self.yaw)
+        before = (self.x, self.y, self.yaw) if self.field.obstacles is not None else None  # only to stop at one
         if self.measured:  # the odometry integrates the true wheel speeds, with its own noise
             x, y, yaw = self.x, self.y, self.yaw
             ox, oy, oyaw = self.odometry

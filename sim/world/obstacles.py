@@ -22,6 +22,7 @@ from sim.physics import proximity as P
 KEYS = {"box": ("box", "size", "angle", "height"), "cylinder": ("cylinder", "radius", "height")}
 DEFAULT_HEIGHT = 0.10
 MAX_OBSTACLES = 200  # a track file is untrusted input: bound what it makes every tick do
+MAX_LENGTH = 100.0  # m: no obstacle's place or size beyond it (a number like 1e308 overflows the geometry)
 
 
 def read_obstacles(r) -> P.Obstacles:
@@ -46,7 +47,7 @@ def read_obstacles(r) -> P.Obstacles:
         for key in item.items:
             if key not in KEYS[kind]:
                 r.err(item.key_loc(key), f"unknown key {key!r} in a {kind} obstacle; allowed: {', '.join(KEYS[kind])}")
-        point = r.point(item.items[kind][1], f"{kind}'s position")
+        point = _bounded(r, item.items[kind][1], r.point(item.items[kind][1], f"{kind}'s position"), "position")
         height = _length(r, item, "height", DEFAULT_HEIGHT)
         if point is None or height is None:
             continue
@@ -60,7 +61,7 @@ def read_obstacles(r) -> P.Obstacles:
         if size is None or not isinstance(size[1], YSeq) or len(size[1].items) != 2:
             r.err(size[1].loc if size else item.loc, "a box's size is [length, width], like [12 cm, 6 cm]")
             continue
-        sides = [r.quantity(n, "length", "a box's size") for n in size[1].items]
+        sides = [_bounded(r, n, r.quantity(n, "length", "a box's size"), "size") for n in size[1].items]
         angle = 0.0
         if "angle" in item.items:
             angle = r.quantity(item.items["angle"][1], "angle", "a box's angle", positive=False)
@@ -77,7 +78,18 @@ def _length(r, item, key, default):
         if default is None:
             r.err(item.loc, f"a cylinder needs its radius, like radius: 4 cm, got {describe(item)}")
         return default
-    return r.quantity(item.items[key][1], "length", f"an obstacle's {key}")
+    node = item.items[key][1]
+    return _bounded(r, node, r.quantity(node, "length", f"an obstacle's {key}"), key)
+
+
+def _bounded(r, node, value, what):
+    """``value`` (a length, or an (x, y) point), or None with an error at ``node`` past MAX_LENGTH."""
+    if value is None:
+        return None
+    if any(abs(v) > MAX_LENGTH for v in (value if isinstance(value, tuple) else (value,))):
+        r.err(node.loc, f"an obstacle's {what} must be within {MAX_LENGTH:g} m, got {describe(node)}")
+        return None
+    return value
 
 
 def with_walls(obstacles: P.Obstacles, extent) -> P.Obstacles:

@@ -33,6 +33,8 @@ def arena(tmp_path, obstacles: str, name="a.yaml"):
     ("- {box: [0.2 m, 0 m], size: [10 cm, 5 cm], colour: red}\n", 5, 46, "unknown key 'colour' in a box obstacle"),
     ("- {wall: [0 m, 0 m]}\n", 5, 5, "an obstacle is {box: [x, y], size: [length, width]} or {cylinder"),
     ("- {cylinder: [0.2 m, 0 m], radius: -4 cm}\n", 5, 38, "must be a positive length"),
+    ("- {cylinder: [0.2 m, 0 m], radius: 1e308 m}\n", 5, 38, "an obstacle's radius must be within 100 m"),
+    ("- {box: [1e300 m, 0 m], size: [1 m, 1 cm]}\n", 5, 11, "an obstacle's position must be within 100 m"),
 ])
 def test_a_bad_obstacle_is_refused_at_its_place(tmp_path, text, line, col, fragment):
     with pytest.raises(DefinitionError) as err:
