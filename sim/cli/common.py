@@ -102,7 +102,17 @@ def simulator(args):
     if args.noise != 1.0 or args.actuation_delay is not None:
         raise UsageError("--sim enki runs Enki's own noise and actuation: --noise and --actuation-delay are for "
                          "the kinematic simulator")
+    source = getattr(args, "enki_proximity", "enki")
+    if source != "enki":
+        import functools
+        return functools.partial(simulate_enki, proximity=source)
     return simulate_enki
+
+
+def add_enki_proximity(p) -> None:
+    p.add_argument("--enki-proximity", choices=("enki", "fixed"), default="enki",
+                   help="--sim enki: the proximity sensors Enki's own (default), or what upstream Enki's fixed "
+                        "sensor reads (Debian's Enki holds a ray's last reading: docs/fidelity.md)")
 
 
 def check_run_size(max_time: float, rate: float) -> None:
@@ -129,4 +139,4 @@ def file_ref(name_or_path: str) -> str:
 
 
 
-__all__ = ["parse_start", "MAX_RUN_BYTES", "TRACE_BYTES_PER_TICK", "BATCH_BYTES_PER_ROBOT", "positive", "run_bytes", "add_world_options", "config_from", "simulator", "check_run_size", "default_max_time"]
+__all__ = ["parse_start", "MAX_RUN_BYTES", "TRACE_BYTES_PER_TICK", "BATCH_BYTES_PER_ROBOT", "positive", "run_bytes", "add_world_options", "add_enki_proximity", "config_from", "simulator", "check_run_size", "default_max_time"]

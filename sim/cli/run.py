@@ -8,7 +8,7 @@ import sys
 from thymio_fsm.toolkit import number, output_file, write_via_temp
 from thymio_fsm.errors import UsageError
 
-from sim.cli.common import file_ref, add_world_options, check_run_size, config_from, default_max_time, parse_start, positive, simulator
+from sim.cli.common import file_ref, add_enki_proximity, add_world_options, check_run_size, config_from, default_max_time, parse_start, positive, simulator
 
 
 def cmd_run(args) -> int:
@@ -37,6 +37,13 @@ def cmd_run(args) -> int:
         print(f"thymio-fsm: note: {note}", file=sys.stderr)
     for warning in check_floor(ctrl.spec, track, robot):
         print(f"thymio-fsm: warning: {warning}", file=sys.stderr)
+    if args.sim == "enki":
+        from sim.engine.enki import proximity_warning
+        warning = proximity_warning(ctrl.spec, args.enki_proximity)
+        if warning:
+            print(f"thymio-fsm: warning: {warning}", file=sys.stderr)
+    elif args.enki_proximity != "enki":
+        raise UsageError("--enki-proximity is for --sim enki")
     bar = None
     if not args.json and sys.stderr.isatty():
         from tqdm import tqdm
@@ -135,6 +142,7 @@ def register_run(sub) -> None:
                        "Simulate one robot running MACHINE until --laps laps or --max-time seconds.")
     p.add_argument("machine", metavar="MACHINE")
     add_world_options(p)
+    add_enki_proximity(p)
     p.add_argument("--laps", type=positive(int, 100_000), default=None,
                    help="stop after this many laps (default 10; none on a track that cannot count laps)")
     p.add_argument("--max-time", type=positive(float, 1e7), default=None,

@@ -23,7 +23,8 @@ from sim.physics.kinematics import drive_batch
 from sim.judge.metrics import CHUNK, LapJudge, corner_events, exit_error_deg, overshoot_deg
 from sim.world.robot import RobotProfile
 from sim.body.noise import BatchNoise
-from sim.engine.run import SimConfig, for_robot, idle_inputs, sensor_order
+from sim.engine.obstacle_field import ObstacleFleet
+from sim.engine.run import PROX_PERIOD, SimConfig, for_robot, idle_inputs, sensor_order, stop_at_walls, walls_problem
 from sim.world.track import NoCentreline, Track
 
 
@@ -39,14 +40,17 @@ class BatchRun:
     exit_error: list  # per robot: true heading error on leaving a corner for a lane, degrees
     wall_time: float
     robot_ticks: int
+    collisions: np.ndarray | None = None  # per robot, on a track with obstacles: how often one stopped it
+    pose: np.ndarray | None = None  # (robots, 3): each one's true pose when its run ended
 
 
 class _Fleet:
     """The robots still running: their per-robot arrays, row for row with the controller's, the
     noise's and the judge's. ``keep`` drops the finished ones from all of them at once."""
 
-    def __init__(self, starts, lag: int, turn_angle, sensors: int):
+    def __init__(self, starts, lag: int, turn_angle, sensors: int, inputs):
         n = len(starts)
+        self.inputs = inputs  # (robots, inputs): the machine's other inputs (buttons released, proximity)
         self.ids = np.arange(n)  # each row's robot: the index into the batch's results
         self.pose = np.ascontiguousarray(starts.T)  # (3, robots): the true poses, moved in place
         self.odo = starts.copy()  # (robots, 3): the odometry, what the controller is given
@@ -64,7 +68,7 @@ class _Fleet:
         self.pose, self.acting, self.queue = self.pose[:, alive], self.acting[:, alive], self.queue[:, :, alive]
         self.trig, self.known = self.trig[:, alive], self.known[:, alive]
         self.t0_odo, self.t0_true, self.turn_angle = self.t0_odo[alive], self.t0_true[alive], self.turn_angle[alive]
-        self.reading = self.reading[alive]
+        self.reading, self.inputs = self.reading[alive], self.inputs[alive]
 
 
 class _Corners:
@@ -155,28 +159,37 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
     no longer carry it; ``robot_ticks`` counts the ticks of robots still running."""
     seeds = [int(s) for s in seeds]
     config = for_robot(config, robot, spec.rate)
-    if config.walls:
-        raise UsageError("the batch simulator has no walls; use sim.engine.run.simulate for --walls")
     if robot.odometry != "commanded":
         raise UsageError(f"the batch simulator integrates commanded odometry only, and robot {robot.name!r} has "
                          "'odometry: measured'; use sim.engine.run.simulate")
     n = len(seeds)
     ctrl = BatchController(spec, n, overrides, kernel=kernel)
     order = np.array(sensor_order(ctrl, robot), dtype=np.int64)
-    released = np.array([idle_inputs(spec)] * n, dtype=float)  # its buttons, if it reads them
-    gs = GroundSensors(track, robot, config.noise)
+    # its buttons released, and its proximity sensors, each robot's seen through its own ObstacleField
+    # as a single run's (sim/engine/obstacle_field.py): the same readings, draw for draw
+    inputs = np.array([idle_inputs(spec, proximity=True)] * n, dtype=float).reshape(n, len(spec.inputs))
     st = np.asarray(starts if starts is not None else [track.start] * n, dtype=float).reshape(n, 3)
+    walls = track.extent if config.walls else None  # the raster's border, as a single run's --walls
+    for k in range(n if walls is not None else 0):
+        body = walls_problem(*st[k], robot.outline, walls)
+        if body:
+            raise UsageError(f"with --walls, robot {k}'s start ({st[k][0]:.3g}, {st[k][1]:.3g}) m puts its body {body}; "
+                             "start it inside the walls")
+    obstacles = ObstacleFleet(spec, track, seeds, starts if starts is not None else [track.start] * n, walls)
+    gs = GroundSensors(track, robot, config.noise)
     clock = Ticks.of(config, robot, max_time)
     period, wn = clock.period, robot.wheel_noise * config.noise
     base, limit = robot.wheel_base, robot.max_wheel_speed
     jitter = robot.odometry_jitter * config.noise  # the odometry's stamps (sim/engine/run.py, thymio2_point.yaml)
     noise = BatchNoise(seeds, len(robot.sensors), clock.n_sub, jitter > 0, noise_budget)
     R = noise.rows
-    fleet = _Fleet(st, config.motor_lag, ctrl.params.get("turn_angle", math.pi / 2), len(order))
+    fleet = _Fleet(st, config.motor_lag, ctrl.params.get("turn_angle", math.pi / 2), len(order), inputs)
+    prox_every = max(1, round(PROX_PERIOD / period))  # the prox event's 10 Hz, as in sim/engine/run.py
     judging = _Laps(track, n, period, laps)
     judged = judging.judge is not None
     corners = _Corners(spec, ctrl.labels, n)
     sim_time = np.zeros(n)
+    last_pose = np.zeros((n, 3))  # each robot's true pose when its run ended
     # a run ends on the tick its machine enters a terminal state, as in sim/engine/run.py
     terminal = np.array([spec.states[name].terminal for name in ctrl.names] + [False])
     any_terminal = bool(terminal.any())
@@ -193,7 +206,9 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
         x, y, yaw = fleet.pose
         if k % clock.sample_every == 0:  # the draws: (sensors, robots), a view
             gs.read_into(x, y, yaw, noise.g[:, r, :].T, order, fleet.reading)
-        v, w = ctrl.step(t, fleet.reading, fleet.odo, released[:len(fleet.ids)] if spec.inputs else None)
+        if obstacles.reads and k % prox_every == 0:
+            obstacles.read_into(fleet.ids, x, y, yaw, fleet.inputs)
+        v, w = ctrl.step(t, fleet.reading, fleet.odo, fleet.inputs if spec.inputs else None)
         robot_ticks += len(fleet.ids)
         if ctrl.fires:  # some robot took a transition this tick
             corners.record(ctrl.fired, fleet, fleet.odo[:, 2], yaw)
@@ -205,6 +220,7 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
         if (at_chunk and judged) or stopped is not None:
             finished = judging.finished(stopped, at_chunk, t, give_up_after, fleet.ids) if judged else stopped.copy()
             sim_time[fleet.ids[finished]] = t
+            last_pose[fleet.ids[finished]] = fleet.pose[:, finished].T
             if finished.all():
                 finished_all = True
                 break
@@ -213,17 +229,35 @@ def simulate_batch(spec, track: Track, robot: RobotProfile, *, seeds, starts=Non
                 for part in (fleet, ctrl, noise) + ((judging,) if judged else ()):
                     part.keep(alive)
                 v, w = v[alive], w[alive]  # this tick's commands, still to drive
+        if k == clock.last:  # the pose of the run's last tick, as the last row of a single run's trace
+            last_pose[fleet.ids] = fleet.pose.T
         stamps = noise.j[:, r] if jitter > 0 else fleet.stamp  # without jitter the stamps are not read
+        before = fleet.pose.copy() if obstacles.stop else None
         drive(v, w, base, limit, fleet.queue, k % len(fleet.queue), fleet.odo, jitter, stamps, fleet.stamp, period,
               fleet.pose, fleet.acting, config.actuation_delay, noise.u[:, r, :], wn, clock.sub_dt, fleet.trig,
               fleet.known)
+        if walls is not None:  # the body stops at a wall, as in a single run
+            _stop_at_walls(fleet.pose, robot.outline, walls, fleet.known)
+        if before is not None:  # an obstacle stops a robot where it was, as in a single run
+            stopped_at = obstacles.stop_all(fleet.ids, before, fleet.pose)
+            fleet.known[1, stopped_at] = False  # its carried sine and cosine are of the pose it did not reach
     if not finished_all:
         if judged:
             judging.flush()
             judging.settle(range(len(fleet.ids)), fleet.ids)
         sim_time[fleet.ids] = k * period
     return BatchRun(judging.good, sim_time, corners.over, corners.over_true, corners.err, time.perf_counter() - wall0,
-                    robot_ticks)
+                    robot_ticks, obstacles.collisions() if obstacles.stop else None, last_pose)
+
+
+def _stop_at_walls(pose, outline, walls, known) -> None:
+    """Every robot moved back inside the walls, in ``pose`` (3, robots), as sim/engine/run.py's
+    stop_at_walls moves a single run's; a moved robot's carried sine and cosine are dropped."""
+    for i in range(pose.shape[1]):
+        x, y = stop_at_walls(float(pose[0, i]), float(pose[1, i]), float(pose[2, i]), outline, walls)
+        if x != pose[0, i] or y != pose[1, i]:
+            pose[0, i], pose[1, i] = x, y
+            known[1, i] = False
 
 
 __all__ = ["FEED_POINTS", "BatchRun", "simulate_batch"]

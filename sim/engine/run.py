@@ -109,11 +109,8 @@ def idle_inputs(spec, proximity: bool = False) -> tuple:
     not simulated: a machine that reads it, or proximity sensors a world lacks, is a UsageError."""
     missing = [n for n, kind in spec.inputs if kind == "tap" or (kind == "proximity" and not proximity)]
     if missing:
-        raise UsageError(f"machine {spec.name!r} reads {', '.join(missing)}, which this simulator does not simulate"
-                         + (" (proximity sensors are simulated in a single run, of this simulator, Enki or "
-                            "Playground: not yet in a batch)" if proximity is False and any(
-                             k == "proximity" for _, k in spec.inputs) else "")
-                         + "; run it on a Thymio (thymio-fsm thymio), or drop them from its sensors")
+        raise UsageError(f"machine {spec.name!r} reads {', '.join(missing)}, which this simulator does not simulate; "
+                         "run it on a Thymio (thymio-fsm thymio), or drop them from its sensors")
     return (0.0,) * len(spec.inputs)
 
 
@@ -213,7 +210,7 @@ class KinematicWorld:
 
     def drive(self, left: float, right: float) -> None:
         u, base, sub_dt = self._u, self.base, self.sub_dt
-        before = (self.x, self.y, self.yaw) if self.field.obstacles is not None else None  # only to stop at one
+        before = (self.x, self.y, self.yaw) if self.field.stops else None  # only to stop at an obstacle
         if self.measured:  # the odometry integrates the true wheel speeds, with its own noise
             x, y, yaw = self.x, self.y, self.yaw
             ox, oy, oyaw = self.odometry
@@ -231,7 +228,7 @@ class KinematicWorld:
             self.acting = (left, right)
         if self.walls is not None:
             self.x, self.y = stop_at_walls(self.x, self.y, self.yaw, self.outline, self.walls)
-        if self.field.obstacles is not None:  # an obstacle stops the robot where it was (sim/engine/obstacle_field.py)
+        if before is not None:  # an obstacle stops the robot where it was (sim/engine/obstacle_field.py)
             self.x, self.y, self.yaw = self.field.stop(before, (self.x, self.y, self.yaw))
 
     def proximity(self):
@@ -241,6 +238,10 @@ class KinematicWorld:
     @property
     def collisions(self) -> int:
         return self.field.collisions
+
+    @property
+    def counts_collisions(self) -> bool:
+        return self.field.stops
 
 
 def simulate(ctrl, track: Track, robot: RobotProfile, *, seed: int = 0, start=None, laps: int | None = 10,
@@ -264,6 +265,24 @@ def simulate(ctrl, track: Track, robot: RobotProfile, *, seed: int = 0, start=No
 def control_loop(ctrl, world, track: Track, robot: RobotProfile, *, seed, start, laps, max_time, config,
                  progress=None, give_up_after=None) -> Run:
     """The control loop of one robot in a world (KinematicWorld, sim/engine/enki.py's EnkiWorld)."""
+    steps = robot_ticks(ctrl, world, track, robot, seed=seed, start=start, laps=laps, max_time=max_time,
+                        config=config, progress=progress, give_up_after=give_up_after)
+    while True:
+        try:
+            next(steps)
+        except StopIteration as done:
+            return done.value
+
+
+DECIDED, DROVE = "decided", "drove"  # where robot_ticks pauses in each tick
+
+
+def robot_ticks(ctrl, world, track: Track, robot: RobotProfile, *, seed, start, laps, max_time, config,
+                progress=None, give_up_after=None):
+    """control_loop, one robot's ticks as a generator: it pauses (yields DECIDED) once the tick's
+    command is known, and again (DROVE) once the world has been told to drive it, before the pose
+    is read; its Run is the StopIteration's value. A scene of several robots (sim/engine/scene.py)
+    steps every robot to DECIDED, then every one to DROVE, so that they all sense the same instant."""
     if laps is not None and not track.can_count_laps:
         raise NoCentreline(track.name)
     order = sensor_order(ctrl, robot)
@@ -330,11 +349,13 @@ def control_loop(ctrl, world, track: Track, robot: RobotProfile, *, seed, start,
                 break
         if progress is not None and k % 200 == 0:
             progress(t)
+        yield DECIDED
         left, right = wheel_speeds(cmd.v, cmd.w, base, limit)
         if lag:
             pending.append((left, right))
             left, right = pending.pop(0)
         world.drive(left, right)
+        yield DROVE
         if measured:
             ox, oy, oyaw = world.odometry
         else:  # what the robot believes: its commands, one exact arc over the interval its stamps give
@@ -347,8 +368,8 @@ def control_loop(ctrl, world, track: Track, robot: RobotProfile, *, seed, start,
     run = finish_run(ctrl, track, robot, (T, X, Y, YAW, OD, RD, ST, FI, V, W), judge, fed, laps,
                      time.perf_counter() - wall0, seed, start, config, (LED, SND) if lit else None, IN)
     run.summary["simulator"] = getattr(world, "name", type(world).__name__)
-    if getattr(track, "obstacles", None) is not None:
-        run.summary["collisions"] = getattr(world, "collisions", 0)
+    if getattr(world, "counts_collisions", False):  # obstacles on the track, or other robots in a scene
+        run.summary["collisions"] = world.collisions
     return run
 
 
@@ -388,4 +409,4 @@ def finish_run(ctrl, track, robot, columns, judge, fed: int, laps, wall: float, 
 
 
 __all__ = ["SimConfig", "DEFAULT_RATE", "for_robot", "Trace", "Run", "idle_inputs", "sensor_order", "stop_at_walls", "walls_problem",
-           "KinematicWorld", "simulate", "control_loop", "judge_chunk", "finish_run"]
+           "KinematicWorld", "simulate", "control_loop", "robot_ticks", "DECIDED", "DROVE", "judge_chunk", "finish_run"]

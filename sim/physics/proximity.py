@@ -124,6 +124,35 @@ def _ray_walls(px, py, dx, dy, x0, y0, x1, y1):
 def ray_distances(x, y, yaw, obstacles: Obstacles) -> np.ndarray:
     """(robots, 7 sensors, 3 rays) distances in metres to the nearest obstacle, inf where none."""
     x, y, yaw = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (x, y, yaw))
+    best = np.full((len(x), len(SENSORS), len(RAYS)), np.inf)
+
+    def tried(ox, oy, radius):  # (robots, 7, 1): the sensors Enki tries this obstacle with
+        return (((x - ox) ** 2 + (y - oy) ** 2)[:, None] < (REACH[None, :] + radius) ** 2)[:, :, None]
+    # the obstacles some sensor tries, with the sensors that try them; the others change no ray
+    near = []
+    for (cx, cy, r), h in zip(obstacles.cylinders, obstacles.cylinder_heights):
+        if h >= HEIGHT:
+            mask = tried(cx, cy, r)
+            if mask.any():
+                near.append((mask, (cx, cy, r)))
+    discs = obstacles.polygon_discs or (None,) * len(obstacles.polygons)
+    for poly, h, disc in zip(obstacles.polygons, obstacles.polygon_heights, discs):
+        if h >= HEIGHT:
+            poly = np.asarray(poly, dtype=float)
+            ox, oy = poly.mean(axis=0) if disc is None else disc[:2]
+            radius = float(np.max(np.hypot(poly[:, 0] - ox, poly[:, 1] - oy))) if disc is None else disc[2]
+            mask = tried(ox, oy, radius)
+            if mask.any():
+                near.append((mask, poly))
+    sees = None
+    if obstacles.walls is not None:
+        x0, y0, x1, y1 = obstacles.walls
+        sees = ((x[:, None] - x0 <= REACH) | (y[:, None] - y0 <= REACH) | (x1 - x[:, None] <= REACH)
+                | (y1 - y[:, None] <= REACH))[:, :, None]
+        if not sees.any():
+            sees = None
+    if not near and sees is None:  # nothing within any sensor's reach: every ray misses
+        return best
     cos, sin = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
     sx = x[:, None] + cos * SENSORS[:, 0] - sin * SENSORS[:, 1]
     sy = y[:, None] + sin * SENSORS[:, 0] + cos * SENSORS[:, 1]
@@ -133,26 +162,14 @@ def ray_distances(x, y, yaw, obstacles: Obstacles) -> np.ndarray:
     centre = yaw[:, None] + SENSORS[:, 2]
     mx = np.broadcast_to((sx + RANGE / 2 * np.cos(centre))[:, :, None], heading.shape)
     my = np.broadcast_to((sy + RANGE / 2 * np.sin(centre))[:, :, None], heading.shape)
-    best = np.full(heading.shape, np.inf)
-
-    def tried(ox, oy, radius):  # (robots, 7, 1): the sensors Enki tries this obstacle with
-        return (((x - ox) ** 2 + (y - oy) ** 2)[:, None] < (REACH[None, :] + radius) ** 2)[:, :, None]
-    for (cx, cy, r), h in zip(obstacles.cylinders, obstacles.cylinder_heights):
-        if h >= HEIGHT:
-            d = _ray_circle(px, py, dx, dy, cx, cy, r, mx, my)
-            best = np.minimum(best, np.where(tried(cx, cy, r), d, np.inf))
-    discs = obstacles.polygon_discs or (None,) * len(obstacles.polygons)
-    for poly, h, disc in zip(obstacles.polygons, obstacles.polygon_heights, discs):
-        if h >= HEIGHT:
-            poly = np.asarray(poly, dtype=float)
-            ox, oy = poly.mean(axis=0) if disc is None else disc[:2]
-            radius = float(np.max(np.hypot(poly[:, 0] - ox, poly[:, 1] - oy))) if disc is None else disc[2]
-            d = _ray_polygon(px, py, dx, dy, poly)
-            best = np.minimum(best, np.where(tried(ox, oy, radius), d, np.inf))
-    if obstacles.walls is not None:
+    for mask, shape in near:
+        if isinstance(shape, tuple):
+            d = _ray_circle(px, py, dx, dy, *shape, mx, my)
+        else:
+            d = _ray_polygon(px, py, dx, dy, shape)
+        best = np.minimum(best, np.where(mask, d, np.inf))
+    if sees is not None:
         x0, y0, x1, y1 = obstacles.walls
-        sees = ((x[:, None] - x0 <= REACH) | (y[:, None] - y0 <= REACH) | (x1 - x[:, None] <= REACH)
-                | (y1 - y[:, None] <= REACH))[:, :, None]
         inside = (px >= x0) & (px <= x1) & (py >= y0) & (py <= y1)
         walls = _ray_walls(px, py, dx, dy, x0, y0, x1, y1)
         best = np.where(inside & sees, np.minimum(best, walls), best)
@@ -161,13 +178,23 @@ def ray_distances(x, y, yaw, obstacles: Obstacles) -> np.ndarray:
 
 def readings(x, y, yaw, obstacles: Obstacles, rng: np.random.Generator | None = None) -> np.ndarray:
     """(robots, 7) proximity readings, 0..4505, with Enki's noise when ``rng`` is given."""
+    value = responses(x, y, yaw, obstacles)
+    return with_noise(value, rng) if rng is not None else np.clip(value, 0.0, M)
+
+
+def responses(x, y, yaw, obstacles: Obstacles) -> np.ndarray:
+    """(robots, 7): each sensor's sum of its rays' responses, before the noise and the clip."""
     d = ray_distances(x, y, yaw, obstacles) * 100.0  # cm
+    if np.isinf(d).all():  # no ray hits: every reading is 0 before its noise
+        return np.zeros(d.shape[:2])
     side = response(d[:, :, 0]) + response(d[:, :, 2])
     centre = response(d[:, :, 1]) - np.where(np.isfinite(d[:, :, 1]), 2 * response(d[:, :, 1] * ALPHA), 0.0)
-    value = side + centre
-    if rng is not None:
-        value = value + rng.normal(0.0, NOISE_SD, value.shape)
-    return np.clip(value, 0.0, M)
+    return side + centre
+
+
+def with_noise(value: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Readings from ``responses``: Enki's Gaussian noise added, then held to 0..M."""
+    return np.clip(value + rng.normal(0.0, NOISE_SD, value.shape), 0.0, M)
 
 
 def box(x: float, y: float, length: float, width: float, angle: float = 0.0) -> np.ndarray:
@@ -192,4 +219,4 @@ HULL_RADIUS = 0.08  # m: its farthest point from the axle (the front arc)
 
 
 __all__ = ["SENSORS", "HEIGHT", "RANGE", "M", "X0", "C", "NOISE_SD", "Obstacles", "response", "ray_distances",
-           "readings", "box", "thymio_hull", "HULL_HEIGHT", "HULL_RADIUS"]
+           "readings", "responses", "with_noise", "box", "thymio_hull", "HULL_HEIGHT", "HULL_RADIUS"]

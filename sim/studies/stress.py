@@ -136,15 +136,27 @@ def run_task(task) -> dict:
     track, robot = _world(profile, case_track(case, lane_track, profile))
     ctrl = _controller(case, case_colours(case, lane_track, profile, dict(sets)))
     start = case_start(case, track, index) if case.starts else None
-    run = simulate(ctrl, track, robot, seed=index, start=start, laps=laps,
-                   max_time=laps * LAP_TIME_BUDGET + GIVE_UP_AFTER, give_up_after=GIVE_UP_AFTER)
+    run = simulate(ctrl, track, robot, seed=index, start=start, **run_length(case, laps))
     turn_angle = ctrl.spec.params["turn_angle"].value if "turn_angle" in ctrl.spec.params else math.pi / 2
-    return {"profile": profile, "case": case.key, "index": index, "start": start,
-            "good": [lap.good for lap in run.laps], "sim_time": run.summary["sim_time_s"],
-            **corner_stats(run.trace, turn_angle, ctrl.spec)}
+    out = {"profile": profile, "case": case.key, "index": index, "start": start,
+           "good": [lap.good for lap in run.laps], "sim_time": run.summary["sim_time_s"],
+           **corner_stats(run.trace, turn_angle, ctrl.spec)}
+    if "collisions" in run.summary:  # a track with obstacles
+        out["collisions"] = int(run.summary["collisions"])
+    return out
 
 
 CASES = {c.key: c for c in ALL}
+
+
+def run_length(case: Case, laps: int) -> dict:
+    """How long a case's run is: ``laps`` laps (cut off as LAP_TIME_BUDGET and GIVE_UP_AFTER say), or
+    the case's own ``run_for`` seconds where it has no laps; with the case's walls."""
+    from sim.engine.run import SimConfig
+    if case.run_for is not None:
+        return {"laps": None, "max_time": case.run_for, "config": SimConfig(walls=case.walls)}
+    return {"laps": laps, "max_time": laps * LAP_TIME_BUDGET + GIVE_UP_AFTER, "give_up_after": GIVE_UP_AFTER,
+            "config": SimConfig(walls=case.walls)}
 
 
 def run_group(task) -> list[dict]:
@@ -159,10 +171,11 @@ def run_group(task) -> list[dict]:
     overrides = {k: [c.overrides.get(k, spec.params[k].value) for c, _ in members] for k in keys}
     starts = [case_start(c, track, i) for c, i in members]
     run = simulate_batch(spec, track, robot, seeds=[i for _, i in members], starts=starts, overrides=overrides,
-                         laps=laps, max_time=laps * LAP_TIME_BUDGET + GIVE_UP_AFTER, give_up_after=GIVE_UP_AFTER)
+                         **run_length(members[0][0], laps))
     return [{"profile": profile, "case": c.key, "index": i, "start": starts[r], "good": run.good[r],
              "sim_time": float(run.sim_time[r]), "overshoot": run.overshoot[r],
-             "overshoot_true": run.overshoot_true[r], "exit_error": run.exit_error[r]}
+             "overshoot_true": run.overshoot_true[r], "exit_error": run.exit_error[r],
+             **({"collisions": int(run.collisions[r])} if run.collisions is not None else {})}
             for r, (c, i) in enumerate(members)]
 
 
@@ -228,6 +241,10 @@ def measure(case: Case, results: list[dict]) -> dict:
         k = sum(1 for r in results if r["good"])
         est, (lo, hi) = k / runs, wilson(k, runs)
         detail = f"{k}/{runs} runs completed a lap"
+    elif case.metric == "collision_free":
+        k = sum(1 for r in results if r.get("collisions", 0) == 0)
+        est, (lo, hi) = k / runs, wilson(k, runs)
+        detail = f"{k}/{runs} runs without a collision"
     elif case.metric == "good_after_found":
         found = sum(1 for r in results if r["good"])
         g = sum(sum(r["good"][1:]) for r in results)
@@ -237,12 +254,16 @@ def measure(case: Case, results: list[dict]) -> dict:
         detail = f"{found}/{runs} runs found the track; {g}/{n} later laps good"
     else:  # pragma: no cover - every built-in case names one of the metrics above
         raise AssertionError(f"unknown metric {case.metric!r}")
+    collisions = None
+    if any("collisions" in r for r in results):  # on a track with obstacles: how often one stopped a robot
+        collisions = sum(r.get("collisions", 0) for r in results)
+        detail += f"; {collisions} collision{'s' if collisions != 1 else ''}"
     over = [o for r in results for o in r["overshoot"]]
     over_true = [o for r in results for o in r["overshoot_true"]]
     err = [e for r in results for e in r["exit_error"]]
     return {"case": case.key, "estimate": est, "low": lo, "high": hi, "detail": detail, "runs": runs,
             "before_first_bad": per_run,
-            "laps": laps, "good_laps": good, "pass": case.passes(est),
+            "laps": laps, "good_laps": good, "pass": case.passes(est), "collisions": collisions,
             "overshoot_mean_deg": float(np.mean(over)) if over else None,
             "overshoot_max_deg": float(np.max(over)) if over else None,
             "overshoot_true_mean_deg": float(np.mean(over_true)) if over_true else None,
@@ -292,9 +313,10 @@ def run_all(runs: int, laps: int, jobs: int = 1, cases=None, profiles=tuple(PROF
         for p in profiles:
             for c in cases:
                 colours = tuple(sorted(case_colours(c, track, p, sets).items()))
-                groups.setdefault((p, c.machine, case_track(c, track, p), colours), []).extend(
+                # one batch per length of run too: a case without laps runs for its time, with its walls
+                groups.setdefault((p, c.machine, case_track(c, track, p), colours, c.run_for, c.walls), []).extend(
                     (c, i) for i in range(runs))
-        tasks = [(p, m, tr, members, laps, colours) for (p, m, tr, colours), members in groups.items()]
+        tasks = [(p, m, tr, members, laps, colours) for (p, m, tr, colours, _, _), members in groups.items()]
         tasks.sort(key=lambda t: -len(t[3]))  # the biggest batches first, so the workers finish together
         fn = run_group
     else:

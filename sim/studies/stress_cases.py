@@ -5,6 +5,8 @@ import math
 import os
 from dataclasses import dataclass, field, replace
 
+import numpy as np
+
 # Test 3 (report §VI): "start outside of the circuit", which §VII tells apart from outside the
 # square: off the lanes inside the square, or on the track facing out.
 STRANGE_STARTS = (
@@ -30,17 +32,31 @@ OUTSIDE_STARTS = (
     (-0.95, -0.4, math.radians(200)),
 )
 STARTS = {"strange": STRANGE_STARTS, "outside": OUTSIDE_STARTS}
+CLEAR = 0.1  # m: a "clear" start has nothing within this of the robot's body (an arena's random starts)
 # the report's square, and the same square in the colours Enki's sensor reads (the exact profile's)
 REPORT_SQUARES = ("square", "enki_square")
+
+
+def clear_starts(track, n: int, rng) -> tuple:
+    """``n`` start poses inside the track's raster, each clear of every obstacle by CLEAR."""
+    from sim.world.obstacles import touches
+    x0, x1, y0, y1 = track.extent
+    out = []
+    while len(out) < n:
+        x, y, a = rng.uniform(x0 + 0.2, x1 - 0.2), rng.uniform(y0 + 0.2, y1 - 0.2), rng.uniform(-math.pi, math.pi)
+        if track.obstacles is None or not any(touches(x + dx, y + dy, a, track.obstacles)
+                                              for dx in (-CLEAR, 0, CLEAR) for dy in (-CLEAR, 0, CLEAR)):
+            out.append((x, y, a))
+    return tuple(out)
 
 
 def starts_on(track, key: str) -> tuple:
     """The start poses of a STARTS key on a track: the report's own on its square, and on any other
     track the same kinds of place, drawn from a Generator seeded by the key (sim/judge/places.py)."""
+    if key == "clear":  # anywhere on an arena, facing anywhere, with nothing in reach
+        return clear_starts(track, 20, np.random.default_rng(29))
     if track.name in REPORT_SQUARES:
         return STARTS[key]
-    import numpy as np
-
     from sim.judge.places import sample_starts
     rng = np.random.default_rng(sum(map(ord, key)))
     if key == "strange":  # off the circuit inside it, or on it facing anywhere
@@ -65,6 +81,8 @@ class Case:
     starts: str | None = None  # a key of STARTS, or None for the track's own start
     group: str = "report"
     track: str = "square"  # the lane cases follow `thymio-fsm stress --track`; the line cases keep theirs
+    run_for: float | None = None  # simulated s of each run, for a case without laps (an arena's)
+    walls: bool = False  # walls at the track's border, as --walls
 
     def passes(self, value: float) -> bool:
         op, bound = self.rule
@@ -73,7 +91,7 @@ class Case:
     @property
     def rule_text(self) -> str:
         op, bound = self.rule
-        if self.metric in ("good_fraction", "good_after_found", "runs_found", "first_good_within_2"):
+        if self.metric in ("good_fraction", "good_after_found", "runs_found", "first_good_within_2", "collision_free"):
             return f"{op} {100 * bound:g} %"
         return f"{op} {bound:g}"
 
@@ -117,6 +135,13 @@ BEYOND = (
     Case("firmware_figure8", "firmware_line on the figure-8", "firmware_line.yaml",
          claim="> 90 % good laps, as the firmware's port in Enki", source="beyond the report (issue 28)",
          group="beyond", track="figure8"),
+    Case("square_obstacles", "square_obstacles: a box on a lane, and the robot goes round it", "square_obstacles.yaml",
+         claim=">= 90 % good laps with a box on a lane", source="beyond the report (§VII idea, issue 29)",
+         rule=(">=", 0.9), group="beyond", track="square_box"),
+    Case("explorer_boxes", "explorer: the firmware's obstacle avoidance, 8 boxes in a 2 x 2 m arena, 10 minutes",
+         "explorer.yaml", claim="no collision in any run", source="beyond the report (issue 29)",
+         metric="collision_free", rule=("==", 1.0), group="beyond", track="boxes", run_for=600.0, walls=True,
+         starts="clear"),
 )
 LINE_SPEEDS = (0.05, 0.075, 0.1, 0.125, 0.15)
 
@@ -190,6 +215,6 @@ def for_machine(cases, machine: str, machines_dir: str) -> tuple[list[Case], lis
     return kept, left_out
 
 
-__all__ = ["STRANGE_STARTS", "OUTSIDE_STARTS", "STARTS", "REPORT_SQUARES", "starts_on", "EXIT_SPEEDS", "CRUISE_SPEEDS",
+__all__ = ["STRANGE_STARTS", "OUTSIDE_STARTS", "STARTS", "CLEAR", "clear_starts", "REPORT_SQUARES", "starts_on", "EXIT_SPEEDS", "CRUISE_SPEEDS",
            "TURN_RATES", "Case", "REPORT", "BEYOND", "LINE_SPEEDS", "sweeps", "ALL", "BASE_MACHINE",
            "variant_params", "for_machine"]

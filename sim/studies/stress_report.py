@@ -31,7 +31,7 @@ def overshoot_theory(angle: float, rate: float = TURN_RATE, period: float = SENS
 def fmt(case, m) -> str:
     if m["estimate"] is None or (isinstance(m["estimate"], float) and math.isnan(m["estimate"])):
         return "n/a"
-    pct = case.metric in ("good_fraction", "first_good_within_2", "runs_found", "good_after_found")
+    pct = case.metric in ("good_fraction", "first_good_within_2", "runs_found", "good_after_found", "collision_free")
     if pct:
         return f"{100 * m['estimate']:.0f} % [{100 * m['low']:.0f}, {100 * m['high']:.0f}]"
     if m["low"] == m["high"]:  # every run alike: a t interval of width 0 says nothing, so say that

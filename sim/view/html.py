@@ -86,7 +86,46 @@ def run_data(run, machine: str = "", overrides: dict | None = None, differences=
         # a machine's LEDs, as [tick, row of 17] where they change (thymio_fsm.Lights.row), and its sounds
         "leds": _changes(trace.leds) if getattr(trace, "leds", None) is not None else None,
         "sounds": [[k, _sound_text(s)] for k, s in enumerate(trace.sounds or ()) if s is not None] or None,
+        "obstacles": _obstacles(track),
+        "prox": _proximity(trace),
+        "robots": None,  # a scene's other robots (scene_data)
     }
+
+
+def _obstacles(track) -> dict | None:
+    """The track's boxes (corners) and cylinders (x, y, radius), as the page draws them."""
+    ob = getattr(track, "obstacles", None)
+    if ob is None:
+        return None
+    return {"polygons": [[_r(p, 4) for p in np.asarray(poly)] for poly in ob.polygons],
+            "cylinders": [_r(c, 4) for c in ob.cylinders]}
+
+
+def _proximity(trace) -> dict | None:
+    """The proximity sensors the machine reads: each one's place and heading on the robot, and its
+    reading at every tick; the page draws each as a ray to the distance its reading means."""
+    from thymio_fsm.toolkit import PROXIMITY
+
+    from sim.physics.proximity import C, M, RANGE, SENSORS, X0
+    names = [n for n in getattr(trace, "inputs", ()) if n in PROXIMITY]
+    if not names or trace.input_values is None:
+        return None
+    cols = [list(trace.inputs).index(n) for n in names]
+    return {"names": names, "sensors": [_r(SENSORS[PROXIMITY.index(n)], 4) for n in names],
+            "values": [[int(round(v)) for v in trace.input_values[:, c]] for c in cols],
+            "response": [M, X0, C], "range": RANGE}
+
+
+def scene_data(runs, names, scene_name: str) -> dict:
+    """The page of a scene: robot 1's run, with every other robot's path, pose and LEDs beside it."""
+    data = run_data(runs[0], machine=names[0])
+    data["title"] = f"{scene_name}: {len(runs)} robots on {runs[0].track.name}"
+    data["robots"] = [{"name": f"robot {k + 2}, {name}", "x": _r(r.trace.x, 4), "y": _r(r.trace.y, 4),
+                       "yaw": _r(r.trace.yaw, 4),
+                       "leds": _changes(r.trace.leds) if r.trace.leds is not None else None,
+                       "colour": STATE_COLOURS[(k + 1) % len(STATE_COLOURS)]}
+                      for k, (r, name) in enumerate(zip(runs[1:], names[1:]))]
+    return data
 
 
 def _changes(leds) -> list:
@@ -125,10 +164,11 @@ def _escape(text: str) -> str:
 
 
 def write_html(run, path: str, machine: str = "", overrides: dict | None = None, differences=None,
-               colours=None, other=None) -> None:
+               colours=None, other=None, data: dict | None = None) -> None:
     """Write the page for ``run`` to ``path``; ``colours``: the machine's, drawn on the chart; ``other``:
-    a second run drawn beside it (sim/studies/compare.py's other_path)."""
-    data = run_data(run, machine, overrides, differences, colours, other)
+    a second run drawn beside it (sim/studies/compare.py's other_path); ``data``: the page's data
+    made already (scene_data)."""
+    data = data or run_data(run, machine, overrides, differences, colours, other)
     for key in ("x", "y", "yaw", "ox", "oy", "oyaw", "v", "w"):
         if any(not math.isfinite(v) for v in data[key]):
             raise UsageError(f"the run's {key} has a value that is not finite; it cannot be drawn")
@@ -151,4 +191,4 @@ def replay_page(trace_path: str, out: str, track_name: str, machine: str, differ
     write_via_temp(out, lambda tmp: write_html(run, tmp, machine=f"replay of {machine}", differences=differences))
 
 
-__all__ = ["write_html", "run_data", "render", "png_data_url", "replay_page"]
+__all__ = ["write_html", "run_data", "scene_data", "render", "png_data_url", "replay_page"]

@@ -192,4 +192,35 @@ def run_figure(run, title: str | None = None, machine: str = "", overrides: dict
     return fig, ax
 
 
-__all__ = ["MAX_LAP_ENTRIES", "PALETTE", "plot_track", "view_limits", "plot_run", "run_figure"]
+def plot_scene(runs, path: str, names, title: str | None = None) -> None:
+    """A scene's robots over their track, each in its own colour: its path, where it started (its
+    body, drawn to scale) and where it ended; the legend gives each one's laps and collisions."""
+    from matplotlib.lines import Line2D
+    plt = _pyplot()
+    track = runs[0].track
+    fig, ax = _figure(track, plt)
+    _draw_track(ax, track, plt)
+    cmap = plt.get_cmap("tab10")
+    handles, xs, ys = [], [], []
+    for k, (run, name) in enumerate(zip(runs, names)):
+        tr, colour = run.trace, cmap(k % 10)
+        ax.plot(tr.x, tr.y, lw=0.9, color=colour, alpha=0.85)
+        _draw_robot(ax, run.start, run.robot, plt)
+        ax.plot(tr.x[-1], tr.y[-1], "o", ms=6, mfc=colour, mec="k", zorder=7)
+        s = run.summary
+        laps = f"{s['good_laps']}/{max(s['laps'], s.get('laps_requested') or 0)} good laps" if track.can_count_laps \
+            else f"{s['sim_time_s']:.0f} s"
+        handles.append(Line2D([], [], color=colour, lw=2, marker="o", mec="k",
+                              label=f"robot {k + 1}, {name}: {laps}, {s.get('collisions', 0)} collisions"))
+        xs.append(tr.x)
+        ys.append(tr.y)
+    handles.append(Line2D([], [], color="k", marker="o", ls="", mfc="white", label="where each one ended"))
+    ax.set_title(title or f"{len(runs)} robots on {track.name}, seed {runs[0].seed}", fontsize=10)
+    _crop(ax, track, np.concatenate(xs), np.concatenate(ys))
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    _save(fig, ax, path, plt)
+
+
+__all__ = ["MAX_LAP_ENTRIES", "PALETTE", "plot_track", "view_limits", "plot_run", "run_figure", "plot_scene"]

@@ -173,9 +173,61 @@ window.addEventListener("error", function (e) {
     g.imageSmoothingEnabled = false;
     g.fillStyle = "#f4f4f0"; g.fillRect(0, 0, bgFloor.width, bgFloor.height);  // the floor goes on
     g.drawImage(img, px(ex0), py(ey1), (ex1 - ex0) * scale, (ey1 - ey0) * scale);
+    drawObstacles(g);
     drawTrail(g);
     if (D.other) drawOther(g);
+    for (const r of D.robots || []) drawRobotTrail(g, r);
     scaleBar(g);
+  }
+
+  // the track's obstacles: boxes and cylinders, dark grey as in the plots
+  function drawObstacles(g) {
+    if (!D.obstacles) return;
+    g.fillStyle = "#6e6e6e"; g.strokeStyle = "#222"; g.lineWidth = 1;
+    for (const poly of D.obstacles.polygons) {
+      g.beginPath();
+      poly.forEach(([x, y], k) => { if (k === 0) g.moveTo(px(x), py(y)); else g.lineTo(px(x), py(y)); });
+      g.closePath(); g.fill(); g.stroke();
+    }
+    for (const [x, y, r] of D.obstacles.cylinders) {
+      g.beginPath(); g.arc(px(x), py(y), r * scale, 0, 2 * Math.PI); g.fill(); g.stroke();
+    }
+  }
+
+  // a scene's other robots: each one's path in its colour
+  function drawRobotTrail(g, r) {
+    g.strokeStyle = r.colour; g.lineWidth = 1.4; g.setLineDash([5, 3]);
+    g.beginPath();
+    r.x.forEach((x, i) => { if (i === 0) g.moveTo(px(x), py(r.y[i])); else g.lineTo(px(x), py(r.y[i])); });
+    g.stroke(); g.setLineDash([]);
+  }
+
+  // the proximity sensors the machine reads: a ray from each, to the distance its reading means by
+  // Enki's response (F(x) = m (c - x0^2) / (x^2 - 2 x0 x + c), in cm), faint at full range when it reads ~0
+  function proxDistance(v) {
+    const [m, x0, c] = D.prox.response;
+    if (v >= m) return x0 / 100;
+    return (x0 + Math.sqrt(Math.max(0, x0 * x0 - c + m * (c - x0 * x0) / v))) / 100;
+  }
+  function drawRays(g, x, y, yaw) {
+    if (!D.prox) return;
+    const c = Math.cos(yaw), s = Math.sin(yaw);
+    D.prox.sensors.forEach(([sx, sy, h], k) => {
+      const v = D.prox.values[k][tick];
+      const wx = x + c * sx - s * sy, wy = y + s * sx + c * sy;
+      const seen = v > 40, d = seen ? Math.min(D.prox.range, proxDistance(v)) : D.prox.range;
+      g.strokeStyle = seen ? "rgba(220,20,60,0.95)" : "rgba(220,20,60,0.25)"; g.lineWidth = seen ? 2 : 1;
+      g.beginPath(); g.moveTo(px(wx), py(wy));
+      g.lineTo(px(wx + d * Math.cos(yaw + h)), py(wy + d * Math.sin(yaw + h))); g.stroke();
+    });
+    $("prox").textContent = D.prox.names.map((n, k) => n + " " + D.prox.values[k][tick]).join(" \u00b7 ");
+  }
+  if (D.prox) $("prox-field").hidden = false;
+
+  function ledRowAt(changes, k) {  // the LED row of the last change at or before tick k
+    let row = null;
+    for (const [at, r] of changes) { if (at > k) break; row = r; }
+    return row;
   }
 
   // thymio-fsm compare: B's path beside A's, dashed in orange, and where the two first part
@@ -215,6 +267,14 @@ window.addEventListener("error", function (e) {
     }
     if (D.sounds) $("sound").textContent = soundAt.get(tick) || "-";
     sensorDots(g, D.x[tick], D.y[tick], D.yaw[tick]);
+    drawRays(g, D.x[tick], D.y[tick], D.yaw[tick]);
+    for (const r of D.robots || []) {  // a scene's other robots, at the same tick (their last pose once done)
+      const k = Math.min(tick, r.x.length - 1);
+      g.fillStyle = "rgba(255,255,255,0.9)"; g.strokeStyle = r.colour; g.lineWidth = 2;
+      robotPath(g, r.x[k], r.y[k], r.yaw[k]); g.fill(); g.stroke();
+      const row = r.leds ? ledRowAt(r.leds, k) : null;
+      if (row) drawLeds(g, r.x[k], r.y[k], r.yaw[k], row);
+    }
     if (D.other) {  // B at the same tick (its last pose once its run has ended)
       const k = Math.min(tick, D.other.x.length - 1);
       g.strokeStyle = OTHER; g.lineWidth = 1.8;

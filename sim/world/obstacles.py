@@ -92,6 +92,73 @@ def _bounded(r, node, value, what):
     return value
 
 
+# how far along a lane or line a robot driving its middle has an obstacle in sight: its front
+# sensors' 14 cm range past their 7.95 cm lead on the axle (sim/physics/proximity.py)
+SIGHT = P.RANGE + float(P.SENSORS[2, 0])
+MIN_STRETCH = 0.01  # m: a piece of a stretch shorter than this is not judged on its own
+
+
+def outline_points(obstacles: P.Obstacles, step: float = 0.005) -> tuple[np.ndarray, np.ndarray]:
+    """(n, 2) points along every obstacle's outline, at most ``step`` apart, and (n,) the index of
+    each one's obstacle (the cylinders first, then the polygons)."""
+    pts, owner = [], []
+    for cx, cy, r in obstacles.cylinders:
+        k = max(8, int(math.ceil(2 * math.pi * r / step)))
+        a = np.linspace(0.0, 2 * math.pi, k, endpoint=False)
+        pts.append(np.column_stack([cx + r * np.cos(a), cy + r * np.sin(a)]))
+    for poly in obstacles.polygons:
+        poly = np.asarray(poly, dtype=float)
+        edges = []
+        for a, b in zip(poly, np.roll(poly, -1, axis=0)):
+            k = max(2, int(math.ceil(math.hypot(*(b - a)) / step)))
+            edges.append(a + np.linspace(0.0, 1.0, k, endpoint=False)[:, None] * (b - a))
+        pts.append(np.vstack(edges))
+    for k, p in enumerate(pts):
+        owner.append(np.full(len(p), k))
+    if not pts:
+        return np.zeros((0, 2)), np.zeros(0, dtype=int)
+    return np.vstack(pts), np.concatenate(owner)
+
+
+def stretches_clear_of(track, obstacles: P.Obstacles) -> tuple:
+    """The track's judged stretches without the parts where an obstacle stands on the lane or line.
+
+    Where a box stands on a lane its middle is the box's, so a lap cannot be judged there on the
+    middle (report §IV's test): from where a robot on the middle first has the obstacle in sight
+    (SIGHT before it) to as far past it, the stretch is not judged. The rest of it is, so a lap
+    round a box is good only if the robot is back on the middle by then, and it must stay on the
+    track (within its capture distance) all the way round. docs/tracks.md, "Obstacles"."""
+    from sim.world.track_model import Stretch
+    if track.centreline is None or not track.stretches:
+        return track.stretches
+    pts, owner = outline_points(obstacles)
+    if not len(pts):
+        return track.stretches
+    s, _, d = track.centreline.project(pts[:, 0], pts[:, 1])
+    length = track.centreline.length
+    gaps = []  # (lo, hi) arc lengths left unjudged; lo may be below 0, hi past the length
+    for k in np.unique(owner):
+        on = (owner == k) & (d <= track.width / 2)
+        if not on.any():
+            continue
+        ss = s[on]
+        ss = ss[0] + (ss - ss[0] + length / 2) % length - length / 2  # unwrapped round the line's start
+        gaps.append((float(ss.min()) - SIGHT, float(ss.max()) + SIGHT))
+    out = []
+    for st in track.stretches:
+        pieces = [(st.lo, st.hi)]
+        for lo, hi in gaps:
+            for shift in (-length, 0.0, length):
+                pieces = [q for a, b in pieces for q in ((a, min(b, lo + shift)), (max(a, hi + shift), b))
+                          if q[1] - q[0] >= MIN_STRETCH]
+        if pieces == [(st.lo, st.hi)]:
+            out.append(st)
+            continue
+        for n, (a, b) in enumerate(pieces):
+            out.append(Stretch(f"{st.name}, part {n + 1}", a, b, st.tolerance))
+    return tuple(out)
+
+
 def with_walls(obstacles: P.Obstacles, extent) -> P.Obstacles:
     """The same obstacles inside square walls at ``extent`` (x0, y0, x1, y1): the arena's border."""
     return P.Obstacles(obstacles.cylinders, obstacles.cylinder_heights, obstacles.polygons, obstacles.polygon_heights,
@@ -136,4 +203,4 @@ def _polygon_circle(poly: np.ndarray, cx: float, cy: float, r: float) -> bool:
     return bool(d2.min() <= r * r)
 
 
-__all__ = ["read_obstacles", "with_walls", "touches", "KEYS", "DEFAULT_HEIGHT", "MAX_OBSTACLES"]
+__all__ = ["read_obstacles", "with_walls", "touches", "SIGHT", "outline_points", "stretches_clear_of", "KEYS", "DEFAULT_HEIGHT", "MAX_OBSTACLES"]

@@ -10,7 +10,7 @@ from thymio_fsm.errors import DefinitionError, Location, Problem, did_you_mean
 from thymio_fsm.toolkit import YMap, YScalar, describe
 
 from sim.world.files import read_builtin
-from sim.world.obstacles import read_obstacles
+from sim.world.obstacles import read_obstacles, stretches_clear_of
 from . import track_image  # noqa: F401 - registers the image kind, which builds on track_kinds
 from sim.world.track_kinds import KINDS
 from sim.world.track_model import MAX_PIXELS, TRACKS_DIR, NoCentreline, Stretch, Track, TrackReader
@@ -40,6 +40,7 @@ def load_track(name_or_path: str) -> Track:
                 obstacles = read_obstacles(reader)
                 if track is not None and (len(obstacles.cylinders) or obstacles.polygons):
                     track.obstacles = obstacles
+                    track.stretches = stretches_clear_of(track, obstacles)
     errors = [p for p in problems if p.severity == "error"]
     if errors or track is None:
         raise DefinitionError(errors or [Problem(Location(path, 1, 1), "invalid track")])

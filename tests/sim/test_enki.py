@@ -219,3 +219,29 @@ def test_stress_with_sim_enki_without_enki_is_a_clear_error(monkeypatch, capsys,
     code = main(["stress", "--sim", "enki", "--runs", "1", "--laps", "1", "--out", str(tmp_path)])
     err = capsys.readouterr().err
     assert code == 2 and "apt-get install python3-enki2" in err and "Traceback" not in err
+
+
+def test_debian_enki_holds_a_proximity_reading_and_the_fixed_source_lets_it_go():
+    """Enki issue #68 (fixed upstream in 7dbaa0b): IRSensor::init never resets a ray's value, so a
+    ray that meets nothing keeps its last one. holds_proximity() finds the fault; an EnkiWorld with
+    proximity="fixed" reads what the fixed sensor reads instead: the box, then nothing."""
+    enki_or_skip()
+    from sim.engine.enki import EnkiWorld, holds_proximity
+    track = load_track("boxes")
+    readings = {}
+    for source in ("enki", "fixed"):
+        world = EnkiWorld(track, 3, proximity=source)
+        # facing the first box's near face (0.55, 0.5: 20 x 12 cm at 20 deg) from 20 cm, then turned away
+        world.place(0.55 - 0.22 * math.cos(math.radians(20)), 0.5 - 0.22 * math.sin(math.radians(20)),
+                    math.radians(20))
+        near = world.proximity()
+        world.place(-0.2, -0.2, math.radians(200))  # open floor: nothing within 50 cm
+        far = world.proximity()
+        readings[source] = (near, far)
+    for source, (near, far) in readings.items():
+        assert max(near[1:4]) > 1000, (source, near)
+    assert max(readings["fixed"][1][:5]) < 20, readings["fixed"]
+    if holds_proximity():  # Debian's 1.6.99: the box is still seen from the open floor
+        assert max(readings["enki"][1][:5]) > 1000, readings["enki"]
+    else:  # an Enki with the fix reads nothing there either
+        assert max(readings["enki"][1][:5]) < 20, readings["enki"]

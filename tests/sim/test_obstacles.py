@@ -8,14 +8,17 @@ import textwrap
 
 import numpy as np
 import pytest
+from hypothesis import assume, given, strategies as st
 
 import thymio_fsm
 from thymio_fsm import DefinitionError, UsageError
 from sim.engine.run import SimConfig, simulate
+from sim.physics.proximity import thymio_hull
 from sim.world.obstacles import touches
 from sim.world.robot import load_robot
 from sim.world.track import load_track
 from tests.support import MACHINES
+from tests.support.budget import budget
 
 ARENA = "kind: arena\nwidth: 1 m\nheight: 1 m\n"
 STRAIGHT = "states:\n  go:\n    drive: {v: 0.1, w: 0}\n"  # drives straight on, reading nothing
@@ -100,23 +103,23 @@ def _clear_starts(track, n, rng):
 
 @pytest.mark.parametrize("world", [
     pytest.param("kinematic", marks=pytest.mark.fidelity),  # 10 runs of 10 simulated minutes: 3 minutes (CI runs it)
-    # not in CI: measured 26 contacts in Enki over the same 10 runs, against 0 here. In those runs Enki's
-    # rear-left reading near a box corner differs from the model's and from a fresh Enki world's at the
-    # very same pose (1,627 against 338 at (0.5216, 0.6787, 1.439) after 37 ticks from (0.512, 0.605, 1.44)):
-    # a state Enki keeps from the run, not found yet (docs/fidelity.md)
+    # real Enki's physics, with the proximity sensors of upstream's fixed Enki: 0 collisions (3 minutes, CI)
+    pytest.param("enki_fixed", marks=pytest.mark.fidelity),
+    # Debian's Enki as it is: 26 contacts over the same 10 runs. Its proximity rays keep their last
+    # value when they meet nothing (Enki issue #68, fixed upstream): the explorer goes on seeing a
+    # box corner it has turned away from, and steers by it (docs/fidelity.md). Kept to show it
     pytest.param("enki", marks=pytest.mark.soak)])
 def test_the_explorer_never_touches_a_box_in_10_runs_of_10_minutes(world):
     """Issue 29's arena: 2 x 2 m, eight boxes, walls at the border; random starts clear of the boxes."""
     ctrl = thymio_fsm.Controller(thymio_fsm.load_spec(MACHINES / "explorer.yaml"))
     track, robot = load_track("boxes"), load_robot("thymio2")
-    if world == "enki":
-        from sim.engine.enki import EnkiMissing, simulate_enki
-        try:
-            runner = simulate_enki
-            import sim.engine.enki as enki
-            enki.import_pyenki()
-        except EnkiMissing as exc:
-            pytest.skip(str(exc))
+    if world.startswith("enki"):
+        import functools
+
+        from sim.engine.enki import available, simulate_enki
+        if not available():
+            pytest.skip("Enki is not installed (apt-get install python3-enki2)")
+        runner = functools.partial(simulate_enki, proximity="fixed" if world == "enki_fixed" else "enki")
     else:
         runner = simulate
     total, moved = 0, []
@@ -128,3 +131,39 @@ def test_the_explorer_never_touches_a_box_in_10_runs_of_10_minutes(world):
     assert total == 0, f"{total} collisions in {world}"
     assert min(moved) > 1.0, moved  # each robot explored: metres, not a spin in place (measured: 2.2 to 7.9 m)
     print(f"{world}: 0 collisions in 10 runs of 600 s; path lengths {min(moved):.1f} to {max(moved):.1f} m")
+
+
+def test_a_batch_explorer_among_boxes_and_walls_ends_where_its_single_run_does():
+    """The batch simulator's proximity sensors, obstacles and walls are the single run's, draw for
+    draw: three explorers, a minute each, end on the very same pose."""
+    from sim.engine.batch import simulate_batch
+    spec = thymio_fsm.load_spec(MACHINES / "explorer.yaml")
+    track, robot = load_track("boxes"), load_robot("thymio2")
+    starts = _clear_starts(track, 3, np.random.default_rng(29))
+    batch = simulate_batch(spec, track, robot, seeds=[0, 1, 2], starts=starts, laps=None, max_time=60,
+                           config=SimConfig(walls=True))
+    for i, start in enumerate(starts):
+        one = simulate(thymio_fsm.Controller(spec), track, robot, seed=i, start=start, laps=None, max_time=60,
+                       config=SimConfig(walls=True))
+        assert batch.pose[i].tolist() == [one.trace.x[-1], one.trace.y[-1], one.trace.yaw[-1]], i
+        assert batch.collisions[i] == one.summary["collisions"], i
+
+
+@budget(ci=5, dev=30, soak=200)
+@given(x=st.floats(-0.8, 0.8), y=st.floats(-0.8, 0.8), heading=st.floats(-math.pi, math.pi),
+       seed=st.integers(0, 2**16))
+def test_the_explorer_from_any_clear_start_touches_no_box_in_a_minute(x, y, heading, seed):
+    """machines/explorer.yaml's property: from anywhere in the boxes arena with nothing within 10 cm
+    of its body, facing anywhere, it never touches a box or a wall in a minute."""
+    track = load_track("boxes")
+    assume(not any(touches(x + dx, y + dy, heading, track.obstacles) for dx in (-0.1, 0, 0.1)
+                   for dy in (-0.1, 0, 0.1)))
+    ctrl = thymio_fsm.load(MACHINES / "explorer.yaml", backend="compiled")
+    run = simulate(ctrl, track, load_robot("thymio2"), seed=seed, start=(x, y, heading), laps=None, max_time=60,
+                   config=SimConfig(walls=True))
+    assert run.summary["collisions"] == 0
+    # nor does it reach a wall: a body the walls stopped is right against one (sim/engine/run.py)
+    x0, x1, y0, y1 = track.extent
+    gap = min(min(h[:, 0].min() - x0, x1 - h[:, 0].max(), h[:, 1].min() - y0, y1 - h[:, 1].max())
+              for h in (thymio_hull(a, b, c) for a, b, c in zip(run.trace.x, run.trace.y, run.trace.yaw)))
+    assert gap > 0.001, f"its body came within {gap * 1000:.1f} mm of a wall"

@@ -207,3 +207,55 @@ def test_replay_html_shows_both_decisions_where_they_differ(tmp_path):
         assert console_problems(log) == []
         assert shown(dom, "tick") == str(first["tick"])
         assert re.search(r'class="diff-new">[^<]*v=0\.02', dom), "the replayed decision is on the page"
+
+
+@pytest.fixture(scope="module")
+def boxed(tmp_path_factory):
+    """square_obstacles going round square_box's box, and its page."""
+    ctrl = thymio_fsm.load(MACHINES / "square_obstacles.yaml", backend="compiled")
+    run = simulate(ctrl, load_track("square_box"), load_robot("thymio2"), seed=0, laps=1, max_time=120)
+    path = tmp_path_factory.mktemp("boxed") / "run.html"
+    write_html(run, str(path), machine="square_obstacles")
+    return run, path
+
+
+def test_the_data_has_the_obstacles_and_every_tick_of_the_proximity_sensors_read(boxed):
+    run, _ = boxed
+    data = run_data(run, "square_obstacles")
+    assert len(data["obstacles"]["polygons"]) == 1 and data["obstacles"]["cylinders"] == []
+    assert data["prox"]["names"] == ["front_left", "front_centre_left", "front_centre", "front_centre_right",
+                                     "front_right"]
+    assert data["prox"]["sensors"][2] == [0.0795, 0.0, 0.0]  # front_centre: 7.95 cm ahead, straight on
+    assert all(len(col) == len(run.trace) for col in data["prox"]["values"])
+    k = run.trace.state.index("blocked")
+    assert max(col[k] for col in data["prox"]["values"]) > 40  # what stopped it
+
+
+@needs_chromium
+def test_the_page_shows_the_proximity_readings_of_the_tick_it_is_sent_to(boxed):
+    run, path = boxed
+    k = run.trace.state.index("blocked")
+    dom, log = browse(path, k)
+    assert console_problems(log) == [] and re.search(r'<div id="errors">\s*</div>', dom)
+    values = [int(round(v)) for v in run.trace.input_values[k]]
+    assert shown(dom, "prox") == " \u00b7 ".join(f"{n} {v}" for n, v in zip(run.trace.inputs, values))
+
+
+@needs_chromium
+def test_a_scene_page_draws_every_robot(tmp_path):
+    from sim.cli.scene import members_of
+    from sim.engine.scene import simulate_scene
+    from sim.view.html import scene_data
+    from sim.world.scene import load_scene
+    scene = load_scene("two_on_square")
+    track = load_track(scene.track)
+    members = members_of(scene, 0, track)
+    runs = simulate_scene(members, track, laps=None, max_time=30)
+    data = scene_data(runs, [m.ctrl.spec.name for m in members], scene.name)
+    assert [r["name"] for r in data["robots"]] == ["robot 2, square_follower"]
+    assert len(data["robots"][0]["x"]) == len(runs[1].trace)
+    path = tmp_path / "scene.html"
+    write_html(runs[0], str(path), data=data)
+    dom, log = browse(path, 100)
+    assert console_problems(log) == [] and re.search(r'<div id="errors">\s*</div>', dom)
+    assert "two_on_square: 2 robots on square" in dom
