@@ -124,6 +124,7 @@ class EnkiWorld:
         self.world.addObject(self.robot)
         self.obstacles = track.obstacles  # the track's, as Enki's own objects; the walls are the texture's border
         self.collisions, self.touching = 0, False
+        self.moves, self.contacts = 0, []  # control periods driven; the one at which each collision began
         if self.obstacles is not None:
             self._add_obstacles(pyenki, self.obstacles)
 
@@ -188,8 +189,11 @@ class EnkiWorld:
         if self.obstacles is not None:  # counted as the kinematic world counts them: the outline meets an obstacle
             from sim.world.obstacles import touches
             now = touches(*self.pose(), self.obstacles)
-            self.collisions += int(now and not self.touching)
+            if now and not self.touching:
+                self.collisions += 1
+                self.contacts.append(self.moves)
             self.touching = now
+        self.moves += 1
 
 
 class EnkiScene:
@@ -227,8 +231,11 @@ class EnkiScene:
         for k, view in enumerate(self.robots):  # counted as the kinematic world counts them
             others = with_robots(self.first.obstacles or Obstacles(), [p for j, p in enumerate(poses) if j != k])
             now = touches(*poses[k], others)
-            view.collisions += int(now and not view.touching)
+            if now and not view.touching:
+                view.collisions += 1
+                view.contacts.append(view.moves)
             view.touching = now
+            view.moves += 1
 
 
 class _SceneRobot:
@@ -242,6 +249,7 @@ class _SceneRobot:
     def __init__(self, scene: EnkiScene, body, index: int, seed: int):
         self.scene, self.robot, self.index, self.seed = scene, body, index, seed
         self.collisions, self.touching = 0, False
+        self.moves, self.contacts = 0, []
         self.track, self.field, self.peers = scene.first.track, None, ()
 
     @property

@@ -33,6 +33,7 @@ class ObstacleField:
         self.peers = ()  # the other robots' worlds (their x, y, yaw), in a scene
         self.rng = None
         self.collisions, self.touching = 0, False
+        self.moves, self.contacts = 0, []  # moves tried; the move (tick) at which each collision began
         # each obstacle's bounding disc (x, y, radius): a robot farther than its hull's radius from
         # every one touches none, and is not asked the exact question
         self._discs = _discs(self.obstacles) if self.obstacles is not None else np.zeros((0, 3))
@@ -64,9 +65,11 @@ class ObstacleField:
             d = np.vstack([d, [(x, y, P.HULL_RADIUS) for x, y, _ in poses]])
         near = bool(len(d)) and bool(np.any((d[:, 0] - after[0]) ** 2 + (d[:, 1] - after[1]) ** 2
                                             <= (d[:, 2] + P.HULL_RADIUS) ** 2))
+        self.moves += 1
         if near and touches(*after, with_robots(self.obstacles or P.Obstacles(), poses)):
             if not self.touching:
                 self.collisions += 1
+                self.contacts.append(self.moves - 1)
             self.touching = True
             return before
         self.touching = False

@@ -100,6 +100,7 @@ class Run:
     config: SimConfig
     track: Track = field(repr=False, default=None)
     robot: RobotProfile = field(repr=False, default=None)
+    contacts: tuple = ()  # the ticks at which each collision began (summary["collisions"] of them)
 
 
 def idle_inputs(spec, proximity: bool = False) -> tuple:
@@ -243,6 +244,10 @@ class KinematicWorld:
     def counts_collisions(self) -> bool:
         return self.field.stops
 
+    @property
+    def contacts(self) -> list:
+        return self.field.contacts
+
 
 def simulate(ctrl, track: Track, robot: RobotProfile, *, seed: int = 0, start=None, laps: int | None = 10,
              max_time: float = 600.0, config: SimConfig = SimConfig(), progress=None,
@@ -370,6 +375,7 @@ def robot_ticks(ctrl, world, track: Track, robot: RobotProfile, *, seed, start, 
     run.summary["simulator"] = getattr(world, "name", type(world).__name__)
     if getattr(world, "counts_collisions", False):  # obstacles on the track, or other robots in a scene
         run.summary["collisions"] = world.collisions
+        run.contacts = tuple(world.contacts)
     return run
 
 

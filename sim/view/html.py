@@ -87,6 +87,9 @@ def run_data(run, machine: str = "", overrides: dict | None = None, differences=
         "leds": _changes(trace.leds) if getattr(trace, "leds", None) is not None else None,
         "sounds": [[k, _sound_text(s)] for k, s in enumerate(trace.sounds or ()) if s is not None] or None,
         "obstacles": _obstacles(track),
+        # where each collision began (a tick), and how many, where the world counts them
+        "contacts": [int(k) for k in getattr(run, "contacts", ()) if k < len(trace.t)],
+        "collisions": run.summary.get("collisions"),
         "prox": _proximity(trace),
         "robots": None,  # a scene's other robots (scene_data)
     }

@@ -175,6 +175,8 @@ window.addEventListener("error", function (e) {
     g.drawImage(img, px(ex0), py(ey1), (ex1 - ex0) * scale, (ey1 - ey0) * scale);
     drawObstacles(g);
     drawTrail(g);
+    g.strokeStyle = "#c00"; g.lineWidth = 2;  // where each collision began
+    for (const k of D.contacts || []) { g.beginPath(); g.arc(px(D.x[k]), py(D.y[k]), 8, 0, 2 * Math.PI); g.stroke(); }
     if (D.other) drawOther(g);
     for (const r of D.robots || []) drawRobotTrail(g, r);
     scaleBar(g);
@@ -223,6 +225,10 @@ window.addEventListener("error", function (e) {
     $("prox").textContent = D.prox.names.map((n, k) => n + " " + D.prox.values[k][tick]).join(" \u00b7 ");
   }
   if (D.prox) $("prox-field").hidden = false;
+  if (D.collisions !== null && D.collisions !== undefined) {
+    $("collisions-field").hidden = false;
+    $("collisions").textContent = String(D.collisions);
+  }
 
   function ledRowAt(changes, k) {  // the LED row of the last change at or before tick k
     let row = null;

@@ -38,4 +38,16 @@ def read_builtin(name_or_path: str, folder: str, what: str, problems: list[Probl
     return path, read_yaml(data, path, problems)
 
 
-__all__ = ["SIM_DIR", "MAX_BYTES", "read_builtin"]
+def load_builtin(name_or_path: str, folder: str, what: str, build):
+    """``build(root, path, problems)`` of a file read as read_builtin reads it; a DefinitionError with
+    every problem's place where the file, or what it builds, is wrong."""
+    problems: list[Problem] = []
+    path, root = read_builtin(name_or_path, folder, what, problems)
+    built = build(root, path, problems) if root is not None else None
+    errors = [p for p in problems if p.severity == "error"]
+    if errors or built is None:
+        raise DefinitionError(errors or [Problem(Location(path, 1, 1), f"invalid {what}")])
+    return built
+
+
+__all__ = ["SIM_DIR", "MAX_BYTES", "read_builtin", "load_builtin"]

@@ -4,7 +4,7 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass, replace
 
-from thymio_fsm.errors import DefinitionError, Location, Problem, did_you_mean
+from thymio_fsm.errors import Problem, did_you_mean
 from thymio_fsm.toolkit import NAME  # a sensor is named as a machine's 'sensors:' name it
 from thymio_fsm.toolkit import UnitError, parse_quantity
 from thymio_fsm.toolkit import YMap, YScalar, YSeq, describe
@@ -90,13 +90,8 @@ MAX_SENSOR_OFFSET = 0.5  # m from the axle centre, for a ground sensor and an ou
 
 def load_robot(name_or_path: str, **overrides) -> RobotProfile:
     """A profile by name (``thymio2``, ``thymio2_point``) or path; keyword overrides replace fields."""
-    from sim.world.files import read_builtin
-    problems: list[Problem] = []
-    path, root = read_builtin(name_or_path, ROBOTS_DIR, "robot profile", problems)
-    profile = _build(root, path, problems) if root is not None else None
-    errors = [p for p in problems if p.severity == "error"]
-    if errors or profile is None:
-        raise DefinitionError(errors or [Problem(Location(path, 1, 1), "invalid robot profile")])
+    from sim.world.files import load_builtin
+    profile = load_builtin(name_or_path, ROBOTS_DIR, "robot profile", _build)
     return profile.with_(**overrides) if overrides else profile
 
 

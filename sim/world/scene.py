@@ -17,10 +17,10 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass, field
 
-from thymio_fsm.errors import DefinitionError, Location, Problem, did_you_mean
+from thymio_fsm.errors import Location, Problem, did_you_mean
 from thymio_fsm.toolkit import YMap, YScalar, YSeq, describe
 
-from sim.world.files import SIM_DIR, read_builtin
+from sim.world.files import SIM_DIR, load_builtin
 from sim.world.track_model import TrackReader
 
 SCENES_DIR = os.path.join(SIM_DIR, "scenes")
@@ -50,13 +50,7 @@ class Scene:
 
 def load_scene(name_or_path: str) -> Scene:
     """A scene by name (``two_on_square``) or path; a DefinitionError with every problem's place."""
-    problems: list[Problem] = []
-    path, root = read_builtin(name_or_path, SCENES_DIR, "scene", problems)
-    scene = _build(root, path, problems) if root is not None else None
-    errors = [p for p in problems if p.severity == "error"]
-    if errors or scene is None:
-        raise DefinitionError(errors or [Problem(Location(path, 1, 1), "invalid scene")])
-    return scene
+    return load_builtin(name_or_path, SCENES_DIR, "scene", _build)
 
 
 def _build(root, path: str, problems: list[Problem]) -> Scene | None:

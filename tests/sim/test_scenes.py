@@ -12,6 +12,7 @@ import sys
 
 import numpy as np
 import pytest
+from hypothesis import given, strategies as st
 
 from thymio_fsm.errors import DefinitionError, UsageError
 from sim.cli.scene import members_of
@@ -24,6 +25,7 @@ from sim.world.robot import load_robot
 from sim.world.scene import MAX_ROBOTS, load_scene
 from sim.world.track import load_track
 from tests.support import MACHINES
+from tests.support.budget import budget
 
 TWO = load_scene("two_on_square")
 SQUARE = load_track(TWO.track)
@@ -74,6 +76,23 @@ def test_two_robots_on_the_square_20_laps_10_seeds_no_collision():
         runs, alone = two_robots(seed, laps=20)
         check_two(runs, alone, 20)
         assert overlaps(runs) == 0
+
+
+@budget(ci=3, dev=20, soak=150)
+@given(lead_x=st.floats(0.0, 0.2), gap=st.floats(0.2, 0.45), seed=st.integers(0, 2**16))
+def test_the_follower_keeps_its_distance_from_any_start_behind_the_first_robot(lead_x, gap, seed):
+    """machines/square_follower.yaml's property: started anywhere from 20 to 45 cm (axle to axle)
+    behind the first robot on its lane, for 3 laps it never touches it, and the first robot laps
+    exactly as it does alone."""
+    import thymio_fsm
+    robot = load_robot("thymio2")
+    lead = Member(thymio_fsm.load(MACHINES / "square_track.yaml", backend="compiled"), robot, (lead_x, -0.5, 0.0), seed)
+    follow = Member(thymio_fsm.load(MACHINES / "square_follower.yaml", backend="compiled"), robot,
+                    (lead_x - gap, -0.5, 0.0), seed + 1)
+    runs = simulate_scene([lead, follow], SQUARE, laps=3, max_time=850, give_up_after=400)
+    alone = simulate(thymio_fsm.load(MACHINES / "square_track.yaml", backend="compiled"), SQUARE, robot, seed=seed,
+                     start=lead.start, laps=3, max_time=850, give_up_after=400)
+    check_two(runs, alone, 3)
 
 
 def test_a_robot_that_drives_into_another_is_stopped_and_each_contact_is_counted():

@@ -259,3 +259,18 @@ def test_a_scene_page_draws_every_robot(tmp_path):
     dom, log = browse(path, 100)
     assert console_problems(log) == [] and re.search(r'<div id="errors">\s*</div>', dom)
     assert "two_on_square: 2 robots on square" in dom
+
+
+@needs_chromium
+def test_the_page_shows_how_many_collisions_and_where_each_began(tmp_path):
+    # square_track reads no proximity sensor: it drives into square_box's box once, and stays there
+    ctrl = thymio_fsm.load(MACHINES / "square_track.yaml", backend="compiled")
+    run = simulate(ctrl, load_track("square_box"), load_robot("thymio2"), seed=0, laps=None, max_time=120)
+    data = run_data(run, "square_track")
+    assert data["collisions"] == 1 and len(data["contacts"]) == 1
+    k = data["contacts"][0]
+    assert abs(run.trace.y[k] - (-0.06 - 0.08)) < 0.011  # its nose at the box's face
+    path = tmp_path / "run.html"
+    write_html(run, str(path), machine="square_track")
+    dom, log = browse(path, k)
+    assert console_problems(log) == [] and shown(dom, "collisions") == "1"
