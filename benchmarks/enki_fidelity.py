@@ -30,7 +30,8 @@ def main(argv=None) -> int:
     if not available():
         print(INSTALL, file=sys.stderr)
         return 2
-    keys = [c.key for c in REPORT + BEYOND] + [c.key for c in sweeps() if c.group == "sweep_exit"]
+    # the lap rows: a case run for a time (the explorer's arena) has its own test (tests/sim/test_obstacles.py)
+    keys = [c.key for c in REPORT + BEYOND if c.run_for is None] + [c.key for c in sweeps() if c.group == "sweep_exit"]
     t0 = time.time()
     rows = compare(args.runs, args.laps, args.jobs, rows=tuple(keys))
     text = "\n".join([

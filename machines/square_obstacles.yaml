@@ -8,11 +8,12 @@
 #   thymio-fsm run machines/square_obstacles.yaml --track square_box              (goes round the box)
 #   thymio-fsm run machines/square_obstacles.yaml --track square_box --set go_round=0   (waits for ever)
 #
-# The way round is by odometry, as the report's corners are (§III): creep closer, turn left 90 deg (towards the
-# inside of the counter-clockwise square), step aside, turn back, drive past, turn right, step back
-# onto the lane's middle, turn back to the heading the robot had when it stopped. Every turn and
-# step lands on its target (the last tick goes only what is left, as machines/fast_exit.yaml's
-# turn), so the heading it leaves with is the one it came with, within the wheels' noise.
+# The way round is by odometry, as the report's corners are (§III): creep closer, turn left 90 deg
+# (towards the inside of the counter-clockwise square), step aside, turn back, drive past, turn
+# right, step back onto the lane's middle, turn back to the heading the robot had when it stopped.
+# Every turn lands on its target (the last tick turns only what is left, as machines/fast_exit.yaml's
+# turn), and each step slows down for its last 2 cm, so the robot leaves with the heading it came
+# with and on the line it left, within the wheels' noise.
 extends: square_track.yaml
 name: square_obstacles
 description: square_track that stops for an obstacle on a lane, and goes round it or waits, as go_round says.
@@ -36,7 +37,8 @@ params:
   # 4.5 cm to spare; within the lap judge's 20 cm of the lane's middle (its capture distance)
   sidestep: 16 cm
   # from where the way round starts, past the obstacle by the robot's half width (5.5 cm) and
-  # 4.5 cm more: well before a robot on the lane's middle is out of its sight (22 cm past it)
+  # 4.5 cm more: well before a robot on the lane's middle is out of its sight (22 cm past it).
+  # Each step is measured from where it starts (dist of a snapshot): the robot drives straight in it
   near_gap: 15 cm              # the axle's distance to the obstacle at a near reading (7 + 7.95 cm)
   pass_margin: 10 cm
   pass_length: near_gap + obstacle_length + pass_margin
@@ -44,11 +46,13 @@ params:
   detour_speed: 0.05 m/s
   period: 0.1 s                # control period, for landing each turn and step
   min_turn_rate: 0.02 rad/s    # a landing never stalls
-  min_step_speed: 1 mm/s
+  # each step ends at its length within a tick's travel: the last 2 cm at 5 mm/s (0.5 mm a tick)
+  landing: 2 cm
+  landing_speed: 5 mm/s
   turn_tolerance: 0.05 deg     # a landed turn counts despite float rounding
   step_tolerance: 0.5 mm
 
-snapshots: [lane_end, turn_start, fallback_start, floor_start, back_start, blocked_at, detour_start]
+snapshots: [lane_end, turn_start, fallback_start, floor_start, back_start, blocked_at, detour_start, aside_at, in_at]
 
 always:
   # square_track's §V safety net, not armed on the way round: there the sensors read the floor on purpose
@@ -115,13 +119,13 @@ states:
         when: turned(detour_start) >= quarter_turn - turn_tolerance
 
   side_out:
-    description: Step aside, off the lane, by sidestep.
+    description: Step aside, off the lane, by sidestep (it turned in place where the way round began).
     drive:
-      v: clamp((sidestep - ((y - detour_start.y) * cos(detour_start.yaw) - (x - detour_start.x) * sin(detour_start.yaw))) / period, min_step_speed, detour_speed)
+      v: if(dist(detour_start) < sidestep - landing, detour_speed, landing_speed)
       w: 0
     transitions:
       - to: turn_parallel
-        when: ((y - detour_start.y) * cos(detour_start.yaw) - (x - detour_start.x) * sin(detour_start.yaw)) >= sidestep - step_tolerance
+        when: dist(detour_start) >= sidestep - step_tolerance
 
   turn_parallel:
     description: Turn back to the lane's heading.
@@ -131,15 +135,16 @@ states:
     transitions:
       - to: pass_by
         when: turned(detour_start) <= turn_tolerance
+        do: [snapshot aside_at]
 
   pass_by:
     description: Drive past the obstacle, beside the lane.
     drive:
-      v: clamp((pass_length - ((x - detour_start.x) * cos(detour_start.yaw) + (y - detour_start.y) * sin(detour_start.yaw))) / period, min_step_speed, cruise_speed)
+      v: if(dist(aside_at) < pass_length - landing, cruise_speed, landing_speed)
       w: 0
     transitions:
       - to: turn_in
-        when: ((x - detour_start.x) * cos(detour_start.yaw) + (y - detour_start.y) * sin(detour_start.yaw)) >= pass_length - step_tolerance
+        when: dist(aside_at) >= pass_length - step_tolerance
 
   turn_in:
     description: Turn 90 deg right, towards the lane.
@@ -149,15 +154,16 @@ states:
     transitions:
       - to: side_in
         when: turned(detour_start) <= -quarter_turn + turn_tolerance
+        do: [snapshot in_at]
 
   side_in:
-    description: Step back onto the lane's middle.
+    description: Step back onto the lane's middle, as far as it stepped aside.
     drive:
-      v: clamp(((y - detour_start.y) * cos(detour_start.yaw) - (x - detour_start.x) * sin(detour_start.yaw)) / period, min_step_speed, detour_speed)
+      v: if(dist(in_at) < sidestep - landing, detour_speed, landing_speed)
       w: 0
     transitions:
       - to: turn_back
-        when: ((y - detour_start.y) * cos(detour_start.yaw) - (x - detour_start.x) * sin(detour_start.yaw)) <= step_tolerance
+        when: dist(in_at) >= sidestep - step_tolerance
 
   turn_back:
     description: Turn back to the heading the robot stopped with, and carry on along the lane.

@@ -8,8 +8,11 @@
 - **A lap** starts at the first tick and ends at the first tick where progress has risen by the
   centre-line's length above its lowest value since the lap began; the next lap starts there.
 - **A good lap** (report §IV, "all 4 of the segments are crossed ... on the middle of them"): on
-  every judged stretch of the track the robot's centre stayed within the stretch's tolerance, it
-  was sampled on every stretch, and it never left the track during the lap. For lane tracks a
+  every judged stretch of the track the judged point stayed within the stretch's tolerance, it
+  was sampled on every stretch, and it never left the track during the lap. The judged point is
+  the robot's centre on lane tracks, and its nose (its ground sensors' midpoint, 7.2 cm ahead) on
+  paths, where a line follower steers its sensors: ``judged_at`` (docs/tracks.md). Progress and
+  the track's capture are taken at the same point. For lane tracks a
   stretch is the central 60 % of a lane's blue part, tolerance a sixth of the lane width (the
   middle third); for paths, each segment, tolerance the line's width (docs/tracks.md).
 - ``good_fraction`` = good laps / max(laps done, laps asked for): a run that stops short of the
@@ -58,7 +61,8 @@ class LapResult:
         if self.good or not track.can_count_laps:
             return []
         a, b = self.tick_start, self.tick_end + 1
-        s, lat, _ = track.centreline.project(x[a:b], y[a:b], yaw[a:b])
+        jx, jy = judged_points(track, x[a:b], y[a:b], yaw[a:b])
+        s, lat, _ = track.centreline.project(jx, jy, yaw[a:b])
         s = np.mod(s, track.centreline.length)
         out = []
         for k in self.bad_stretches(track):
@@ -77,6 +81,7 @@ class LapJudge:
         if not track.can_count_laps:
             raise NoCentreline(track.name)
         self.line, self.capture, self.period, self.n = track.centreline, track.capture, period, n
+        self.track = track
         self.max_step = MAX_SPEED * period + 0.02
         self.length = track.centreline.length
         st = track.stretches
@@ -108,6 +113,7 @@ class LapJudge:
         m = len(x)
         if m == 0:
             return
+        x, y = judged_points(self.track, x, y, yaw)
         s, lat, d = self.line.project(x, y, yaw)
         if accel.enabled():  # the same numbers, in one compiled pass over the robots (sim/_jit/accel.py)
             self._feed_compiled(s, lat, d)
@@ -200,6 +206,16 @@ class LapJudge:
         return np.array([laps[-1].t_end if laps else 0.0 for laps in self.laps])
 
 
+def judged_points(track: Track, x, y, yaw):
+    """The points where laps are judged, from the robots' poses: the axle itself, or the nose
+    (track.judged_lead ahead along the heading) on a track judged at the nose."""
+    lead = track.judged_lead
+    if not lead:
+        return x, y
+    yaw = np.asarray(yaw, dtype=float)
+    return np.asarray(x, dtype=float) + lead * np.cos(yaw), np.asarray(y, dtype=float) + lead * np.sin(yaw)
+
+
 def judge_trace(track: Track, t, x, y, yaw) -> list[LapResult]:
     """The laps of one recorded trajectory, judged as the simulators judge them online."""
     period = float(t[1] - t[0]) if len(t) > 1 else 0.1
@@ -265,7 +281,8 @@ def summarize(track: Track, trace, laps: list[LapResult], wall_time: float | Non
     period = float(np.median(np.diff(trace.t))) if len(trace.t) > 1 else 0.0
     off = progress = 0.0
     if len(trace.t) and track.can_count_laps:
-        s, _, d = track.centreline.project(trace.x, trace.y, trace.yaw)
+        jx, jy = judged_points(track, trace.x, trace.y, trace.yaw)
+        s, _, d = track.centreline.project(jx, jy, trace.yaw)
         off = float((d > track.capture).sum() * period)
         progress = net_progress(s, d <= track.capture, track.centreline.length)
     first_good = next((lap for lap in laps if lap.good), None)
@@ -283,5 +300,5 @@ def summarize(track: Track, trace, laps: list[LapResult], wall_time: float | Non
     }
 
 
-__all__ = ["overshoot_deg", "exit_error_deg", "CHUNK", "MAX_SPEED", "LapResult", "LapJudge", "judge_trace", "corner_events", "longest_streak",
+__all__ = ["overshoot_deg", "exit_error_deg", "CHUNK", "MAX_SPEED", "LapResult", "LapJudge", "judged_points", "judge_trace", "corner_events", "longest_streak",
            "good_fraction", "net_progress", "summarize"]

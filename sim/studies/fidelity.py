@@ -40,8 +40,11 @@ def run_one(task: Task) -> list[bool]:
     # the report's square in colours Enki reads, as the stress table's exact profile runs it
     ctrl = _controller(case, case_colours(case, "square", "exact"))
     from sim.engine.run import SimConfig
-    if task.world == "enki":
-        from sim.engine.enki import simulate_enki as simulate
+    if task.world == "enki":  # with upstream's fixed proximity sensor (Debian's holds stale readings)
+        import functools
+
+        from sim.engine.enki import simulate_enki
+        simulate = functools.partial(simulate_enki, proximity="fixed")
     else:
         from sim.engine.run import simulate
     start = case_start(case, track, task.seed) if case.starts else None

@@ -22,6 +22,7 @@ PROFILES = {
 # profile runs the lane cases on the report's square in colours it reads, and the machines get them
 EXACT_SQUARE, EXACT_COLOURS = "enki_square", {"blue": 800, "red": 650, "floor": 938}
 LAP_TIME_BUDGET = 150.0  # simulated s per lap before a run is cut off (a slow-exit lap takes ~75 s)
+LAP_TIME_PER_METRE = 30.0  # ...or this per metre of a longer track's lap (square_box's 6 m lap round a box: ~175 s)
 GIVE_UP_AFTER = 400.0  # no lap for this long: the robot is lost, stop the run
 
 
@@ -155,8 +156,20 @@ def run_length(case: Case, laps: int) -> dict:
     from sim.engine.run import SimConfig
     if case.run_for is not None:
         return {"laps": None, "max_time": case.run_for, "config": SimConfig(walls=case.walls)}
-    return {"laps": laps, "max_time": laps * LAP_TIME_BUDGET + GIVE_UP_AFTER, "give_up_after": GIVE_UP_AFTER,
+    return {"laps": laps, "max_time": laps * lap_budget(case) + GIVE_UP_AFTER, "give_up_after": GIVE_UP_AFTER,
             "config": SimConfig(walls=case.walls)}
+
+
+def lap_budget(case: Case) -> float:
+    """Simulated seconds a lap of the case may take before its run is cut off: LAP_TIME_BUDGET, or
+    LAP_TIME_PER_METRE of a longer track's centre-line (measured on the case's own track)."""
+    from sim.world.track import load_track
+    key = ("lap_budget", case.track)
+    if key not in _CACHE:
+        track = load_track(case.track)
+        length = track.centreline.length if track.centreline is not None else 0.0
+        _CACHE[key] = max(LAP_TIME_BUDGET, LAP_TIME_PER_METRE * length)
+    return _CACHE[key]
 
 
 def run_group(task) -> list[dict]:

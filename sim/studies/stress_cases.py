@@ -143,6 +143,25 @@ BEYOND = (
          metric="collision_free", rule=("==", 1.0), group="beyond", track="boxes", run_for=600.0, walls=True,
          starts="clear"),
 )
+# Issue 30: the report's §III-§V taken literally (machines/report_as_written.yaml), on the report's
+# own rows, beside square_track's: does the report's algorithm reproduce the report's claims?
+AS_WRITTEN = (
+    Case("written_baseline", "as written: baseline, exit 0.01 m/s", "report_as_written.yaml",
+         claim="> 90 % good-quality laps, indefinitely", source="report §I, §IV", group="as_written"),
+    Case("written_no_adjust", "as written: no adjustment (rotation and fallback off)", "report_no_adjust.yaml",
+         claim="no more than 6-7 good laps before the path is lost", source="report §IV",
+         metric="good_before_first_bad", rule=("<=", 7), group="as_written"),
+    Case("written_exit_0.1", "as written: Test 1, exit speed 0.1 m/s", "report_as_written.yaml",
+         {"exit_speed": 0.1}, claim="<= 10 % good laps", source="report §VI test 1", rule=("<=", 0.10),
+         group="as_written"),
+    Case("written_turn_100", "as written: Test 2, a 100 deg turn", "report_as_written.yaml",
+         {"turn_angle": math.radians(100)}, claim="about 90 % good laps", source="report §VI test 2",
+         rule=(">=", 0.85), group="as_written"),
+    Case("written_strange_start", "as written: Test 3, strange start with the 100 deg turn", "report_as_written.yaml",
+         {"turn_angle": math.radians(100)}, claim="finds the path, good laps after about one lap",
+         source="report §VI test 3", metric="first_good_within_2", rule=(">=", 0.9), starts="strange",
+         group="as_written"),
+)
 LINE_SPEEDS = (0.05, 0.075, 0.1, 0.125, 0.15)
 
 
@@ -165,7 +184,7 @@ def sweeps() -> tuple[Case, ...]:
     return tuple(out)
 
 
-ALL = REPORT + BEYOND + sweeps()
+ALL = REPORT + BEYOND + AS_WRITTEN + sweeps()
 
 
 # ---------------------------------------------------------------- a user's machine
@@ -216,5 +235,5 @@ def for_machine(cases, machine: str, machines_dir: str) -> tuple[list[Case], lis
 
 
 __all__ = ["STRANGE_STARTS", "OUTSIDE_STARTS", "STARTS", "CLEAR", "clear_starts", "REPORT_SQUARES", "starts_on", "EXIT_SPEEDS", "CRUISE_SPEEDS",
-           "TURN_RATES", "Case", "REPORT", "BEYOND", "LINE_SPEEDS", "sweeps", "ALL", "BASE_MACHINE",
+           "TURN_RATES", "Case", "REPORT", "BEYOND", "AS_WRITTEN", "LINE_SPEEDS", "sweeps", "ALL", "BASE_MACHINE",
            "variant_params", "for_machine"]

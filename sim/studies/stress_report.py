@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 import os
 
-from sim.studies.stress_cases import BEYOND, CRUISE_SPEEDS, EXIT_SPEEDS, LINE_SPEEDS, REPORT, TURN_RATES
+from sim.studies.stress_cases import AS_WRITTEN, BEYOND, CRUISE_SPEEDS, EXIT_SPEEDS, LINE_SPEEDS, REPORT, TURN_RATES
 from sim.studies.stress import CASES
 
 SENSOR_SPACING = 0.023  # m, between the Thymio's two ground sensors (THYMIO.md)
@@ -64,7 +64,7 @@ def rows(results: dict, titles=None) -> list[dict]:
     have = next(iter(results.values()), {})
     sweeps_run = all(f"sweep_{k}_{v:g}" in have for k, vs in (("cruise", CRUISE_SPEEDS), ("turn", TURN_RATES))
                      for v in vs)
-    for case in REPORT[:4] + (None,) + REPORT[4:] + BEYOND:
+    for case in REPORT[:4] + (None,) + REPORT[4:] + BEYOND + AS_WRITTEN:
         if case is None and not sweeps_run or case is not None and case.key not in have:
             continue  # a user's machine runs the cases that apply to it (stress_cases.for_machine)
         if case is None:
@@ -249,7 +249,8 @@ def write_md(results: dict, table: list[dict], path: str, command: str, runs: in
                                       for r in table if r["case"] in CASES), ""]
     L += CALIBRATION
     L += _effects(results, P) + _other_speeds(results, P)
-    L += beyond_text(results) + [""] + line_text(results) + [""] + fail_text(table, results)
+    L += beyond_text(results) + [""] + line_text(results) + [""] + as_written_text(results) + [""]
+    L += fail_text(table, results)
     L += enki_table(os.path.join(os.path.dirname(os.path.abspath(path)), "fidelity.md"))
     with open(path, "w") as fh:
         fh.write("\n".join(L) + "\n")
@@ -370,6 +371,52 @@ def line_text(results) -> list[str]:
     return L + [""]
 
 
+def as_written_text(results) -> list[str]:
+    """Issue 30, item 5: the report's algorithm as written on the report's two negative claims."""
+    P = list(results)
+    if "written_no_adjust" not in results[P[0]]:
+        return []
+    na = {p: results[p]["written_no_adjust"] for p in P}
+    fast = {p: results[p]["written_exit_0.1"] for p in P}
+    base = {p: results[p]["written_baseline"] for p in P}
+    both = [p for p in P if na[p]["pass"] and fast[p]["pass"]]
+    L = ["## The report as written", "",
+         "machines/report_as_written.yaml is §III-§V taken literally: the 0.2 m advance measured 'with respect to x "
+         "or y', the turn while cos(z - zc) >= 0, the exit at 0.01 m/s with a rotation at a fixed rate towards the "
+         "side whose sensor disagrees until both read blue, the 20° turn where a sensor reaches the floor, and the "
+         "0.3 rad safety net, armed everywhere. Each choice where the report is silent is a comment in the file "
+         "(the rotation's rate, 0.1 rad/s, and what a fallback is). machines/report_no_adjust.yaml removes its "
+         "rotation and fallback. Its rows are in the table above, beside square_track's.", "",
+         "| profile | baseline | no adjustment (best run) | exit 0.1 m/s |", "|---|---|---|---|"]
+    for p in P:
+        best = max(na[p]["before_first_bad"], default=0)
+        L.append(f"| {LABELS.get(p, p)} | {fmt(CASES['written_baseline'], base[p])} | "
+                 f"{fmt(CASES['written_no_adjust'], na[p])} (best {best}) | {fmt(CASES['written_exit_0.1'], fast[p])} |")
+    L.append("")
+    if "report" in both:
+        L.append("**Under the report's own profile, the report's algorithm reproduces both of the report's negative "
+                 "claims**: at most 6-7 good laps without the adjustment, and at most 10 % good laps with a 0.1 m/s "
+                 "exit, while square_track, whose proportional alignment sees errors that a fixed-rate rotation "
+                 "started by one disagreeing reading cannot, keeps about half its laps at 0.1 m/s. The hypothesis of "
+                 "'Failing rows' below is measured: the failing exit row is square_track's alignment, not the "
+                 "simulator.")
+    else:
+        L.append("The report's algorithm does not reproduce both negative claims under the report's profile: "
+                 + "; ".join(f"{p}: no adjustment {'holds' if na[p]['pass'] else 'fails'}, exit 0.1 m/s "
+                             f"{'holds' if fast[p]['pass'] else 'fails'}" for p in P) + ". "
+                 "What it would take is measured in 'Failing rows' below: the exit row fails by less than "
+                 "square_track's, so the proportional alignment is part of the cause, and the rest is the turn "
+                 "error, which no timing we could justify makes both small enough for 6-7 uncorrected laps and "
+                 "one-signed enough to sink a fast exit.")
+    noisy = [p for p in P if p != "report" and not base[p]["pass"]]
+    if noisy:
+        L.append("")
+        L.append("With reading noise (" + ", ".join(noisy) + "), the literal rotation fails even the baseline: one "
+                 "noisy reading that differs from the other starts a rotation the wrong way, which is why "
+                 "square_track's alignment departs from the report (its align state's comment).")
+    return L + [""]
+
+
 def fail_text(table, results) -> list[str]:
     fails = [(r, p) for r in table for p in results if not r[p]["pass"]]
     if not fails:
@@ -382,7 +429,36 @@ def fail_text(table, results) -> list[str]:
 
 
 # Explanations for rows that fail, from the experiments described; each names the smallest change.
+_WRITTEN_NOISE = (
+    "The literal rotation starts on one tick where the two sensors read different colours, and stops when "
+    "both read blue. With reading noise (σ 10) near the red-to-blue edge, one noisy reading starts a rotation, "
+    "and another ends it, whichever way the robot faces, so the exit heading is left to the noise. Under the "
+    "report's noiseless point sensors the same machine makes 100 % good laps. This is the failure that "
+    "square_track's alignment was written to avoid (its align state's comment), and the reason it departs "
+    "from §IV.")
 EXPLAIN = {
+    ("written_exit_0.1", "report"): (
+        "Measured with the batch simulator, 20 seeds x 20 laps. The report's own algorithm keeps 36 % of its "
+        "laps at a 0.1 m/s exit, where square_track keeps 54 %. So the proportional alignment accounts for part "
+        "of square_track's failing row, not all of it: the hypothesis of issue 30 is half right. The rest is the "
+        "turn error. Under round 1's timing (10 Hz control, exact odometry: every turn 1.67° long, the same "
+        "way) the literal algorithm gives 4 % at 0.1 m/s, the report's result. But its uncorrected twin "
+        "(report_no_adjust) then makes no more than 1 good lap before the first bad one, where the report's best "
+        "runs made 6-7; under the report profile it makes 6 at best, the report's number. What both claims need "
+        "is a turn error one-signed enough to pile up within a lap or two when the exit cannot see it, yet "
+        "small enough that an uncorrected robot keeps 6-7 laps: a bias of a few tenths of a degree a turn, "
+        "smaller than round 1's 1.67° and larger than the ROS odometry's, which errs either way. Nothing in the "
+        "report gives it, so it is not fitted."),
+    ("written_strange_start", "report"): (
+        "The four strange starts on the floor inside the square never find the track. The safety net (§V) turns "
+        "0.3 rad whenever both sensors read 1023, again and again, and nothing in §III-§V drives the robot "
+        "forward between the turns, so a robot that sees only floor turns in place for ever. The four starts on "
+        "the track (a lane facing out, a corner) recover as the report says: their first lap is bad, every "
+        "later one good. The report's own Test 3 start must have been one from which a sensor saw the track "
+        "(its screenshot is not in the text); square_track adds a first turn and a straight search for this."),
+    "written_strange_start": _WRITTEN_NOISE,
+    "written_baseline": _WRITTEN_NOISE,
+    "written_turn_100": _WRITTEN_NOISE,
     ("exit_0.1", "report"): (
         "A prediction that fails since issue 14. Experiment: the same machine and seeds under round 1's "
         "report profile (10 Hz control, exact odometry: commit 2681e17) give 3 % [2, 5], the report's "

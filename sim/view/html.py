@@ -55,8 +55,11 @@ def run_data(run, machine: str = "", overrides: dict | None = None, differences=
     index = {s: i for i, s in enumerate(states)}
     laps = []
     for lap in run.laps:
+        lead = track.judged_lead  # the cross goes where the lap is judged: the nose on a path
         bad = [{"stretch": lap.stretches[k] if k < len(lap.stretches) else str(k), "tick": tick,
-                "offset_cm": round(100 * off, 1), "tolerance_cm": round(100 * track.stretches[k].tolerance, 1)}
+                "offset_cm": round(100 * off, 1), "tolerance_cm": round(100 * track.stretches[k].tolerance, 1),
+                "x": round(float(trace.x[tick] + lead * math.cos(trace.yaw[tick])), 4),
+                "y": round(float(trace.y[tick] + lead * math.sin(trace.yaw[tick])), 4)}
                for k, tick, off in lap.worst_points(track, trace.x, trace.y, trace.yaw)]
         laps.append({"index": lap.index, "start": lap.tick_start, "end": lap.tick_end, "good": bool(lap.good),
                      "time": round(lap.time, 2), "bad": bad})

@@ -168,12 +168,14 @@ def run_figure(run, title: str | None = None, machine: str = "", overrides: dict
     crosses = 0
     for lap in run.laps:  # bad stretches: a cross where each bad lap left the band furthest
         for _, tick, _ in lap.worst_points(track, trace.x, trace.y, trace.yaw):
-            ax.plot(trace.x[tick], trace.y[tick], "x", color="crimson", ms=7, mew=2)
+            lead = track.judged_lead  # at the judged point: the nose on a path (docs/tracks.md)
+            ax.plot(trace.x[tick] + lead * math.cos(trace.yaw[tick]), trace.y[tick] + lead * math.sin(trace.yaw[tick]),
+                    "x", color="crimson", ms=7, mew=2)
             crosses += 1
     if track.stretches:
         handles.append(Line2D([], [], color="k", ls=":", lw=0.8, label="judged band (a good lap stays inside)"))
     if crosses:
-        handles.append(Line2D([], [], color="crimson", marker="x", ls="", mew=2, label="where a bad lap left a band"))
+        handles.append(Line2D([], [], color="crimson", marker="x", ls="", mew=2, label="where a bad lap's nose left a band" if track.judged_lead else "where a bad lap left a band"))
     handles.append(Line2D([], [], color="k", marker=">", ls="", label="start pose"))
     _draw_robot(ax, run.start, run.robot, plt)
     summ = run.summary

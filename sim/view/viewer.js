@@ -43,7 +43,7 @@ window.addEventListener("error", function (e) {
     }
     g.strokeStyle = "#c00"; g.lineWidth = 2.5;
     for (const lap of D.laps) for (const b of lap.bad) {
-      const cx = px(D.x[b.tick]), cy = py(D.y[b.tick]);
+      const cx = px(b.x !== undefined ? b.x : D.x[b.tick]), cy = py(b.y !== undefined ? b.y : D.y[b.tick]);
       g.beginPath(); g.moveTo(cx - 6, cy - 6); g.lineTo(cx + 6, cy + 6);
       g.moveTo(cx + 6, cy - 6); g.lineTo(cx - 6, cy + 6); g.stroke();
     }

@@ -37,6 +37,8 @@ def load_track(name_or_path: str) -> Track:
                            f"a track needs 'kind:' one of {', '.join(KINDS)}, {got}")
             else:
                 track = KINDS[kind].build(reader)
+                if track is not None:  # lanes at the axle (§IV: the body on the lane's middle), lines at the nose
+                    track.judged_at = reader.judged_at("axle" if track.corners else "nose")
                 obstacles = read_obstacles(reader)
                 if track is not None and (len(obstacles.cylinders) or obstacles.polygons):
                     track.obstacles = obstacles

@@ -20,6 +20,8 @@ from sim.world.files import SIM_DIR
 
 TRACKS_DIR = os.path.join(SIM_DIR, "tracks")
 MAX_PIXELS = 25_000_000  # 5 x 5 m at 1 mm: bounds what a track file can make us allocate
+JUDGED_LEAD = 0.072  # m: a Thymio's ground sensors, ahead of its axle (Enki Thymio2.cpp): the "nose"
+JUDGED_AT = ("axle", "nose")
 
 
 @dataclass(frozen=True)
@@ -63,7 +65,15 @@ class Track:
     path: str = ""
     notes: tuple[str, ...] = ()  # what the reader made of the file that a user should know (a photo's unmatched pixels)
     obstacles: object = None  # sim.physics.proximity.Obstacles of its 'obstacles:' (sim/world/obstacles.py), or None
+    # where laps are judged (judged_at:): "axle", the robot's pose, or "nose", the ground sensors'
+    # midpoint JUDGED_LEAD ahead of it, where a line follower steers (docs/tracks.md)
+    judged_at: str = "axle"
     _cache: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def judged_lead(self) -> float:
+        """How far ahead of the axle, along the heading, laps are judged (0 at the axle)."""
+        return JUDGED_LEAD if self.judged_at == "nose" else 0.0
 
     @property
     def floor_value(self) -> float:
@@ -129,7 +139,7 @@ class TrackReader:
         return node.loc if node is not None else self.root.loc
 
     def check_keys(self, allowed):
-        allowed = tuple(allowed) + ("obstacles",)  # every kind may have obstacles (sim/world/obstacles.py)
+        allowed = tuple(allowed) + ("obstacles", "judged_at")  # every kind may have these (sim/world/obstacles.py)
         for key in self.root.items:
             if key not in allowed:
                 self.err(self.root.key_loc(key), f"unknown key {key!r} in a {self.kind_name} track; "
@@ -165,6 +175,18 @@ class TrackReader:
             return default
         v = self.quantity(node, "length", key, positive)
         return default if v is None else v
+
+    def judged_at(self, default: str) -> str:
+        """``judged_at: axle`` or ``nose``: where laps are judged (the default is the kind's)."""
+        node = self.root.get("judged_at")
+        if node is None:
+            return default
+        if isinstance(node, YScalar) and node.value in JUDGED_AT:
+            return node.value
+        self.err(node.loc, f"judged_at is axle (the robot's centre, as the report judges its lanes) or nose (its "
+                           f"ground sensors' midpoint, {JUDGED_LEAD * 100:g} cm ahead, where a line follower "
+                           f"steers), got {describe(node)}")
+        return default
 
     def direction(self) -> str:
         """``direction: ccw`` (the default, the report's) or ``cw``: which way the lanes are travelled."""

@@ -72,6 +72,7 @@ def agree(spec, traces, switch_at=None):
         assert len(s) == len(f) and all(equal(x, y) for x, y in zip(s, f)), f"tick {k}: {s} vs {f}"
 
 
+@pytest.mark.conformance  # 10 s of numba compiling: in the conformance run (CI), out of the default one
 @budget(ci=5, dev=40, soak=400)  # each new machine costs numba 1 to 4 s to compile
 @given(st.data())
 @pytest.mark.filterwarnings("ignore:machine .* which have no loop form")  # a drawn machine may call tan

@@ -40,6 +40,7 @@ def test_backends_agree_on_random_and_shipped_machines(run):
     check(*run)
 
 
+@pytest.mark.conformance  # 13 s of whole runs: in the conformance run (CI), out of the default one
 @budget(ci=6, dev=40, soak=500)
 @given(st.sampled_from(sorted(SHIPPED)), start_poses(TRACK, where="near_track", heading="any"),
        st.integers(0, 10**6))

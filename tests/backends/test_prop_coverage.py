@@ -91,7 +91,7 @@ def report(name, seen) -> str:
     return "\n".join(lines)
 
 
-@pytest.mark.slow  # over 15 s of the default run: -m "not slow" leaves it out of a quick loop
+@pytest.mark.conformance  # 16 s: in the conformance run (CI), out of the default one
 def test_every_transition_of_square_track_is_exercised(capsys):
     seen = exercise("square_track.yaml", n_traces=600, n_runs=30)
     with capsys.disabled():
@@ -100,6 +100,7 @@ def test_every_transition_of_square_track_is_exercised(capsys):
     assert declared - set(seen) == set(), report("square_track.yaml", seen)
 
 
+@pytest.mark.conformance  # 16 s: in the conformance run (CI), out of the default one
 def test_coverage_of_the_other_shipped_machines_is_reported(capsys):
     out = []
     for name in SHIPPED:

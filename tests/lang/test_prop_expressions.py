@@ -120,7 +120,7 @@ FORBIDDEN = ["__import__('os')", "().__class__", "lambda: 1", "[x for x in y]", 
              "cos(x).imag", "sys.exit()", "1; 2", "x @ y", "~x", "x | y", "x & y", "x ^ y", "x << 1"]
 
 
-@pytest.mark.slow  # over 15 s of the default run: -m "not slow" leaves it out of a quick loop
+@pytest.mark.fuzz  # 20 to 30 s of expressions: -m fuzz, which CI runs
 @budget(ci=300, dev=2000)
 @given(condition_trees(SCOPE), st.sampled_from(FORBIDDEN), st.data())
 @example(("bool", True), "exec", None)

@@ -18,7 +18,7 @@ from tests.support import MACHINES
 BASES = tuple(p.read_text() for p in sorted(MACHINES.glob("*.yaml")) if "extends:" not in p.read_text())
 
 
-@pytest.mark.slow  # over 15 s of the default run: -m "not slow" leaves it out of a quick loop
+@pytest.mark.fuzz  # 20 to 30 s of documents: -m fuzz, which CI runs
 @budget(ci=300, dev=2000, soak=20000)
 @given(documents(BASES))
 @example("states:\n  a: {transitions: [{to: a, when: 'x' }]}\n")

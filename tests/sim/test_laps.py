@@ -9,7 +9,7 @@ import pytest
 from hypothesis import example, given, strategies as st
 
 from sim.world.centreline import Centreline, polyline_from_segments
-from sim.judge.metrics import CHUNK, LapJudge, good_fraction, judge_trace
+from sim.judge.metrics import CHUNK, LapJudge, good_fraction, judge_trace, judged_points
 from sim.world.track import Stretch, Track, load_track
 from sim.world.track_kinds import SENSOR_REACH, lane_geometry
 from tests.support import ROOT
@@ -137,7 +137,8 @@ def test_the_figure_8_crossing_is_crossed_not_taken():
     t, x, y, h = follow(track, 2)
     laps = judge_trace(track, t, x, y, h)
     assert len(laps) == 2 and all(lap.good for lap in laps)
-    s, _, d = track.centreline.project(x, y, h)
+    jx, jy = judged_points(track, x, y, h)  # the nose, which follow() keeps on the line
+    s, _, d = track.centreline.project(jx, jy, h)
     assert d.max() < 1e-6
     ds = np.diff(s)
     jumps = np.abs(ds) > 0.05

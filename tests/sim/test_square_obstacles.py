@@ -40,9 +40,9 @@ def test_the_box_lane_is_judged_only_out_of_the_box_s_sight():
 
 def test_a_batch_robot_with_proximity_sensors_among_obstacles_follows_its_single_run():
     seeds, starts = [3, 4, 5], [BOXED.start, (-0.2, -0.75, 0.05), (0.75, -0.5, math.radians(88))]
-    batch = simulate_batch(SPEC, BOXED, ROBOT, seeds=seeds, starts=starts, laps=2, max_time=400)
-    for i, (seed, start) in enumerate(zip(seeds, starts)):
-        one = simulate(thymio_fsm.Controller(SPEC), BOXED, ROBOT, seed=seed, start=start, laps=2, max_time=400)
+    batch = simulate_batch(SPEC, BOXED, ROBOT, seeds=seeds, starts=starts, laps=1, max_time=250)
+    for i, (seed, start) in enumerate(zip(seeds, starts)):  # one lap each: the box is on its second lane
+        one = simulate(thymio_fsm.Controller(SPEC), BOXED, ROBOT, seed=seed, start=start, laps=1, max_time=250)
         assert "blocked" in one.trace.state, "each run meets the box"
         assert batch.good[i] == [lap.good for lap in one.laps], i
         assert batch.sim_time[i] == pytest.approx(one.summary["sim_time_s"]), i

@@ -9,6 +9,7 @@ import pytest
 from sim.studies import stress
 from sim.studies.stress_cases import ALL
 
+pytestmark = pytest.mark.stress  # a minute of stress runs: -m stress, which CI runs
 RUNS, LAPS = 3, 5
 CASES = {c.key: c for c in ALL}
 

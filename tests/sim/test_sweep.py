@@ -43,6 +43,7 @@ def test_local_cluster_and_synchronous_scheduler_give_the_serial_rows(tmp_path):
 
 
 @pytest.mark.slow  # over 15 s of the default run: -m "not slow" leaves it out of a quick loop
+@pytest.mark.stress  # 16 s of sweeping: -m stress, which CI runs
 def test_a_killed_sweep_resumes_to_the_same_result(tmp_path):
     args = ["--param", "exit_speed=0.03,0.05", "--runs", "2", "--laps", "1", "--chunk", "1",
             "--scheduler", "serial"]
