@@ -187,14 +187,24 @@ def _drive_many(v, w, wheel_base, limit, queue, slot, odo, jitter, stamps, stamp
 def _reading(x, y, c, s, bx, by, g, image, consts):
     """sim.body.floor.GroundSensors.read of one sensor at (bx, by) on a robot at (x, y) heading (c, s) =
     (cos, sin) yaw, for the raster footprints (not Enki's grid): ``consts`` is (x0, y0, 1 /
-    resolution, floor value, noise, rows, cols); ``g`` the sensor's N(0, 1) draw."""
+    resolution, floor value, noise, rows, cols, interpolated); ``g`` the sensor's N(0, 1) draw."""
     x0, y0, inv_res, floor, noise, rows, cols = consts[0], consts[1], consts[2], consts[3], consts[4], \
         consts[5], consts[6]
     wx = x + c * bx - s * by
     wy = y + s * bx + c * by
     fj = (wx - x0) * inv_res
     fi = (wy - y0) * inv_res
-    if 0.0 <= fi < rows and 0.0 <= fj < cols:
+    if consts[7] != 0.0:  # a smooth footprint, between pixel centres: sim.body.floor.bilinear, in its order
+        u, w = fi - 0.5, fj - 0.5
+        i0, j0 = math.floor(u), math.floor(w)
+        a, b = u - i0, w - j0
+        i0, j0, nr, nc = int(i0), int(j0), int(rows), int(cols)
+        p00 = float(image[i0 * nc + j0]) if 0 <= i0 < nr and 0 <= j0 < nc else floor
+        p01 = float(image[i0 * nc + j0 + 1]) if 0 <= i0 < nr and 0 <= j0 + 1 < nc else floor
+        p10 = float(image[(i0 + 1) * nc + j0]) if 0 <= i0 + 1 < nr and 0 <= j0 < nc else floor
+        p11 = float(image[(i0 + 1) * nc + j0 + 1]) if 0 <= i0 + 1 < nr and 0 <= j0 + 1 < nc else floor
+        v = (1.0 - a) * ((1.0 - b) * p00 + b * p01) + a * ((1.0 - b) * p10 + b * p11)
+    elif 0.0 <= fi < rows and 0.0 <= fj < cols:
         v = float(image[int(fi) * int(cols) + int(fj)])
     else:
         v = floor

@@ -36,6 +36,9 @@ class GroundSensors:
         else:
             image = self.footprint.image(track)
         self.image = image
+        # a smooth footprint is read between pixel centres, so that a reading does not step with the
+        # raster's pixels (issue 30): bilinear between the four nearest, the floor beyond the raster
+        self.interpolated = bool(getattr(self.footprint, "interpolated", False)) and not self.enki
         self._rows, self._cols = image.shape
         self._flat = memoryview(np.ascontiguousarray(image).reshape(-1))  # fast scalar reads
         self._x0, self._y0 = track.origin
@@ -55,7 +58,7 @@ class GroundSensors:
         if self.compiled:
             self._image = np.ascontiguousarray(image).reshape(-1)
             self._consts = np.array([self._x0, self._y0, self._inv_res, self._floor, self.noise, self._rows,
-                                     self._cols], dtype=float)
+                                     self._cols, float(self.interpolated)], dtype=float)
             self._out = np.zeros(len(self.offsets), dtype=np.int64)
 
     def clean(self, x: float, y: float, yaw: float) -> list[float]:
@@ -70,7 +73,9 @@ class GroundSensors:
             wy = y + s * bx + c * by
             fj = (wx - self._x0) * self._inv_res
             fi = (wy - self._y0) * self._inv_res
-            if 0.0 <= fi < rows and 0.0 <= fj < cols:
+            if self.interpolated:
+                out.append(bilinear(flat, rows, cols, self._floor, fi, fj))
+            elif 0.0 <= fi < rows and 0.0 <= fj < cols:
                 out.append(flat[int(fi) * cols + int(fj)])
             else:
                 out.append(self._floor)
@@ -112,6 +117,8 @@ class GroundSensors:
                 px = np.searchsorted(bounds, fj - jj, side="right") - 1
                 g = np.where(inside, self._stack[np.where(inside, py * self._phases + px, 0), idx], self._floor_grey)
                 v = E.response(g)
+            elif self.interpolated:
+                v = bilinear_batch(flat, rows, cols, self._floor, fi, fj)
             else:
                 v = np.where(inside, flat[idx], self._floor).astype(float)
             if self.noise:
@@ -150,4 +157,30 @@ class GroundSensors:
         return tuple(out)
 
 
-__all__ = ["GroundSensors"]
+def bilinear(flat, rows: int, cols: int, floor: float, fi: float, fj: float) -> float:
+    """The image ``flat`` (rows x cols, row-major) between its pixel centres at pixel coordinates
+    (fi, fj), each pixel's value at its centre, the floor beyond the raster. sim/_jit/accel.py's
+    compiled read computes the same, in the same order."""
+    u, v = fi - 0.5, fj - 0.5
+    i0, j0 = math.floor(u), math.floor(v)
+    a, b = u - i0, v - j0
+
+    def at(i, j):
+        return float(flat[i * cols + j]) if 0 <= i < rows and 0 <= j < cols else floor
+    return (1.0 - a) * ((1.0 - b) * at(i0, j0) + b * at(i0, j0 + 1)) + a * ((1.0 - b) * at(i0 + 1, j0) + b * at(i0 + 1, j0 + 1))
+
+
+def bilinear_batch(flat, rows: int, cols: int, floor: float, fi, fj) -> np.ndarray:
+    """``bilinear`` over arrays of points: the same numbers."""
+    u, v = fi - 0.5, fj - 0.5
+    i0, j0 = np.floor(u), np.floor(v)
+    a, b = u - i0, v - j0
+    i0, j0 = i0.astype(np.int64), j0.astype(np.int64)
+
+    def at(i, j):
+        inside = (i >= 0) & (i < rows) & (j >= 0) & (j < cols)
+        return np.where(inside, flat[np.where(inside, i * cols + j, 0)], floor).astype(float)
+    return (1.0 - a) * ((1.0 - b) * at(i0, j0) + b * at(i0, j0 + 1)) + a * ((1.0 - b) * at(i0 + 1, j0) + b * at(i0 + 1, j0 + 1))
+
+
+__all__ = ["GroundSensors", "bilinear", "bilinear_batch"]

@@ -13,6 +13,7 @@ before the robot file that names it is read: tests/project/test_plugins.py adds 
 """
 from __future__ import annotations
 
+import math
 from typing import ClassVar
 
 import numpy as np
@@ -29,6 +30,9 @@ class Footprint:
 
     name: ClassVar[str] = ""
     phased: ClassVar[bool] = False
+    # its image is smooth, so the sensor reads it between pixel centres (bilinearly: sim/body/floor.py);
+    # a point footprint reads the pixel it is over, which a painted floor is exactly
+    interpolated: ClassVar[bool] = True
     description: ClassVar[str] = ""
     KINDS: ClassVar[dict[str, type[Footprint]]] = {}
 
@@ -56,6 +60,7 @@ class Footprint:
 
 class Point(Footprint):
     name = "point"
+    interpolated = False
     description = "the pixel under the sensor (CoppeliaSim's and Webots' sensors)"
 
     def image(self, track) -> np.ndarray:
@@ -92,14 +97,19 @@ MAX_TAPS = 201  # a footprint's pixels across: bounds the blur's cost (raster x 
 
 
 def gaussian_kernel(sigma: float, window: float, resolution: float) -> np.ndarray:
-    """1-D normalised Gaussian weights at raster resolution, truncated to the window (Enki: 2 cm, 0.4 cm)."""
+    """1-D normalised Gaussian weights at raster resolution, truncated to the window (Enki: 2 cm, 0.4 cm).
+
+    Each weight is the Gaussian integrated over its pixel, not sampled at the pixel's centre: a
+    painted floor is constant over each pixel, so the blurred value at a pixel centre is then the
+    footprint's exact average there, at any resolution (issue 30)."""
     half = int(round(window / 2 / resolution))
     if 2 * half + 1 > MAX_TAPS:
         raise UsageError(f"the sensor's footprint window ({window * 100:g} cm) spans {2 * half + 1} pixels of the "
                          f"track's {resolution * 1000:g} mm raster, more than {MAX_TAPS}; give the track a coarser "
                          "resolution or the robot a smaller footprint_window")
-    offsets = np.arange(-half, half + 1) * resolution
-    k = np.exp(-0.5 * (offsets / sigma) ** 2)
+    edges = (np.arange(-half, half + 2) - 0.5) * resolution / (sigma * math.sqrt(2.0))
+    cdf = np.array([math.erf(e) for e in edges])
+    k = np.diff(cdf)
     return k / k.sum()
 
 

@@ -89,19 +89,25 @@ def test_footprint_far_from_edges_reads_the_colour():
 
 
 def test_footprint_across_an_edge_is_the_gaussian_weighted_average():
-    # the lane/corner edge at x = 0.375 (lane 0 ends where the corner square begins)
-    edge = 0.5 - 0.125
-    k = gaussian_kernel(0.004, 0.02, 0.001)
-    offsets = np.arange(-10, 11) * 0.001
-    for d in (-0.006, -0.002, 0.0, 0.003, 0.008):
-        # pixel centres at (i + 0.5) mm; a point at x reads pixel floor(x / 1 mm)
-        px = math.floor((edge + d - TRACK.origin[0]) / TRACK.resolution)
-        centre = TRACK.origin[0] + (px + 0.5) * TRACK.resolution
-        cols = centre + offsets
-        expected = float(np.sum(k * np.where(cols < edge, 862.0, 730.0)))  # weights along x only matter here
-        assert sensors_at("thymio2", edge + d, -0.5)[0] == pytest.approx(expected, abs=0.05)
-    half = sensors_at("thymio2", edge + 0.0005, -0.5)[0]
-    assert half == pytest.approx((862 + 730) / 2, abs=8), "on the edge: half and half"
+    """The Enki-like footprint's reading is its Gaussian average over the floor as the raster paints
+    it (constant over each pixel), wherever the sensor is, not only at pixel centres (issue 30):
+    across the lane/corner edge near x = 0.375 (lane 0 ends where the corner square begins), the
+    truncated Gaussian's integral, within the bilinear read's error (a quarter count at 1 mm)."""
+    x0, y0 = TRACK.origin
+    row = TRACK.raster[int((-0.5 - y0) / TRACK.resolution)]
+    first_red = int(np.argmax(row[int((0.3 - x0) / TRACK.resolution):] == 730.0)) + int((0.3 - x0) / TRACK.resolution)
+    edge = x0 + first_red * TRACK.resolution  # where the raster paints it: a pixel boundary, within 0.5 mm of 0.375
+    assert abs(edge - 0.375) <= TRACK.resolution / 2 + 1e-12
+    sigma, reach = 0.004, 0.0105  # the window is 21 pixels of 1 mm: 10.5 mm each side
+
+    def cdf(u):
+        return 0.5 * (1.0 + math.erf(u / (sigma * math.sqrt(2.0))))
+    for d in (-0.006, -0.002, -0.0007, 0.0, 0.0003, 0.003, 0.008):
+        blue = (cdf(min(-d, reach)) - cdf(-reach)) / (cdf(reach) - cdf(-reach))
+        expected = 730.0 + (862.0 - 730.0) * max(0.0, blue)
+        assert sensors_at("thymio2", edge + d, -0.5)[0] == pytest.approx(expected, abs=0.3), d
+    half = sensors_at("thymio2", edge, -0.5)[0]
+    assert half == pytest.approx((862 + 730) / 2, abs=0.3), "on the edge: half and half"
 
 
 def test_noise_is_gaussian_rounded_and_clipped():
