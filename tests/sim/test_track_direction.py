@@ -69,10 +69,13 @@ def test_a_clockwise_machine_laps_a_clockwise_square(tmp_path):
 def test_lapping_the_wrong_way_is_a_warning_with_the_way_out(tmp_path, capsys):
     machine = tmp_path / "cw.yaml"
     machine.write_text(CLOCKWISE)
-    assert main(["run", str(machine), "--laps", "2", "--max-time", "300", "--json"]) == 0
+    # seed 1 goes round the wrong way. Not every seed does: with seed 0 the robot meets the outer
+    # floor at its first corner, and the safety net's counter-clockwise turns put it back the right way
+    # round (measured since the footprint is read between pixel centres, issue 30)
+    assert main(["run", str(machine), "--laps", "2", "--max-time", "300", "--seed", "1", "--json"]) == 0
     out, err = capsys.readouterr()
     assert '"progress_m": -' in out
-    assert main(["run", str(machine), "--laps", "2", "--max-time", "300"]) == 0
+    assert main(["run", str(machine), "--laps", "2", "--max-time", "300", "--seed", "1"]) == 0
     err = capsys.readouterr().err
     assert "went round 'square' the wrong way" in err and "direction: cw" in err
 
