@@ -188,12 +188,17 @@ class EnkiWorld:
             self.world.step(self.dt if dt is None else dt)
         if self.obstacles is not None:  # counted as the kinematic world counts them: the outline meets an obstacle
             from sim.world.obstacles import touches
-            now = touches(*self.pose(), self.obstacles)
-            if now and not self.touching:
-                self.collisions += 1
-                self.contacts.append(self.moves)
-            self.touching = now
+            _count_contact(self, touches(*self.pose(), self.obstacles))
         self.moves += 1
+
+
+def _count_contact(world, now: bool) -> None:
+    """One control period's contact of a world's robot (an EnkiWorld, a scene's robot): a contact
+    that begins counts as one collision, at the period it began in."""
+    if now and not world.touching:
+        world.collisions += 1
+        world.contacts.append(world.moves)
+    world.touching = now
 
 
 class EnkiScene:
@@ -230,11 +235,7 @@ class EnkiScene:
         poses = [r.pose() for r in self.robots]
         for k, view in enumerate(self.robots):  # counted as the kinematic world counts them
             others = with_robots(self.first.obstacles or Obstacles(), [p for j, p in enumerate(poses) if j != k])
-            now = touches(*poses[k], others)
-            if now and not view.touching:
-                view.collisions += 1
-                view.contacts.append(view.moves)
-            view.touching = now
+            _count_contact(view, touches(*poses[k], others))
             view.moves += 1
 
 

@@ -21,7 +21,7 @@ from thymio_fsm.errors import Location, Problem, did_you_mean
 from thymio_fsm.toolkit import YMap, YScalar, YSeq, describe
 
 from sim.world.files import SIM_DIR, load_builtin
-from sim.world.track_model import TrackReader
+from sim.world.track_model import TRACKS_DIR, TrackReader
 
 SCENES_DIR = os.path.join(SIM_DIR, "scenes")
 MACHINES_DIR = os.path.join(os.path.dirname(SIM_DIR), "machines")
@@ -68,6 +68,11 @@ def _build(root, path: str, problems: list[Problem]) -> Scene | None:
               f"{describe(track) if track is not None else 'none'}")
         return None
     track_ref = _relative(path, track.value, "track")
+    tracks = sorted(f[:-5] for f in os.listdir(TRACKS_DIR) if f.endswith(".yaml"))
+    if not os.path.isfile(track_ref) and track_ref not in tracks:  # named where the scene names it
+        r.err(track.loc, f"no such track {track.value!r} (a file from the scene's folder, or a built-in track); "
+                         + did_you_mean(track.value, tracks, "built-in tracks"))
+        return None
     node = root.get("robots")
     if not (isinstance(node, YSeq) and node.items):
         r.err(node.loc if node is not None else root.loc,

@@ -146,6 +146,7 @@ def test_robots_may_not_start_inside_each_other():
     ("track: square\nrobots:\n  - {machine: square_track, speed: 3}\n", "3:29", "unknown key 'speed'"),
     ("track: square\nrobots: []\n", "2:9", "a scene needs robots"),
     ("robots:\n  - {machine: square_track}\n", "1:1", "a scene needs track"),
+    ("track: squar\nrobots:\n  - {machine: square_track}\n", "1:8", "did you mean 'square'"),
     ("track: square\nrobots:\n" + "".join(f"  - {{machine: square_track, start: [{k} m, 0 m, 0 deg], seed: {k}}}\n"
                                           for k in range(MAX_ROBOTS + 1)), "3:3", f"at most {MAX_ROBOTS}"),
     ("track: square\nrobots:\n  - {machine: square_track, seed: 1}\n  - {machine: square_track, seed: 1, "
