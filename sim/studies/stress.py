@@ -166,7 +166,9 @@ def lap_budget(case: Case) -> float:
     from sim.world.track import load_track
     key = ("lap_budget", case.track)
     if key not in _CACHE:
-        track = load_track(case.track)
+        if ("track", case.track) not in _CACHE:  # the one _world loads, not a second copy of its raster
+            _CACHE[("track", case.track)] = load_track(case.track)
+        track = _CACHE[("track", case.track)]
         length = track.centreline.length if track.centreline is not None else 0.0
         _CACHE[key] = max(LAP_TIME_BUDGET, LAP_TIME_PER_METRE * length)
     return _CACHE[key]
