@@ -423,7 +423,9 @@ def main(argv=None) -> int:
     ]
     lines += [
         "",
-        "## Simulator: one Thymio, 10 Hz control, 10 ms physics steps, Enki-like sensors",
+        "## Simulator: one Thymio, 10 Hz control, 10 ms physics steps, the default profile",
+        "",
+        "The default robot profile, thymio2: Enki-like sensors and Enki's one-step actuation delay (issue 30).",
         "",
         f"Physics steps {'compiled by numba (sim/_jit/accel.py, the fast extra)' if accel.enabled() else 'in Python (numba is not installed)'}.",
         "",

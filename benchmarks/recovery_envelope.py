@@ -20,6 +20,9 @@ ROOT = os.path.dirname(HERE)
 sys.path.insert(0, ROOT)
 
 
+HAND_WRITTEN = "<!-- written by hand from here on; benchmarks/recovery_envelope.py keeps it as it is -->"
+
+
 def classify(track, x, y):
     from sim.judge.places import band_distance, where_is
     where = where_is(track, x, y)
@@ -73,7 +76,13 @@ def main(argv=None):
                  if fails['lost_robot.yaml'] else "") + ".", ""]
     text = "\n".join(lines) + "\n"
     print(text)
-    with open(args.out, "w") as fh:
+    # what was found by hand about a table's changes follows a marker line, and a new table keeps it
+    if os.path.exists(args.out):
+        with open(args.out, encoding="utf-8") as fh:
+            before, mark, kept = fh.read().partition(HAND_WRITTEN)
+        if mark:
+            text += "\n" + HAND_WRITTEN + kept
+    with open(args.out, "w", encoding="utf-8") as fh:
         fh.write(text)
 
 

@@ -6,7 +6,7 @@ import os
 
 import numpy as np
 
-from sim.studies.stress_cases import ALL, Case, starts_on
+from sim.studies.stress_cases import ALL, FIDELITY, Case, starts_on
 from sim.judge.metrics import corner_events, exit_error_deg, overshoot_deg
 from sim.engine.workers import pool_map
 from sim.world.files import SIM_DIR
@@ -147,7 +147,7 @@ def run_task(task) -> dict:
     return out
 
 
-CASES = {c.key: c for c in ALL}
+CASES = {c.key: c for c in ALL + FIDELITY}
 
 
 def run_length(case: Case, laps: int) -> dict:

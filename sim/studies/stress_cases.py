@@ -185,6 +185,11 @@ def sweeps() -> tuple[Case, ...]:
 
 
 ALL = REPORT + BEYOND + AS_WRITTEN + sweeps()
+# cases the fidelity table runs against Enki but the stress table does not: they state no claim
+FIDELITY = (
+    Case("line_hairpin", "line_follower on the hairpin (5 and 6 cm arcs)", "line_follower.yaml",
+         source="issue 30: tight curves", group="fidelity", track="hairpin"),
+)
 
 
 # ---------------------------------------------------------------- a user's machine

@@ -1,6 +1,7 @@
 """stress.md and stress.png from a stress run's measurements: tables, the two effects, the sweep."""
 from __future__ import annotations
 
+import itertools
 import math
 import os
 
@@ -50,7 +51,8 @@ def other_speeds(res: dict) -> dict:
             "pass": all(p[1]["estimate"] > 0.9 for p in pts), "cruise_ok": held_cruise, "turn_ok": held_turn}
 
 
-LABELS = {"report": "report profile: point sensors, no noise", "enki": "Enki-like: footprint, noise σ 10",
+LABELS = {"report": "report profile: point sensors, no noise",
+          "enki": "Enki-like (the default): footprint, noise σ 10, 10 ms actuation delay",
           "exact": "Enki-exact: Enki's grid and response, 10 ms actuation delay",
           "enki_world": "real Enki (--sim enki), machines as for the exact profile"}
 SHORT = {"report": "report (point sensors)", "enki": "Enki-like (footprint)", "exact": "Enki-exact",
@@ -94,17 +96,19 @@ def table_text(table: list[dict], profiles) -> str:
 
 
 def enki_table(fidelity_md: str) -> list[str]:
-    """The exact profile beside real Enki on every row, from fidelity.md beside stress.md (made by
-    benchmarks/enki_fidelity.py, half an hour with Enki); nothing when there is none."""
+    """Both Enki-like profiles beside real Enki on every row: the first table of fidelity.md beside
+    stress.md (made by benchmarks/enki_fidelity.py, twenty minutes with Enki); nothing when there is none."""
     if not os.path.exists(fidelity_md):
         return []
     with open(fidelity_md, encoding="utf-8") as fh:
         lines = fh.read().splitlines()
-    table = [ln for ln in lines if ln.startswith("|")]
+    first = next((i for i, ln in enumerate(lines) if ln.startswith("|")), len(lines))
+    table = list(itertools.takewhile(lambda ln: ln.startswith("|"), lines[first:]))
     made = next((ln for ln in lines if ln.startswith("Produced by")), "")
-    return ["", "## The Enki-exact profile against real Enki, every row", "",
+    return ["", "## The Enki-like profiles against real Enki, every row", "",
             f"From [fidelity.md](fidelity.md) ({made[len('Produced by '):].rstrip('.') if made else 'see there'}): "
-            "the same machine, seeds and starts in this simulator's `thymio2_enki` profile and in Enki itself.", ""] \
+            "the same machine, seeds and starts in this simulator's `thymio2` (the default) and `thymio2_enki` "
+            "profiles and in Enki itself. The fast exits' differences at 150 runs, and the hairpin, are there.", ""] \
         + table
 
 
@@ -126,12 +130,13 @@ def write_png(results: dict, path: str) -> None:
         ax1.bar(xs, est, width, yerr=[lo, hi], capsize=3, color=colours[p], label=labels[p])
     ax1.axhline(90, color="k", ls=":", lw=1, label="90 %: the report's good-lap bar (§I)")
     ax1.set_xticks(range(len(cases)))
-    ax1.set_xticklabels([c.key.replace("_", "\n") for c in cases], fontsize=8)
+    # set at a slant: eleven cases side by side would otherwise run into each other
+    ax1.set_xticklabels([c.key.replace("_", " ") for c in cases], fontsize=8, rotation=35, ha="right")
     ax1.set_ylabel("good-quality laps (%) with 95 % interval")
     ax1.set_ylim(0, 105)
     ax1.set_title("good laps per case")
     # below the axes: inside, it covered the bars of the first cases
-    ax1.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, frameon=False)
+    ax1.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.24), ncol=2, frameon=False)
     for p in results:
         for group, style in (("sweep_exit", "-o"), ("sweep_fast_exit", "--s")):
             key = "sweep_exit" if group == "sweep_exit" else "sweep_fast_exit"
@@ -180,7 +185,10 @@ def _effects(results: dict, P: list) -> list[str]:
         L.append(f"| {p} | {timing(p)[0]:g} Hz | {b[p]['overshoot_mean_deg']:.2f}° ({b[p]['overshoot_max_deg']:.2f}°) | "
                  f"{b[p]['overshoot_true_mean_deg']:.2f}° ± {b[p]['overshoot_true_sd_deg']:.2f}° | {split} |")
     na = {p: results[p]["no_adjust"] for p in P}
-    L += ["", f"A lane tolerates about {LANE_TOLERANCE_DEG:.1f}° of heading error (4.2 cm of drift by the far "
+    L += ["", "The true error is taken at the tick that ends the turn. Under the Enki profiles a command acts one "
+          "10 ms physics step late (actuation_delay: 1), so the wheels turn one more step after it: about 0.29° at "
+          "0.5 rad/s, and the turn ends 1.67° past the angle in truth too (measured at the next tick: 1.61-1.73°).", "",
+          f"A lane tolerates about {LANE_TOLERANCE_DEG:.1f}° of heading error (4.2 cm of drift by the far "
           "end of its judged stretch, 0.725 m from the corner). Uncorrected, the Enki profiles' "
           f"{overshoot_theory(math.pi / 2):.2f}° a corner add {4 * overshoot_theory(math.pi / 2):.1f}° a lap and lose "
           "the path within the first lap; the report profile's errors of a few tenths of a degree either way "
@@ -273,11 +281,29 @@ CALIBRATION = [
     "| odometry | integrates the commanded wheel speeds, from the true start pose | the report's odometry frame is the scene's |",
     "| odometry stamps (report profile) | Gaussian jitter σ 11 ms on each interval's stamps | the ROS driver times each interval by its messages' stamps; **calibrated on the no-adjustment row** (issue 14), the only number fitted to a row |",
     "| report profile | point sensors, no reading noise | CoppeliaSim's ground sensors read a single ray |",
-    "| Enki-like profile | Gaussian footprint σ 0.4 cm over 2 × 2 cm, reading noise σ 10 | close to Enki's Thymio model, not exact: a linear blur, commands that act at once |",
+    "| Enki-like profile (`thymio2`, the default) | Gaussian footprint σ 0.4 cm over 2 × 2 cm, reading noise σ 10, a command acts one 10 ms physics step late | close to Enki's Thymio model, not exact: a linear blur, which reads the report's floor (1023) as painted |",
     "",
     "The Enki-like profile is not Enki's own sensor (issue 14): Enki reads a world-aligned 9 × 9 grid through",
-    "a sigmoid, and applies a command one 10 ms physics step late. The `thymio2_enki` profile models both",
-    "exactly, and docs/fidelity.md sets it beside real Enki (`--sim enki`) on every row of this table.",
+    "a sigmoid, which cannot read a floor painted 1023. The `thymio2_enki` profile models it exactly, and",
+    "docs/fidelity.md sets both profiles beside real Enki (`--sim enki`) on every row of this table.", "",
+    "**Which profile is the default, and why (issue 30).** A user who asks how a machine will do gets the",
+    "answer of `thymio2`, so it must not be the optimistic one. Until issue 30 it applied a command at",
+    "once, and on the fast exits it was more than 5 points better than Enki: 150 seeds x 10 laps, exit",
+    "0.075 m/s 86.9 % against Enki's 80.3 %, exit 0.1 m/s 53.3 % against 46.6 %. Enki's one step of",
+    "actuation delay (a new wheel target acts from the next 10 ms physics step on) closes the gap: 78.9 %",
+    "and 42.7 % with it, the same seeds, within 5 points as the exact profile is (79.1 %, 48.2 %).",
+    "`thymio2` now has that delay and stays the default. The Enki-exact profile cannot be: its sensor",
+    "reads 60..944 only, so on the report's square, painted in the report's colours (floor 1023), every",
+    "machine would need other colours, and the README's first command would run a machine that misreads",
+    "its floor. docs/fidelity.md sets both profiles beside Enki on every row; CI holds the default within",
+    "5 points on the rows where they can differ (`-m fidelity`). One place it is not: on tight line curves",
+    "(the hairpin, not a stress row) its linear sensor makes it about 19 points pessimistic (docs/fidelity.md).",
+    "The delay moves two rows of this table, and no verdict: under the Enki-like profile the exit at",
+    "0.075 m/s keeps 72 % of its laps where it kept 86 %, and the exit at 0.1 m/s 39 % where it kept 55 %",
+    "(20 seeds x 20 laps each, the table above being the delayed profile's); the as-written rows move by",
+    "at most 5 points, within their intervals. The recovery envelope (docs/recovery.md) loses one start",
+    "of 2,000 for square_track, a start beside a corner whose safety net then needs 12.5 s of the 10 s",
+    "it is allowed (explained there); lost_robot still recovers from every start.",
     "",
     "One machine choice matters as much as any of these: square_track turns by the report's own stop",
     "rule (§III), without landing the turn. Both negative claims (no adjustment, exit at 0.1 m/s) come",

@@ -14,7 +14,7 @@ from sim.body.floor import GroundSensors, bilinear, bilinear_batch
 from sim.engine.batch import simulate_batch
 from sim.world.robot import load_robot
 from sim.world.track import load_track
-from tests.support import MACHINES
+from tests.support import MACHINES, ROOT
 
 RECT = "kind: rectangle\nwidth: 2.5 m\nheight: 1.2 m\nlane_width: 25 cm\nmargin: 0.15 m\nresolution: {res}\n" \
        "colours: {{blue: 862, red: 730, floor: 1023}}\n"
@@ -61,17 +61,75 @@ def test_the_scalar_and_array_reads_between_pixel_centres_are_the_same_numbers()
     assert bilinear(image, 7, 9, 1023.0, -5.0, 4.5) == 1023.0
 
 
-@pytest.mark.fidelity  # 3 resolutions x 10 seeds x 20 laps of the rectangle: about a minute
+# seeds of the rectangle's convergence test. Issue 30 asks for 10; with the default's actuation delay
+# seeds 0-9 gave 94.0 / 97.5 / 98.0 % at 0.5 / 1 / 2 mm, and seeds 0-39 95.3 / 96.4 / 95.9 %: a run's
+# laps are not independent, so 10 runs cannot resolve 3 points, and the test takes 40
+RECT_SEEDS = 40
+
+
+@pytest.mark.fidelity  # 3 resolutions x 40 seeds x 20 laps of the rectangle in the batch simulator: half a minute
 def test_square_track_laps_the_rectangle_alike_at_half_one_and_two_millimetres(tmp_path):
     """The convergence test: the same machine, seeds and start on the rectangle drawn at 0.5, 1 and
-    2 mm: good-lap fractions within 3 points of each other over 10 seeds x 20 laps."""
+    2 mm: good-lap fractions within 3 points of each other over 40 seeds x 20 laps."""
     spec = thymio_fsm.load_spec(MACHINES / "square_track.yaml")
     robot = load_robot("thymio2")
     fractions = {}
     for res in ("0.5 mm", "1 mm", "2 mm"):
-        run = simulate_batch(spec, rectangle(tmp_path, res), robot, seeds=list(range(10)), laps=20,
+        run = simulate_batch(spec, rectangle(tmp_path, res), robot, seeds=list(range(RECT_SEEDS)), laps=20,
                              max_time=20 * 150 + 400, give_up_after=400)
-        fractions[res] = sum(sum(g) for g in run.good) / 200
+        fractions[res] = sum(sum(g) for g in run.good) / (20 * RECT_SEEDS)
     print(fractions)
     assert max(fractions.values()) - min(fractions.values()) <= 0.03, fractions
     assert min(fractions.values()) >= 0.9, fractions
+
+
+def exit_errors(track, seeds, laps):
+    """Every corner's true heading error on leaving for its lane (degrees), over single runs."""
+    from sim.engine.run import simulate
+    from sim.studies.stress import corner_stats
+    ctrl = thymio_fsm.load(MACHINES / "square_track.yaml")
+    robot = load_robot("thymio2")
+    out = []
+    for seed in seeds:
+        run = simulate(ctrl, track, robot, seed=seed, laps=laps, max_time=laps * 150 + 400, give_up_after=400)
+        out += corner_stats(run.trace, math.pi / 2, ctrl.spec)["exit_error"]
+    return np.array(out)
+
+
+@pytest.mark.fidelity  # 3 resolutions x 10 seeds x 20 laps of single runs: about half a minute
+def test_the_exit_heading_error_is_the_same_at_half_one_and_two_millimetres(tmp_path):
+    """The convergence test's other measure: the mean heading error with which the robot leaves a
+    corner for its lane (what the exit alignment is for), at 0.5, 1 and 2 mm. Each pair of means
+    agrees within their 95 % intervals (1.96 standard errors of the difference)."""
+    errs = {res: exit_errors(rectangle(tmp_path, res), range(10), 20) for res in ("0.5 mm", "1 mm", "2 mm")}
+    stats = {res: (e.mean(), e.std(ddof=1) / math.sqrt(len(e)), len(e)) for res, e in errs.items()}
+    print(stats)
+    assert all(n >= 10 * 20 * 4 * 0.9 for _, _, n in stats.values()), "nearly every corner of every lap was left"
+    for a in stats:
+        for b in stats:
+            (ma, sa, _), (mb, sb, _) = stats[a], stats[b]
+            assert abs(ma - mb) <= 1.96 * math.hypot(sa, sb), (a, b, stats)
+
+
+OVAL = ROOT / "sim" / "tracks" / "oval.yaml"
+
+
+@pytest.mark.fidelity  # 3 resolutions x 10 seeds x 10 laps of the oval: about half a minute
+def test_line_follower_laps_the_oval_alike_at_half_one_and_two_millimetres(tmp_path):
+    """The other half of the convergence test: line_follower on the shipped oval (a 3 cm line) drawn
+    at 0.5, 1 and 2 mm, the same seeds: every resolution keeps the stress table's verdict (> 90 %
+    good laps) and the fractions are within 3 points of each other."""
+    spec = thymio_fsm.load_spec(MACHINES / "line_follower.yaml")
+    robot = load_robot("thymio2")
+    fractions = {}
+    for res in ("0.5 mm", "1 mm", "2 mm"):
+        path = tmp_path / f"oval_{res.replace(' ', '')}.yaml"
+        path.write_text(OVAL.read_text() + f"resolution: {res}\n")
+        track = load_track(str(path))
+        assert track.resolution == pytest.approx(float(res.split()[0]) / 1000)
+        run = simulate_batch(spec, track, robot, seeds=list(range(10)), laps=10,
+                             max_time=10 * 150 + 400, give_up_after=400)
+        fractions[res] = sum(sum(g) for g in run.good) / 100
+    print(fractions)
+    assert max(fractions.values()) - min(fractions.values()) <= 0.03, fractions
+    assert min(fractions.values()) > 0.9, fractions

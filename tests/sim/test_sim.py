@@ -140,10 +140,23 @@ def test_same_seed_same_trace_different_seed_different_trace():
 
 
 def test_noiseless_world_is_deterministic_and_exact():
-    a = run(seed=1, laps=1, noise=0.0)
-    b = run(seed=2, laps=1, noise=0.0)
+    a = run(seed=1, laps=1, noise=0.0, actuation_delay=0)
+    b = run(seed=2, laps=1, noise=0.0, actuation_delay=0)
     assert np.array_equal(a.trace.x, b.trace.x), "with no noise the seed does not matter"
     np.testing.assert_allclose(a.trace.odom[:, 0], a.trace.x, atol=1e-12)  # odometry is then exact
+
+
+def test_with_the_default_actuation_delay_noiseless_odometry_is_one_step_off_and_no_more():
+    # thymio2 applies a command one 10 ms physics step late (issue 30), and its odometry integrates
+    # the commands: so it is ahead of the truth by one step's motion after each change of command
+    # (1 mm at 0.1 m/s, 0.005 rad at 0.5 rad/s), and the error never adds up, as both ends of a
+    # turn come one step late
+    a = run(seed=1, laps=1, noise=0.0)
+    assert a.laps and a.laps[0].good
+    dx, dy = np.abs(a.trace.odom[:, 0] - a.trace.x), np.abs(a.trace.odom[:, 1] - a.trace.y)
+    dyaw = np.abs(np.angle(np.exp(1j * (a.trace.odom[:, 2] - a.trace.yaw))))
+    assert 0 < dx.max() <= 0.1 * 0.01 + 1e-9 and dy.max() <= 0.1 * 0.01 + 1e-9
+    assert 0 < dyaw.max() <= 0.5 * 0.01 + 1e-9
 
 
 def test_odometry_drifts_from_the_truth_with_wheel_noise():

@@ -11,6 +11,10 @@ from sim.studies.stress_cases import ALL
 
 pytestmark = pytest.mark.stress  # a minute of stress runs: -m stress, which CI runs
 RUNS, LAPS = 3, 5
+# the fast exit's runs vary from run to run (the full table: 55 % [50, 60] under the Enki-like profile),
+# so 15 laps cannot tell 55 % from 70 %: seeds 1-3 alone gave 11/15 after issue 30's footprint read.
+# 12 runs (60 laps) put the 0.3 margin about three standard errors from the full table's fraction
+EXIT_RUNS = 12
 CASES = {c.key: c for c in ALL}
 
 
@@ -25,6 +29,8 @@ def measured():
     out = stress.run_all(RUNS, LAPS, jobs=2, cases=[CASES[k] for k in LANE], profiles=("report",), progress=False)
     out.update(stress.run_all(RUNS, LAPS, jobs=2, cases=[CASES[k] for k in LANE + OUTSIDE], profiles=("enki",),
                               progress=False))
+    out["enki"].update(stress.run_all(EXIT_RUNS, LAPS, jobs=2, cases=[CASES["exit_0.1"]], profiles=("enki",),
+                                      progress=False)["enki"])
     return out
 
 
