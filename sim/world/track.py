@@ -37,8 +37,11 @@ def load_track(name_or_path: str) -> Track:
                            f"a track needs 'kind:' one of {', '.join(KINDS)}, {got}")
             else:
                 track = KINDS[kind].build(reader)
-                if track is not None:  # lanes at the axle (§IV: the body on the lane's middle), lines at the nose
-                    track.judged_at = reader.judged_at("axle" if track.corners else "nose")
+                # lanes at the axle (§IV: the body on the lane's middle), lines at the nose; read (and its
+                # mistakes reported) even where the rest of the file failed, as the obstacles are
+                judged_at = reader.judged_at("axle" if track is not None and track.corners else "nose")
+                if track is not None:
+                    track.judged_at = judged_at
                 obstacles = read_obstacles(reader)
                 if track is not None and (len(obstacles.cylinders) or obstacles.polygons):
                     track.obstacles = obstacles

@@ -102,3 +102,16 @@ def test_a_wrong_judged_at_is_an_error_at_its_place(tmp_path, value, what):
     with pytest.raises(DefinitionError) as err:
         load_track(str(path))
     assert "t.yaml:4:12" in str(err.value) and what in str(err.value), str(err.value)
+
+
+def test_a_wrong_judged_at_is_reported_with_the_file_s_other_mistakes(tmp_path):
+    # a path too long to build stopped the reader before it read judged_at: the user fixed one
+    # mistake only to be shown the next
+    path = tmp_path / "t.yaml"
+    path.write_text("kind: path\nwidth: 3 cm\njudged_at: middle\nfrom: [0, 0, 0]\n"
+                    "segments:\n  - {arc: 1e308 m, angle: 360 deg}\n")
+    with pytest.raises(DefinitionError) as err:
+        load_track(str(path))
+    text = str(err.value)
+    assert "t.yaml:6:3" in text and "at most 100 m" in text, text
+    assert "t.yaml:3:12" in text and "judged_at is axle" in text, text
