@@ -12,15 +12,16 @@ import sys
 import time
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from docfile import write_keeping_hand_written  # noqa: E402
 from sim.engine.enki import available, import_pyenki, INSTALL  # noqa: E402
 from sim.studies import proximity_fidelity  # noqa: E402
 from sim.studies.fidelity import CHECKED, compare, table  # noqa: E402
 from sim.studies.stress_cases import AS_WRITTEN, BEYOND, FIDELITY, REPORT, sweeps  # noqa: E402
 
 
-HAND_WRITTEN = "<!-- written by hand from here on; benchmarks/enki_fidelity.py keeps it as it is -->"
 # issue 30's measurements behind the default profile's delay and the hairpin row (2026-12-18), each
 # through sim.studies.fidelity.compare with the same seeds in every world; the variants are the
 # shipped profiles with one line changed
@@ -103,13 +104,9 @@ def main(argv=None) -> int:
         "(here the body is moved back once per control tick; Enki resolves it in its physics step).", "",
         ISSUE_30, "",
         proximity_fidelity.section(import_pyenki())])
-    out = Path(args.out)
     # the sections measured by their own tests (the explorer's runs, the raster's resolution) follow
     # a marker line, and a new table keeps them
-    kept = out.read_text(encoding="utf-8").partition(HAND_WRITTEN) if out.exists() else ("", "", "")
-    if kept[1]:
-        text = text.rstrip("\n") + "\n\n" + HAND_WRITTEN + kept[2]
-    out.write_text(text, encoding="utf-8")
+    text = write_keeping_hand_written(args.out, text, "enki_fidelity.py")
     print(text)
     return 0
 

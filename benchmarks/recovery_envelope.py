@@ -18,9 +18,9 @@ import numpy as np
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 sys.path.insert(0, ROOT)
+sys.path.insert(0, HERE)
 
-
-HAND_WRITTEN = "<!-- written by hand from here on; benchmarks/recovery_envelope.py keeps it as it is -->"
+from docfile import write_keeping_hand_written  # noqa: E402
 
 
 def classify(track, x, y):
@@ -77,13 +77,7 @@ def main(argv=None):
     text = "\n".join(lines) + "\n"
     print(text)
     # what was found by hand about a table's changes follows a marker line, and a new table keeps it
-    if os.path.exists(args.out):
-        with open(args.out, encoding="utf-8") as fh:
-            before, mark, kept = fh.read().partition(HAND_WRITTEN)
-        if mark:
-            text += "\n" + HAND_WRITTEN + kept
-    with open(args.out, "w", encoding="utf-8") as fh:
-        fh.write(text)
+    write_keeping_hand_written(args.out, text, "recovery_envelope.py")
 
 
 if __name__ == "__main__":

@@ -38,7 +38,7 @@ class GroundSensors:
         self.image = image
         # a smooth footprint is read between pixel centres, so that a reading does not step with the
         # raster's pixels (issue 30): bilinear between the four nearest, the floor beyond the raster
-        self.interpolated = bool(getattr(self.footprint, "interpolated", False)) and not self.enki
+        self.interpolated = self.footprint.interpolated and not self.enki
         self._rows, self._cols = image.shape
         self._flat = memoryview(np.ascontiguousarray(image).reshape(-1))  # fast scalar reads
         self._x0, self._y0 = track.origin

@@ -27,24 +27,17 @@ class Task:
     profile: str = "exact"  # the stress profile (sim/studies/stress.py PROFILES) a kinematic run uses
 
 
-@functools.lru_cache(maxsize=None)
-def _world(track: str, robot: str):
-    """The track (its raster and Enki grid images) and the profile, built once per worker."""
-    from sim.world.robot import load_robot
-    from sim.world.track import load_track
-    return load_track(track), load_robot(robot)
-
-
 def run_one(task: Task) -> list[bool]:
     """One run of a stress case, in this simulator under a stress profile or in Enki: its laps' flags.
 
     Enki runs as the exact profile's world: the report's square in colours Enki reads. A kinematic
     run under another profile gets that profile's track and colours, as the stress table runs it."""
-    from sim.studies.stress import (CASES, GIVE_UP_AFTER, LAP_TIME_BUDGET, PROFILES, _controller, case_colours,
+    from sim.studies.stress import (CASES, GIVE_UP_AFTER, LAP_TIME_BUDGET, _controller, _world, case_colours,
                                     case_start, case_track)
     case = CASES[task.case]
     profile = "exact" if task.world == "enki" else task.profile
-    track, robot = _world(case_track(case, "square", profile), PROFILES[profile])
+    # the track (its raster and Enki grid images) and the profile, built once per worker
+    track, robot = _world(profile, case_track(case, "square", profile))
     ctrl = _controller(case, case_colours(case, "square", profile))
     from sim.engine.run import SimConfig
     if task.world == "enki":  # with upstream's fixed proximity sensor (Debian's holds stale readings)

@@ -30,15 +30,20 @@ GIVE_UP_AFTER = 400.0  # no lap for this long: the robot is lost, stop the run
 _CACHE: dict = {}
 
 
+def _track(name: str):
+    """A track, loaded (and its raster painted) once per worker."""
+    from sim.world.track import load_track
+    if ("track", name) not in _CACHE:
+        _CACHE[("track", name)] = load_track(name)
+    return _CACHE[("track", name)]
+
+
 def _world(profile: str, track: str):
     from sim.world.robot import load_robot
-    from sim.world.track import load_track
-    if ("track", track) not in _CACHE:
-        _CACHE[("track", track)] = load_track(track)
     key = ("robot", profile)
     if key not in _CACHE:
         _CACHE[key] = load_robot(PROFILES[profile])
-    return _CACHE[("track", track)], _CACHE[key]
+    return _track(track), _CACHE[key]
 
 
 def case_track(case: Case, lane_track: str, profile: str = "report") -> str:
@@ -163,12 +168,9 @@ def run_length(case: Case, laps: int) -> dict:
 def lap_budget(case: Case) -> float:
     """Simulated seconds a lap of the case may take before its run is cut off: LAP_TIME_BUDGET, or
     LAP_TIME_PER_METRE of a longer track's centre-line (measured on the case's own track)."""
-    from sim.world.track import load_track
     key = ("lap_budget", case.track)
     if key not in _CACHE:
-        if ("track", case.track) not in _CACHE:  # the one _world loads, not a second copy of its raster
-            _CACHE[("track", case.track)] = load_track(case.track)
-        track = _CACHE[("track", case.track)]
+        track = _track(case.track)  # the one _world loads, not a second copy of its raster
         length = track.centreline.length if track.centreline is not None else 0.0
         _CACHE[key] = max(LAP_TIME_BUDGET, LAP_TIME_PER_METRE * length)
     return _CACHE[key]

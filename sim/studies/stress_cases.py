@@ -240,5 +240,5 @@ def for_machine(cases, machine: str, machines_dir: str) -> tuple[list[Case], lis
 
 
 __all__ = ["STRANGE_STARTS", "OUTSIDE_STARTS", "STARTS", "CLEAR", "clear_starts", "REPORT_SQUARES", "starts_on", "EXIT_SPEEDS", "CRUISE_SPEEDS",
-           "TURN_RATES", "Case", "REPORT", "BEYOND", "AS_WRITTEN", "LINE_SPEEDS", "sweeps", "ALL", "BASE_MACHINE",
+           "TURN_RATES", "Case", "REPORT", "BEYOND", "AS_WRITTEN", "LINE_SPEEDS", "sweeps", "ALL", "FIDELITY", "BASE_MACHINE",
            "variant_params", "for_machine"]

@@ -19,6 +19,7 @@ import numpy as np
 
 from thymio_fsm.errors import UsageError
 
+from sim.judge.metrics import judged_points
 from sim.view.plot import _floor_rgb, view_limits
 from sim.world.robot import THYMIO_HULL
 
@@ -54,12 +55,12 @@ def run_data(run, machine: str = "", overrides: dict | None = None, differences=
     states = list(dict.fromkeys(trace.state))
     index = {s: i for i, s in enumerate(states)}
     laps = []
+    # the cross goes where the lap is judged: the nose on a path
+    jx, jy = judged_points(track, trace.x, trace.y, trace.yaw)
     for lap in run.laps:
-        lead = track.judged_lead  # the cross goes where the lap is judged: the nose on a path
         bad = [{"stretch": lap.stretches[k] if k < len(lap.stretches) else str(k), "tick": tick,
                 "offset_cm": round(100 * off, 1), "tolerance_cm": round(100 * track.stretches[k].tolerance, 1),
-                "x": round(float(trace.x[tick] + lead * math.cos(trace.yaw[tick])), 4),
-                "y": round(float(trace.y[tick] + lead * math.sin(trace.yaw[tick])), 4)}
+                "x": round(float(jx[tick]), 4), "y": round(float(jy[tick]), 4)}
                for k, tick, off in lap.worst_points(track, trace.x, trace.y, trace.yaw)]
         laps.append({"index": lap.index, "start": lap.tick_start, "end": lap.tick_end, "good": bool(lap.good),
                      "time": round(lap.time, 2), "bad": bad})

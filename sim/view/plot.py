@@ -7,6 +7,8 @@ import numpy as np
 
 from thymio_fsm.toolkit import READING_HIGH
 
+from sim.judge.metrics import judged_points
+
 MAX_LAP_ENTRIES = 12  # laps listed one by one in a run's legend; more get a colour bar
 # what a person expects each named colour to look like; other names are drawn as their grey level
 PALETTE = {"blue": (0.35, 0.55, 0.95), "red": (0.9, 0.3, 0.3), "green": (0.3, 0.75, 0.4),
@@ -168,9 +170,9 @@ def run_figure(run, title: str | None = None, machine: str = "", overrides: dict
     crosses = 0
     for lap in run.laps:  # bad stretches: a cross where each bad lap left the band furthest
         for _, tick, _ in lap.worst_points(track, trace.x, trace.y, trace.yaw):
-            lead = track.judged_lead  # at the judged point: the nose on a path (docs/tracks.md)
-            ax.plot(trace.x[tick] + lead * math.cos(trace.yaw[tick]), trace.y[tick] + lead * math.sin(trace.yaw[tick]),
-                    "x", color="crimson", ms=7, mew=2)
+            # at the judged point: the nose on a path (docs/tracks.md)
+            ax.plot(*judged_points(track, trace.x[tick], trace.y[tick], trace.yaw[tick]), "x", color="crimson",
+                    ms=7, mew=2)
             crosses += 1
     if track.stretches:
         handles.append(Line2D([], [], color="k", ls=":", lw=0.8, label="judged band (a good lap stays inside)"))

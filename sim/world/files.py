@@ -12,6 +12,11 @@ SIM_DIR = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 MAX_BYTES = 256 * 1024  # a track or robot file is a page of YAML; an image track's pixels are in its PNG
 
 
+def builtin_names(folder: str) -> list[str]:
+    """The names of the YAML files in ``folder`` (a built-in track, robot or machine), sorted."""
+    return sorted(f[:-5] for f in os.listdir(folder) if f.endswith(".yaml"))
+
+
 def read_builtin(name_or_path: str, folder: str, what: str, problems: list[Problem]):
     """(path, located YAML tree) of a file given by path or by the name of a built-in in ``folder``."""
     path = name_or_path
@@ -20,9 +25,8 @@ def read_builtin(name_or_path: str, folder: str, what: str, problems: list[Probl
     if not os.path.exists(path):
         candidate = os.path.join(folder, f"{name_or_path}.yaml")
         if not os.path.exists(candidate):
-            names = [f[:-5] for f in os.listdir(folder) if f.endswith(".yaml")]
             raise DefinitionError([Problem(Location(name_or_path, 1, 1), f"no such {what}; "
-                                           + did_you_mean(name_or_path, names, f"built-in {what}s"))])
+                                           + did_you_mean(name_or_path, builtin_names(folder), f"built-in {what}s"))])
         path = candidate
     why = not_a_file(path)
     if why:
@@ -50,4 +54,4 @@ def load_builtin(name_or_path: str, folder: str, what: str, build):
     return built
 
 
-__all__ = ["SIM_DIR", "MAX_BYTES", "read_builtin", "load_builtin"]
+__all__ = ["SIM_DIR", "MAX_BYTES", "builtin_names", "read_builtin", "load_builtin"]

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 from thymio_fsm.errors import Location, Problem, did_you_mean
 from thymio_fsm.toolkit import YMap, YScalar, YSeq, describe
 
-from sim.world.files import SIM_DIR, load_builtin
+from sim.world.files import SIM_DIR, builtin_names, load_builtin
 from sim.world.track_model import TRACKS_DIR, TrackReader
 
 SCENES_DIR = os.path.join(SIM_DIR, "scenes")
@@ -68,7 +68,7 @@ def _build(root, path: str, problems: list[Problem]) -> Scene | None:
               f"{describe(track) if track is not None else 'none'}")
         return None
     track_ref = _relative(path, track.value, "track")
-    tracks = sorted(f[:-5] for f in os.listdir(TRACKS_DIR) if f.endswith(".yaml"))
+    tracks = builtin_names(TRACKS_DIR)
     if not os.path.isfile(track_ref) and track_ref not in tracks:  # named where the scene names it
         r.err(track.loc, f"no such track {track.value!r} (a file from the scene's folder, or a built-in track); "
                          + did_you_mean(track.value, tracks, "built-in tracks"))
@@ -118,8 +118,7 @@ def _robot(item, k: int, path: str, problems: list[Problem]) -> SceneRobot | Non
     if ref is None:
         r.err(machine.loc, f"robot {k + 1}'s machine {machine.value!r} is neither a file (from the scene's folder) "
                            f"nor one of machines/: "
-                           + did_you_mean(machine.value, [f[:-5] for f in sorted(os.listdir(MACHINES_DIR))
-                                                          if f.endswith(".yaml")], "machines"))
+                           + did_you_mean(machine.value, builtin_names(MACHINES_DIR), "machines"))
         return None
     start = r.start(None)
     seed = k

@@ -51,3 +51,21 @@ def test_the_benchmark_stress_row_says_it_is_copied_not_measured():
     assert rows and "not measured by this run" in rows[0] and "copied from it" in rows[0]
     assert "not measured by this run" in (ROOT / "docs" / "benchmarks.md").read_text()
 
+
+
+def test_a_regenerated_measured_page_keeps_what_was_written_by_hand_below_its_marker(tmp_path):
+    # docs/fidelity.md's explorer and resolution sections and docs/recovery.md's account of a changed
+    # start were lost once when their scripts wrote a new table over the whole file
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    try:
+        from docfile import hand_written_marker, write_keeping_hand_written
+    finally:
+        sys.path.pop(0)
+    page = tmp_path / "page.md"
+    write_keeping_hand_written(page, "# Table\n\n| a |\n", "x.py")
+    assert page.read_text() == "# Table\n\n| a |\n"  # no marker yet: the table alone
+    page.write_text(page.read_text() + "\n" + hand_written_marker("x.py") + "\n\nWhy row a moved.\n")
+    write_keeping_hand_written(page, "# Table\n\n| b |\n", "x.py")
+    assert page.read_text() == "# Table\n\n| b |\n\n" + hand_written_marker("x.py") + "\n\nWhy row a moved.\n"
+    for doc, script in (("fidelity.md", "enki_fidelity.py"), ("recovery.md", "recovery_envelope.py")):
+        assert hand_written_marker(script) in (ROOT / "docs" / doc).read_text(), doc

@@ -67,44 +67,41 @@ def test_the_scalar_and_array_reads_between_pixel_centres_are_the_same_numbers()
 RECT_SEEDS = 40
 
 
-@pytest.mark.fidelity  # 3 resolutions x 40 seeds x 20 laps of the rectangle in the batch simulator: half a minute
-def test_square_track_laps_the_rectangle_alike_at_half_one_and_two_millimetres(tmp_path):
-    """The convergence test: the same machine, seeds and start on the rectangle drawn at 0.5, 1 and
-    2 mm: good-lap fractions within 3 points of each other over 40 seeds x 20 laps."""
+RESOLUTIONS = ("0.5 mm", "1 mm", "2 mm")
+
+
+@pytest.fixture(scope="module")
+def rectangle_runs(tmp_path_factory):
+    """square_track on the rectangle at each resolution, the same 40 seeds x 20 laps, in the batch
+    simulator: half a minute, shared by the two measures below."""
     spec = thymio_fsm.load_spec(MACHINES / "square_track.yaml")
     robot = load_robot("thymio2")
-    fractions = {}
-    for res in ("0.5 mm", "1 mm", "2 mm"):
-        run = simulate_batch(spec, rectangle(tmp_path, res), robot, seeds=list(range(RECT_SEEDS)), laps=20,
-                             max_time=20 * 150 + 400, give_up_after=400)
-        fractions[res] = sum(sum(g) for g in run.good) / (20 * RECT_SEEDS)
+    where = tmp_path_factory.mktemp("rectangles")
+    return {res: simulate_batch(spec, rectangle(where, res), robot, seeds=list(range(RECT_SEEDS)), laps=20,
+                                max_time=20 * 150 + 400, give_up_after=400) for res in RESOLUTIONS}
+
+
+@pytest.mark.fidelity
+def test_square_track_laps_the_rectangle_alike_at_half_one_and_two_millimetres(rectangle_runs):
+    """The convergence test: the same machine, seeds and start on the rectangle drawn at 0.5, 1 and
+    2 mm: good-lap fractions within 3 points of each other over 40 seeds x 20 laps."""
+    fractions = {res: sum(sum(g) for g in run.good) / (20 * RECT_SEEDS) for res, run in rectangle_runs.items()}
     print(fractions)
     assert max(fractions.values()) - min(fractions.values()) <= 0.03, fractions
     assert min(fractions.values()) >= 0.9, fractions
 
 
-def exit_errors(track, seeds, laps):
-    """Every corner's true heading error on leaving for its lane (degrees), over single runs."""
-    from sim.engine.run import simulate
-    from sim.studies.stress import corner_stats
-    ctrl = thymio_fsm.load(MACHINES / "square_track.yaml")
-    robot = load_robot("thymio2")
-    out = []
-    for seed in seeds:
-        run = simulate(ctrl, track, robot, seed=seed, laps=laps, max_time=laps * 150 + 400, give_up_after=400)
-        out += corner_stats(run.trace, math.pi / 2, ctrl.spec)["exit_error"]
-    return np.array(out)
-
-
-@pytest.mark.fidelity  # 3 resolutions x 10 seeds x 20 laps of single runs: about half a minute
-def test_the_exit_heading_error_is_the_same_at_half_one_and_two_millimetres(tmp_path):
+@pytest.mark.fidelity
+def test_the_exit_heading_error_is_the_same_at_half_one_and_two_millimetres(rectangle_runs):
     """The convergence test's other measure: the mean heading error with which the robot leaves a
-    corner for its lane (what the exit alignment is for), at 0.5, 1 and 2 mm. Each pair of means
-    agrees within their 95 % intervals (1.96 standard errors of the difference)."""
-    errs = {res: exit_errors(rectangle(tmp_path, res), range(10), 20) for res in ("0.5 mm", "1 mm", "2 mm")}
+    corner for its lane (what the exit alignment is for), at 0.5, 1 and 2 mm, over every exit of the
+    same runs. Each pair of means agrees within their 95 % intervals (1.96 standard errors of the
+    difference)."""
+    errs = {res: np.concatenate([np.asarray(e, dtype=float) for e in run.exit_error])
+            for res, run in rectangle_runs.items()}
     stats = {res: (e.mean(), e.std(ddof=1) / math.sqrt(len(e)), len(e)) for res, e in errs.items()}
     print(stats)
-    assert all(n >= 10 * 20 * 4 * 0.9 for _, _, n in stats.values()), "nearly every corner of every lap was left"
+    assert all(n >= RECT_SEEDS * 20 * 4 * 0.9 for _, _, n in stats.values()), "nearly every corner of every lap was left"
     for a in stats:
         for b in stats:
             (ma, sa, _), (mb, sb, _) = stats[a], stats[b]
